@@ -1,0 +1,41 @@
+//! # diffdrive-core
+//!
+//! Physics and control models for differential-drive mobile robots, after R. W. Beard,
+//! *Mathematical Models for Mobile Robots* (BYU, 2002) — "the notes" below — in
+//! consistent SI units, with the notes' errata corrected (see [`errata`]).
+//!
+//! | notes | module |
+//! |---|---|
+//! | §2 DC motor with gear head, wheel-load inertia | [`motor`] |
+//! | §3 pulse-width modulation | [`pwm`] |
+//! | §4 batteries | [`battery`] |
+//! | §5 rigid-body dynamics | [`dynamics`] |
+//! | §6 kinematics and linearisation | [`kinematics`] |
+//! | §7 master-slave wheels | [`master_slave`] |
+//! | §8 feedback linearisation of the hand point | [`hand_point`] |
+//! | §9 UAV emulation | [`uav`] |
+//! | integrators | [`integrate`], [`adaptive`] |
+//! | batched rollouts | [`rollout`] |
+#![warn(missing_docs)]
+
+pub mod adaptive;
+pub mod battery;
+pub mod dynamics;
+pub mod error;
+pub mod hand_point;
+pub mod integrate;
+pub mod kinematics;
+pub mod master_slave;
+pub mod motor;
+pub mod pwm;
+pub mod rollout;
+pub mod uav;
+
+pub mod errata {
+    //! Where this crate departs from the notes, and why.
+    //!
+    //! (being written)
+}
+
+pub use error::{Error, Result};
+pub use integrate::{Dynamics, Euler, Exact, ExactStep, FixedStep, Input, Rk4, State};

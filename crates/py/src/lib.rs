@@ -1,0 +1,1 @@
+//! Python bindings of diffdrive (placeholder until the Python issue lands).

@@ -1,0 +1,4 @@
+//! The main demo (being written).
+fn main() {
+    println!("diffdrive demo: being written");
+}

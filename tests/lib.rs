@@ -1,0 +1,1 @@
+//! Integration tests of the public API, one module per model family.
