@@ -1,0 +1,1 @@
+//! Tests of `diffdrive::adaptive` (being written).

@@ -1,0 +1,1 @@
+//! Tests of `diffdrive::hand_point` (being written).

@@ -1,0 +1,1 @@
+//! Tests of `diffdrive::master_slave` (being written).

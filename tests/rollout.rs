@@ -1,0 +1,1 @@
+//! Tests of `diffdrive::rollout` (being written).
