@@ -1,1 +1,615 @@
-//! Tests of `diffdrive::rollout` (being written).
+//! Tests of `diffdrive::rollout`: the fast kernels against the generic scalar path on
+//! the workloads of BENCHMARKS.md, against closed forms and hand-written loops, and
+//! the API's broadcasting, per-robot models, thread-count invariance and errors.
+
+use std::f64::consts::TAU;
+use std::sync::atomic::AtomicBool;
+
+use diffdrive::dynamics::{Chassis, CoupledDrive, WheelDrive};
+use diffdrive::hand_point::{CircleReference, HandPoint, HandTracker};
+use diffdrive::integrate::rk4_step;
+use diffdrive::kinematics::Unicycle;
+use diffdrive::rollout::{
+    Batch, CANCEL_CHECK_STEPS, Controller, Controls, InitialStates, Output, rollout,
+    rollout_closed_loop, rollout_closed_loop_generic, rollout_generic,
+};
+use diffdrive::{Error, Exact, ExactStep, Input, Rk4, State};
+use nalgebra::Vector2;
+
+const MODES: [Output; 2] = [Output::Trajectory, Output::Final];
+
+/// W1 inputs (BENCHMARKS.md): initial states (N, 3) and controls (N, T, 2).
+fn w1(n: usize, t: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut x0 = Vec::with_capacity(3 * n);
+    let mut u = Vec::with_capacity(2 * n * t);
+    for r in 0..n {
+        let rf = r as f64;
+        x0.extend([0.001 * rf, -0.002 * rf, 0.0005 * rf]);
+        for k in 0..t {
+            let kf = k as f64;
+            u.push(0.5 + 0.1 * (0.01 * kf + 0.001 * rf).sin());
+            u.push(0.8 * (0.013 * kf + 0.0005 * rf).cos());
+        }
+    }
+    (x0, u)
+}
+
+/// W2 inputs: initial states (N, 5) and voltages (N, T, 2).
+fn w2(n: usize, t: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut x0 = Vec::with_capacity(5 * n);
+    let mut u = Vec::with_capacity(2 * n * t);
+    for r in 0..n {
+        let rf = r as f64;
+        x0.extend([0.001 * rf, 0.0, 0.0, 0.0, 0.0]);
+        for k in 0..t {
+            let kf = k as f64;
+            u.push(6.0 + 2.0 * (0.002 * kf + 0.001 * rf).sin());
+            u.push(6.0 + 2.0 * (0.003 * kf + 0.0007 * rf).cos());
+        }
+    }
+    (x0, u)
+}
+
+/// The W2 robot: r = 0.03 m, b = 0.06 m, M = 1.5 kg, J = 0.004 kg·m², J_e = 2e-5
+/// kg·m², a = 0.3 N·m/V, c = 0.02 N·m·s/rad.
+fn w2_model() -> CoupledDrive {
+    let chassis = Chassis::new(1.5, 0.004, 0.03, 0.06).unwrap();
+    let wheel = WheelDrive::new(2e-5, 0.3, 0.02).unwrap();
+    CoupledDrive::new(chassis, wheel, wheel)
+}
+
+/// The W3 controller for `n` robots: L = 0.1 m, K = 2 /s, unit circle at 0.5 rad/s.
+fn w3_tracker(n: usize) -> HandTracker<CircleReference> {
+    let reference = CircleReference::new(Vector2::zeros(), 1.0, 0.5, n).unwrap();
+    HandTracker::new(
+        HandPoint::new(0.1).unwrap(),
+        Vector2::new(2.0, 2.0),
+        reference,
+    )
+    .unwrap()
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+fn open<M, const NX: usize, const NU: usize>(
+    fast: bool,
+    models: &[M],
+    x0: InitialStates<'_>,
+    u: Controls<'_>,
+    batch: &Batch<'_>,
+) -> Vec<f64>
+where
+    M: diffdrive::Dynamics<NX, NU> + 'static,
+{
+    let mut out = batch.zeroed_output(NX).unwrap();
+    if fast {
+        rollout(Rk4, models, x0, u, batch, &mut out).unwrap();
+    } else {
+        rollout_generic(Rk4, models, x0, u, batch, &mut out).unwrap();
+    }
+    out
+}
+
+#[test]
+fn w1_fast_kernel_matches_generic_rk4_to_1e_12() {
+    let (n, t) = (257, 1000);
+    let (x0, u) = w1(n, t);
+    for mode in MODES {
+        let batch = Batch::new(n, t, 0.01, mode).unwrap();
+        let args = (InitialStates::new(&x0, n), Controls::new(&u, n, t));
+        let fast = open(true, &[Unicycle], args.0, args.1, &batch);
+        let slow = open(false, &[Unicycle], args.0, args.1, &batch);
+        let d = max_abs_diff(&fast, &slow);
+        assert!(d <= 1e-12, "W1 {mode:?}: max |fast - generic| = {d:e}");
+    }
+}
+
+#[test]
+fn w2_fast_kernel_matches_generic_rk4_to_1e_12() {
+    let (n, t) = (131, 1000);
+    let (x0, u) = w2(n, t);
+    for mode in MODES {
+        let batch = Batch::new(n, t, 0.001, mode).unwrap();
+        let args = (InitialStates::new(&x0, n), Controls::new(&u, n, t));
+        let fast = open(true, &[w2_model()], args.0, args.1, &batch);
+        let slow = open(false, &[w2_model()], args.0, args.1, &batch);
+        let d = max_abs_diff(&fast, &slow);
+        assert!(d <= 1e-12, "W2 {mode:?}: max |fast - generic| = {d:e}");
+    }
+}
+
+#[test]
+fn w3_fast_kernel_matches_generic_closed_loop_to_1e_12() {
+    let (n, t) = (67, 1000);
+    let tracker = w3_tracker(n);
+    let x0 = [0.0; 3];
+    for mode in MODES {
+        let batch = Batch::new(n, t, 0.01, mode).unwrap();
+        let mut fast = batch.zeroed_output(3).unwrap();
+        let mut slow = batch.zeroed_output(3).unwrap();
+        let init = InitialStates::new(&x0, 1);
+        rollout_closed_loop(Rk4, &[Unicycle], &tracker, init, &batch, &mut fast).unwrap();
+        rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, init, &batch, &mut slow).unwrap();
+        let d = max_abs_diff(&fast, &slow);
+        assert!(d <= 1e-12, "W3 {mode:?}: max |fast - generic| = {d:e}");
+    }
+}
+
+/// The generic path is exactly `rk4_step` applied in a plain loop, and the closed loop
+/// exactly "read state, call controller at t = k·dt, step".
+#[test]
+fn generic_paths_equal_hand_written_scalar_loops_bit_for_bit() {
+    let (n, t) = (5, 300);
+    let (x0, u) = w1(n, t);
+    let batch = Batch::new(n, t, 0.01, Output::Trajectory).unwrap();
+    let out = open(
+        false,
+        &[Unicycle],
+        InitialStates::new(&x0, n),
+        Controls::new(&u, n, t),
+        &batch,
+    );
+    let tracker = w3_tracker(n);
+    let mut closed = batch.zeroed_output(3).unwrap();
+    rollout_closed_loop_generic(
+        Rk4,
+        &[Unicycle],
+        &tracker,
+        InitialStates::new(&x0, n),
+        &batch,
+        &mut closed,
+    )
+    .unwrap();
+    for r in 0..n {
+        let mut xo = State::<3>::from_column_slice(&x0[3 * r..3 * r + 3]);
+        let mut xc = xo;
+        for k in 0..t {
+            let at = (r * t + k) * 2;
+            xo = rk4_step(&Unicycle, &xo, &Input::<2>::new(u[at], u[at + 1]), 0.01);
+            let uc = tracker.control(r, k as f64 * 0.01, &xc);
+            xc = rk4_step(&Unicycle, &xc, &uc, 0.01);
+            let row = (r * (t + 1) + k + 1) * 3;
+            assert_eq!(
+                &out[row..row + 3],
+                xo.as_slice(),
+                "open loop robot {r} step {k}"
+            );
+            assert_eq!(
+                &closed[row..row + 3],
+                xc.as_slice(),
+                "closed robot {r} step {k}"
+            );
+        }
+    }
+}
+
+/// Constant inputs: the unicycle's exact arc is an independent reference, and RK4's
+/// global error at dt = 0.01 over 10 s is far below 1e-8 for these speeds.
+#[test]
+fn fast_unicycle_follows_the_exact_arc() {
+    let (n, t, dt) = (19, 1000, 0.01);
+    let mut u = Vec::new();
+    for r in 0..n {
+        u.extend([0.2 + 0.05 * r as f64, -1.5 + 0.17 * r as f64]);
+    }
+    let x0 = [0.3, -0.2, 2.5];
+    let batch = Batch::new(n, t, dt, Output::Final).unwrap();
+    let out = open(
+        true,
+        &[Unicycle],
+        InitialStates::new(&x0, 1),
+        Controls::new(&u, n, 1),
+        &batch,
+    );
+    for r in 0..n {
+        let input = Input::<2>::new(u[2 * r], u[2 * r + 1]);
+        let exact = diffdrive::integrate::integrate_fixed(
+            Exact,
+            &Unicycle,
+            &State::<3>::from_column_slice(&x0),
+            &input,
+            dt,
+            t,
+        );
+        let one = Unicycle.exact_step(&State::<3>::from_column_slice(&x0), &input, t as f64 * dt);
+        for j in 0..3 {
+            assert!(
+                (out[3 * r + j] - exact[j]).abs() < 1e-8,
+                "robot {r} state {j}"
+            );
+            assert!(
+                (exact[j] - one[j]).abs() < 1e-9,
+                "arc composition, robot {r}"
+            );
+        }
+    }
+}
+
+/// Broadcast inputs give exactly what the explicitly repeated arrays give.
+#[test]
+fn singleton_dimensions_broadcast_like_repeated_arrays() {
+    let (n, t) = (37, 50);
+    let x0 = [0.1, 0.2, 0.3, 1.0, -1.0];
+    let step = [7.0, 5.0];
+    let seq: Vec<f64> = (0..t).flat_map(|k| [6.0 + 0.01 * k as f64, 4.0]).collect();
+    let x0_full: Vec<f64> = (0..n).flat_map(|_| x0).collect();
+    let all_same: Vec<f64> = (0..n * t).flat_map(|_| step).collect();
+    let seq_full: Vec<f64> = (0..n).flat_map(|_| seq.iter().copied()).collect();
+    let per_robot: Vec<f64> = (0..n).flat_map(|r| [r as f64, 1.0]).collect();
+    let per_robot_full: Vec<f64> = (0..n)
+        .flat_map(|r| (0..t).flat_map(move |_| [r as f64, 1.0]))
+        .collect();
+    let m = [w2_model()];
+    for fast in [true, false] {
+        for mode in MODES {
+            let b = Batch::new(n, t, 0.001, mode).unwrap();
+            let full = InitialStates::new(&x0_full, n);
+            let one = InitialStates::new(&x0, 1);
+            let cases = [
+                (Controls::new(&step, 1, 1), Controls::new(&all_same, n, t)),
+                (Controls::new(&seq, 1, t), Controls::new(&seq_full, n, t)),
+                (
+                    Controls::new(&per_robot, n, 1),
+                    Controls::new(&per_robot_full, n, t),
+                ),
+            ];
+            for (i, (short, long)) in cases.into_iter().enumerate() {
+                let a = open(fast, &m, one, short, &b);
+                let c = open(fast, &m, full, long, &b);
+                assert_eq!(a, c, "case {i}, fast = {fast}, {mode:?}");
+            }
+        }
+    }
+}
+
+/// Monte Carlo over constants: robot n of a batch with per-robot models equals a
+/// one-robot rollout of model n.
+#[test]
+fn per_robot_models_equal_single_robot_rollouts() {
+    let (n, t) = (21, 400);
+    let models: Vec<CoupledDrive> = (0..n)
+        .map(|r| {
+            let s = 1.0 + 0.02 * r as f64;
+            let chassis = Chassis::new(1.5 * s, 0.004 / s, 0.03, 0.06 * s).unwrap();
+            let right = WheelDrive::new(2e-5 * s, 0.3, 0.02 * s).unwrap();
+            let left = WheelDrive::new(2e-5, 0.3 / s, 0.02).unwrap();
+            CoupledDrive::new(chassis, right, left)
+        })
+        .collect();
+    let (x0, u) = w2(n, t);
+    for fast in [true, false] {
+        let b = Batch::new(n, t, 0.001, Output::Trajectory).unwrap();
+        let all = open(
+            fast,
+            &models,
+            InitialStates::new(&x0, n),
+            Controls::new(&u, n, t),
+            &b,
+        );
+        let b1 = Batch::new(1, t, 0.001, Output::Trajectory).unwrap();
+        let row = (t + 1) * 5;
+        for r in 0..n {
+            let one = open(
+                fast,
+                &models[r..r + 1],
+                InitialStates::new(&x0[5 * r..5 * r + 5], 1),
+                Controls::new(&u[2 * t * r..2 * t * (r + 1)], 1, t),
+                &b1,
+            );
+            assert_eq!(one, all[row * r..row * (r + 1)], "robot {r}, fast = {fast}");
+        }
+        // The models really differ, so the comparison above is not vacuous.
+        assert_ne!(all[row - 1], all[2 * row - 1]);
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let (n, t) = (101, 600);
+    let (x1, u1) = w1(n, t);
+    let (x2, u2) = w2(n, t);
+    let tracker = w3_tracker(n);
+    let run = || {
+        let mut outs = Vec::new();
+        for fast in [true, false] {
+            let b = Batch::new(n, t, 0.01, Output::Trajectory).unwrap();
+            outs.push(open(
+                fast,
+                &[Unicycle],
+                InitialStates::new(&x1, n),
+                Controls::new(&u1, n, t),
+                &b,
+            ));
+            let b2 = Batch::new(n, t, 0.001, Output::Final).unwrap();
+            outs.push(open(
+                fast,
+                &[w2_model()],
+                InitialStates::new(&x2, n),
+                Controls::new(&u2, n, t),
+                &b2,
+            ));
+            let mut c = b.zeroed_output(3).unwrap();
+            let init = InitialStates::new(&[0.0; 3], 1);
+            if fast {
+                rollout_closed_loop(Rk4, &[Unicycle], &tracker, init, &b, &mut c).unwrap();
+            } else {
+                rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, init, &b, &mut c).unwrap();
+            }
+            outs.push(c);
+        }
+        outs
+    };
+    let results: Vec<_> = [1, 2, 3]
+        .into_iter()
+        .map(|threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(run)
+        })
+        .collect();
+    assert_eq!(results[0], results[1], "1 vs 2 threads");
+    assert_eq!(results[0], results[2], "1 vs 3 threads");
+}
+
+#[test]
+fn zero_steps_give_the_initial_states() {
+    let x0 = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+    for mode in MODES {
+        let b = Batch::new(2, 0, 0.01, mode).unwrap();
+        for fast in [true, false] {
+            let out = open(
+                fast,
+                &[Unicycle],
+                InitialStates::new(&x0, 2),
+                Controls::new(&[], 2, 0),
+                &b,
+            );
+            assert_eq!(out, x0);
+            let out = open(
+                fast,
+                &[Unicycle],
+                InitialStates::new(&x0, 2),
+                Controls::new(&[1.0, 1.0], 1, 1),
+                &b,
+            );
+            assert_eq!(out, x0);
+        }
+    }
+}
+
+fn shape_error_of(r: diffdrive::Result<()>) -> (&'static str, String, String) {
+    match r {
+        Err(Error::Shape {
+            name,
+            expected,
+            got,
+        }) => (name, expected, got),
+        other => panic!("expected a shape error, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_shapes_and_sizes_are_typed_errors_naming_the_buffer() {
+    let (n, t) = (4, 3);
+    let b = Batch::new(n, t, 0.01, Output::Trajectory).unwrap();
+    let x0 = [0.0; 12];
+    let u = [0.0; 24];
+    let mut out = vec![0.0; 48];
+    let go = |models: &[Unicycle], x: InitialStates<'_>, c: Controls<'_>, o: &mut [f64]| {
+        rollout(Rk4, models, x, c, &b, o)
+    };
+    let ok = |x, c| (InitialStates::new(x, n), Controls::new(c, n, t));
+    let (i, c) = ok(&x0, &u);
+    assert!(go(&[Unicycle], i, c, &mut out).is_ok());
+
+    let e = shape_error_of(go(&[Unicycle], i, c, &mut out[..47]));
+    assert_eq!(
+        e,
+        ("output", "(4, 4, 3) = 48 values".into(), "47 values".into())
+    );
+    let e = shape_error_of(go(
+        &[Unicycle],
+        InitialStates::new(&x0[..11], n),
+        c,
+        &mut out,
+    ));
+    assert_eq!(
+        e,
+        (
+            "initial_states",
+            "(4, 3) = 12 values".into(),
+            "11 values".into()
+        )
+    );
+    let e = shape_error_of(go(
+        &[Unicycle],
+        InitialStates::new(&x0[..6], 2),
+        c,
+        &mut out,
+    ));
+    assert_eq!(
+        e,
+        ("initial_states", "(4, 3) or (1, 3)".into(), "(2, 3)".into())
+    );
+    let e = shape_error_of(go(&[Unicycle], i, Controls::new(&u[..12], 2, t), &mut out));
+    assert_eq!(
+        e,
+        ("controls", "(4 or 1, 3 or 1, 2)".into(), "(2, 3, 2)".into())
+    );
+    let e = shape_error_of(go(&[Unicycle], i, Controls::new(&u[..23], n, t), &mut out));
+    assert_eq!(
+        e,
+        (
+            "controls",
+            "(4, 3, 2) = 24 values".into(),
+            "23 values".into()
+        )
+    );
+    let e = shape_error_of(go(&[Unicycle; 3], i, c, &mut out));
+    assert_eq!(e, ("models", "(4,) or (1,)".into(), "(3,)".into()));
+    // Absurd sizes are refused before anything is allocated or written.
+    let huge = Batch::new(usize::MAX / 2, 10, 0.01, Output::Trajectory).unwrap();
+    assert!(matches!(
+        huge.output_len(3),
+        Err(Error::TooLarge { name: "output", .. })
+    ));
+    assert!(matches!(huge.zeroed_output(3), Err(Error::TooLarge { .. })));
+    let r = rollout(
+        Rk4,
+        &[Unicycle],
+        InitialStates::new(&x0[..3], 1),
+        Controls::new(&u[..2], 1, 1),
+        &huge,
+        &mut out,
+    );
+    assert!(matches!(r, Err(Error::TooLarge { .. })));
+
+    assert!(matches!(
+        Batch::new(0, 1, 0.01, Output::Final),
+        Err(Error::Invalid { name: "robots", .. })
+    ));
+    for dt in [0.0, -0.01, f64::NAN, f64::INFINITY] {
+        assert!(Batch::new(1, 1, dt, Output::Final).is_err(), "dt = {dt}");
+    }
+}
+
+#[test]
+fn a_raised_cancel_flag_interrupts_every_path() {
+    let (n, t) = (70, 2 * CANCEL_CHECK_STEPS + 1);
+    let (x0, u) = w1(n, t);
+    let flag = AtomicBool::new(true);
+    let b = Batch::new(n, t, 0.01, Output::Final)
+        .unwrap()
+        .with_cancel(&flag);
+    let mut out = b.zeroed_output(3).unwrap();
+    let (i, c) = (InitialStates::new(&x0, n), Controls::new(&u, n, t));
+    assert_eq!(
+        rollout(Rk4, &[Unicycle], i, c, &b, &mut out),
+        Err(Error::Interrupted)
+    );
+    assert_eq!(
+        rollout_generic(Rk4, &[Unicycle], i, c, &b, &mut out),
+        Err(Error::Interrupted)
+    );
+    let tr = w3_tracker(n);
+    let i1 = InitialStates::new(&[0.0; 3], 1);
+    assert_eq!(
+        rollout_closed_loop(Rk4, &[Unicycle], &tr, i1, &b, &mut out),
+        Err(Error::Interrupted)
+    );
+    let (x2, u2) = w2(n, t);
+    let mut out5 = b.zeroed_output(5).unwrap();
+    let r = rollout(
+        Rk4,
+        &[w2_model()],
+        InitialStates::new(&x2, n),
+        Controls::new(&u2, n, t),
+        &b,
+        &mut out5,
+    );
+    assert_eq!(r, Err(Error::Interrupted));
+    // A lowered flag lets the same call finish.
+    let down = AtomicBool::new(false);
+    let b = b.with_cancel(&down);
+    assert!(rollout(Rk4, &[Unicycle], i, c, &b, &mut out).is_ok());
+}
+
+#[test]
+fn finite_check_reports_the_first_non_finite_robot_and_step() {
+    let (n, t) = (45, 100);
+    let (x0, mut u) = w1(n, t);
+    // Robot 13 gets an infinite speed at step 40, robot 30 at step 10: the lowest robot
+    // index is reported, at the step whose end is first non-finite.
+    u[(13 * t + 40) * 2] = f64::INFINITY;
+    u[(30 * t + 10) * 2] = f64::NAN;
+    let (x2, mut u2) = w2(n, t);
+    u2[(13 * t + 40) * 2] = f64::INFINITY;
+    u2[(30 * t + 10) * 2] = f64::NAN;
+    let expected = Err(Error::NonFiniteState {
+        robot: 13,
+        step: 40,
+    });
+    for mode in MODES {
+        let b = Batch::new(n, t, 0.01, mode)
+            .unwrap()
+            .with_finite_check(true);
+        let mut out = b.zeroed_output(3).unwrap();
+        let (i, c) = (InitialStates::new(&x0, n), Controls::new(&u, n, t));
+        assert_eq!(
+            rollout(Rk4, &[Unicycle], i, c, &b, &mut out),
+            expected,
+            "fast W1"
+        );
+        assert_eq!(
+            rollout_generic(Rk4, &[Unicycle], i, c, &b, &mut out),
+            expected
+        );
+        let mut out = b.zeroed_output(5).unwrap();
+        let (i, c) = (InitialStates::new(&x2, n), Controls::new(&u2, n, t));
+        assert_eq!(
+            rollout(Rk4, &[w2_model()], i, c, &b, &mut out),
+            expected,
+            "fast W2"
+        );
+        assert_eq!(
+            rollout_generic(Rk4, &[w2_model()], i, c, &b, &mut out),
+            expected
+        );
+        // Without the check the NaN simply propagates.
+        let b = b.with_finite_check(false);
+        assert!(rollout(Rk4, &[w2_model()], i, c, &b, &mut out).is_ok());
+        assert!(out.iter().any(|v| v.is_nan()));
+    }
+    // Closed loop: a non-finite initial heading fails at step 0.
+    let mut x = vec![0.0; 3 * n];
+    x[3 * 7 + 2] = f64::NAN;
+    let b = Batch::new(n, t, 0.01, Output::Final)
+        .unwrap()
+        .with_finite_check(true);
+    let mut out = b.zeroed_output(3).unwrap();
+    let tr = w3_tracker(n);
+    let r = rollout_closed_loop(
+        Rk4,
+        &[Unicycle],
+        &tr,
+        InitialStates::new(&x, n),
+        &b,
+        &mut out,
+    );
+    assert_eq!(r, Err(Error::NonFiniteState { robot: 7, step: 0 }));
+}
+
+/// The phases of W3 are `2π n / N`: after 20 s (forty time constants of K = 2) every
+/// hand point sits on its own reference point, up to the zero-order-hold lag
+/// `dt |z̈_d| / (2K) = 0.01 · 0.25 / 4 ≈ 6e-4` m of a reference moving at 0.5 rad/s.
+#[test]
+fn w3_hand_points_converge_onto_their_references() {
+    let (n, t, dt) = (33, 2000, 0.01);
+    let tracker = w3_tracker(n);
+    let b = Batch::new(n, t, dt, Output::Final).unwrap();
+    let mut out = b.zeroed_output(3).unwrap();
+    rollout_closed_loop(
+        Rk4,
+        &[Unicycle],
+        &tracker,
+        InitialStates::new(&[0.0; 3], 1),
+        &b,
+        &mut out,
+    )
+    .unwrap();
+    for r in 0..n {
+        let phase = 0.5 * t as f64 * dt + TAU * r as f64 / n as f64;
+        let (x, y, psi) = (out[3 * r], out[3 * r + 1], out[3 * r + 2]);
+        let hand = (x + 0.1 * psi.cos(), y + 0.1 * psi.sin());
+        let err = ((hand.0 - phase.cos()).powi(2) + (hand.1 - phase.sin()).powi(2)).sqrt();
+        assert!(err < 1e-3, "robot {r}: hand error {err:e}");
+    }
+}
