@@ -107,6 +107,9 @@ fn w1_fast_kernel_matches_generic_rk4_to_1e_12() {
         let slow = open(false, &[Unicycle], args.0, args.1, &batch);
         let d = max_abs_diff(&fast, &slow);
         assert!(d <= 1e-12, "W1 {mode:?}: max |fast - generic| = {d:e}");
+        // Polynomial vs libm sin/cos round differently: d > 0 shows the kernel ran.
+        assert!(d > 0.0, "W1 {mode:?}: fast path not taken");
+        eprintln!("W1 {mode:?}: max |fast - generic| = {d:e}");
     }
 }
 
@@ -121,6 +124,9 @@ fn w2_fast_kernel_matches_generic_rk4_to_1e_12() {
         let slow = open(false, &[w2_model()], args.0, args.1, &batch);
         let d = max_abs_diff(&fast, &slow);
         assert!(d <= 1e-12, "W2 {mode:?}: max |fast - generic| = {d:e}");
+        // Polynomial vs libm sin/cos round differently: d > 0 shows the kernel ran.
+        assert!(d > 0.0, "W2 {mode:?}: fast path not taken");
+        eprintln!("W2 {mode:?}: max |fast - generic| = {d:e}");
     }
 }
 
@@ -138,6 +144,9 @@ fn w3_fast_kernel_matches_generic_closed_loop_to_1e_12() {
         rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, init, &batch, &mut slow).unwrap();
         let d = max_abs_diff(&fast, &slow);
         assert!(d <= 1e-12, "W3 {mode:?}: max |fast - generic| = {d:e}");
+        // Polynomial vs libm sin/cos round differently: d > 0 shows the kernel ran.
+        assert!(d > 0.0, "W3 {mode:?}: fast path not taken");
+        eprintln!("W3 {mode:?}: max |fast - generic| = {d:e}");
     }
 }
 
@@ -526,12 +535,15 @@ fn a_raised_cancel_flag_interrupts_every_path() {
 fn finite_check_reports_the_first_non_finite_robot_and_step() {
     let (n, t) = (45, 100);
     let (x0, mut u) = w1(n, t);
-    // Robot 13 gets an infinite speed at step 40, robot 30 at step 10: the lowest robot
-    // index is reported, at the step whose end is first non-finite.
+    // Robot 13 gets an infinite speed at step 40, robots 14 (same SIMD block) and 30 a
+    // NaN at step 10: the lowest robot index is reported, at the step whose end is
+    // first non-finite.
     u[(13 * t + 40) * 2] = f64::INFINITY;
+    u[(14 * t + 10) * 2] = f64::NAN;
     u[(30 * t + 10) * 2] = f64::NAN;
     let (x2, mut u2) = w2(n, t);
     u2[(13 * t + 40) * 2] = f64::INFINITY;
+    u2[(14 * t + 10) * 2] = f64::NAN;
     u2[(30 * t + 10) * 2] = f64::NAN;
     let expected = Err(Error::NonFiniteState {
         robot: 13,

@@ -300,7 +300,6 @@ impl<'a> Controls<'a> {
 /// Validated view of one rollout's buffers, shared by every path.
 #[derive(Clone, Copy)]
 pub(crate) struct Plan<'a> {
-    pub robots: usize,
     pub steps: usize,
     pub dt: f64,
     pub trajectory: bool,
@@ -427,7 +426,6 @@ fn validate<'a>(
         ));
     }
     Ok(Plan {
-        robots: n,
         steps: t,
         dt: batch.dt,
         trajectory: batch.output == Output::Trajectory,
@@ -535,7 +533,7 @@ where
                 out[..NX].copy_from_slice(x.as_slice());
             }
             for k in 0..plan.steps {
-                if k % CANCEL_CHECK_STEPS == 0 && k > 0 && plan.cancelled() {
+                if k.is_multiple_of(CANCEL_CHECK_STEPS) && k > 0 && plan.cancelled() {
                     return Err(Error::Interrupted);
                 }
                 let u = source.input(plan, n, k, &x);
@@ -591,10 +589,10 @@ where
         Some(controls),
         output.len(),
     )?;
-    if is::<S, Rk4>() {
-        if let Some(done) = fast::open_loop(models, &plan, output) {
-            return done;
-        }
+    if is::<S, Rk4>()
+        && let Some(done) = fast::open_loop(models, &plan, output)
+    {
+        return done;
     }
     generic(method, models, &OpenLoop, &plan, output)
 }
@@ -652,10 +650,10 @@ where
     C: Controller<NX, NU> + 'static,
 {
     let plan = validate(batch, NX, NU, models.len(), initial, None, output.len())?;
-    if is::<S, Rk4>() {
-        if let Some(done) = fast::closed_loop(models, controller, &plan, output) {
-            return done;
-        }
+    if is::<S, Rk4>()
+        && let Some(done) = fast::closed_loop(models, controller, &plan, output)
+    {
+        return done;
     }
     generic(method, models, &ClosedLoop(controller), &plan, output)
 }
