@@ -193,12 +193,16 @@ where
             }
             let tile = TILE.min(plan.steps - k0);
             if open_loop {
-                for l in 0..L {
+                let src: [&[f64]; L] = std::array::from_fn(|l| {
                     let at = plan.control_offset(robots[l], k0, NU);
-                    let src = &plan.controls[at..at + (tile - 1) * step_stride + NU];
-                    for (kk, u) in u_tile[..tile].iter_mut().enumerate() {
+                    &plan.controls[at..at + (tile - 1) * step_stride + NU]
+                });
+                // Step-major, so that each step's vectors are assembled long before
+                // the kernel loads them (no store-forwarding stall on the last lanes).
+                for (kk, u) in u_tile[..tile].iter_mut().enumerate() {
+                    for l in 0..L {
                         for j in 0..NU {
-                            u[j][l] = src[kk * step_stride + j];
+                            u[j][l] = src[l][kk * step_stride + j];
                         }
                     }
                 }
