@@ -1,11 +1,11 @@
 //! Integration tests of the public API, one module per model family.
+mod adaptive;
+mod battery;
+mod dynamics;
+mod hand_point;
+mod kinematics;
+mod master_slave;
 mod motor;
 mod pwm;
-mod battery;
-mod adaptive;
-mod kinematics;
-mod dynamics;
-mod master_slave;
-mod hand_point;
-mod uav;
 mod rollout;
+mod uav;

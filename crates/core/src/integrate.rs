@@ -23,6 +23,15 @@ pub type Input<const N: usize> = SVector<f64, N>;
 pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync {
     /// The time derivative `ẋ = f(x, u)` (state units per second).
     fn derivative(&self, state: &State<NX>, input: &Input<NU>) -> State<NX>;
+
+    /// The largest decay rate `λ` (1/s) of the model's linear(ised) dynamics, if the
+    /// model has a fixed one (e.g. `k2` for the DC motor, notes eq. (8)). Fixed-step
+    /// methods are stable only for `λ·dt` within their stability bound
+    /// ([`FixedStep::STABILITY_BOUND`]); [`check_stable_step`] uses this. `None`
+    /// (the default) means the model has no such rate (e.g. the kinematic unicycle).
+    fn fastest_rate(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// A model whose zero-order-hold step has a closed form (e.g. the DC motor's
@@ -39,6 +48,10 @@ pub trait ExactStep<const NX: usize, const NU: usize>: Dynamics<NX, NU> {
 pub trait FixedStep<M: ?Sized, const NX: usize, const NU: usize>: Copy + Send + Sync {
     /// Short name used in messages (`"euler"`, `"rk4"`, `"exact"`).
     const NAME: &'static str;
+    /// The method's stability bound on the negative real axis: a linear decay
+    /// `ẋ = −λx` is integrated stably for `0 < λ·dt ≤ STABILITY_BOUND`
+    /// (2 for Euler, ≈ 2.785 for RK4, unbounded for the exact step).
+    const STABILITY_BOUND: f64;
     /// Advance `state` by `dt` seconds with `input` held constant.
     fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX>;
 }
@@ -60,6 +73,7 @@ where
     M: Dynamics<NX, NU> + ?Sized,
 {
     const NAME: &'static str = "euler";
+    const STABILITY_BOUND: f64 = 2.0;
     #[inline]
     fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX> {
         state + model.derivative(state, input) * dt
@@ -71,6 +85,8 @@ where
     M: Dynamics<NX, NU> + ?Sized,
 {
     const NAME: &'static str = "rk4";
+    /// The real root of `1 − z + z²/2 − z³/6 + z⁴/24 = 1` (|R(−z)| = 1), ≈ 2.7853.
+    const STABILITY_BOUND: f64 = 2.785_293_563_405_282;
     #[inline]
     fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX> {
         rk4_step(model, state, input, dt)
@@ -82,6 +98,7 @@ where
     M: ExactStep<NX, NU> + ?Sized,
 {
     const NAME: &'static str = "exact";
+    const STABILITY_BOUND: f64 = f64::INFINITY;
     #[inline]
     fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX> {
         model.exact_step(state, input, dt)
@@ -109,6 +126,41 @@ where
     let k3 = model.derivative(&(state + k2 * half), input);
     let k4 = model.derivative(&(state + k3 * dt), input);
     state + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0)
+}
+
+/// Check that `dt` is a valid step (finite, > 0) and within the stability bound of
+/// `method` for `model`'s [`fastest_rate`](Dynamics::fastest_rate).
+///
+/// # Errors
+/// [`Error::StepTooLarge`](crate::Error::StepTooLarge) naming the limit
+/// `STABILITY_BOUND / λ` when `λ·dt` exceeds it; the errors of
+/// [`check::time_step`](crate::error::check::time_step) for a bad `dt`.
+pub fn check_stable_step<S, M, const NX: usize, const NU: usize>(
+    _method: S,
+    model: &M,
+    dt: f64,
+) -> crate::Result<()>
+where
+    S: FixedStep<M, NX, NU>,
+    M: Dynamics<NX, NU> + ?Sized,
+{
+    crate::error::check::time_step(dt)?;
+    if let Some(rate) = model.fastest_rate() {
+        let limit = S::STABILITY_BOUND / rate;
+        if dt > limit {
+            return Err(crate::Error::StepTooLarge {
+                dt,
+                limit,
+                method: S::NAME,
+                reason: format!(
+                    "fastest decay rate {rate} 1/s; {} needs rate·dt <= {}",
+                    S::NAME,
+                    S::STABILITY_BOUND
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Integrate `steps` fixed steps of `dt` with a constant `input`, returning the final
@@ -143,6 +195,49 @@ mod tests {
         fn derivative(&self, x: &State<1>, u: &Input<1>) -> State<1> {
             State::<1>::new(u[0] - x[0])
         }
+    }
+
+    struct Stiff(f64);
+    impl Dynamics<1, 1> for Stiff {
+        fn derivative(&self, x: &State<1>, u: &Input<1>) -> State<1> {
+            State::<1>::new(self.0 * (u[0] - x[0]))
+        }
+        fn fastest_rate(&self) -> Option<f64> {
+            Some(self.0)
+        }
+    }
+
+    impl ExactStep<1, 1> for Stiff {
+        fn exact_step(&self, x: &State<1>, u: &Input<1>, dt: f64) -> State<1> {
+            State::<1>::new(u[0] + (x[0] - u[0]) * (-self.0 * dt).exp())
+        }
+    }
+
+    #[test]
+    fn rk4_stability_bound_is_where_the_amplification_factor_reaches_one() {
+        let z = <Rk4 as FixedStep<Stiff, 1, 1>>::STABILITY_BOUND;
+        let r = |z: f64| 1.0 - z + z * z / 2.0 - z.powi(3) / 6.0 + z.powi(4) / 24.0;
+        assert!((r(z).abs() - 1.0).abs() < 1e-12);
+        assert!(r(z * 0.99).abs() < 1.0 && r(z * 1.01).abs() > 1.0);
+    }
+
+    #[test]
+    fn stable_step_check_names_the_limit() {
+        let m = Stiff(100.0);
+        assert!(check_stable_step(Rk4, &m, 0.027).is_ok());
+        let e = check_stable_step(Rk4, &m, 0.03).unwrap_err();
+        match e {
+            crate::Error::StepTooLarge { limit, method, .. } => {
+                assert!((limit - 0.02785293563405282).abs() < 1e-15);
+                assert_eq!(method, "rk4");
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+        assert!(check_stable_step(Euler, &m, 0.021).is_err());
+        assert!(check_stable_step(Exact, &m, 1e9).is_ok());
+        assert!(check_stable_step(Rk4, &m, -1.0).is_err());
+        // A model without a rate only needs a valid step.
+        assert!(check_stable_step(Rk4, &Decay, 10.0).is_ok());
     }
 
     #[test]

@@ -31,11 +31,8 @@ pub mod pwm;
 pub mod rollout;
 pub mod uav;
 
-pub mod errata {
-    //! Where this crate departs from the notes, and why.
-    //!
-    //! (being written)
-}
+#[doc = include_str!("../doc/errata.md")]
+pub mod errata {}
 
 pub use error::{Error, Result};
 pub use integrate::{Dynamics, Euler, Exact, ExactStep, FixedStep, Input, Rk4, State};
