@@ -1,14 +1,57 @@
-//! Differential-drive kinematics (notes §6, eq. (10)–(12); §9 A1, eq. (13)–(14)).
+//! Differential-drive kinematics (notes §6, eq. (10)–(12); §9 A1, eq. (13)–(14);
+//! MODELS.md §5).
 //!
 //! The unicycle `ẋ = v cos ψ, ẏ = v sin ψ, ψ̇ = ω` with state `(x, y, ψ)` in
-//! (m, m, rad) and input `(v, ω)` in (m/s, rad/s).
+//! (m, m, rad) and input `(v, ω)` in (m/s, rad/s); the wheel geometry that maps the
+//! wheel speeds `(ω_r, ω_l)` (rad/s) to `(v, ω)` and back; the Jacobian linearisation
+//! of notes §6 and a controllability test for it.
 
+use nalgebra::{DMatrix, Matrix3, Matrix3x2, SMatrix};
+
+use crate::error::{Result, check};
 use crate::integrate::{Dynamics, ExactStep, Input, State};
 
 /// Unicycle kinematics (notes eq. (10)–(12)): state `(x, y, ψ)` (m, m, rad), input
 /// `(v, ω)` (m/s, rad/s). It has no parameters.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Unicycle;
+
+impl Unicycle {
+    /// The Jacobians `(A, B) = (∂f/∂x, ∂f/∂u)` of the unicycle at `(state, input)`
+    /// (notes §6, the linearisation below eq. (12)):
+    ///
+    /// ```text
+    /// A = [[0, 0, −v0 sin ψ0], [0, 0, v0 cos ψ0], [0, 0, 0]]   (1/s, m/(s·rad))
+    /// B = [[cos ψ0, 0], [sin ψ0, 0], [0, 1]]                    (dimensionless)
+    /// ```
+    ///
+    /// so that `δẋ ≈ A δx + B δu` near `(state, input)`.
+    ///
+    /// ```
+    /// use diffdrive_core::kinematics::{Unicycle, is_controllable};
+    /// use diffdrive_core::{Input, State};
+    /// let (a, b) = Unicycle::jacobians(&State::<3>::new(0.0, 0.0, 0.3), &Input::<2>::new(0.0, 0.1));
+    /// // Standing still, the linearisation loses the sideways direction (notes §6).
+    /// assert!(!is_controllable(&a, &b, 1e-9).unwrap());
+    /// ```
+    pub fn jacobians(state: &State<3>, input: &Input<2>) -> (Matrix3<f64>, Matrix3x2<f64>) {
+        let (s, c) = state[2].sin_cos();
+        let v = input[0];
+        #[rustfmt::skip]
+        let a = Matrix3::new(
+            0.0, 0.0, -v * s,
+            0.0, 0.0, v * c,
+            0.0, 0.0, 0.0,
+        );
+        #[rustfmt::skip]
+        let b = Matrix3x2::new(
+            c, 0.0,
+            s, 0.0,
+            0.0, 1.0,
+        );
+        (a, b)
+    }
+}
 
 impl Dynamics<3, 2> for Unicycle {
     #[inline]
@@ -38,4 +81,113 @@ impl ExactStep<3, 2> for Unicycle {
         let (s, c) = (psi + half).sin_cos();
         State::<3>::new(state[0] + chord * c, state[1] + chord * s, psi + h)
     }
+}
+
+/// Wheel radius and half track of a differential-drive robot (notes §9 A1,
+/// eq. (13)–(14)): the map between wheel speeds `(ω_r, ω_l)` at the wheel (rad/s)
+/// and body velocity `(v, ω)` (m/s, rad/s), assuming the wheels roll without slip.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelGeometry {
+    wheel_radius: f64,
+    half_track: f64,
+}
+
+impl WheelGeometry {
+    /// Geometry with `wheel_radius` `r` (m, > 0) and `half_track` `b`, the distance
+    /// from the axle midpoint to each wheel (m, > 0; the notes call it "the radius of
+    /// the wheel axle").
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`](crate::Error::NotFinite) or
+    /// [`Error::NotPositive`](crate::Error::NotPositive) naming the parameter.
+    pub fn new(wheel_radius: f64, half_track: f64) -> Result<Self> {
+        Ok(Self {
+            wheel_radius: check::positive("wheel_radius", wheel_radius)?,
+            half_track: check::positive("half_track", half_track)?,
+        })
+    }
+    /// Wheel radius `r`, m.
+    pub fn wheel_radius(&self) -> f64 {
+        self.wheel_radius
+    }
+    /// Half the track `b` (axle midpoint to each wheel), m.
+    pub fn half_track(&self) -> f64 {
+        self.half_track
+    }
+    /// Body velocity `(v, ω)` (m/s, rad/s) from the right and left wheel speeds
+    /// (rad/s): `v = r(ω_r + ω_l)/2` (eq. (13)), `ω = r(ω_r − ω_l)/(2b)` (eq. (14)).
+    ///
+    /// ```
+    /// use diffdrive_core::kinematics::WheelGeometry;
+    /// let g = WheelGeometry::new(0.03, 0.06).unwrap();
+    /// let (v, w) = g.body_velocity(10.0, 10.0);
+    /// assert!((v - 0.3).abs() < 1e-15 && w == 0.0);
+    /// ```
+    #[inline]
+    pub fn body_velocity(&self, right_speed: f64, left_speed: f64) -> (f64, f64) {
+        let r = self.wheel_radius;
+        (
+            0.5 * r * (right_speed + left_speed),
+            0.5 * r * (right_speed - left_speed) / self.half_track,
+        )
+    }
+    /// Wheel speeds `(ω_r, ω_l)` (rad/s) for a body velocity `(v, ω)` (m/s, rad/s),
+    /// the inverse of [`body_velocity`](Self::body_velocity):
+    /// `ω_r = (v + b ω)/r`, `ω_l = (v − b ω)/r` (the arguments of eq. (18), (17)).
+    #[inline]
+    pub fn wheel_speeds(&self, linear_speed: f64, angular_speed: f64) -> (f64, f64) {
+        let bw = self.half_track * angular_speed;
+        (
+            (linear_speed + bw) / self.wheel_radius,
+            (linear_speed - bw) / self.wheel_radius,
+        )
+    }
+}
+
+/// The controllability matrix `[B, AB, A²B, …, A^{N−1}B]` (N × N·M) of the linear
+/// system `δẋ = A δx + B δu` (notes §6; units are those of `A` and `B`).
+pub fn controllability_matrix<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+) -> DMatrix<f64> {
+    let mut out = DMatrix::<f64>::zeros(N, N * M);
+    let mut block = *b;
+    for k in 0..N {
+        out.view_mut((0, k * M), (N, M)).copy_from(&block);
+        block = a * block;
+    }
+    out
+}
+
+/// Whether `δẋ = A δx + B δu` is controllable: the controllability matrix
+/// ([`controllability_matrix`]) has full rank `N` (notes §6: the unicycle's
+/// linearisation is controllable iff `v0 ≠ 0`, MODELS.md §5).
+///
+/// The rank is the number of singular values `σ_i > tolerance · max(σ_max, 1)`:
+/// `tolerance` is relative to the largest singular value, floored at an absolute
+/// `tolerance` so that a matrix of tiny entries is not declared full-rank by noise.
+/// `1e-9` suits matrices built from O(1) physical quantities.
+///
+/// # Errors
+/// [`Error::NotFinite`](crate::Error::NotFinite) or
+/// [`Error::Negative`](crate::Error::Negative) for a bad `tolerance`;
+/// [`Error::NotFinite`](crate::Error::NotFinite) (named `"controllability_matrix"`) if
+/// `A` or `B` holds NaN or infinity.
+pub fn is_controllable<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    tolerance: f64,
+) -> Result<bool> {
+    let tolerance = check::non_negative("tolerance", tolerance)?;
+    let c = controllability_matrix(a, b);
+    if let Some(bad) = c.iter().find(|x| !x.is_finite()) {
+        return Err(crate::Error::NotFinite {
+            name: "controllability_matrix",
+            value: *bad,
+        });
+    }
+    let sv = c.singular_values();
+    let largest = sv.iter().copied().fold(0.0, f64::max);
+    let threshold = tolerance * largest.max(1.0);
+    Ok(sv.iter().filter(|&&s| s > threshold).count() == N)
 }
