@@ -2,13 +2,25 @@
 //!
 //! The hand point `z = (x, y) + L (cos ψ, sin ψ)` of a unicycle at offset `L ≠ 0` (m)
 //! obeys `ż = T(ψ)(v, ω)ᵀ` with `det T = L`, so `(v, ω) = T(ψ)⁻¹ u` gives `ż = u`.
+//! The heading is then left to the internal dynamics `ψ̇ = (−sin ψ u1 + cos ψ u2)/L`
+//! ([`HandPoint::heading_rate`]).
+//!
+//! [`HandTracker`] closes the loop with `u = ż_d + K (z_d − z)` on a [`HandReference`]
+//! ([`CircleReference`], [`FigureEightReference`]); [`HandPointUnicycle`] is the
+//! linearised plant itself, a unicycle driven by the hand velocity `u`.
+//!
+//! # Erratum
+//! The notes (§8, last display) print the linearised system as `z1 = u1, z2 = u2`. An
+//! input cannot equal a position; what the inversion gives is `ż1 = u1, ż2 = u2`,
+//! i.e. `ż = u`, which is what this module implements and tests.
 
 use std::f64::consts::TAU;
 
 use nalgebra::{Matrix2, Vector2};
 
 use crate::error::{Result, check};
-use crate::integrate::{Input, State};
+use crate::integrate::{Dynamics, Input, State};
+use crate::kinematics::Unicycle;
 use crate::rollout::Controller;
 
 /// The hand point at offset `L` ahead of the axle midpoint (notes §8, Fig. 10).
@@ -43,6 +55,30 @@ impl HandPoint {
     pub fn input_matrix(&self, heading: f64) -> Matrix2<f64> {
         let (s, c) = heading.sin_cos();
         Matrix2::new(c, -self.offset * s, s, self.offset * c)
+    }
+    /// Its inverse `T(ψ)⁻¹ = [[cos ψ, sin ψ], [−sin ψ/L, cos ψ/L]]` (notes §8), which
+    /// exists because `det T = L ≠ 0`.
+    pub fn input_matrix_inverse(&self, heading: f64) -> Matrix2<f64> {
+        let (s, c) = heading.sin_cos();
+        let l = self.offset;
+        Matrix2::new(c, s, -s / l, c / l)
+    }
+    /// Hand velocity `ż = T(ψ)(v, ω)ᵀ` (m/s) of a unicycle at `state` (m, m, rad)
+    /// driven by `input` `(v, ω)` (m/s, rad/s) (notes §8, the display after `z`).
+    #[inline]
+    pub fn hand_velocity(&self, state: &State<3>, input: &Input<2>) -> Vector2<f64> {
+        let (s, c) = state[2].sin_cos();
+        let (v, w) = (input[0], input[1]);
+        let l = self.offset;
+        Vector2::new(v * c - l * s * w, v * s + l * c * w)
+    }
+    /// The internal (zero) dynamics left over by the linearisation, `ψ̇ = ω =
+    /// (−sin ψ u1 + cos ψ u2)/L` (rad/s), for heading `ψ` (rad) and hand velocity `u`
+    /// (m/s) (notes §8, MODELS.md §7).
+    #[inline]
+    pub fn heading_rate(&self, heading: f64, hand_velocity: &Vector2<f64>) -> f64 {
+        let (s, c) = heading.sin_cos();
+        (c * hand_velocity[1] - s * hand_velocity[0]) / self.offset
     }
     /// `(v, ω) = T(ψ)⁻¹ u = [[cos ψ, sin ψ], [−sin ψ/L, cos ψ/L]] u` (m/s, rad/s) for a
     /// wanted hand velocity `u` (m/s).
@@ -130,6 +166,118 @@ impl HandReference for CircleReference {
             self.center + Vector2::new(r * c, r * s),
             Vector2::new(-r * self.angular_rate * s, r * self.angular_rate * c),
         )
+    }
+}
+
+/// A figure-eight (lemniscate of Gerono) for the hand point:
+/// `z_d(t) = c + (a sin θ, h sin 2θ)`, `θ = Ω t + φ_n`, `φ_n = 2π n / robots`, with
+/// `ż_d = (a Ω cos θ, 2 h Ω cos 2θ)` — a reference that turns both ways, for tracking
+/// demonstrations of notes §8.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FigureEightReference {
+    center: Vector2<f64>,
+    half_width: f64,
+    half_height: f64,
+    angular_rate: f64,
+    robots: usize,
+}
+
+impl FigureEightReference {
+    /// A figure eight about `center` (m) spanning `±half_width` `a` in x and
+    /// `±half_height` `h` in y (m, > 0), its parameter advancing at `angular_rate` `Ω`
+    /// (rad/s, finite; one lap takes `2π/|Ω|` s), robot `n` of `robots` (≥ 1) starting at
+    /// phase `2π n / robots`.
+    ///
+    /// # Errors
+    /// A typed [`Error`](crate::Error) naming the bad parameter.
+    pub fn new(
+        center: Vector2<f64>,
+        half_width: f64,
+        half_height: f64,
+        angular_rate: f64,
+        robots: usize,
+    ) -> Result<Self> {
+        check::finite("center.x", center[0])?;
+        check::finite("center.y", center[1])?;
+        if robots == 0 {
+            return Err(crate::Error::NotPositive {
+                name: "robots",
+                value: 0.0,
+            });
+        }
+        Ok(Self {
+            center,
+            half_width: check::positive("half_width", half_width)?,
+            half_height: check::positive("half_height", half_height)?,
+            angular_rate: check::finite("angular_rate", angular_rate)?,
+            robots,
+        })
+    }
+    /// Phase `φ_n = 2π n / robots` of robot `n`, rad.
+    #[inline]
+    pub fn phase(&self, robot: usize) -> f64 {
+        TAU * robot as f64 / self.robots as f64
+    }
+    /// Centre, m.
+    pub fn center(&self) -> Vector2<f64> {
+        self.center
+    }
+    /// Half the x extent `a`, m.
+    pub fn half_width(&self) -> f64 {
+        self.half_width
+    }
+    /// Half the y extent `h`, m.
+    pub fn half_height(&self) -> f64 {
+        self.half_height
+    }
+    /// Rate `Ω` of the curve parameter, rad/s.
+    pub fn angular_rate(&self) -> f64 {
+        self.angular_rate
+    }
+    /// Number of robots the phases are spread over.
+    pub fn robots(&self) -> usize {
+        self.robots
+    }
+}
+
+impl HandReference for FigureEightReference {
+    #[inline]
+    fn reference(&self, robot: usize, t: f64) -> (Vector2<f64>, Vector2<f64>) {
+        let theta = self.angular_rate * t + self.phase(robot);
+        let (s1, c1) = theta.sin_cos();
+        let (s2, c2) = (2.0 * theta).sin_cos();
+        let (a, h, w) = (self.half_width, self.half_height, self.angular_rate);
+        (
+            self.center + Vector2::new(a * s1, h * s2),
+            Vector2::new(a * w * c1, 2.0 * h * w * c2),
+        )
+    }
+}
+
+/// The feedback-linearised unicycle as a plant (notes §8): state `(x, y, ψ)` (m, m,
+/// rad), input the hand velocity `u` (m/s), applied through `(v, ω) = T(ψ)⁻¹ u`, so
+/// that the hand obeys `ż = u` exactly and `ψ̇` follows
+/// [`HandPoint::heading_rate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandPointUnicycle {
+    hand: HandPoint,
+}
+
+impl HandPointUnicycle {
+    /// The linearised plant of `hand`.
+    pub fn new(hand: HandPoint) -> Self {
+        Self { hand }
+    }
+    /// The hand point.
+    pub fn hand(&self) -> &HandPoint {
+        &self.hand
+    }
+}
+
+impl Dynamics<3, 2> for HandPointUnicycle {
+    #[inline]
+    fn derivative(&self, state: &State<3>, input: &Input<2>) -> State<3> {
+        Unicycle.derivative(state, &self.hand.unicycle_input(state[2], input))
     }
 }
 
