@@ -87,19 +87,31 @@ fn wheel_speeds_follow_eq_13_14() {
 fn geometry_rejects_bad_values() {
     assert!(matches!(
         WheelGeometry::new(0.0, 0.1),
-        Err(Error::NotPositive { name: "wheel_radius", .. })
+        Err(Error::NotPositive {
+            name: "wheel_radius",
+            ..
+        })
     ));
     assert!(matches!(
         WheelGeometry::new(0.03, -0.1),
-        Err(Error::NotPositive { name: "half_track", .. })
+        Err(Error::NotPositive {
+            name: "half_track",
+            ..
+        })
     ));
     assert!(matches!(
         WheelGeometry::new(f64::NAN, 0.1),
-        Err(Error::NotFinite { name: "wheel_radius", .. })
+        Err(Error::NotFinite {
+            name: "wheel_radius",
+            ..
+        })
     ));
     assert!(matches!(
         WheelGeometry::new(0.03, f64::INFINITY),
-        Err(Error::NotFinite { name: "half_track", .. })
+        Err(Error::NotFinite {
+            name: "half_track",
+            ..
+        })
     ));
 }
 
@@ -118,7 +130,10 @@ fn controllability_matrix_layout_and_tolerance() {
     assert!(is_controllable(&a, &b, 0.0).unwrap());
     assert!(matches!(
         is_controllable(&a, &b, -1.0),
-        Err(Error::Negative { name: "tolerance", .. })
+        Err(Error::Negative {
+            name: "tolerance",
+            ..
+        })
     ));
     let mut bad = a;
     bad[(0, 0)] = f64::NAN;
