@@ -1,1 +1,576 @@
-//! (being written)
+//! UAV emulation on a differential-drive robot (notes §9, eq. (13)–(20); MODELS.md §8).
+//!
+//! A constant-altitude UAV is the unicycle (10)–(12) with `v_min ≤ v ≤ v_max` and
+//! `|ω| ≤ ω_max` ([`ConstrainedUnicycle`]). The notes emulate one on a ground robot
+//! whose wheels are driven at the steady-state speed `ω_w = f(d)` of their duty cycle
+//! `d` (assumption A2, eq. (15); [`SpeedMap`]): pick the speed fraction
+//! `α = v/v_max ∈ (0, 1]`, take the heading rate ω as the input, clip it to
+//! `±ω_max(α)` and set the duty cycles by (17)–(18) ([`UavEmulator`]). With a
+//! heading-rate law ([`HeadingCommand`], e.g. the loiter-circle law [`OrbitGuidance`])
+//! the emulator becomes a [`Controller`] for closed-loop rollouts ([`GuidedUav`]).
+//!
+//! Duty cycles are in percent, `−100 ≤ d ≤ 100` (A3); wheel speeds in rad/s.
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use crate::error::{Error, Result, check};
+use crate::integrate::{Dynamics, ExactStep, Input, State};
+use crate::kinematics::{Unicycle, WheelGeometry};
+use crate::rollout::Controller;
+
+/// Largest duty-cycle magnitude, percent (notes §9 A3).
+pub const MAX_DUTY: f64 = 100.0;
+
+/// The steady-state wheel speed `ω = f(d)` (rad/s) against duty cycle `d` (percent),
+/// notes §9 A2, eq. (15): piecewise-linear through measured samples, strictly
+/// increasing, so that it has the exact inverse `f⁻¹` used by eq. (16)–(18).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeedMap {
+    duty: Vec<f64>,
+    speed: Vec<f64>,
+}
+
+/// A duty cycle from [`SpeedMap::duty`], with whether the requested speed lay outside
+/// the map's range (then `duty` is the nearest end sample's duty, percent).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DutyRequest {
+    /// Duty cycle, percent, within the map's sampled duties.
+    pub duty: f64,
+    /// The requested speed was outside `[f(d_first), f(d_last)]` and was clamped.
+    pub saturated: bool,
+}
+
+impl SpeedMap {
+    /// A map through the measured `samples` `(d, ω)` — duty cycle (percent, within
+    /// ±100) and the wheel speed reached after the transients died out (rad/s), as the
+    /// notes prescribe measuring `f` (§9 A2). At least two samples; both columns
+    /// strictly increasing.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] for fewer than two samples; [`Error::NotFinite`] or
+    /// [`Error::OutOfRange`] for a bad duty (named `"duty"`) or speed (`"speed"`);
+    /// [`Error::NotMonotone`] naming the column (`"duty"` or `"speed"`) and the index of
+    /// the first sample that does not exceed its predecessor.
+    pub fn new(samples: &[(f64, f64)]) -> Result<Self> {
+        if samples.len() < 2 {
+            return Err(Error::Shape {
+                name: "samples",
+                expected: "at least 2 (duty, speed) pairs".into(),
+                got: samples.len().to_string(),
+            });
+        }
+        let mut duty = Vec::with_capacity(samples.len());
+        let mut speed = Vec::with_capacity(samples.len());
+        for &(d, w) in samples {
+            duty.push(check::in_range("duty", d, -MAX_DUTY, MAX_DUTY)?);
+            speed.push(check::finite("speed", w)?);
+        }
+        strictly_increasing("duty", &duty)?;
+        strictly_increasing("speed", &speed)?;
+        Ok(Self { duty, speed })
+    }
+
+    /// The model-based map of MODELS.md §8 for a motor with viscous friction, sampled
+    /// at `samples` (≥ 2) duties evenly spaced over `[−100, 100]`:
+    ///
+    /// ```text
+    /// f(d) = k1 V_s (d/100) / (k2 |d|/100 + β/J)
+    /// ```
+    ///
+    /// with `input_gain` `k1` (rad/(s²·V), > 0), `decay_rate` `k2` (1/s, ≥ 0),
+    /// `friction_rate` `β/J` (1/s, > 0) and `supply_voltage` `V_s` (V, > 0). It is the
+    /// steady state of `ω̇ = −k2 ω + k1 e − (β/J) ω` under the averaged PWM voltage
+    /// `e = V_s d/100 + K_s k_g ω (1 − |d|/100)` of notes §3, using `k1 K_s k_g = k2`.
+    ///
+    /// Without friction (`β = 0`) the steady speed is `k1 V_s/k2` for every `d ≠ 0`,
+    /// whatever `d`: the ideal current-source PWM model gives no usable `f`, which is
+    /// why the notes measure it (MODELS.md §8). Hence `friction_rate > 0` is required.
+    ///
+    /// # Errors
+    /// A typed [`Error`] naming the bad parameter; [`Error::Invalid`] for `samples < 2`.
+    pub fn from_gains(
+        input_gain: f64,
+        decay_rate: f64,
+        friction_rate: f64,
+        supply_voltage: f64,
+        samples: usize,
+    ) -> Result<Self> {
+        let k1 = check::positive("input_gain", input_gain)?;
+        let k2 = check::non_negative("decay_rate", decay_rate)?;
+        let friction = check::positive("friction_rate", friction_rate)?;
+        let vs = check::positive("supply_voltage", supply_voltage)?;
+        if samples < 2 {
+            return Err(Error::Invalid {
+                name: "samples",
+                value: samples as f64,
+                rule: "at least 2 samples are needed".into(),
+            });
+        }
+        let pairs: Vec<(f64, f64)> = (0..samples)
+            .map(|i| {
+                let d = -MAX_DUTY + 2.0 * MAX_DUTY * i as f64 / (samples - 1) as f64;
+                let x = d / MAX_DUTY;
+                (d, k1 * vs * x / (k2 * x.abs() + friction))
+            })
+            .collect();
+        Self::new(&pairs)
+    }
+
+    /// The sampled duties, percent.
+    pub fn duties(&self) -> &[f64] {
+        &self.duty
+    }
+    /// The sampled speeds, rad/s.
+    pub fn speeds(&self) -> &[f64] {
+        &self.speed
+    }
+    /// Range `(f(d_first), f(d_last))` of reachable steady speeds, rad/s.
+    pub fn speed_range(&self) -> (f64, f64) {
+        (self.speed[0], self.speed[self.speed.len() - 1])
+    }
+
+    /// Steady wheel speed `f(d)` (rad/s) at duty `d` (percent), eq. (15), by linear
+    /// interpolation between samples; held at the end samples' speeds outside the
+    /// sampled duties (a NaN duty gives NaN).
+    pub fn speed(&self, duty: f64) -> f64 {
+        interpolate(&self.duty, &self.speed, duty).0
+    }
+
+    /// The exact inverse `f⁻¹(ω)` (percent) of [`speed`](Self::speed) for a wanted
+    /// wheel speed `ω` (rad/s), as in eq. (16)–(18). Outside the map's speed range the
+    /// duty is clamped to the end sample and `saturated` is set (a request within a
+    /// relative 1e-12 of an end counts as on it, absorbing rounding in (17)–(18)).
+    pub fn duty(&self, speed: f64) -> DutyRequest {
+        let (duty, saturated) = interpolate(&self.speed, &self.duty, speed);
+        DutyRequest { duty, saturated }
+    }
+
+    /// Strict variant of [`duty`](Self::duty).
+    ///
+    /// # Errors
+    /// [`Error::Saturated`] (named `"wheel_speed"`) when `speed` lies outside the
+    /// map's range; [`Error::NotFinite`] for NaN or infinity.
+    pub fn duty_strict(&self, speed: f64) -> Result<f64> {
+        check::finite("wheel_speed", speed)?;
+        let d = self.duty(speed);
+        if d.saturated {
+            let (lo, hi) = self.speed_range();
+            Err(Error::Saturated {
+                name: "wheel_speed",
+                value: speed,
+                limit: if speed > hi { hi } else { lo },
+            })
+        } else {
+            Ok(d.duty)
+        }
+    }
+}
+
+fn strictly_increasing(name: &'static str, values: &[f64]) -> Result<()> {
+    match values.windows(2).position(|w| w[1] <= w[0]) {
+        None => Ok(()),
+        Some(i) => Err(Error::NotMonotone {
+            name,
+            index: i + 1,
+            value: values[i + 1],
+            previous: values[i],
+        }),
+    }
+}
+
+/// Relative distance beyond an end of the map that still counts as reaching it, so
+/// that a request computed in floating point to land exactly on an end (e.g. the
+/// right wheel at `ω_max` of eq. (20)) is not reported as saturated.
+const END_TOLERANCE: f64 = 1e-12;
+
+/// Linear interpolation of `(xs, ys)` at `x`, `xs` strictly increasing; clamped to the
+/// ends, returning whether it clamped by more than [`END_TOLERANCE`].
+fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> (f64, bool) {
+    let last = xs.len() - 1;
+    if x.is_nan() {
+        return (f64::NAN, false);
+    }
+    let slack = |end: f64| END_TOLERANCE * end.abs().max(1.0);
+    if x <= xs[0] {
+        return (ys[0], x < xs[0] - slack(xs[0]));
+    }
+    if x >= xs[last] {
+        return (ys[last], x > xs[last] + slack(xs[last]));
+    }
+    // First index with xs[i] > x; 1 ≤ i ≤ last here.
+    let i = xs.partition_point(|&v| v <= x);
+    let (x0, x1, y0, y1) = (xs[i - 1], xs[i], ys[i - 1], ys[i]);
+    (y0 + (y1 - y0) * (x - x0) / (x1 - x0), false)
+}
+
+/// Duty cycles for both wheels (percent), with whether either was clamped to the
+/// speed map's range (eq. (17)–(18)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelDuties {
+    /// Right duty `d_r`, percent.
+    pub right: f64,
+    /// Left duty `d_l`, percent.
+    pub left: f64,
+    /// Either wheel's wanted speed lay outside the speed map and was clamped.
+    pub saturated: bool,
+}
+
+/// A robot driven through its speed map (notes §9, A1–A3): wheels at `f(d)`, body
+/// velocity by eq. (13)–(14).
+#[derive(Debug, Clone, PartialEq)]
+pub struct UavDrive {
+    speed_map: SpeedMap,
+    geometry: WheelGeometry,
+}
+
+impl UavDrive {
+    /// Both wheels obeying `speed_map`, on `geometry`.
+    pub fn new(speed_map: SpeedMap, geometry: WheelGeometry) -> Self {
+        Self {
+            speed_map,
+            geometry,
+        }
+    }
+    /// The speed map `f`.
+    pub fn speed_map(&self) -> &SpeedMap {
+        &self.speed_map
+    }
+    /// Wheel geometry `(r, b)`.
+    pub fn geometry(&self) -> &WheelGeometry {
+        &self.geometry
+    }
+    /// `v_max = r f(100)` (m/s), eq. (19).
+    pub fn max_speed(&self) -> f64 {
+        self.geometry.wheel_radius() * self.speed_map.speed(MAX_DUTY)
+    }
+    /// `ω_max = (1 − α) v_max / b` (rad/s), eq. (20), at speed fraction
+    /// `α = v/v_max` (for `α ∈ (0, 1]`; other values give the formula's value).
+    pub fn max_turn_rate(&self, speed_fraction: f64) -> f64 {
+        (1.0 - speed_fraction) * self.max_speed() / self.geometry.half_track()
+    }
+    /// Duty cycles for body velocity `(v, ω)` (m/s, rad/s):
+    /// `d_l = f⁻¹(v/r − b ω/r)` (17), `d_r = f⁻¹(v/r + b ω/r)` (18).
+    pub fn duty_cycles(&self, linear_speed: f64, angular_speed: f64) -> WheelDuties {
+        let (wr, wl) = self.geometry.wheel_speeds(linear_speed, angular_speed);
+        let (r, l) = (self.speed_map.duty(wr), self.speed_map.duty(wl));
+        WheelDuties {
+            right: r.duty,
+            left: l.duty,
+            saturated: r.saturated || l.saturated,
+        }
+    }
+    /// Steady body velocity `(v, ω)` (m/s, rad/s) at duties `(d_r, d_l)` (percent):
+    /// eq. (13)–(14) applied to `(f(d_r), f(d_l))`.
+    pub fn body_velocity(&self, right_duty: f64, left_duty: f64) -> (f64, f64) {
+        self.geometry.body_velocity(
+            self.speed_map.speed(right_duty),
+            self.speed_map.speed(left_duty),
+        )
+    }
+}
+
+/// Constant-altitude UAV kinematics (notes §9): the unicycle (10)–(12) with its input
+/// clipped to `v_min ≤ v ≤ v_max` (m/s) and `|ω| ≤ ω_max` (rad/s) before it acts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConstrainedUnicycle {
+    min_speed: f64,
+    max_speed: f64,
+    max_turn_rate: f64,
+}
+
+impl ConstrainedUnicycle {
+    /// Limits `v_min ≤ v_max` (m/s, finite) and `ω_max` (rad/s, ≥ 0).
+    ///
+    /// # Errors
+    /// A typed [`Error`] naming the bad limit ([`Error::Invalid`] for
+    /// `max_speed < min_speed`).
+    pub fn new(min_speed: f64, max_speed: f64, max_turn_rate: f64) -> Result<Self> {
+        let min_speed = check::finite("min_speed", min_speed)?;
+        let max_speed = check::finite("max_speed", max_speed)?;
+        if max_speed < min_speed {
+            return Err(Error::Invalid {
+                name: "max_speed",
+                value: max_speed,
+                rule: format!("must be >= min_speed = {min_speed}"),
+            });
+        }
+        Ok(Self {
+            min_speed,
+            max_speed,
+            max_turn_rate: check::non_negative("max_turn_rate", max_turn_rate)?,
+        })
+    }
+    /// `v_min`, m/s.
+    pub fn min_speed(&self) -> f64 {
+        self.min_speed
+    }
+    /// `v_max`, m/s.
+    pub fn max_speed(&self) -> f64 {
+        self.max_speed
+    }
+    /// `ω_max`, rad/s.
+    pub fn max_turn_rate(&self) -> f64 {
+        self.max_turn_rate
+    }
+    /// The input actually applied: `(clamp(v, v_min, v_max), clamp(ω, −ω_max, ω_max))`
+    /// (m/s, rad/s). NaN components stay NaN.
+    #[inline]
+    pub fn clip(&self, input: &Input<2>) -> Input<2> {
+        Input::<2>::new(
+            input[0].clamp(self.min_speed, self.max_speed),
+            input[1].clamp(-self.max_turn_rate, self.max_turn_rate),
+        )
+    }
+}
+
+impl Dynamics<3, 2> for ConstrainedUnicycle {
+    #[inline]
+    fn derivative(&self, state: &State<3>, input: &Input<2>) -> State<3> {
+        Unicycle.derivative(state, &self.clip(input))
+    }
+}
+
+impl ExactStep<3, 2> for ConstrainedUnicycle {
+    /// The unicycle's exact arc at the clipped input.
+    fn exact_step(&self, state: &State<3>, input: &Input<2>, dt: f64) -> State<3> {
+        Unicycle.exact_step(state, &self.clip(input), dt)
+    }
+}
+
+/// What the emulator does with one heading-rate request (notes §9, eq. (17)–(20)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmulatedCommand {
+    /// Duty cycles sent to the wheels, percent.
+    pub duties: WheelDuties,
+    /// The heading rate after clipping to `±ω_max`, rad/s.
+    pub commanded_turn_rate: f64,
+    /// Whether the request exceeded `ω_max` and was clipped.
+    pub turn_rate_clipped: bool,
+    /// Resulting linear speed `v` from `f(d_r), f(d_l)`, m/s.
+    pub linear_speed: f64,
+    /// Resulting heading rate `ω` from `f(d_r), f(d_l)`, rad/s.
+    pub angular_speed: f64,
+}
+
+/// The UAV emulator of notes §9: speed fraction `α`, so `v = α v_max`, heading rate
+/// as the input, clipped to `±ω_max(α)` (eq. (20)), wheels driven by (17)–(18).
+///
+/// As a [`Dynamics<3, 1>`] its state is the pose `(x, y, ψ)` (m, m, rad) and its input
+/// the requested heading rate (rad/s); the pose moves at the `(v, ω)` the duty cycles
+/// produce through `f`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UavEmulator {
+    drive: UavDrive,
+    speed_fraction: f64,
+}
+
+impl UavEmulator {
+    /// An emulator flying at `speed_fraction` `α = v/v_max ∈ (0, 1]` on `drive`.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] (or [`Error::NotPositive`] for `α ≤ 0`) naming
+    /// `"speed_fraction"`; [`Error::NotPositive`] named `"max_speed"` if the speed map
+    /// gives `f(100) ≤ 0`.
+    pub fn new(drive: UavDrive, speed_fraction: f64) -> Result<Self> {
+        let alpha = check::positive("speed_fraction", speed_fraction)?;
+        check::in_range("speed_fraction", alpha, 0.0, 1.0)?;
+        check::positive("max_speed", drive.max_speed())?;
+        Ok(Self {
+            drive,
+            speed_fraction: alpha,
+        })
+    }
+    /// The drive (speed map and geometry).
+    pub fn drive(&self) -> &UavDrive {
+        &self.drive
+    }
+    /// Speed fraction `α`.
+    pub fn speed_fraction(&self) -> f64 {
+        self.speed_fraction
+    }
+    /// Flight speed `v = α v_max`, m/s.
+    pub fn speed(&self) -> f64 {
+        self.speed_fraction * self.drive.max_speed()
+    }
+    /// `ω_max(α) = (1 − α) v_max / b`, rad/s (eq. (20)).
+    pub fn max_turn_rate(&self) -> f64 {
+        self.drive.max_turn_rate(self.speed_fraction)
+    }
+    /// The UAV limits as a [`ConstrainedUnicycle`] with `v_min = v_max = α v_max`.
+    pub fn limits(&self) -> ConstrainedUnicycle {
+        let v = self.speed();
+        ConstrainedUnicycle {
+            min_speed: v,
+            max_speed: v,
+            max_turn_rate: self.max_turn_rate(),
+        }
+    }
+    /// Clip `turn_rate` (rad/s) to `±ω_max`, set the duties by (17)–(18) and report the
+    /// `(v, ω)` they produce. A NaN request is treated as 0 and flagged as clipped.
+    pub fn command(&self, turn_rate: f64) -> EmulatedCommand {
+        let limit = self.max_turn_rate();
+        let wanted = if turn_rate.is_nan() { 0.0 } else { turn_rate };
+        let clipped = wanted.clamp(-limit, limit);
+        let duties = self.drive.duty_cycles(self.speed(), clipped);
+        let (v, w) = self.drive.body_velocity(duties.right, duties.left);
+        EmulatedCommand {
+            duties,
+            commanded_turn_rate: clipped,
+            turn_rate_clipped: clipped != turn_rate,
+            linear_speed: v,
+            angular_speed: w,
+        }
+    }
+    /// Pair the emulator with a heading-rate law, giving a closed-loop [`Controller`].
+    pub fn with_command<H: HeadingCommand>(self, law: H) -> GuidedUav<H> {
+        GuidedUav {
+            emulator: self,
+            law,
+        }
+    }
+}
+
+impl Dynamics<3, 1> for UavEmulator {
+    fn derivative(&self, state: &State<3>, input: &Input<1>) -> State<3> {
+        let c = self.command(input[0]);
+        Unicycle.derivative(state, &Input::<2>::new(c.linear_speed, c.angular_speed))
+    }
+}
+
+/// A heading-rate law for a UAV: the wanted `ω` (rad/s) of robot `robot` at time `t`
+/// (s) and pose `state` (m, m, rad). Pure, like [`Controller`].
+pub trait HeadingCommand: Send + Sync {
+    /// The requested heading rate, rad/s (clipped later by the emulator).
+    fn heading_rate(&self, robot: usize, t: f64, state: &State<3>) -> f64;
+}
+
+/// Direction of travel around an orbit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OrbitDirection {
+    /// Counter-clockwise (positive yaw rate on the orbit).
+    CounterClockwise,
+    /// Clockwise.
+    Clockwise,
+}
+
+/// Loiter-circle (orbit) guidance by a vector field: with distance `d` from the centre
+/// and bearing `φ` of the robot seen from it, the wanted course is
+///
+/// ```text
+/// χ_d = φ + λ (π/2 + atan(k_o (d − R)/R))            (λ = +1 counter-clockwise)
+/// ω   = χ̇_d + k_ψ wrap(χ_d − ψ)
+/// χ̇_d = (v/d) sin(ψ − φ) + λ (k_o v/R) cos(ψ − φ) / (1 + (k_o (d − R)/R)²)
+/// ```
+///
+/// On the orbit `χ_d` is tangent; off it, it points inward or outward. The feedforward
+/// `χ̇_d` (the field's rate along the motion at speed `v`) removes the steady heading
+/// lag a pure proportional law would leave, so the heading error decays as
+/// `exp(−k_ψ t)` and then `ḋ = −v sin(atan(k_o (d − R)/R))` drives `d → R`, provided
+/// the turn limit allows it (`v/R < ω_max`; the request is clipped otherwise). Within
+/// `10⁻⁹ R` of the centre, where the bearing is undefined, `d` is floored at `10⁻⁹ R`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrbitGuidance {
+    center: [f64; 2],
+    radius: f64,
+    direction: OrbitDirection,
+    speed: f64,
+    convergence_gain: f64,
+    heading_gain: f64,
+}
+
+impl OrbitGuidance {
+    /// An orbit of `radius` `R` (m, > 0) about `center` (m), travelled in `direction`
+    /// at `speed` `v` (m/s, > 0; for an emulator, [`UavEmulator::speed`]), with
+    /// `convergence_gain` `k_o` (dimensionless, > 0: how sharply the field turns toward
+    /// the circle) and `heading_gain` `k_ψ` (1/s, > 0).
+    ///
+    /// # Errors
+    /// A typed [`Error`] naming the bad parameter.
+    pub fn new(
+        center: [f64; 2],
+        radius: f64,
+        direction: OrbitDirection,
+        speed: f64,
+        convergence_gain: f64,
+        heading_gain: f64,
+    ) -> Result<Self> {
+        check::finite("center.x", center[0])?;
+        check::finite("center.y", center[1])?;
+        Ok(Self {
+            center,
+            radius: check::positive("radius", radius)?,
+            direction,
+            speed: check::positive("speed", speed)?,
+            convergence_gain: check::positive("convergence_gain", convergence_gain)?,
+            heading_gain: check::positive("heading_gain", heading_gain)?,
+        })
+    }
+    /// Centre, m.
+    pub fn center(&self) -> [f64; 2] {
+        self.center
+    }
+    /// Radius `R`, m.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+    /// Direction of travel.
+    pub fn direction(&self) -> OrbitDirection {
+        self.direction
+    }
+    /// Flight speed `v` assumed by the feedforward, m/s.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+    /// Distance of `state`'s position from the orbit (m): `|p − c| − R`.
+    pub fn distance_error(&self, state: &State<3>) -> f64 {
+        (state[0] - self.center[0]).hypot(state[1] - self.center[1]) - self.radius
+    }
+}
+
+impl HeadingCommand for OrbitGuidance {
+    fn heading_rate(&self, _robot: usize, _t: f64, state: &State<3>) -> f64 {
+        let (dx, dy) = (state[0] - self.center[0], state[1] - self.center[1]);
+        let bearing = dy.atan2(dx);
+        let distance = dx.hypot(dy).max(1e-9 * self.radius);
+        let lambda = match self.direction {
+            OrbitDirection::CounterClockwise => 1.0,
+            OrbitDirection::Clockwise => -1.0,
+        };
+        let (k, v, r) = (self.convergence_gain, self.speed, self.radius);
+        let q = k * (distance - r) / r;
+        let course = bearing + lambda * (FRAC_PI_2 + q.atan());
+        let (s, c) = (state[2] - bearing).sin_cos();
+        let feedforward = v / distance * s + lambda * k * v / r * c / (1.0 + q * q);
+        let error = (course - state[2] + PI).rem_euclid(2.0 * PI) - PI;
+        feedforward + self.heading_gain * error
+    }
+}
+
+/// A [`UavEmulator`] steered by a [`HeadingCommand`]: as a [`Controller<3, 2>`] for
+/// the unicycle it returns the `(v, ω)` (m/s, rad/s) the emulated duty cycles produce
+/// for the law's clipped heading-rate request.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GuidedUav<H> {
+    emulator: UavEmulator,
+    law: H,
+}
+
+impl<H: HeadingCommand> GuidedUav<H> {
+    /// The emulator.
+    pub fn emulator(&self) -> &UavEmulator {
+        &self.emulator
+    }
+    /// The heading-rate law.
+    pub fn law(&self) -> &H {
+        &self.law
+    }
+}
+
+impl<H: HeadingCommand> Controller<3, 2> for GuidedUav<H> {
+    fn control(&self, robot: usize, t: f64, state: &State<3>) -> Input<2> {
+        let c = self
+            .emulator
+            .command(self.law.heading_rate(robot, t, state));
+        Input::<2>::new(c.linear_speed, c.angular_speed)
+    }
+}
