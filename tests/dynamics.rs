@@ -1,1 +1,313 @@
-//! Tests of `diffdrive::dynamics` (being written).
+//! Tests of `diffdrive::dynamics` (notes §5; MODELS.md §4).
+
+use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
+use diffdrive::motor::{DcMotor, DcMotorParams, WheelAssembly};
+use diffdrive::pwm::PwmMotor;
+use diffdrive::{Dynamics, Error, Exact, FixedStep, Input, Rk4, State};
+use proptest::prelude::*;
+
+const R: f64 = 0.03;
+const B: f64 = 0.06;
+const MASS: f64 = 1.5;
+
+fn right_wheel() -> WheelDrive {
+    WheelDrive::new(2e-5, 0.3, 0.02).unwrap()
+}
+fn left_wheel() -> WheelDrive {
+    WheelDrive::new(3.5e-5, 0.25, 0.03).unwrap()
+}
+
+/// Per-wheel closed form of notes eq. (8) with the decoupled load J_e + M r²/2:
+/// ω(t) = (a/c) e (1 − exp(−c t / (J_e + M r²/2))).
+fn per_wheel(w: &WheelDrive, e: f64, t: f64) -> f64 {
+    let load = w.effective_inertia() + MASS * R * R / 2.0;
+    w.voltage_gain() / w.damping() * e * (1.0 - (-w.damping() * t / load).exp())
+}
+
+#[test]
+fn decoupled_when_yaw_inertia_is_m_b_squared() {
+    let chassis = Chassis::new(MASS, MASS * B * B, R, B).unwrap();
+    let model = CoupledDrive::new(chassis, right_wheel(), left_wheel());
+    let m = model.mass_matrix();
+    assert!(m[(0, 1)].abs() < 1e-18, "B = {}", m[(0, 1)]);
+    let (er, el) = (6.0, -2.5);
+    let u = Input::<2>::new(er, el);
+    let dt = 1e-4;
+    let mut x = State::<5>::zeros();
+    let mut worst: f64 = 0.0;
+    for k in 1..=3000 {
+        x = Rk4.step(&model, &x, &u, dt);
+        let t = k as f64 * dt;
+        worst = worst
+            .max((x[3] - per_wheel(&right_wheel(), er, t)).abs())
+            .max((x[4] - per_wheel(&left_wheel(), el, t)).abs());
+    }
+    println!("J = M b²: worst |ω − closed form| = {worst:.2e} rad/s");
+    assert!(worst < 1e-9);
+}
+
+#[test]
+fn decoupled_model_is_the_notes_per_wheel_motor() {
+    // A motor whose load is the notes' J_L = J_hub + J_wheel + J_robot (J_robot = M r²/2
+    // with M the robot's mass) gives the same wheel speed as the coupled model.
+    let wheel = WheelAssembly::new(0.01, 0.02, MASS, 0.01, R).unwrap();
+    let params = DcMotorParams::illustrative_soccer().with_viscous_friction(1e-4);
+    let motor = DcMotor::new(params.with_load_inertia(wheel.load_inertia())).unwrap();
+    let drive = WheelDrive::from_motor(&motor, wheel.wheel_inertia_without_robot()).unwrap();
+    let chassis = Chassis::new(MASS, MASS * B * B, R, B).unwrap();
+    let model = CoupledDrive::new(chassis, drive, drive);
+    let u = Input::<2>::new(5.0, 5.0);
+    let (mut x, mut w) = (State::<5>::zeros(), State::<1>::zeros());
+    for _ in 0..200 {
+        x = Rk4.step(&model, &x, &u, 1e-3);
+        w = Exact.step(&motor, &w, &Input::<1>::new(5.0), 1e-3);
+        assert!(
+            (x[3] - w[0]).abs() < 1e-9 * (1.0 + w[0].abs()),
+            "{} vs {}",
+            x[3],
+            w[0]
+        );
+    }
+    // from_motor: J_e = J_hub + J_wheel + k_g² J_m, a = k_g K_i/R, c = k_g² K_i K_s/R + β.
+    let (kg, ki, ks, res) = (19.0, 0.01, 0.01, 2.0);
+    assert!(
+        (drive.effective_inertia() - (wheel.wheel_inertia_without_robot() + kg * kg * 1e-6)).abs()
+            < 1e-18
+    );
+    assert!((drive.voltage_gain() - kg * ki / res).abs() < 1e-15);
+    assert!((drive.damping() - (kg * kg * ki * ks / res + 1e-4)).abs() < 1e-15);
+}
+
+#[test]
+fn force_map_inverts_and_has_the_corrected_signs() {
+    let c = Chassis::new(MASS, 0.004, R, B).unwrap();
+    let f = c.force_map();
+    assert_eq!(f[(0, 0)], 1.0 / MASS);
+    assert_eq!(f[(1, 1)], -B / 0.004);
+    assert!((f.determinant() - (-2.0 * B / (MASS * 0.004))).abs() < 1e-9);
+    for &(vd, wd) in &[(1.0, 0.0), (0.0, 3.0), (-0.7, 2.2)] {
+        let (fr, fl) = c.wheel_forces(vd, wd);
+        let (vd2, wd2) = c.accelerations(fr, fl);
+        assert!((vd2 - vd).abs() < 1e-12 && (wd2 - wd).abs() < 1e-12);
+        let via_matrix = f * nalgebra::Vector2::new(fr, fl);
+        assert!((via_matrix[0] - vd).abs() < 1e-12 && (via_matrix[1] - wd).abs() < 1e-12);
+    }
+    // Equal forces: pure acceleration; opposite forces: pure turning, right > left turns left.
+    let (vd, wd) = c.accelerations(1.0, 1.0);
+    assert!((vd - 2.0 / MASS).abs() < 1e-15 && wd == 0.0);
+    let (vd, wd) = c.accelerations(1.0, -1.0);
+    assert!(vd == 0.0 && (wd - 2.0 * B / 0.004).abs() < 1e-12);
+    // f = τ / r.
+    assert!((c.rim_force(0.3) - 10.0).abs() < 1e-12);
+}
+
+fn coupled() -> CoupledDrive {
+    CoupledDrive::new(
+        Chassis::new(MASS, 0.004, R, B).unwrap(),
+        right_wheel(),
+        left_wheel(),
+    )
+}
+
+proptest! {
+    #[test]
+    fn inverse_dynamics_round_trip(
+        psi in -3.0..3.0f64, wr in -50.0..50.0f64, wl in -50.0..50.0f64,
+        vd in -5.0..5.0f64, wd in -50.0..50.0f64,
+    ) {
+        let model = coupled();
+        let x = State::<5>::new(0.1, 0.2, psi, wr, wl);
+        let (er, el) = model.voltages_for(&x, vd, wd);
+        let d = model.derivative(&x, &Input::<2>::new(er, el));
+        // Body accelerations from the wheel accelerations by eq. (13)–(14), written out.
+        let vd2 = R * (d[3] + d[4]) / 2.0;
+        let wd2 = R * (d[3] - d[4]) / (2.0 * B);
+        prop_assert!((vd2 - vd).abs() < 1e-9 * (1.0 + vd.abs()), "{vd2} vs {vd}");
+        prop_assert!((wd2 - wd).abs() < 1e-9 * (1.0 + wd.abs()), "{wd2} vs {wd}");
+    }
+
+    #[test]
+    fn ground_forces_explain_the_body_accelerations(
+        wr in -50.0..50.0f64, wl in -50.0..50.0f64, er in -10.0..10.0f64, el in -10.0..10.0f64,
+    ) {
+        let model = coupled();
+        let x = State::<5>::new(0.0, 0.0, 0.4, wr, wl);
+        let u = Input::<2>::new(er, el);
+        let (fr, fl) = model.ground_forces(&x, &u);
+        let (vd, wd) = model.chassis().accelerations(fr, fl);
+        let (vd2, wd2) = model.body_accelerations(&x, &u);
+        prop_assert!((vd - vd2).abs() < 1e-9 * (1.0 + vd.abs()));
+        prop_assert!((wd - wd2).abs() < 1e-9 * (1.0 + wd.abs()));
+    }
+
+    #[test]
+    fn power_balance(wr in -50.0..50.0f64, wl in -50.0..50.0f64, er in -10.0..10.0f64, el in -10.0..10.0f64) {
+        // d/dt (½ M v² + ½ J ω² + ½ Σ J_e ω_w²) = Σ (a e_w − c ω_w) ω_w: an energy
+        // check of the mass matrix that does not reuse it.
+        let model = coupled();
+        let x = State::<5>::new(0.0, 0.0, 0.0, wr, wl);
+        let u = Input::<2>::new(er, el);
+        let d = model.derivative(&x, &u);
+        let (v, w) = model.body_velocity(&x);
+        let (vd, wd) = (R * (d[3] + d[4]) / 2.0, R * (d[3] - d[4]) / (2.0 * B));
+        let (rw, lw) = (right_wheel(), left_wheel());
+        let kinetic_rate = MASS * v * vd + 0.004 * w * wd
+            + rw.effective_inertia() * wr * d[3] + lw.effective_inertia() * wl * d[4];
+        let power = (rw.voltage_gain() * er - rw.damping() * wr) * wr
+            + (lw.voltage_gain() * el - lw.damping() * wl) * wl;
+        prop_assert!((kinetic_rate - power).abs() < 1e-9 * (1.0 + power.abs()));
+    }
+}
+
+#[test]
+fn decoupled_inverse_dynamics_is_the_notes_k2_formula() {
+    // J = M b²: e_w = K₂⁻¹ f_w − K₂⁻¹ K₁ ω_w with f_w = τ_w/r, τ_w = J_w ω̇_w,
+    // K₁ = diag(−c/r), K₂ = diag(a/r), i.e. e_w = (J_w ω̇_w + c ω_w)/a, J_w = J_e + M r²/2.
+    let model = CoupledDrive::new(
+        Chassis::new(MASS, MASS * B * B, R, B).unwrap(),
+        right_wheel(),
+        left_wheel(),
+    );
+    let x = State::<5>::new(0.0, 0.0, 0.0, 12.0, -3.0);
+    let (vd, wd) = (0.8, -4.0);
+    let (er, el) = model.voltages_for(&x, vd, wd);
+    let (ar, al) = ((vd + B * wd) / R, (vd - B * wd) / R);
+    for (e, w, acc, speed) in [(er, right_wheel(), ar, 12.0), (el, left_wheel(), al, -3.0)] {
+        let load = w.effective_inertia() + MASS * R * R / 2.0;
+        let f = load * acc / R;
+        let (k1, k2) = (-w.damping() / R, w.voltage_gain() / R);
+        let notes = f / k2 - k1 / k2 * speed;
+        assert!((e - notes).abs() < 1e-12, "{e} vs {notes}");
+    }
+}
+
+#[test]
+fn steady_wheel_speeds_are_a_e_over_c_with_different_motors() {
+    let model = coupled();
+    let u = Input::<2>::new(6.0, 4.0);
+    let mut x = State::<5>::zeros();
+    for _ in 0..3000 {
+        x = Rk4.step(&model, &x, &u, 1e-3);
+    }
+    let (sr, sl) = (0.3 * 6.0 / 0.02, 0.25 * 4.0 / 0.03);
+    assert!((x[3] - sr).abs() < 1e-9 * sr && (x[4] - sl).abs() < 1e-9 * sl);
+    let (mr, ml) = model.steady_wheel_speeds(&u);
+    assert!((mr - sr).abs() < 1e-12 && (ml - sl).abs() < 1e-12);
+    // Different motors on each side: equal voltages make the robot turn.
+    let y = (0..3000).fold(State::<5>::zeros(), |x, _| {
+        Rk4.step(&model, &x, &Input::<2>::new(5.0, 5.0), 1e-3)
+    });
+    assert!(y[3] > y[4] && model.body_velocity(&y).1 > 0.0);
+}
+
+#[test]
+fn pwm_coupled_drive_steady_speed_and_per_wheel_match() {
+    let wheel = WheelAssembly::new(0.01, 0.02, MASS, 0.01, R).unwrap();
+    let params = DcMotorParams::illustrative_soccer()
+        .with_viscous_friction(2e-4)
+        .with_load_inertia(wheel.load_inertia());
+    let motor = DcMotor::new(params).unwrap();
+    let chassis = Chassis::new(MASS, MASS * B * B, R, B).unwrap();
+    let model = PwmCoupledDrive::from_motors(
+        chassis,
+        &motor,
+        &motor,
+        wheel.wheel_inertia_without_robot(),
+        7.2,
+    )
+    .unwrap();
+    let pwm = PwmMotor::new(motor, 7.2).unwrap();
+    let duties = Input::<2>::new(60.0, -25.0);
+    let (mut x, mut wr, mut wl) = (
+        State::<5>::zeros(),
+        State::<1>::zeros(),
+        State::<1>::zeros(),
+    );
+    for _ in 0..6000 {
+        x = Rk4.step(&model, &x, &duties, 1e-3);
+        wr = Exact.step(&pwm, &wr, &Input::<1>::new(60.0), 1e-3);
+        wl = Exact.step(&pwm, &wl, &Input::<1>::new(-25.0), 1e-3);
+    }
+    assert!((x[3] - wr[0]).abs() < 1e-8 && (x[4] - wl[0]).abs() < 1e-8);
+    // Steady state: MODELS.md §8's f(d) = k1 V_s (d/100)/(k2 |d|/100 + β/J).
+    let f = |d: f64| {
+        motor.k1() * 7.2 * d / 100.0 / (motor.k2() * d.abs() / 100.0 + motor.friction_rate())
+    };
+    assert!(
+        (x[3] - f(60.0)).abs() < 1e-6 * f(60.0),
+        "{} vs {}",
+        x[3],
+        f(60.0)
+    );
+    assert!((x[4] - f(-25.0)).abs() < 1e-6 * f(25.0));
+    // Duty inverse dynamics round trip.
+    let s = State::<5>::new(0.0, 0.0, 0.0, 3.0, 2.0);
+    let (dr, dl) = model.duties_for(&s, 0.5, 1.0).unwrap();
+    assert!(!dr.saturated && !dl.saturated);
+    let d = model.derivative(&s, &Input::<2>::new(dr.duty, dl.duty));
+    assert!((R * (d[3] + d[4]) / 2.0 - 0.5).abs() < 1e-9);
+    assert!((R * (d[3] - d[4]) / (2.0 * B) - 1.0).abs() < 1e-9);
+    let v = model.voltages(&s, &Input::<2>::new(150.0, f64::NAN));
+    assert_eq!(v[0], 7.2);
+    assert!(v[1].is_nan());
+}
+
+#[test]
+fn constructors_reject_bad_values() {
+    assert!(matches!(
+        Chassis::new(0.0, 1.0, 1.0, 1.0),
+        Err(Error::NotPositive { name: "mass", .. })
+    ));
+    assert!(matches!(
+        Chassis::new(1.0, -1.0, 1.0, 1.0),
+        Err(Error::NotPositive {
+            name: "yaw_inertia",
+            ..
+        })
+    ));
+    assert!(matches!(
+        Chassis::new(1.0, 1.0, f64::NAN, 1.0),
+        Err(Error::NotFinite {
+            name: "wheel_radius",
+            ..
+        })
+    ));
+    assert!(matches!(
+        Chassis::new(1.0, 1.0, 1.0, f64::INFINITY),
+        Err(Error::NotFinite {
+            name: "half_track",
+            ..
+        })
+    ));
+    assert!(matches!(
+        WheelDrive::new(-1.0, 1.0, 1.0),
+        Err(Error::Negative {
+            name: "effective_inertia",
+            ..
+        })
+    ));
+    assert!(matches!(
+        WheelDrive::new(0.0, 0.0, 1.0),
+        Err(Error::NotPositive {
+            name: "voltage_gain",
+            ..
+        })
+    ));
+    assert!(matches!(
+        WheelDrive::new(0.0, 1.0, f64::NAN),
+        Err(Error::NotFinite {
+            name: "damping",
+            ..
+        })
+    ));
+    let motor = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
+    assert!(matches!(
+        WheelDrive::from_motor(&motor, -1e-6),
+        Err(Error::Negative {
+            name: "hub_and_wheel_inertia",
+            ..
+        })
+    ));
+    let chassis = Chassis::new(MASS, 0.004, R, B).unwrap();
+    assert!(PwmCoupledDrive::from_motors(chassis, &motor, &motor, 1e-5, 0.0).is_err());
+}

@@ -211,3 +211,14 @@ fn ratio_out_of_range_rejected() {
     ));
     assert!(MasterSlaveDrive::new(c, 1.0, f64::INFINITY).is_err());
 }
+
+#[test]
+fn reduced_model_from_a_motor_uses_k1_and_the_total_decay_rate() {
+    use diffdrive::motor::{DcMotor, DcMotorParams};
+    let motor =
+        DcMotor::new(DcMotorParams::illustrative_soccer().with_viscous_friction(1e-4)).unwrap();
+    let config = MasterSlave::new(0.2, geometry()).unwrap();
+    let m = MasterSlaveDrive::from_motor(config, &motor);
+    assert_eq!(m.input_gain(), motor.k1());
+    assert!((m.decay_rate() - (motor.k2() + 1e-4 / motor.total_inertia())).abs() < 1e-12);
+}

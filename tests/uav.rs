@@ -217,3 +217,28 @@ fn orbit_emulation_converges_to_its_circle() {
     }
     assert!(orbit.distance_error(&y).abs() < 1e-4);
 }
+
+#[test]
+fn motor_model_map_agrees_with_the_pwm_motor_steady_speed() {
+    use diffdrive::motor::{DcMotor, DcMotorParams};
+    use diffdrive::pwm::PwmMotor;
+    let params = DcMotorParams::illustrative_soccer().with_viscous_friction(2e-4);
+    let motor = DcMotor::new(params).unwrap();
+    let map = SpeedMap::from_motor_model(&motor, 7.2, 21).unwrap();
+    let pwm = PwmMotor::new(motor, 7.2).unwrap();
+    for (&d, &w) in map.duties().iter().zip(map.speeds()) {
+        let reference = pwm.steady_speed(d).unwrap();
+        assert!(
+            (w - reference).abs() < 1e-12 * (1.0 + reference.abs()),
+            "d = {d}"
+        );
+    }
+    let frictionless = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
+    assert!(matches!(
+        SpeedMap::from_motor_model(&frictionless, 7.2, 21),
+        Err(Error::NotPositive {
+            name: "friction_rate",
+            ..
+        })
+    ));
+}

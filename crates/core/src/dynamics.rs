@@ -1,13 +1,42 @@
 //! Differential-drive rigid-body dynamics (notes §5, corrected: MODELS.md §4).
 //!
-//! The coupled motor + chassis model with state `(x, y, ψ, ω_r, ω_l)` in
-//! (m, m, rad, rad/s, rad/s) — wheel speeds at the output shaft — and input
-//! `(e_r, e_l)`, the motor terminal voltages in V.
+//! Newton's law for the chassis, `M v̇ = f_r + f_l`, `J ω̇ = b (f_r − f_l)`
+//! ([`Chassis::accelerations`]), and the coupled motor + chassis model
+//! ([`CoupledDrive`]) with state `(x, y, ψ, ω_r, ω_l)` in (m, m, rad, rad/s, rad/s) —
+//! wheel speeds at the output shaft — and input `(e_r, e_l)`, the motor terminal
+//! voltages in V, with its inverse ([`CoupledDrive::voltages_for`]).
+//!
+//! # Erratum
+//! The notes (§5) write
+//!
+//! 1. `F = (f_r + f_l)/2` and `τ = (f_r − f_l)/(2b)`. Two wheel forces on a rigid body
+//!    add: `F = f_r + f_l`; and the torque of `±f` at lever arm `b` is
+//!    `τ = b (f_r − f_l)` — the notes' `τ` has units N/m, not N·m.
+//! 2. `(v, ω)ᵀ = 𝓜 (f_r, f_l)ᵀ`: forces give accelerations, so the left side is
+//!    `(v̇, ω̇)ᵀ`.
+//! 3. `𝓜 = [[1/(2M), 1/(2M)], [1/(2bJ), 1/(2bJ)]]`: this matrix is singular (equal
+//!    rows), contradicting the stated `det = −1/(2MbJ) ≠ 0`; its lower row lacks a
+//!    minus sign. The corrected map is `[[1/M, 1/M], [b/J, −b/J]]`, `det = −2b/(MJ)`
+//!    ([`Chassis::force_map`]).
+//! 4. `f_r = r τ_r`: a torque `τ_r` at a wheel of radius `r` exerts the rim force
+//!    `f_r = τ_r / r` ([`Chassis::rim_force`]). The notes' chain
+//!    `f_r = r J_r ω̇_r = r J_r (−k_2r ω_r + k_1r e_r)` also treats the wheel
+//!    acceleration as free, whereas the chassis constrains it; eliminating the forces
+//!    consistently gives the coupled model of [`CoupledDrive`].
+//!
+//! [`PwmCoupledDrive`] takes duty cycles (percent) instead of voltages, through the
+//! averaged PWM relation `e = f(d, ω)` of notes §3 per wheel.
+//!
+//! The notes' voltage formula `e = 𝒦₂⁻¹ f − 𝒦₂⁻¹ 𝒦₁ ω` is the decoupled special
+//! case of [`CoupledDrive::voltages_for`]: see there.
 
 use nalgebra::Matrix2;
 
 use crate::error::{Result, check};
 use crate::integrate::{Dynamics, Input, State};
+use crate::kinematics::WheelGeometry;
+use crate::motor::DcMotor;
+use crate::pwm::{DutyCommand, PwmDriver};
 
 /// Rigid-body parameters of the chassis (notes §5, Fig. 8).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +79,42 @@ impl Chassis {
     pub fn half_track(&self) -> f64 {
         self.half_track
     }
+    /// The wheel geometry `(r, b)` of this chassis (notes eq. (13)–(14)).
+    pub fn geometry(&self) -> WheelGeometry {
+        WheelGeometry::from_validated(self.wheel_radius, self.half_track)
+    }
+    /// The force-to-acceleration map (notes §5, corrected; see the module's
+    /// [Erratum](self#erratum)): `(v̇, ω̇)ᵀ = [[1/M, 1/M], [b/J, −b/J]] (f_r, f_l)ᵀ`,
+    /// entries in 1/kg and m/(kg·m²); its determinant `−2b/(MJ)` never vanishes.
+    pub fn force_map(&self) -> Matrix2<f64> {
+        let (im, bj) = (1.0 / self.mass, self.half_track / self.yaw_inertia);
+        Matrix2::new(im, im, bj, -bj)
+    }
+    /// Accelerations `(v̇, ω̇)` (m/s², rad/s²) from the wheel forces on the robot
+    /// `(f_r, f_l)` (N) along its heading: `M v̇ = f_r + f_l`, `J ω̇ = b (f_r − f_l)`
+    /// (notes §5, corrected).
+    #[inline]
+    pub fn accelerations(&self, right_force: f64, left_force: f64) -> (f64, f64) {
+        (
+            (right_force + left_force) / self.mass,
+            self.half_track * (right_force - left_force) / self.yaw_inertia,
+        )
+    }
+    /// Wheel forces `(f_r, f_l)` (N) that produce the accelerations `(v̇, ω̇)`
+    /// (m/s², rad/s²), the inverse of [`accelerations`](Self::accelerations):
+    /// `f_r = (M v̇ + J ω̇/b)/2`, `f_l = (M v̇ − J ω̇/b)/2`.
+    #[inline]
+    pub fn wheel_forces(&self, linear_acceleration: f64, angular_acceleration: f64) -> (f64, f64) {
+        let f = self.mass * linear_acceleration;
+        let t = self.yaw_inertia * angular_acceleration / self.half_track;
+        (0.5 * (f + t), 0.5 * (f - t))
+    }
+    /// The force at the rim, `f = τ / r` (N), of a torque `τ` (N·m) on a wheel of this
+    /// chassis' radius (notes §5, corrected: the notes write `f_r = r τ_r`).
+    #[inline]
+    pub fn rim_force(&self, wheel_torque: f64) -> f64 {
+        wheel_torque / self.wheel_radius
+    }
 }
 
 /// One wheel's drive as seen at the output shaft (MODELS.md §4): effective inertia
@@ -87,6 +152,39 @@ impl WheelDrive {
     /// Damping `c = k_g² K_i K_s / R` (+ β), N·m·s/rad.
     pub fn damping(&self) -> f64 {
         self.damping
+    }
+    /// The drive of a geared DC motor (notes §2) turning a wheel whose hub and tyre
+    /// have inertia `hub_and_wheel_inertia` `J_hub + J_wheel` (kg·m², ≥ 0; e.g.
+    /// [`WheelAssembly::wheel_inertia_without_robot`](crate::motor::WheelAssembly::wheel_inertia_without_robot)):
+    ///
+    /// ```text
+    /// J_e = J_hub + J_wheel + k_g² J_m,   a = k_g K_i / R,   c = k_g² K_i K_s / R + β
+    /// ```
+    ///
+    /// The motor's own `load_inertia` is not used: in the coupled model the robot's
+    /// mass and yaw inertia enter through the [`Chassis`], not as the notes' `J_robot`.
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`](crate::Error::NotFinite) or
+    /// [`Error::Negative`](crate::Error::Negative) naming `hub_and_wheel_inertia`.
+    pub fn from_motor(motor: &DcMotor, hub_and_wheel_inertia: f64) -> Result<Self> {
+        let wheel = check::non_negative("hub_and_wheel_inertia", hub_and_wheel_inertia)?;
+        let (kg, ki, r) = (
+            motor.gear_ratio(),
+            motor.torque_constant(),
+            motor.resistance(),
+        );
+        Self::new(
+            wheel + kg * kg * motor.rotor_inertia(),
+            kg * ki / r,
+            kg * kg * ki * motor.speed_constant() / r + motor.viscous_friction(),
+        )
+    }
+    /// Net torque `a e − c ω` (N·m) the drive delivers at the output shaft at
+    /// terminal `voltage` `e` (V) and wheel speed `ω` (rad/s) (MODELS.md §4).
+    #[inline]
+    pub fn torque(&self, voltage: f64, speed: f64) -> f64 {
+        self.voltage_gain * voltage - self.damping * speed
     }
 }
 
@@ -157,25 +255,197 @@ impl CoupledDrive {
     pub fn mass_matrix_inverse(&self) -> Matrix2<f64> {
         self.mass_matrix_inverse
     }
+    /// The wheel geometry `(r, b)` (notes eq. (13)–(14)).
+    pub fn geometry(&self) -> WheelGeometry {
+        self.chassis.geometry()
+    }
+    /// Body velocity `(v, ω)` (m/s, rad/s) at `state`: `v = r(ω_r + ω_l)/2`,
+    /// `ω = r(ω_r − ω_l)/(2b)` (eq. (13)–(14)).
+    #[inline]
+    pub fn body_velocity(&self, state: &State<5>) -> (f64, f64) {
+        let r = self.chassis.wheel_radius;
+        (
+            0.5 * r * (state[3] + state[4]),
+            0.5 * r * (state[3] - state[4]) / self.chassis.half_track,
+        )
+    }
+    /// Wheel accelerations `(ω̇_r, ω̇_l)` (rad/s²) at `state` under voltages `input`
+    /// `(e_r, e_l)` (V): the mass matrix solved against the drive torques.
+    #[inline]
+    pub fn wheel_accelerations(&self, state: &State<5>, input: &Input<2>) -> (f64, f64) {
+        let tr = self.right.torque(input[0], state[3]);
+        let tl = self.left.torque(input[1], state[4]);
+        let m = &self.mass_matrix_inverse;
+        (
+            m[(0, 0)] * tr + m[(0, 1)] * tl,
+            m[(1, 0)] * tr + m[(1, 1)] * tl,
+        )
+    }
+    /// Body accelerations `(v̇, ω̇)` (m/s², rad/s²) at `state` under voltages `input`
+    /// (V): eq. (13)–(14) applied to [`wheel_accelerations`](Self::wheel_accelerations).
+    pub fn body_accelerations(&self, state: &State<5>, input: &Input<2>) -> (f64, f64) {
+        let (ar, al) = self.wheel_accelerations(state, input);
+        self.chassis.geometry().body_velocity(ar, al)
+    }
+    /// The forces `(f_r, f_l)` (N) the ground exerts on the robot through each wheel
+    /// at `state` under voltages `input` (V): what is left of each drive's torque after
+    /// accelerating the wheel itself, at the rim, `f_w = (a e_w − c ω_w − J_e ω̇_w)/r`
+    /// (notes §5, corrected `f = τ/r`). Fed to [`Chassis::accelerations`] they give
+    /// [`body_accelerations`](Self::body_accelerations).
+    pub fn ground_forces(&self, state: &State<5>, input: &Input<2>) -> (f64, f64) {
+        let (ar, al) = self.wheel_accelerations(state, input);
+        let right = self.right.torque(input[0], state[3]) - self.right.effective_inertia * ar;
+        let left = self.left.torque(input[1], state[4]) - self.left.effective_inertia * al;
+        (self.chassis.rim_force(right), self.chassis.rim_force(left))
+    }
+    /// Inverse dynamics: the voltages `(e_r, e_l)` (V) that give the accelerations
+    /// `(v̇, ω̇)` (m/s², rad/s²) at `state` (MODELS.md §4). The wanted wheel
+    /// accelerations `ω̇_r = (v̇ + b ω̇)/r`, `ω̇_l = (v̇ − b ω̇)/r` go through the mass
+    /// matrix, and each drive is solved for its voltage:
+    /// `e_w = ((𝐌 ω̇)_w + c_w ω_w) / a_w`.
+    ///
+    /// The notes' (§5) `(e_r, e_l) = 𝒦₂⁻¹ (f_r, f_l) − 𝒦₂⁻¹ 𝒦₁ (ω_r, ω_l)` is the special
+    /// case of decoupled wheels (`J = M b²`, so `B = 0` and `𝐌` is diagonal), read with
+    /// the corrected rim force `f = τ/r` and the wheel's full load in place of `J_r`.
+    /// No limit on the voltages is applied; compare with the supply.
+    pub fn voltages_for(
+        &self,
+        state: &State<5>,
+        linear_acceleration: f64,
+        angular_acceleration: f64,
+    ) -> (f64, f64) {
+        let (ar, al) = self
+            .chassis
+            .geometry()
+            .wheel_speeds(linear_acceleration, angular_acceleration);
+        let m = self.mass_matrix();
+        let tr = m[(0, 0)] * ar + m[(0, 1)] * al;
+        let tl = m[(1, 0)] * ar + m[(1, 1)] * al;
+        (
+            (tr + self.right.damping * state[3]) / self.right.voltage_gain,
+            (tl + self.left.damping * state[4]) / self.left.voltage_gain,
+        )
+    }
+    /// Steady wheel speeds `(a_r e_r / c_r, a_l e_l / c_l)` (rad/s) at constant
+    /// voltages `input` (V), where both drive torques vanish; `±∞` (or NaN at
+    /// `e = 0`) for a drive with no damping.
+    pub fn steady_wheel_speeds(&self, input: &Input<2>) -> (f64, f64) {
+        (
+            self.right.voltage_gain * input[0] / self.right.damping,
+            self.left.voltage_gain * input[1] / self.left.damping,
+        )
+    }
 }
 
 impl Dynamics<5, 2> for CoupledDrive {
     #[inline]
     fn derivative(&self, state: &State<5>, input: &Input<2>) -> State<5> {
-        let r = self.chassis.wheel_radius;
-        let (wr, wl) = (state[3], state[4]);
-        let v = 0.5 * r * (wr + wl);
-        let w = 0.5 * r * (wr - wl) / self.chassis.half_track;
+        let (v, w) = self.body_velocity(state);
         let (s, c) = state[2].sin_cos();
-        let tr = self.right.voltage_gain * input[0] - self.right.damping * wr;
-        let tl = self.left.voltage_gain * input[1] - self.left.damping * wl;
-        let m = &self.mass_matrix_inverse;
-        State::<5>::new(
-            v * c,
-            v * s,
-            w,
-            m[(0, 0)] * tr + m[(0, 1)] * tl,
-            m[(1, 0)] * tr + m[(1, 1)] * tl,
+        let (ar, al) = self.wheel_accelerations(state, input);
+        State::<5>::new(v * c, v * s, w, ar, al)
+    }
+}
+
+/// The coupled model driven by duty cycles (notes §3 + §5, MODELS.md §2, §4): state
+/// `(x, y, ψ, ω_r, ω_l)` as [`CoupledDrive`], input `(d_r, d_l)` in percent, each
+/// wheel fed the averaged terminal voltage `e_w = f(d_w, ω_w) = V_s d_w/100 +
+/// K_s k_g ω_w (1 − |d_w|/100)` of its own [`PwmDriver`].
+///
+/// Duties outside `[−100, 100]` are clamped, as the driver would. For the average to
+/// equal the switched drive's mean torque, each driver's `K_s k_g` must be the one of
+/// the motor behind that wheel's [`WheelDrive`] (so that "off", zero current, is
+/// `a e_emf − c ω = −β ω`); [`from_motors`](Self::from_motors) ensures it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PwmCoupledDrive {
+    drive: CoupledDrive,
+    right: PwmDriver,
+    left: PwmDriver,
+}
+
+impl PwmCoupledDrive {
+    /// `drive` with its right and left wheels behind the drivers `right` and `left`.
+    pub fn new(drive: CoupledDrive, right: PwmDriver, left: PwmDriver) -> Self {
+        Self { drive, right, left }
+    }
+    /// Build chassis, drives and drivers from two motors (which may differ), each
+    /// turning a wheel of own inertia `hub_and_wheel_inertia` `J_hub + J_wheel`
+    /// (kg·m², ≥ 0), both drivers on supply `supply_voltage` `V_s` (V, > 0).
+    ///
+    /// # Errors
+    /// As [`WheelDrive::from_motor`] and [`PwmDriver::for_motor`].
+    pub fn from_motors(
+        chassis: Chassis,
+        right_motor: &DcMotor,
+        left_motor: &DcMotor,
+        hub_and_wheel_inertia: f64,
+        supply_voltage: f64,
+    ) -> Result<Self> {
+        let drive = CoupledDrive::new(
+            chassis,
+            WheelDrive::from_motor(right_motor, hub_and_wheel_inertia)?,
+            WheelDrive::from_motor(left_motor, hub_and_wheel_inertia)?,
+        );
+        Ok(Self::new(
+            drive,
+            PwmDriver::for_motor(supply_voltage, right_motor)?,
+            PwmDriver::for_motor(supply_voltage, left_motor)?,
+        ))
+    }
+    /// The voltage-driven model underneath.
+    pub fn drive(&self) -> &CoupledDrive {
+        &self.drive
+    }
+    /// The right wheel's driver.
+    pub fn right_driver(&self) -> &PwmDriver {
+        &self.right
+    }
+    /// The left wheel's driver.
+    pub fn left_driver(&self) -> &PwmDriver {
+        &self.left
+    }
+    /// The averaged terminal voltages `(f(d_r, ω_r), f(d_l, ω_l))` (V) at `state` for
+    /// duties `input` (percent, clamped to ±100). NaN where a duty or wheel speed is
+    /// not finite.
+    #[inline]
+    pub fn voltages(&self, state: &State<5>, input: &Input<2>) -> Input<2> {
+        let average = |driver: &PwmDriver, duty: f64, speed: f64| {
+            driver
+                .average_voltage(duty.clamp(-100.0, 100.0), speed)
+                .unwrap_or(f64::NAN)
+        };
+        Input::<2>::new(
+            average(&self.right, input[0], state[3]),
+            average(&self.left, input[1], state[4]),
         )
+    }
+    /// Inverse dynamics in duty cycles: the commands that give `(v̇, ω̇)` (m/s²,
+    /// rad/s²) at `state` — [`CoupledDrive::voltages_for`] followed by each driver's
+    /// corrected inverse `d = g(e, ω)` (notes §3), saturated (and flagged) where the
+    /// voltage is out of reach.
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`](crate::Error::NotFinite) if the state or the
+    /// accelerations are not finite.
+    pub fn duties_for(
+        &self,
+        state: &State<5>,
+        linear_acceleration: f64,
+        angular_acceleration: f64,
+    ) -> Result<(DutyCommand, DutyCommand)> {
+        let (er, el) = self
+            .drive
+            .voltages_for(state, linear_acceleration, angular_acceleration);
+        Ok((
+            self.right.duty_cycle(er, state[3])?,
+            self.left.duty_cycle(el, state[4])?,
+        ))
+    }
+}
+
+impl Dynamics<5, 2> for PwmCoupledDrive {
+    #[inline]
+    fn derivative(&self, state: &State<5>, input: &Input<2>) -> State<5> {
+        self.drive.derivative(state, &self.voltages(state, input))
     }
 }

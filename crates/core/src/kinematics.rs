@@ -106,6 +106,13 @@ impl WheelGeometry {
             half_track: check::positive("half_track", half_track)?,
         })
     }
+    /// Geometry from values another constructor has already checked positive.
+    pub(crate) fn from_validated(wheel_radius: f64, half_track: f64) -> Self {
+        Self {
+            wheel_radius,
+            half_track,
+        }
+    }
     /// Wheel radius `r`, m.
     pub fn wheel_radius(&self) -> f64 {
         self.wheel_radius

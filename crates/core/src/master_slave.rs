@@ -45,6 +45,7 @@ use nalgebra::{Matrix2, Vector2};
 use crate::error::{Result, check};
 use crate::integrate::{Dynamics, ExactStep, Input, State};
 use crate::kinematics::{Unicycle, WheelGeometry};
+use crate::motor::DcMotor;
 
 /// The master-slave wheel configuration `e_l = α e_r` (notes §7, MODELS.md §6).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -152,6 +153,19 @@ impl MasterSlaveDrive {
             input_gain: check::positive("input_gain", input_gain)?,
             decay_rate: check::positive("decay_rate", decay_rate)?,
         })
+    }
+    /// The reduced model with `motor`'s `k1` and total decay rate `k2 + β/J` (notes
+    /// eq. (8); [`DcMotor::decay_rate`]). For a robot, build `motor` with the wheel's
+    /// load including the robot's share, `J_L = J_hub + J_wheel + M r²/2`
+    /// ([`WheelAssembly::load_inertia`](crate::motor::WheelAssembly::load_inertia)):
+    /// the decoupled per-wheel load of MODELS.md §4.
+    pub fn from_motor(configuration: MasterSlave, motor: &DcMotor) -> Self {
+        // A validated motor has k1 > 0 and k2 + β/J > 0, the rules of `new`.
+        Self {
+            configuration,
+            input_gain: motor.k1(),
+            decay_rate: motor.decay_rate(),
+        }
     }
     /// The master-slave configuration (α, r, b).
     pub fn configuration(&self) -> &MasterSlave {

@@ -16,6 +16,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use crate::error::{Error, Result, check};
 use crate::integrate::{Dynamics, ExactStep, Input, State};
 use crate::kinematics::{Unicycle, WheelGeometry};
+use crate::motor::DcMotor;
 use crate::rollout::Controller;
 
 /// Largest duty-cycle magnitude, percent (notes §9 A3).
@@ -114,6 +115,23 @@ impl SpeedMap {
             })
             .collect();
         Self::new(&pairs)
+    }
+
+    /// The model-based map of [`from_gains`](Self::from_gains) for `motor` (which
+    /// must have viscous friction `β > 0`) on supply `supply_voltage` `V_s` (V):
+    /// `k1`, `k2` and `β/J` from the motor (notes §2 eq. (8), MODELS.md §1, §8).
+    ///
+    /// # Errors
+    /// [`Error::NotPositive`] naming `friction_rate` for a frictionless motor (the
+    /// steady speed would not depend on `d`); otherwise as [`from_gains`](Self::from_gains).
+    pub fn from_motor_model(motor: &DcMotor, supply_voltage: f64, samples: usize) -> Result<Self> {
+        Self::from_gains(
+            motor.k1(),
+            motor.k2(),
+            motor.friction_rate(),
+            supply_voltage,
+            samples,
+        )
     }
 
     /// The sampled duties, percent.
