@@ -84,6 +84,17 @@ impl MasterSlave {
     /// state. It is `f64::INFINITY` at `α = 1` (a straight line) and `0` at `α = −1`
     /// (a spin in place). The centre lies to the left of the heading when the right
     /// wheel turns forward (`ω_r > 0`), to the right when it turns backward.
+    ///
+    /// ```
+    /// use diffdrive_core::kinematics::WheelGeometry;
+    /// use diffdrive_core::master_slave::MasterSlave;
+    /// let g = WheelGeometry::new(0.03, 0.06)?;
+    /// // e_l = e_r / 3: ρ = b (4/3)/(2/3) = 2b.
+    /// let ms = MasterSlave::new(1.0 / 3.0, g)?;
+    /// assert!((ms.turning_radius() - 0.12).abs() < 1e-12);
+    /// assert_eq!(MasterSlave::new(1.0, g)?.turning_radius(), f64::INFINITY);
+    /// # Ok::<(), diffdrive_core::Error>(())
+    /// ```
     pub fn turning_radius(&self) -> f64 {
         if self.ratio == 1.0 {
             f64::INFINITY

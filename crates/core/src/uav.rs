@@ -257,12 +257,27 @@ impl UavDrive {
     pub fn geometry(&self) -> &WheelGeometry {
         &self.geometry
     }
-    /// `v_max = r f(100)` (m/s), eq. (19).
+    /// `v_max = r f(100)` (m/s), eq. (19); `f(100)` is held at the last sample's speed
+    /// if the samples stop short of 100 %.
     pub fn max_speed(&self) -> f64 {
         self.geometry.wheel_radius() * self.speed_map.speed(MAX_DUTY)
     }
     /// `ω_max = (1 − α) v_max / b` (rad/s), eq. (20), at speed fraction
     /// `α = v/v_max` (for `α ∈ (0, 1]`; other values give the formula's value).
+    ///
+    /// ```
+    /// use diffdrive_core::kinematics::WheelGeometry;
+    /// use diffdrive_core::uav::{SpeedMap, UavDrive};
+    /// // A measured map reaching 40 rad/s at full duty, on 3 cm wheels 6 cm off centre.
+    /// let map = SpeedMap::new(&[(-100.0, -40.0), (0.0, 0.0), (100.0, 40.0)])?;
+    /// let drive = UavDrive::new(map, WheelGeometry::new(0.03, 0.06)?);
+    /// assert!((drive.max_speed() - 1.2).abs() < 1e-12); // v_max = r f(100)
+    /// assert!((drive.max_turn_rate(0.5) - 10.0).abs() < 1e-12); // (1 − α) v_max / b
+    /// // At ω_max the right wheel runs at full duty, eq. (18).
+    /// let d = drive.duty_cycles(0.6, 10.0);
+    /// assert!((d.right - 100.0).abs() < 1e-9 && !d.saturated);
+    /// # Ok::<(), diffdrive_core::Error>(())
+    /// ```
     pub fn max_turn_rate(&self, speed_fraction: f64) -> f64 {
         (1.0 - speed_fraction) * self.max_speed() / self.geometry.half_track()
     }
