@@ -162,6 +162,16 @@ fn bad_inputs_are_rejected_by_name() {
             "{t1}, {t2}: {e}"
         );
     }
+    // A back-EMF that overflows is refused rather than turned into a NaN duty.
+    let stiff = PwmDriver::new(5.0, 1e10).unwrap();
+    assert!(matches!(
+        stiff.duty_cycle(1.0, 1e300),
+        Err(Error::Invalid { name: "speed", .. })
+    ));
+    assert!(matches!(
+        stiff.average_voltage(50.0, -1e300),
+        Err(Error::Invalid { name: "speed", .. })
+    ));
     let pwm = SwitchedPwm::new(1e-2, 1e-3).unwrap();
     assert_eq!(pwm.pulses_per_command(), 10);
     let drive = PwmMotor::new(motor(0.0), SUPPLY).unwrap();

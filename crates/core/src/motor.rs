@@ -131,8 +131,10 @@ impl DcMotor {
     /// # Errors
     /// [`Error::NotFinite`] for NaN or ±∞, [`Error::NotPositive`] for `R`, `K_i`,
     /// `K_s` or `k_g` ≤ 0, [`Error::Negative`] for `J_m`, `J_L` or `β` < 0 (each
-    /// naming the field), and [`Error::Invalid`] naming `load_inertia` when the
-    /// total inertia `J = J_L + k_g² J_m` is zero.
+    /// naming the field), [`Error::Invalid`] naming `load_inertia` when the total
+    /// inertia `J = J_L + k_g² J_m` is zero (or overflows), and
+    /// [`Error::NotFinite`] naming `k1` or `k2` when extreme parameters make the
+    /// derived constants overflow.
     pub fn new(params: DcMotorParams) -> Result<Self> {
         let resistance = check::positive("resistance", params.resistance)?;
         let torque_constant = check::positive("torque_constant", params.torque_constant)?;

@@ -22,6 +22,11 @@
 //! `f(g(e, ω), ω) ≠ e`. [`PwmDriver::duty_cycle`] returns `d = s|d|` (and `d = 0` at
 //! `e = e_emf`), and the tests check `f(g(e, ω), ω) = e` on both branches.
 //!
+//! The notes also call `ω[k]` in `f` "the angular speed of the motor shaft", but
+//! write `e_emf = K_s k_g ω`, which is the back-EMF only for the output-shaft speed
+//! (`ω_m = k_g ω_L`, eq. (2), (4)). Here `ω` is the output-shaft speed throughout,
+//! as in the motor model.
+//!
 //! [`PwmMotor`] is the averaged model (a [`DcMotor`] fed `f(d, ω)`, input `d`) and
 //! [`SwitchedPwm`] simulates the bang-off-bang waveform itself (notes Fig. 4, 6, 7)
 //! exactly, sub-interval by sub-interval, so the two can be compared (the notes'
@@ -93,16 +98,30 @@ impl PwmDriver {
     ///
     /// # Errors
     /// [`Error::OutOfRange`] naming `duty` outside `[−100, 100]`;
-    /// [`Error::NotFinite`] naming `duty` or `speed`.
+    /// [`Error::NotFinite`] naming `duty` or `speed`; [`Error::Invalid`] naming
+    /// `speed` when the back-EMF overflows.
     pub fn average_voltage(&self, duty: f64, speed: f64) -> Result<f64> {
         let duty = check::in_range("duty", duty, -100.0, 100.0)?;
-        let speed = check::finite("speed", speed)?;
-        Ok(self.average_voltage_unchecked(duty, speed))
+        let e_emf = self.back_emf(speed)?;
+        Ok(self.supply_voltage * duty / 100.0 + e_emf * (1.0 - duty.abs() / 100.0))
     }
 
-    fn average_voltage_unchecked(&self, duty: f64, speed: f64) -> f64 {
-        let e_emf = self.back_emf_per_speed * speed;
-        self.supply_voltage * duty / 100.0 + e_emf * (1.0 - duty.abs() / 100.0)
+    /// `e_emf = K_s k_g ω`, V, refusing a speed whose back-EMF overflows (which
+    /// would turn every later formula into NaN).
+    fn back_emf(&self, speed: f64) -> Result<f64> {
+        let e_emf = self.back_emf_per_speed * check::finite("speed", speed)?;
+        if e_emf.is_finite() {
+            Ok(e_emf)
+        } else {
+            Err(Error::Invalid {
+                name: "speed",
+                value: speed,
+                rule: format!(
+                    "back-EMF back_emf_per_speed · speed overflows (back_emf_per_speed = {})",
+                    self.back_emf_per_speed
+                ),
+            })
+        }
     }
 
     /// The interval of average voltages the driver can produce at output-shaft
@@ -115,9 +134,10 @@ impl PwmDriver {
     /// so the interval reaches out to `e_emf`.
     ///
     /// # Errors
-    /// [`Error::NotFinite`] naming `speed`.
+    /// [`Error::NotFinite`] naming `speed`, or [`Error::Invalid`] naming it when the
+    /// back-EMF overflows.
     pub fn achievable_voltage_range(&self, speed: f64) -> Result<(f64, f64)> {
-        let e_emf = self.back_emf_per_speed * check::finite("speed", speed)?;
+        let e_emf = self.back_emf(speed)?;
         Ok((
             e_emf.min(-self.supply_voltage),
             e_emf.max(self.supply_voltage),
@@ -147,7 +167,8 @@ impl PwmDriver {
     /// ```
     ///
     /// # Errors
-    /// [`Error::NotFinite`] naming `voltage` or `speed`.
+    /// [`Error::NotFinite`] naming `voltage` or `speed`; [`Error::Invalid`] naming
+    /// `speed` when the back-EMF overflows.
     pub fn duty_cycle(&self, voltage: f64, speed: f64) -> Result<DutyCommand> {
         let voltage = check::finite("voltage", voltage)?;
         let (low, high) = self.achievable_voltage_range(speed)?;
@@ -164,7 +185,8 @@ impl PwmDriver {
     /// # Errors
     /// [`Error::Saturated`] naming `voltage`, with the bound of the achievable
     /// interval it passed as `limit` (its magnitude); [`Error::NotFinite`] naming
-    /// `voltage` or `speed`.
+    /// `voltage` or `speed`; [`Error::Invalid`] naming `speed` when the back-EMF
+    /// overflows.
     pub fn duty_cycle_strict(&self, voltage: f64, speed: f64) -> Result<f64> {
         let voltage = check::finite("voltage", voltage)?;
         let (low, high) = self.achievable_voltage_range(speed)?;
