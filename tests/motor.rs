@@ -1,9 +1,7 @@
 //! Tests of `diffdrive::motor` (notes §2, MODELS.md §1) against closed forms.
 
-use diffdrive::integrate::integrate_fixed;
-use diffdrive::motor::{
-    DcMotor, DcMotorParams, FirstOrderMotor, RK4_REAL_STABILITY_BOUND, WheelAssembly,
-};
+use diffdrive::integrate::{RK4_STABILITY_BOUND, integrate_fixed};
+use diffdrive::motor::{DcMotor, DcMotorParams, FirstOrderMotor, WheelAssembly};
 use diffdrive::{Dynamics, Error, Exact, ExactStep, Input, Rk4, State};
 use proptest::prelude::*;
 
@@ -92,7 +90,7 @@ fn viscous_friction_adds_beta_over_j_to_the_decay_rate() {
     let lambda = m.k2() + beta / m.total_inertia();
     assert!((m.decay_rate() - lambda).abs() < 1e-12 * lambda);
     assert!((m.dc_gain() - m.k1() / lambda).abs() < 1e-12);
-    assert!((m.rk4_stability_limit() - RK4_REAL_STABILITY_BOUND / lambda).abs() < 1e-15);
+    assert!((m.rk4_stability_limit() - RK4_STABILITY_BOUND / lambda).abs() < 1e-15);
     let fo = m.first_order();
     assert_eq!((fo.k1(), fo.k2()), (m.k1(), m.decay_rate()));
     let (w0, e, t) = (3.0, 4.0, 0.07);

@@ -56,6 +56,12 @@ pub trait FixedStep<M: ?Sized, const NX: usize, const NU: usize>: Copy + Send + 
     fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX>;
 }
 
+/// The largest `h = λ dt` for which classic RK4 is stable on `ẋ = −λ x`, `λ > 0`:
+/// the root of `|1 − h + h²/2 − h³/6 + h⁴/24| = 1` on the negative real axis.
+/// A step past `RK4_STABILITY_BOUND / λ` makes the RK4 solution of a stable model grow
+/// without bound.
+pub const RK4_STABILITY_BOUND: f64 = 2.785_293_563_405_282;
+
 /// Explicit (forward) Euler: `x + dt f(x, u)`. Global error O(dt).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Euler;
@@ -85,8 +91,7 @@ where
     M: Dynamics<NX, NU> + ?Sized,
 {
     const NAME: &'static str = "rk4";
-    /// The real root of `1 − z + z²/2 − z³/6 + z⁴/24 = 1` (|R(−z)| = 1), ≈ 2.7853.
-    const STABILITY_BOUND: f64 = 2.785_293_563_405_282;
+    const STABILITY_BOUND: f64 = RK4_STABILITY_BOUND;
     #[inline]
     fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX> {
         rk4_step(model, state, input, dt)

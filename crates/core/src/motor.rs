@@ -22,14 +22,9 @@
 //! All three share one exact zero-order-hold discretisation, [`ZohCoefficients`].
 
 use crate::error::{Error, Result, check};
-use crate::integrate::{Dynamics, ExactStep, Input, State};
-
-/// The largest `h = λ dt` for which classic RK4 is stable on `ẋ = −λ x`, `λ > 0`:
-/// the root of `|1 − h + h²/2 − h³/6 + h⁴/24| = 1` on the negative real axis.
-///
-/// A step `dt > RK4_REAL_STABILITY_BOUND / λ` makes the RK4 solution of a stable
-/// first-order model grow without bound.
-pub const RK4_REAL_STABILITY_BOUND: f64 = 2.785_293_563_405_282;
+use crate::integrate::{
+    Dynamics, ExactStep, Input, RK4_STABILITY_BOUND, Rk4, State, check_stable_step,
+};
 
 /// Physical constants of a DC motor with gear head and load (notes §2, Fig. 1).
 ///
@@ -286,7 +281,7 @@ impl DcMotor {
         self.first_order.zoh_coefficients(dt)
     }
     /// The largest stable RK4 step, s: `2.785293563405…/(k2 + β/J)`
-    /// ([`RK4_REAL_STABILITY_BOUND`]).
+    /// ([`RK4_STABILITY_BOUND`]).
     pub fn rk4_stability_limit(&self) -> f64 {
         self.first_order.rk4_stability_limit()
     }
@@ -317,6 +312,10 @@ impl Dynamics<1, 1> for DcMotor {
     #[inline]
     fn derivative(&self, state: &State<1>, input: &Input<1>) -> State<1> {
         self.first_order.derivative(state, input)
+    }
+    /// `k2 + β/J`, 1/s.
+    fn fastest_rate(&self) -> Option<f64> {
+        self.first_order.fastest_rate()
     }
 }
 
@@ -385,7 +384,7 @@ impl FirstOrderMotor {
     }
     /// The largest stable RK4 step `2.785293563405…/k2`, s.
     pub fn rk4_stability_limit(&self) -> f64 {
-        RK4_REAL_STABILITY_BOUND / self.k2
+        RK4_STABILITY_BOUND / self.k2
     }
     /// `dt` if RK4 is stable at that step.
     ///
@@ -393,20 +392,7 @@ impl FirstOrderMotor {
     /// [`Error::StepTooLarge`] past [`rk4_stability_limit`](Self::rk4_stability_limit),
     /// or the [`check::time_step`] errors for a non-finite or non-positive `dt`.
     pub fn check_rk4_step(&self, dt: f64) -> Result<f64> {
-        let dt = check::time_step(dt)?;
-        let limit = self.rk4_stability_limit();
-        if dt > limit {
-            return Err(Error::StepTooLarge {
-                dt,
-                limit,
-                method: "rk4",
-                reason: format!(
-                    "motor decay rate k2 = {} 1/s, time constant {} s",
-                    self.k2,
-                    self.time_constant()
-                ),
-            });
-        }
+        check_stable_step(Rk4, self, dt)?;
         Ok(dt)
     }
 }
@@ -416,6 +402,10 @@ impl Dynamics<1, 1> for FirstOrderMotor {
     #[inline]
     fn derivative(&self, state: &State<1>, input: &Input<1>) -> State<1> {
         State::<1>::new(self.k1 * input[0] - self.k2 * state[0])
+    }
+    /// `k2`, 1/s.
+    fn fastest_rate(&self) -> Option<f64> {
+        Some(self.k2)
     }
 }
 
@@ -463,7 +453,7 @@ impl CurrentDrivenMotor {
     /// The largest stable RK4 step `2.785293563405…/(β/J)`, s; infinite without
     /// friction (an integrator is integrated exactly by RK4).
     pub fn rk4_stability_limit(&self) -> f64 {
-        RK4_REAL_STABILITY_BOUND / self.friction_rate
+        RK4_STABILITY_BOUND / self.friction_rate
     }
 }
 
@@ -472,6 +462,10 @@ impl Dynamics<1, 1> for CurrentDrivenMotor {
     #[inline]
     fn derivative(&self, state: &State<1>, input: &Input<1>) -> State<1> {
         State::<1>::new(self.current_gain * input[0] - self.friction_rate * state[0])
+    }
+    /// `β/J`, 1/s (`None` without friction: a pure integrator has no decay rate).
+    fn fastest_rate(&self) -> Option<f64> {
+        (self.friction_rate > 0.0).then_some(self.friction_rate)
     }
 }
 
@@ -650,7 +644,7 @@ mod tests {
     #[test]
     fn rk4_bound_is_the_root_of_the_stability_polynomial() {
         let r = |h: f64| 1.0 - h + h * h / 2.0 - h.powi(3) / 6.0 + h.powi(4) / 24.0;
-        let h = RK4_REAL_STABILITY_BOUND;
+        let h = RK4_STABILITY_BOUND;
         assert!((r(h) - 1.0).abs() < 1e-14, "R(-h) = {}", r(h));
         assert!(r(h * (1.0 - 1e-9)) < 1.0 && r(h * (1.0 + 1e-9)) > 1.0);
     }
