@@ -9,6 +9,7 @@ use diffdrive::dynamics::{Chassis, CoupledDrive, WheelDrive};
 use diffdrive::hand_point::{CircleReference, HandPoint, HandTracker};
 use diffdrive::integrate::rk4_step;
 use diffdrive::kinematics::Unicycle;
+use diffdrive::motor::FirstOrderMotor;
 use diffdrive::rollout::{
     Batch, CANCEL_CHECK_STEPS, Controller, Controls, InitialStates, Output, rollout,
     rollout_closed_loop, rollout_closed_loop_generic, rollout_generic,
@@ -485,6 +486,32 @@ fn bad_shapes_and_sizes_are_typed_errors_naming_the_buffer() {
         Batch::new(0, 1, 0.01, Output::Final),
         Err(Error::Invalid { name: "robots", .. })
     ));
+    // A step past RK4's stability bound 2.785/k2 for any one of the models is refused.
+    let motors = [
+        FirstOrderMotor::new(10.0, 100.0).unwrap(),
+        FirstOrderMotor::new(10.0, 300.0).unwrap(),
+    ];
+    let b = Batch::new(2, 5, 0.01, Output::Final).unwrap();
+    let mut o = b.zeroed_output(1).unwrap();
+    let go = |b: &Batch<'_>, o: &mut [f64]| {
+        rollout(
+            Rk4,
+            &motors,
+            InitialStates::new(&[0.0], 1),
+            Controls::new(&[1.0], 1, 1),
+            b,
+            o,
+        )
+    };
+    match go(&b, &mut o) {
+        Err(Error::StepTooLarge { dt, limit, .. }) => {
+            assert_eq!(dt, 0.01);
+            assert!((limit - 2.785_293_563_405_282 / 300.0).abs() < 1e-15);
+        }
+        other => panic!("expected StepTooLarge, got {other:?}"),
+    }
+    let b = Batch::new(2, 5, 0.009, Output::Final).unwrap();
+    assert!(go(&b, &mut o).is_ok());
     for dt in [0.0, -0.01, f64::NAN, f64::INFINITY] {
         assert!(Batch::new(1, 1, dt, Output::Final).is_err(), "dt = {dt}");
     }

@@ -29,8 +29,11 @@
 //!   steps (with `T = 0` the trajectory is the initial states alone).
 //! - Everything is validated before any work starts: shapes give
 //!   [`Error::Shape`] naming the buffer with the expected and the given shape, `dt`
-//!   goes through [`check::time_step`], an output too large to address gives
-//!   [`Error::TooLarge`]. No input can make a rollout panic.
+//!   goes through [`check::time_step`] and, for every model, through
+//!   [`check_stable_step`] (a step past the method's stability bound for the model's
+//!   [`fastest_rate`](Dynamics::fastest_rate) is an [`Error::StepTooLarge`]), an
+//!   output too large to address gives [`Error::TooLarge`]. No input can make a
+//!   rollout panic.
 //! - Work is split over robots with rayon in fixed chunks of [`ROBOTS_PER_TASK`]
 //!   robots. Each robot's arithmetic depends only on its own inputs, never on the
 //!   chunking or the thread count, so results are bit-identical whatever the pool.
@@ -79,7 +82,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result, check};
-use crate::integrate::{Dynamics, FixedStep, Input, Rk4, State};
+use crate::integrate::{Dynamics, FixedStep, Input, Rk4, State, check_stable_step};
 
 mod fast;
 mod simd;
@@ -440,6 +443,26 @@ fn validate<'a>(
     })
 }
 
+/// [`validate`] plus: every model must be stable at the batch's step under `method`.
+fn prepare<'a, M, S, const NX: usize, const NU: usize>(
+    method: S,
+    models: &[M],
+    batch: &Batch<'a>,
+    initial: InitialStates<'a>,
+    controls: Option<Controls<'a>>,
+    output: usize,
+) -> Result<Plan<'a>>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+{
+    let plan = validate(batch, NX, NU, models.len(), initial, controls, output)?;
+    models
+        .iter()
+        .try_for_each(|m| check_stable_step(method, m, plan.dt))?;
+    Ok(plan)
+}
+
 /// Run `task(first_robot, output_chunk)` over fixed chunks of [`ROBOTS_PER_TASK`]
 /// robots in parallel and return the error of the lowest-numbered chunk, if any
 /// (an interruption wins over other errors, so Ctrl-C always reads as such).
@@ -566,7 +589,7 @@ where
 ///
 /// # Errors
 /// [`Error::Shape`] for a buffer of the wrong size (naming it, expected vs given),
-/// [`Error::TooLarge`], [`Error::Interrupted`], [`Error::NonFiniteState`] as in the
+/// [`Error::StepTooLarge`] for a model that is unstable at `dt`, [`Error::TooLarge`], [`Error::Interrupted`], [`Error::NonFiniteState`] as in the
 /// [module policy](self#policy).
 pub fn rollout<M, S, const NX: usize, const NU: usize>(
     method: S,
@@ -580,15 +603,7 @@ where
     M: Dynamics<NX, NU> + 'static,
     S: FixedStep<M, NX, NU> + 'static,
 {
-    let plan = validate(
-        batch,
-        NX,
-        NU,
-        models.len(),
-        initial,
-        Some(controls),
-        output.len(),
-    )?;
+    let plan = prepare(method, models, batch, initial, Some(controls), output.len())?;
     if is::<S, Rk4>()
         && let Some(done) = fast::open_loop(models, &plan, output)
     {
@@ -615,15 +630,7 @@ where
     M: Dynamics<NX, NU>,
     S: FixedStep<M, NX, NU>,
 {
-    let plan = validate(
-        batch,
-        NX,
-        NU,
-        models.len(),
-        initial,
-        Some(controls),
-        output.len(),
-    )?;
+    let plan = prepare(method, models, batch, initial, Some(controls), output.len())?;
     generic(method, models, &OpenLoop, &plan, output)
 }
 
@@ -649,7 +656,7 @@ where
     S: FixedStep<M, NX, NU> + 'static,
     C: Controller<NX, NU> + 'static,
 {
-    let plan = validate(batch, NX, NU, models.len(), initial, None, output.len())?;
+    let plan = prepare(method, models, batch, initial, None, output.len())?;
     if is::<S, Rk4>()
         && let Some(done) = fast::closed_loop(models, controller, &plan, output)
     {
@@ -676,7 +683,7 @@ where
     S: FixedStep<M, NX, NU>,
     C: Controller<NX, NU>,
 {
-    let plan = validate(batch, NX, NU, models.len(), initial, None, output.len())?;
+    let plan = prepare(method, models, batch, initial, None, output.len())?;
     generic(method, models, &ClosedLoop(controller), &plan, output)
 }
 
