@@ -165,23 +165,47 @@ pub(crate) fn sin_cos<const L: usize>(x: &V<L>) -> (V<L>, V<L>) {
     (sin, cos)
 }
 
-/// `(sin x, cos x)` lane-wise, fastest for `|x| ≤ π/4` (the kernel alone, no
-/// reduction); lanes outside take [`sin_cos`], so any `x` is handled.
+/// Largest `|x|` for [`taylor`]: the first omitted terms, `x⁹/9!` and `x¹⁰/10!`,
+/// are below 2^-60 relative there.
+const TAYLOR_LIMIT: f64 = 1.0 / 32.0;
+
+/// `(sin x, cos x)` for `|x| ≤ 1/32` by their Taylor series to `x⁷` and `x⁸`
+/// (< 1 ulp): the per-stage heading increments of the kernels are this small.
+#[inline(always)]
+fn taylor(x: f64) -> (f64, f64) {
+    let z = x * x;
+    let sin = x + x * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0)));
+    let cos = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0))));
+    (sin, cos)
+}
+
+/// `(sin x, cos x)` lane-wise, fastest for `|x| ≤ 1/32` (a short series), then for
+/// `|x| ≤ π/4` (the kernel alone, no reduction); lanes beyond take [`sin_cos`], so
+/// any `x` is handled.
 #[inline(always)]
 pub(crate) fn sin_cos_small<const L: usize>(x: &V<L>) -> (V<L>, V<L>) {
     let mut sin = [0.0; L];
     let mut cos = [0.0; L];
     let mut outside = false;
     for l in 0..L {
-        outside |= beyond(x[l], FRAC_PI_4);
-        (sin[l], cos[l]) = kernel(x[l]);
+        outside |= beyond(x[l], TAYLOR_LIMIT);
+        (sin[l], cos[l]) = taylor(x[l]);
     }
     if outside {
-        let (s, c) = sin_cos(x);
+        let mut far = false;
         for l in 0..L {
-            if beyond(x[l], FRAC_PI_4) {
-                sin[l] = s[l];
-                cos[l] = c[l];
+            far |= beyond(x[l], FRAC_PI_4);
+            if beyond(x[l], TAYLOR_LIMIT) {
+                (sin[l], cos[l]) = kernel(x[l]);
+            }
+        }
+        if far {
+            let (s, c) = sin_cos(x);
+            for l in 0..L {
+                if beyond(x[l], FRAC_PI_4) {
+                    sin[l] = s[l];
+                    cos[l] = c[l];
+                }
             }
         }
     }
@@ -229,7 +253,20 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        for scale in [1e-300, 1e-8, 0.1, 1.0, 3.0, 100.0, 1e4, 8e5, 1e7, 1e300] {
+        for scale in [
+            1e-300,
+            1e-8,
+            1e-3,
+            1.0 / 32.0,
+            0.1,
+            1.0,
+            3.0,
+            100.0,
+            1e4,
+            8e5,
+            1e7,
+            1e300,
+        ] {
             for _ in 0..4000 {
                 xs.push(scale * (2.0 * uniform() - 1.0));
             }
@@ -240,6 +277,7 @@ mod tests {
         }
         xs.extend([0.0, -0.0, FRAC_PI_4, -FRAC_PI_4, MAX_REDUCED, -MAX_REDUCED]);
         let mut worst = 0.0f64;
+        let mut worst_small = 0.0f64;
         for chunk in xs.chunks_exact(8) {
             let x: V<8> = chunk.try_into().unwrap();
             let (s, c) = sin_cos(&x);
@@ -247,10 +285,18 @@ mod tests {
             for l in 0..8 {
                 let (se, ce) = x[l].sin_cos();
                 worst = worst.max(ulps(s[l], se)).max(ulps(c[l], ce));
-                assert_eq!((s[l], c[l]), (ss[l], cs[l]), "small path at {}", x[l]);
+                worst_small = worst_small.max(ulps(ss[l], se)).max(ulps(cs[l], ce));
+                if x[l].abs() > FRAC_PI_4 {
+                    assert_eq!((s[l], c[l]), (ss[l], cs[l]), "small path at {}", x[l]);
+                }
             }
         }
         assert!(worst <= 2.0, "worst error {worst} ulp");
+        assert!(
+            worst_small <= 2.0,
+            "worst error of the small-angle path {worst_small} ulp"
+        );
+        eprintln!("sin_cos: {worst} ulp, sin_cos_small: {worst_small} ulp (units of |f|·ε)");
         let (s, c) = sin_cos(&[f64::NAN, f64::INFINITY, -f64::INFINITY, 0.5]);
         assert!(s[..3].iter().chain(&c[..3]).all(|v| v.is_nan()));
         assert_eq!((s[3], c[3]), kernel(0.5));
