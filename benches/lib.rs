@@ -21,18 +21,27 @@ use diffdrive::rollout::{
 use diffdrive::{Dynamics, Rk4};
 use nalgebra::Vector2;
 
-const N: usize = 4096;
-const T: usize = 1000;
+/// The workloads' batch: N = 4096 robots, T = 1000 steps under `cargo bench`. Under
+/// `cargo test --benches` (criterion's test mode, each benchmark run once to check it
+/// works; no `--bench` argument) a small batch keeps the unoptimised build quick.
+fn size() -> (usize, usize) {
+    if std::env::args().any(|a| a == "--bench") {
+        (4096, 1000)
+    } else {
+        (64, 20)
+    }
+}
 
 /// W1 inputs: x0 = (0.001 n, −0.002 n, 0.0005 n), v = 0.5 + 0.1 sin(0.01 t + 0.001 n),
 /// ω = 0.8 cos(0.013 t + 0.0005 n).
 fn w1() -> (Vec<f64>, Vec<f64>) {
-    let mut x0 = Vec::with_capacity(3 * N);
-    let mut u = Vec::with_capacity(2 * N * T);
-    for n in 0..N {
+    let (robots, steps) = size();
+    let mut x0 = Vec::with_capacity(3 * robots);
+    let mut u = Vec::with_capacity(2 * robots * steps);
+    for n in 0..robots {
         let nf = n as f64;
         x0.extend([0.001 * nf, -0.002 * nf, 0.0005 * nf]);
-        for t in 0..T {
+        for t in 0..steps {
             let tf = t as f64;
             u.push(0.5 + 0.1 * (0.01 * tf + 0.001 * nf).sin());
             u.push(0.8 * (0.013 * tf + 0.0005 * nf).cos());
@@ -44,12 +53,13 @@ fn w1() -> (Vec<f64>, Vec<f64>) {
 /// W2 inputs: x0 = (0.001 n, 0, 0, 0, 0), e_r = 6 + 2 sin(0.002 t + 0.001 n),
 /// e_l = 6 + 2 cos(0.003 t + 0.0007 n).
 fn w2() -> (Vec<f64>, Vec<f64>) {
-    let mut x0 = Vec::with_capacity(5 * N);
-    let mut u = Vec::with_capacity(2 * N * T);
-    for n in 0..N {
+    let (robots, steps) = size();
+    let mut x0 = Vec::with_capacity(5 * robots);
+    let mut u = Vec::with_capacity(2 * robots * steps);
+    for n in 0..robots {
         let nf = n as f64;
         x0.extend([0.001 * nf, 0.0, 0.0, 0.0, 0.0]);
-        for t in 0..T {
+        for t in 0..steps {
             let tf = t as f64;
             u.push(6.0 + 2.0 * (0.002 * tf + 0.001 * nf).sin());
             u.push(6.0 + 2.0 * (0.003 * tf + 0.0007 * nf).cos());
@@ -68,12 +78,13 @@ fn configure<'a>(
     c: &'a mut Criterion,
     name: &str,
 ) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+    let (n, t) = size();
     let mut group = c.benchmark_group(name);
     group
         .sample_size(10)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2))
-        .throughput(Throughput::Elements((N * T) as u64));
+        .throughput(Throughput::Elements((n * t) as u64));
     group
 }
 
@@ -86,12 +97,13 @@ fn open_loop<M, const NX: usize>(
 ) where
     M: Dynamics<NX, 2> + 'static,
 {
+    let (robots, steps) = size();
     for (mode, suffix) in [(Output::Trajectory, "A"), (Output::Final, "B")] {
-        let batch = Batch::new(N, T, dt, mode).expect("batch");
-        let initial = InitialStates::new(x0, N);
-        let controls = Controls::new(u, N, T);
+        let batch = Batch::new(robots, steps, dt, mode).expect("batch");
+        let initial = InitialStates::new(x0, robots);
+        let controls = Controls::new(u, robots, steps);
         let mut group = configure(c, &format!("{name}{suffix}"));
-        group.bench_function(BenchmarkId::new("fast", N), |b| {
+        group.bench_function(BenchmarkId::new("fast", robots), |b| {
             b.iter(|| {
                 let mut out = batch.zeroed_output(NX).expect("size");
                 rollout(
@@ -106,7 +118,7 @@ fn open_loop<M, const NX: usize>(
                 out
             })
         });
-        group.bench_function(BenchmarkId::new("generic", N), |b| {
+        group.bench_function(BenchmarkId::new("generic", robots), |b| {
             b.iter(|| {
                 let mut out = batch.zeroed_output(NX).expect("size");
                 rollout_generic(
@@ -136,7 +148,8 @@ fn w2_bench(c: &mut Criterion) {
 /// W3: L = 0.1 m, K = 2 /s both axes, z_d = (cos(0.5 t + φ_n), sin(0.5 t + φ_n)) with
 /// φ_n = 2π n / N, x0 = 0 for every robot, dt = 0.01.
 fn w3_bench(c: &mut Criterion) {
-    let reference = CircleReference::new(Vector2::zeros(), 1.0, 0.5, N).expect("reference");
+    let (robots, steps) = size();
+    let reference = CircleReference::new(Vector2::zeros(), 1.0, 0.5, robots).expect("reference");
     let tracker = HandTracker::new(
         HandPoint::new(0.1).expect("offset"),
         Vector2::new(2.0, 2.0),
@@ -145,10 +158,10 @@ fn w3_bench(c: &mut Criterion) {
     .expect("tracker");
     let x0 = [0.0; 3];
     for (mode, suffix) in [(Output::Trajectory, "A"), (Output::Final, "B")] {
-        let batch = Batch::new(N, T, 0.01, mode).expect("batch");
+        let batch = Batch::new(robots, steps, 0.01, mode).expect("batch");
         let initial = InitialStates::new(&x0, 1);
         let mut group = configure(c, &format!("W3{suffix}"));
-        group.bench_function(BenchmarkId::new("fast", N), |b| {
+        group.bench_function(BenchmarkId::new("fast", robots), |b| {
             b.iter(|| {
                 let mut out = batch.zeroed_output(3).expect("size");
                 rollout_closed_loop(Rk4, &[Unicycle], &tracker, initial, &batch, &mut out)
@@ -156,7 +169,7 @@ fn w3_bench(c: &mut Criterion) {
                 out
             })
         });
-        group.bench_function(BenchmarkId::new("generic", N), |b| {
+        group.bench_function(BenchmarkId::new("generic", robots), |b| {
             b.iter(|| {
                 let mut out = batch.zeroed_output(3).expect("size");
                 rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, initial, &batch, &mut out)
