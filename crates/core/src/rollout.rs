@@ -50,10 +50,25 @@
 //! # Fast kernels
 //! [`rollout`] and [`rollout_closed_loop`] route `Unicycle` + [`Rk4`] (open loop, and
 //! closed loop under `HandTracker<CircleReference>`) and `CoupledDrive` + [`Rk4`] to
-//! structure-of-arrays SIMD kernels chosen at run time for the CPU (AVX-512, AVX2 or
-//! portable), which agree with the generic scalar path ([`rollout_generic`],
-//! [`rollout_closed_loop_generic`]) to 1e-12 on the benchmark workloads. Every other
-//! model, method or controller takes the generic path.
+//! structure-of-arrays SIMD kernels, blocks of 8 (AVX-512, AVX2) or 4 (portable)
+//! robots in lock-step, compiled for each instruction set and chosen at run time
+//! for the CPU (no `-C target-cpu` needed). Every other model, method or controller
+//! takes the generic scalar path ([`rollout_generic`], [`rollout_closed_loop_generic`]);
+//! the choice is made from the types alone, so callers (and the Python binding) get
+//! the fast path without asking.
+//!
+//! - Accuracy: the kernels agree with the generic path to 1e-12 (max abs difference,
+//!   tested on workloads W1–W3; measured about 5e-15). They round differently only
+//!   because they compute `sin`/`cos` by polynomials (≤ 2 ulp) and by the
+//!   angle-addition identities: within one RK4 step the stage headings are small
+//!   rotations of the step's heading, and a step's heading `sin, cos` are carried to
+//!   the next, recomputed from the stored heading every 32 steps to bound drift.
+//! - They use no fused multiply-add, so all instruction sets give the same bits.
+//!   [`simd_level`] names the one in use; the environment variable
+//!   `DIFFDRIVE_SIMD=avx2` or `=portable` lowers it (read once per process).
+//! - Memory: each thread keeps one tile of 32 steps of controls and states on its
+//!   stack; the measured peak of a W1 trajectory rollout (4096 × 1001 × 3) is the
+//!   96 096 KiB output plus under 100 KiB.
 //!
 //! # Example
 //! ```
@@ -74,6 +89,25 @@
 //!     &mut out,
 //! )?;
 //! assert!((out[0] - 1.0).abs() < 1e-12 && (out[3] - 1.0).abs() < 1e-12);
+//! # Ok::<(), diffdrive_core::Error>(())
+//! ```
+//!
+//! Closed loop: the hand points of 8 robots track phase-shifted points of a unit
+//! circle (notes §8), the tracker running inside the rollout.
+//!
+//! ```
+//! use diffdrive_core::hand_point::{CircleReference, HandPoint, HandTracker};
+//! use diffdrive_core::kinematics::Unicycle;
+//! use diffdrive_core::rollout::{rollout_closed_loop, Batch, InitialStates, Output};
+//! use diffdrive_core::Rk4;
+//! use nalgebra::Vector2;
+//!
+//! let reference = CircleReference::new(Vector2::zeros(), 1.0, 0.5, 8)?;
+//! let tracker = HandTracker::new(HandPoint::new(0.1)?, Vector2::new(2.0, 2.0), reference)?;
+//! let batch = Batch::new(8, 1000, 0.01, Output::Trajectory)?;
+//! let mut out = batch.zeroed_output(3)?; // (8, 1001, 3)
+//! rollout_closed_loop(Rk4, &[Unicycle], &tracker, InitialStates::new(&[0.0; 3], 1), &batch, &mut out)?;
+//! assert_eq!(batch.output_shape(3), [8, 1001, 3]);
 //! # Ok::<(), diffdrive_core::Error>(())
 //! ```
 
