@@ -293,6 +293,7 @@ fn per_robot_models_equal_single_robot_rollouts() {
         })
         .collect();
     let (x0, u) = w2(n, t);
+    let mut batches = Vec::new();
     for fast in [true, false] {
         let b = Batch::new(n, t, 0.001, Output::Trajectory).unwrap();
         let all = open(
@@ -316,7 +317,11 @@ fn per_robot_models_equal_single_robot_rollouts() {
         }
         // The models really differ, so the comparison above is not vacuous.
         assert_ne!(all[row - 1], all[2 * row - 1]);
+        batches.push(all);
     }
+    // Per-lane parameters in the SIMD kernel agree with the generic path.
+    let d = max_abs_diff(&batches[0], &batches[1]);
+    assert!(d <= 1e-12, "per-robot models: max |fast - generic| = {d:e}");
 }
 
 #[test]
