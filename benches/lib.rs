@@ -5,7 +5,8 @@
 //!
 //! Each group times the whole call a user makes, output allocation included, input
 //! generation excluded, through the routed entry point (`fast`: the SIMD kernel for
-//! this CPU) and the generic scalar path (`generic`) side by side. Throughput is in
+//! this CPU) and the generic scalar path (`generic`) side by side; in mode A also
+//! `fast-reused-output`, the fast path writing into one buffer reused across calls. Throughput is in
 //! robot-steps (`N·T`). `DIFFDRIVE_SIMD=avx2` or `=portable` lowers the instruction
 //! set for comparison; `RAYON_NUM_THREADS` sets the thread count.
 use std::time::Duration;
@@ -118,6 +119,24 @@ fn open_loop<M, const NX: usize>(
                 out
             })
         });
+        // A caller-provided buffer reused across calls: no allocation and no page
+        // faults, the steady state of a simulation loop (mode A, where it matters).
+        if mode == Output::Trajectory {
+            let mut reused = batch.zeroed_output(NX).expect("size");
+            group.bench_function(BenchmarkId::new("fast-reused-output", robots), |b| {
+                b.iter(|| {
+                    rollout(
+                        Rk4,
+                        std::slice::from_ref(&model),
+                        initial,
+                        controls,
+                        &batch,
+                        &mut reused,
+                    )
+                    .expect("rollout")
+                })
+            });
+        }
         group.bench_function(BenchmarkId::new("generic", robots), |b| {
             b.iter(|| {
                 let mut out = batch.zeroed_output(NX).expect("size");
