@@ -6,9 +6,9 @@
 //! Each group times the whole call a user makes, output allocation included, input
 //! generation excluded, through the routed entry point (`fast`: the SIMD kernel for
 //! this CPU) and the generic scalar path (`generic`) side by side; in mode A also
-//! `fast-reused-output`, the fast path writing into one buffer reused across calls. Throughput is in
-//! robot-steps (`N·T`). `DIFFDRIVE_SIMD=avx2` or `=portable` lowers the instruction
-//! set for comparison; `RAYON_NUM_THREADS` sets the thread count.
+//! `fast-reused-output`, the fast path writing into one buffer reused across calls.
+//! Throughput is in robot-steps (`N·T`). `DIFFDRIVE_SIMD=avx2` or `=portable` lowers
+//! the instruction set for comparison; `RAYON_NUM_THREADS` sets the thread count.
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
