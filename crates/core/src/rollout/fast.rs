@@ -25,6 +25,11 @@ use crate::kinematics::Unicycle;
 mod coupled;
 mod unicycle;
 
+/// Robots per block, for every instruction set: one AVX-512 register, two AVX2 or
+/// four SSE2 registers per quantity. Measured on W1–W3, 8 lanes beat 4 on AVX2 and on
+/// SSE2 too (more independent work per instruction), by 1.2–3x.
+const LANES: usize = 8;
+
 /// Steps per tile of the block driver.
 const TILE: usize = 32;
 
@@ -106,7 +111,7 @@ pub(super) fn run<K, const NX: usize, const NU: usize>(
     level: Level,
 ) -> Result<()>
 where
-    K: Kernel<NX, NU, 8> + Kernel<NX, NU, 4>,
+    K: Kernel<NX, NU, LANES>,
 {
     for_each_chunk(plan, NX, output, |first, chunk| match level {
         #[cfg(target_arch = "x86_64")]
@@ -116,7 +121,7 @@ where
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
         Level::Avx2 => unsafe { chunk_avx2::<K, NX, NU>(kernel, plan, first, chunk) },
-        _ => drive::<K, NX, NU, 4>(kernel, plan, first, chunk),
+        _ => drive::<K, NX, NU, LANES>(kernel, plan, first, chunk),
     })
 }
 
@@ -129,9 +134,9 @@ fn chunk_avx512<K, const NX: usize, const NU: usize>(
     chunk: &mut [f64],
 ) -> Result<()>
 where
-    K: Kernel<NX, NU, 8>,
+    K: Kernel<NX, NU, LANES>,
 {
-    drive::<K, NX, NU, 8>(kernel, plan, first, chunk)
+    drive::<K, NX, NU, LANES>(kernel, plan, first, chunk)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -143,9 +148,9 @@ fn chunk_avx2<K, const NX: usize, const NU: usize>(
     chunk: &mut [f64],
 ) -> Result<()>
 where
-    K: Kernel<NX, NU, 8>,
+    K: Kernel<NX, NU, LANES>,
 {
-    drive::<K, NX, NU, 8>(kernel, plan, first, chunk)
+    drive::<K, NX, NU, LANES>(kernel, plan, first, chunk)
 }
 
 /// The block driver: robots `first ..` whose output rows are `chunk`.
