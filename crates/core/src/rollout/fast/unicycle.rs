@@ -72,9 +72,11 @@ impl<const L: usize> Kernel<3, 2, L> for OpenLoop {
 }
 
 /// Unicycle + RK4 under `HandTracker<CircleReference>`: the controller of
-/// [`HandTracker`]'s `Controller` impl evaluated lane-wise at `t = k·dt`, with the
-/// reference phase's `sin, cos` carried by a fixed rotation of `rate·dt` per step and
-/// recomputed from `rate·t + φ_n` every [`RESYNC_STEPS`] steps.
+/// [`HandTracker`]'s `Controller` impl evaluated lane-wise at `t = k·dt` (with the
+/// division by `L` done as a product with `1/L`), the heading's `sin, cos` shared
+/// with RK4's first stage, and the reference phase's `sin, cos` carried by a fixed
+/// rotation of `rate·dt` per step, recomputed from `rate·t + φ_n` every
+/// [`RESYNC_STEPS`] steps.
 pub(crate) struct Tracking {
     dt: f64,
     offset: f64,
