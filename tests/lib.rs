@@ -1,11 +1,14 @@
 //! Integration tests of the public API, one module per model family.
+mod adaptive;
+mod battery;
+mod dynamics;
+mod energy;
+mod hand_point;
+mod identification;
+mod kinematics;
+mod master_slave;
 mod motor;
 mod pwm;
-mod battery;
-mod adaptive;
-mod kinematics;
-mod dynamics;
-mod master_slave;
-mod hand_point;
-mod uav;
+mod pwm_check;
 mod rollout;
+mod uav;

@@ -21,13 +21,16 @@
 pub mod adaptive;
 pub mod battery;
 pub mod dynamics;
+pub mod energy;
 pub mod error;
 pub mod hand_point;
+pub mod identification;
 pub mod integrate;
 pub mod kinematics;
 pub mod master_slave;
 pub mod motor;
 pub mod pwm;
+pub mod pwm_check;
 pub mod rollout;
 pub mod uav;
 

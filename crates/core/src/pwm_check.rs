@@ -1,0 +1,1 @@
+//! PWM check (being written).
