@@ -239,7 +239,8 @@ fn validate_log(times: &[f64], voltages: &[f64], speeds: &[f64], p: usize) -> Re
     strictly_increasing("times", times)
 }
 
-fn strictly_increasing(name: &'static str, values: &[f64]) -> Result<()> {
+/// [`Error::NotMonotone`] naming `name` at the first sample not above its predecessor.
+pub(crate) fn strictly_increasing(name: &'static str, values: &[f64]) -> Result<()> {
     match values.windows(2).position(|w| w[1] <= w[0]) {
         None => Ok(()),
         Some(i) => Err(Error::NotMonotone {
