@@ -57,12 +57,7 @@ impl LoadedRobot {
     }
 
     /// RK4 at `dt` over `steps` from steady cruise, voltages `input(t)` per step.
-    fn run(
-        &self,
-        dt: f64,
-        steps: usize,
-        input: impl Fn(f64) -> [f64; 2],
-    ) -> (Vec<f64>, Vec<[f64; 5]>, Vec<[f64; 2]>, f64) {
+    fn run(&self, dt: f64, steps: usize, input: impl Fn(f64) -> [f64; 2]) -> Run {
         let w = SPEED / WHEEL_RADIUS;
         let mut x = State::<6>::from_column_slice(&[0.0, 0.0, 0.0, w, w, 0.0]);
         let (mut times, mut states, mut inputs) = (vec![0.0], vec![five(&x)], vec![]);
@@ -76,6 +71,9 @@ impl LoadedRobot {
         (times, states, inputs, x[5])
     }
 }
+
+/// Times, states `(x, y, ψ, ω_r, ω_l)`, inputs and the RK4-integrated energy (J).
+type Run = (Vec<f64>, Vec<[f64; 5]>, Vec<[f64; 2]>, f64);
 
 fn five(x: &State<6>) -> [f64; 5] {
     [x[0], x[1], x[2], x[3], x[4]]

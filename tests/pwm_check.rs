@@ -68,7 +68,7 @@ fn largest_switching_period_meets_the_bound_and_the_next_larger_does_not() {
         check_pwm(&drive, &w, 0.0, &duties).unwrap().max_error
     };
     assert!(at(n - 1) > bound);
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         assert!(at(n / 2) > bound, "violated at 2 T2");
     }
     // The error is first order in T2.

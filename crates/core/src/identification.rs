@@ -398,7 +398,7 @@ impl Problem<'_> {
         let scaled = DMatrix::from_fn(p, p, |i, j| information[(i, j)] / (scale[i] * scale[j]));
         let singular = scaled.clone().svd(false, false).singular_values;
         let reciprocal_condition = singular.min() / singular.max();
-        if !(reciprocal_condition >= MIN_RECIPROCAL_CONDITION) {
+        if reciprocal_condition.is_nan() || reciprocal_condition < MIN_RECIPROCAL_CONDITION {
             return Err(unidentifiable(format!(
                 "JᵀJ is singular (reciprocal condition {reciprocal_condition:.1e}): the \
                  parameters trade off against each other (too little excitation)"
