@@ -4,21 +4,48 @@
 CARGO ?= cargo
 PYTHON ?= python3
 
-.PHONY: demo test rust-test lint doc bench
+# The Python side: a private venv with the dev dependency group of pyproject.toml,
+# into which the release wheel is built and installed.
+VENV ?= .venv
+VENV_PYTHON := $(VENV)/bin/python
+WHEEL_DIR ?= dist
+PY_TESTS := crates/py/tests
+
+.PHONY: demo test rust-test py-test py-venv py-wheel lint doc bench
 
 demo:
 	$(CARGO) run --release --example demo
 
-test: lint rust-test
+test: lint rust-test py-test
 
 lint:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --all-targets -- -D warnings
+	$(CARGO) clippy -p diffdrive-py --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps
 
 rust-test:
 	$(CARGO) test --all-targets
 	$(CARGO) test --doc
+
+# The stamp is rebuilt when pyproject.toml (which lists the dev group) changes.
+$(VENV)/.dev-installed: pyproject.toml
+	test -x $(VENV_PYTHON) || $(PYTHON) -m venv $(VENV)
+	$(VENV_PYTHON) -m pip install --quiet --upgrade "pip>=25.1"
+	$(VENV_PYTHON) -m pip install --quiet --group dev
+	touch $@
+
+py-venv: $(VENV)/.dev-installed
+
+py-wheel: py-venv
+	rm -rf $(WHEEL_DIR)
+	$(VENV)/bin/maturin build --release --interpreter $(VENV_PYTHON) --out $(WHEEL_DIR)
+	$(VENV_PYTHON) -m pip install --quiet --force-reinstall --no-deps $(WHEEL_DIR)/diffdrive-*.whl
+
+py-test: py-wheel
+	$(VENV_PYTHON) -m pytest $(PY_TESTS)
+	$(VENV_PYTHON) -m mypy $(PY_TESTS)/typing_usage.py
+	$(VENV_PYTHON) -m mypy.stubtest diffdrive._diffdrive
 
 bench:
 	$(CARGO) bench

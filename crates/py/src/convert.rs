@@ -1,0 +1,326 @@
+//! Argument conversion shared by every binding: fixed-size vectors from Python
+//! sequences, float64 arrays from anything array-like, and the ufunc-like
+//! element-wise driver.
+//!
+//! Dtype policy (the same everywhere): booleans, integers and floats are converted to
+//! float64; complex, object, string, bytes, datetime and structured arrays are refused
+//! with `TypeError`, since converting them would silently drop information or guess.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use numpy::ndarray::{ArrayViewD, IxDyn};
+use numpy::{
+    PyArray, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyFloat, PyInt, PyTuple};
+use pyo3::{IntoPyObjectExt, intern};
+
+/// Above this many elements an element-wise call releases the GIL; below it the
+/// release costs more than it frees.
+const DETACH_THRESHOLD: usize = 1 << 14;
+
+static NUMPY: PyOnceLock<Py<PyModule>> = PyOnceLock::new();
+
+fn numpy(py: Python<'_>) -> PyResult<&Bound<'_, PyModule>> {
+    NUMPY
+        .get_or_try_init(py, || py.import("numpy").map(Bound::unbind))
+        .map(|m| m.bind(py))
+}
+
+/// Run `work` and turn a Rust panic into a `RuntimeError`, so that no input can
+/// surface a `PanicException` (none is expected: this is a last line of defence).
+pub fn guarded<T>(work: impl FnOnce() -> T) -> PyResult<T> {
+    catch_unwind(AssertUnwindSafe(work)).map_err(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_owned());
+        PyRuntimeError::new_err(format!(
+            "internal error in diffdrive (please report it): {what}"
+        ))
+    })
+}
+
+/// Format a shape the way NumPy prints it: `(3,)`, `(4096, 1000, 2)`, `()`.
+pub fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [one] => format!("({one},)"),
+        _ => {
+            let parts: Vec<String> = shape.iter().map(usize::to_string).collect();
+            format!("({})", parts.join(", "))
+        }
+    }
+}
+
+fn dtype_error(name: &str, dtype: &str) -> PyErr {
+    PyTypeError::new_err(format!(
+        "`{name}` has dtype {dtype}; expected real numbers (bool, integer or float), \
+         which are converted to float64"
+    ))
+}
+
+/// Check that a NumPy array holds real numbers, else `TypeError` naming `name`.
+fn check_real_dtype(array: &Bound<'_, PyUntypedArray>, name: &str) -> PyResult<()> {
+    let dtype = array.dtype();
+    match dtype.kind() {
+        b'b' | b'i' | b'u' | b'f' => Ok(()),
+        _ => Err(dtype_error(name, &dtype.str()?.to_string())),
+    }
+}
+
+/// `obj` as a float64 NumPy array of any dimension.
+///
+/// An existing native float64 array is used as is (no copy); anything else goes
+/// through `numpy.asarray` and, for real dtypes, a cast to float64. With
+/// `contiguous`, the result is C-contiguous (copied if it was not).
+///
+/// # Errors
+/// `TypeError` for non-real dtypes; whatever `numpy.asarray` raises (e.g.
+/// `ValueError` for ragged nested sequences).
+pub fn float_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    contiguous: bool,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let py = obj.py();
+    if let Ok(array) = obj.cast::<PyArrayDyn<f64>>()
+        && (!contiguous || array.is_c_contiguous())
+    {
+        return Ok(array.clone());
+    }
+    let np = numpy(py)?;
+    let array = np.call_method1(intern!(py, "asarray"), (obj,))?;
+    let untyped = array.cast::<PyUntypedArray>()?;
+    check_real_dtype(untyped, name)?;
+    let convert = if contiguous {
+        intern!(py, "ascontiguousarray")
+    } else {
+        intern!(py, "asarray")
+    };
+    let converted = np.call_method1(convert, (array, intern!(py, "float64")))?;
+    Ok(converted.cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// A Python number (not an array): the fast path of the element-wise functions.
+fn python_scalar(obj: &Bound<'_, PyAny>) -> Option<f64> {
+    if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() {
+        obj.extract::<f64>().ok()
+    } else {
+        None
+    }
+}
+
+/// A fixed-size vector (a state or an input) from a tuple, list, NumPy array or any
+/// sequence of real numbers.
+///
+/// # Errors
+/// `ValueError` naming the expected and received length; `TypeError` for items that
+/// are not real numbers.
+pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    let mut out = [0.0; N];
+    if let Ok(tuple) = obj.cast::<PyTuple>() {
+        if tuple.len() != N {
+            return Err(length_error(name, N, &[tuple.len()]));
+        }
+        for (slot, item) in out.iter_mut().zip(tuple.iter()) {
+            *slot = item_as_f64(&item, name)?;
+        }
+        return Ok(out);
+    }
+    let array = float_array(obj, name, false)?;
+    let readonly = array.readonly();
+    let view = readonly.as_array();
+    if view.shape() != [N] {
+        return Err(length_error(name, N, view.shape()));
+    }
+    for (slot, value) in out.iter_mut().zip(view.iter()) {
+        *slot = *value;
+    }
+    Ok(out)
+}
+
+fn item_as_f64(item: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if let Some(x) = python_scalar(item) {
+        return Ok(x);
+    }
+    // NumPy scalars and other real numbers; complex and strings are refused.
+    if item.is_instance_of::<pyo3::types::PyComplex>()
+        || item.is_instance_of::<pyo3::types::PyString>()
+    {
+        return Err(PyTypeError::new_err(format!(
+            "`{name}` holds {}, expected real numbers",
+            item.get_type().name()?
+        )));
+    }
+    let array = float_array(item, name, false)?;
+    let readonly = array.readonly();
+    let view = readonly.as_array();
+    match (view.ndim(), view.iter().next()) {
+        (0, Some(x)) => Ok(*x),
+        _ => Err(PyValueError::new_err(format!(
+            "`{name}` must be a flat sequence of numbers, but an item has shape {}",
+            shape_str(view.shape())
+        ))),
+    }
+}
+
+fn length_error(name: &str, expected: usize, got: &[usize]) -> PyErr {
+    PyValueError::new_err(format!(
+        "`{name}` has shape {}, expected ({expected},)",
+        shape_str(got)
+    ))
+}
+
+/// Convert a fixed-size result to a Python tuple of floats.
+pub fn tuple<'py, const N: usize>(
+    py: Python<'py>,
+    values: [f64; N],
+) -> PyResult<Bound<'py, PyTuple>> {
+    PyTuple::new(py, values)
+}
+
+/// A 2-D float64 array from row-major data.
+pub fn matrix<'py>(
+    py: Python<'py>,
+    rows: usize,
+    cols: usize,
+    row_major: &[f64],
+) -> PyResult<Bound<'py, PyArray<f64, numpy::Ix2>>> {
+    let array = PyArray::from_slice(py, row_major);
+    Ok(array.reshape([rows, cols])?)
+}
+
+/// NumPy's broadcasting rule over the shapes of the named inputs.
+fn broadcast_shape(shapes: &[(&str, Vec<usize>)]) -> PyResult<Vec<usize>> {
+    let ndim = shapes.iter().map(|(_, s)| s.len()).max().unwrap_or(0);
+    let mut out = vec![1usize; ndim];
+    for (_, shape) in shapes {
+        let offset = ndim - shape.len();
+        for (axis, &len) in shape.iter().enumerate() {
+            let slot = &mut out[offset + axis];
+            if *slot == 1 {
+                *slot = len;
+            } else if len != 1 && len != *slot {
+                let listed: Vec<String> = shapes
+                    .iter()
+                    .map(|(name, s)| format!("`{name}` {}", shape_str(s)))
+                    .collect();
+                return Err(PyValueError::new_err(format!(
+                    "shapes cannot be broadcast together: {}",
+                    listed.join(", ")
+                )));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Apply `f` element-wise over inputs that broadcast like a NumPy ufunc.
+///
+/// Python numbers in, Python floats out (a tuple of them when `O > 1`); otherwise
+/// float64 arrays of the broadcast shape (a tuple of `O` arrays when `O > 1`). The
+/// loop runs in Rust, with the GIL released for large inputs.
+pub fn elementwise<'py, const I: usize, const O: usize>(
+    py: Python<'py>,
+    inputs: [(&Bound<'py, PyAny>, &'static str); I],
+    f: impl Fn([f64; I]) -> [f64; O] + Sync,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut scalars = [0.0; I];
+    let all_scalar = inputs
+        .iter()
+        .zip(scalars.iter_mut())
+        .all(|((obj, _), slot)| python_scalar(obj).map(|x| *slot = x).is_some());
+    if all_scalar {
+        let out = guarded(|| f(scalars))?;
+        return if O == 1 {
+            out[0].into_bound_py_any(py)
+        } else {
+            tuple(py, out).map(Bound::into_any)
+        };
+    }
+
+    let mut arrays = Vec::with_capacity(I);
+    for (obj, name) in inputs {
+        arrays.push((float_array(obj, name, false)?, name));
+    }
+    let readonly: Vec<_> = arrays.iter().map(|(a, _)| a.readonly()).collect();
+    let shapes: Vec<(&str, Vec<usize>)> = arrays
+        .iter()
+        .zip(&readonly)
+        .map(|((_, name), r)| (*name, r.as_array().shape().to_vec()))
+        .collect();
+    let shape = broadcast_shape(&shapes)?;
+    let base: Vec<ArrayViewD<'_, f64>> = readonly.iter().map(|r| r.as_array()).collect();
+    let views: Vec<ArrayViewD<'_, f64>> = base
+        .iter()
+        .map(|v| {
+            v.broadcast(IxDyn(&shape))
+                .ok_or_else(|| PyValueError::new_err("shapes cannot be broadcast together"))
+        })
+        .collect::<PyResult<_>>()?;
+
+    let outputs: Vec<Bound<'py, PyArrayDyn<f64>>> = (0..O)
+        .map(|_| PyArrayDyn::<f64>::zeros(py, IxDyn(&shape), false))
+        .collect();
+    let mut writers: Vec<_> = outputs.iter().map(|a| a.readwrite()).collect();
+    let mut slices: Vec<&mut [f64]> = writers
+        .iter_mut()
+        .map(|w| w.as_slice_mut())
+        .collect::<Result<_, _>>()
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+
+    let count: usize = shape.iter().product();
+    let work = || {
+        let mut iters: Vec<_> = views.iter().map(|v| v.iter()).collect();
+        for k in 0..count {
+            let mut x = [0.0; I];
+            for (slot, it) in x.iter_mut().zip(iters.iter_mut()) {
+                if let Some(value) = it.next() {
+                    *slot = *value;
+                }
+            }
+            let y = f(x);
+            for (out, value) in slices.iter_mut().zip(y) {
+                out[k] = value;
+            }
+        }
+    };
+    if count >= DETACH_THRESHOLD {
+        py.detach(|| guarded(work))?;
+    } else {
+        guarded(work)?;
+    }
+    drop(writers);
+
+    if shape.is_empty() {
+        let values: Vec<f64> = outputs
+            .iter()
+            .map(|a| {
+                a.readonly()
+                    .as_array()
+                    .iter()
+                    .next()
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            })
+            .collect();
+        return if O == 1 {
+            values[0].into_bound_py_any(py)
+        } else {
+            PyTuple::new(py, values).map(Bound::into_any)
+        };
+    }
+    if O == 1 {
+        Ok(outputs
+            .into_iter()
+            .next()
+            .map(Bound::into_any)
+            .unwrap_or_else(|| py.None().into_bound(py)))
+    } else {
+        PyTuple::new(py, outputs).map(Bound::into_any)
+    }
+}
