@@ -11,6 +11,7 @@ mod hand_point;
 mod integrate;
 mod kinematics;
 mod model;
+mod rollout;
 
 use pyo3::prelude::*;
 
@@ -32,5 +33,7 @@ fn _diffdrive(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<hand_point::PyHandPoint>()?;
     m.add_class::<hand_point::PyCircleReference>()?;
     m.add_class::<hand_point::PyHandTracker>()?;
+    m.add_function(wrap_pyfunction!(rollout::rollout, m)?)?;
+    m.add_function(wrap_pyfunction!(rollout::rollout_closed_loop, m)?)?;
     Ok(())
 }

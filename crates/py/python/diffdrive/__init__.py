@@ -29,6 +29,8 @@ from ._diffdrive import (
     Unicycle,
     WheelDrive,
     __version__,
+    rollout,
+    rollout_closed_loop,
 )
 
 if TYPE_CHECKING:
@@ -47,6 +49,8 @@ __all__ = [
     "Unicycle",
     "WheelDrive",
     "__version__",
+    "rollout",
+    "rollout_closed_loop",
     "to_statespace",
 ]
 

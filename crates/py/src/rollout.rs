@@ -1,0 +1,595 @@
+//! `rollout` and `rollout_closed_loop`: NumPy arrays onto the core's flat-buffer
+//! rollout engine ([`diffdrive_core::rollout`]), with the GIL released.
+//!
+//! The binding only works out shapes (broadcasting of singleton dimensions, as in
+//! MuJoCo's `rollout`), converts dtypes and memory order, allocates the output (or
+//! checks the caller's `out=`), and hands flat slices to the core.
+
+use diffdrive_core::integrate::{Dynamics, Euler, Rk4};
+use diffdrive_core::rollout::{
+    self as core_rollout, Batch, Controller, Controls, InitialStates, Output,
+};
+use diffdrive_core::{Error, Result as CoreResult};
+use numpy::ndarray::IxDyn;
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::pyclass::PyClass;
+use pyo3::types::{PyList, PyTuple};
+
+use diffdrive_core::dynamics::CoupledDrive;
+use diffdrive_core::hand_point::{CircleReference, HandTracker};
+use diffdrive_core::kinematics::Unicycle;
+
+use crate::convert::{float_array, guarded, shape_str};
+use crate::dynamics::PyCoupledDrive;
+use crate::error::CoreError;
+use crate::hand_point::PyHandTracker;
+use crate::integrate::Method;
+use crate::kinematics::PyUnicycle;
+
+/// A model class whose Rust model can be rolled out with `NX` states and `NU` inputs.
+pub trait Rollable<const NX: usize, const NU: usize>:
+    Dynamics<NX, NU> + Copy + Send + Sync + 'static
+{
+    /// The Python class name, for messages.
+    const NAME: &'static str;
+    /// Whether `method="exact"` is available.
+    const HAS_EXACT: bool;
+    /// The open-loop rollout under the closed-form step (only called when
+    /// [`HAS_EXACT`](Self::HAS_EXACT)).
+    fn rollout_exact(
+        models: &[Self],
+        initial: InitialStates<'_>,
+        controls: Controls<'_>,
+        batch: &Batch<'_>,
+        output: &mut [f64],
+    ) -> CoreResult<()>;
+    /// The closed-loop rollout under the closed-form step.
+    fn rollout_closed_loop_exact<C: Controller<NX, NU> + 'static>(
+        models: &[Self],
+        controller: &C,
+        initial: InitialStates<'_>,
+        batch: &Batch<'_>,
+        output: &mut [f64],
+    ) -> CoreResult<()>;
+}
+
+/// A Python model class wrapping a [`Rollable`] Rust model.
+pub trait ModelClass: PyClass<Frozen = pyo3::pyclass::boolean_struct::True> + Sync {
+    /// The wrapped Rust model.
+    type Inner: Copy;
+    /// A copy of it.
+    fn inner(&self) -> Self::Inner;
+}
+
+/// Implement [`Rollable`] for a model with a closed-form step.
+macro_rules! rollable_with_exact {
+    ($model:ty, $nx:literal, $nu:literal, $name:literal) => {
+        impl $crate::rollout::Rollable<$nx, $nu> for $model {
+            const NAME: &'static str = $name;
+            const HAS_EXACT: bool = true;
+            fn rollout_exact(
+                models: &[Self],
+                initial: diffdrive_core::rollout::InitialStates<'_>,
+                controls: diffdrive_core::rollout::Controls<'_>,
+                batch: &diffdrive_core::rollout::Batch<'_>,
+                output: &mut [f64],
+            ) -> diffdrive_core::Result<()> {
+                diffdrive_core::rollout::rollout(
+                    diffdrive_core::Exact,
+                    models,
+                    initial,
+                    controls,
+                    batch,
+                    output,
+                )
+            }
+            fn rollout_closed_loop_exact<C>(
+                models: &[Self],
+                controller: &C,
+                initial: diffdrive_core::rollout::InitialStates<'_>,
+                batch: &diffdrive_core::rollout::Batch<'_>,
+                output: &mut [f64],
+            ) -> diffdrive_core::Result<()>
+            where
+                C: diffdrive_core::rollout::Controller<$nx, $nu> + 'static,
+            {
+                diffdrive_core::rollout::rollout_closed_loop(
+                    diffdrive_core::Exact,
+                    models,
+                    controller,
+                    initial,
+                    batch,
+                    output,
+                )
+            }
+        }
+    };
+}
+
+/// Implement [`Rollable`] for a model without a closed-form step.
+macro_rules! rollable {
+    ($model:ty, $nx:literal, $nu:literal, $name:literal) => {
+        impl $crate::rollout::Rollable<$nx, $nu> for $model {
+            const NAME: &'static str = $name;
+            const HAS_EXACT: bool = false;
+            fn rollout_exact(
+                _: &[Self],
+                _: diffdrive_core::rollout::InitialStates<'_>,
+                _: diffdrive_core::rollout::Controls<'_>,
+                _: &diffdrive_core::rollout::Batch<'_>,
+                _: &mut [f64],
+            ) -> diffdrive_core::Result<()> {
+                Err($crate::rollout::no_exact($name))
+            }
+            fn rollout_closed_loop_exact<C>(
+                _: &[Self],
+                _: &C,
+                _: diffdrive_core::rollout::InitialStates<'_>,
+                _: &diffdrive_core::rollout::Batch<'_>,
+                _: &mut [f64],
+            ) -> diffdrive_core::Result<()>
+            where
+                C: diffdrive_core::rollout::Controller<$nx, $nu> + 'static,
+            {
+                Err($crate::rollout::no_exact($name))
+            }
+        }
+    };
+}
+
+/// The error for `method="exact"` on a model without a closed-form step (kept for
+/// completeness: [`Method::parse`] refuses it first).
+pub fn no_exact(model: &'static str) -> Error {
+    Error::Invalid {
+        name: "method",
+        value: f64::NAN,
+        rule: format!("{model} has no closed-form step"),
+    }
+}
+
+/// Models from one model object or a sequence of them (one per robot).
+///
+/// `Ok(None)` when `obj` is not (a sequence of) `P`.
+fn models_of<P: ModelClass>(obj: &Bound<'_, PyAny>) -> PyResult<Option<Vec<P::Inner>>> {
+    if let Ok(one) = obj.cast::<P>() {
+        return Ok(Some(vec![one.get().inner()]));
+    }
+    let items: Vec<Bound<'_, PyAny>> = if let Ok(list) = obj.cast::<PyList>() {
+        list.iter().collect()
+    } else if let Ok(tuple) = obj.cast::<PyTuple>() {
+        tuple.iter().collect()
+    } else {
+        return Ok(None);
+    };
+    match items.first() {
+        Some(first) if first.cast::<P>().is_ok() => {}
+        _ => return Ok(None),
+    }
+    let mut models = Vec::with_capacity(items.len());
+    for (i, item) in items.iter().enumerate() {
+        let model = item.cast::<P>().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "every model in a per-robot sequence must be of one class: item 0 is {}, \
+                 item {i} is {}",
+                <P as PyClass>::NAME,
+                type_name(item)
+            ))
+        })?;
+        models.push(model.get().inner());
+    }
+    Ok(Some(models))
+}
+
+/// The class name of `obj`, for messages.
+pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".to_owned())
+}
+
+/// Shape and value checks shared by both rollouts; returns the validated number of
+/// robots.
+fn robots_of(named: &[(&str, usize)]) -> PyResult<usize> {
+    let mut n = 1;
+    for &(_, rows) in named {
+        if rows != 1 {
+            if n != 1 && rows != n {
+                let listed: Vec<String> = named
+                    .iter()
+                    .map(|(name, r)| format!("{name}: {r}"))
+                    .collect();
+                return Err(PyValueError::new_err(format!(
+                    "the numbers of robots disagree ({}); each must be N or 1",
+                    listed.join(", ")
+                )));
+            }
+            n = rows;
+        }
+    }
+    if named.iter().any(|&(_, rows)| rows == 0) {
+        let listed: Vec<String> = named
+            .iter()
+            .map(|(name, r)| format!("{name}: {r}"))
+            .collect();
+        return Err(PyValueError::new_err(format!(
+            "a rollout needs at least one robot, got an empty batch ({})",
+            listed.join(", ")
+        )));
+    }
+    Ok(n)
+}
+
+/// The initial states as a C-contiguous `(rows, NX)` float64 array; a 1-D `(NX,)`
+/// state is one row shared by every robot.
+fn initial_states<'py, const NX: usize>(
+    obj: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
+    let array = float_array(obj, "initial_state", true)?;
+    let shape = array.shape().to_vec();
+    match shape.as_slice() {
+        [nx] if *nx == NX => Ok((array, 1)),
+        [rows, nx] if *nx == NX => Ok((array, *rows)),
+        _ => Err(PyValueError::new_err(format!(
+            "`initial_state` has shape {}, expected (N, {NX}), (1, {NX}) or ({NX},)",
+            shape_str(&shape)
+        ))),
+    }
+}
+
+/// The caller's `out=` array, checked: float64, C-contiguous, writeable, exact shape.
+fn checked_out<'py>(
+    out: &Bound<'py, PyAny>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let untyped = out.cast::<PyUntypedArray>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "`out` must be a numpy.ndarray of float64, got {}",
+            type_name(out)
+        ))
+    })?;
+    let array = out.cast::<PyArrayDyn<f64>>().map_err(|_| {
+        let dtype = untyped
+            .dtype()
+            .str()
+            .map(|s| s.to_string())
+            .unwrap_or_default();
+        PyTypeError::new_err(format!("`out` has dtype {dtype}, expected float64"))
+    })?;
+    if array.shape() != shape {
+        return Err(PyValueError::new_err(format!(
+            "`out` has shape {}, expected {}",
+            shape_str(array.shape()),
+            shape_str(shape)
+        )));
+    }
+    if !array.is_c_contiguous() {
+        return Err(PyValueError::new_err(
+            "`out` must be C-contiguous (it is written in place; a copy would not be seen)",
+        ));
+    }
+    Ok(array.clone())
+}
+
+/// Allocate the output, or check the caller's.
+fn output_array<'py>(
+    py: Python<'py>,
+    out: Option<&Bound<'py, PyAny>>,
+    batch: &Batch<'_>,
+    nx: usize,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    // Sizes the core refuses (overflow, beyond isize::MAX bytes) are refused before
+    // NumPy is asked for the memory.
+    batch.output_len(nx).map_err(CoreError)?;
+    let shape = batch.output_shape(nx);
+    match out {
+        Some(out) => checked_out(out, &shape),
+        // Zeroed memory comes from calloc: its pages are first touched by the
+        // rollout threads that fill them.
+        None => Ok(PyArrayDyn::<f64>::zeros(py, IxDyn(&shape), false)),
+    }
+}
+
+/// Run `work` on the flat output with the GIL released, turning a panic into a
+/// `RuntimeError` and a core error into its Python exception.
+fn run_detached<'py>(
+    py: Python<'py>,
+    output: &Bound<'py, PyArrayDyn<f64>>,
+    work: impl FnOnce(&mut [f64]) -> CoreResult<()> + Send,
+) -> PyResult<()> {
+    let mut writer = output.try_readwrite().map_err(|e| {
+        PyValueError::new_err(format!(
+            "`out` cannot be written: {e} (is it read-only, or does it share memory with \
+             an input?)"
+        ))
+    })?;
+    let slice = writer
+        .as_slice_mut()
+        .map_err(|e| PyValueError::new_err(format!("`out`: {e}")))?;
+    py.detach(|| guarded(|| work(slice)))?
+        .map_err(|e| CoreError(e).into())
+}
+
+/// Arguments common to both rollouts, already converted.
+pub struct Options<'py> {
+    /// Integration method.
+    pub method: String,
+    /// Mode B instead of mode A.
+    pub final_only: bool,
+    /// Caller's output array.
+    pub out: Option<Bound<'py, PyAny>>,
+    /// Stop at the first NaN or infinity.
+    pub check_finite: bool,
+    /// The number of robots, when no array or model list gives it (closed loop).
+    pub robots: Option<usize>,
+}
+
+/// Open-loop rollout for model type `M`.
+#[allow(clippy::too_many_arguments)]
+pub fn open_loop<'py, M, const NX: usize, const NU: usize>(
+    py: Python<'py>,
+    models: Vec<M>,
+    initial_state: &Bound<'py, PyAny>,
+    control: &Bound<'py, PyAny>,
+    dt: f64,
+    steps: Option<usize>,
+    options: &Options<'py>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    M: Rollable<NX, NU>,
+{
+    let method = Method::parse(&options.method, M::HAS_EXACT, M::NAME)?;
+    let (x0, x0_rows) = initial_states::<NX>(initial_state)?;
+    let controls = float_array(control, "control", true)?;
+    let cshape = controls.shape().to_vec();
+    let (c_rows, c_steps) = match cshape.as_slice() {
+        [rows, t, nu] if *nu == NU => (*rows, *t),
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "`control` has shape {}, expected (N, T, {NU}), with N or T possibly 1",
+                shape_str(&cshape)
+            )));
+        }
+    };
+    let steps = match steps {
+        None => c_steps,
+        Some(t) if c_steps == t || c_steps == 1 => t,
+        Some(t) => {
+            return Err(PyValueError::new_err(format!(
+                "`control` has shape {}, which does not match steps={t}: its second axis \
+                 must be {t} or 1",
+                shape_str(&cshape)
+            )));
+        }
+    };
+    let robots = robots_of(&[
+        ("model", models.len()),
+        ("initial_state", x0_rows),
+        ("control", c_rows),
+    ])?;
+    let output = if options.final_only {
+        Output::Final
+    } else {
+        Output::Trajectory
+    };
+    let batch = Batch::new(robots, steps, dt, output)
+        .map_err(CoreError)?
+        .with_finite_check(options.check_finite);
+    let out = output_array(py, options.out.as_ref(), &batch, NX)?;
+    let x0_read = x0.try_readonly()?;
+    let c_read = controls.try_readonly()?;
+    let x0_slice = x0_read.as_slice()?;
+    let c_slice = c_read.as_slice()?;
+    run_detached(py, &out, |buffer| {
+        let initial = InitialStates::new(x0_slice, x0_rows);
+        let controls = Controls::new(c_slice, c_rows, c_steps);
+        match method {
+            Method::Rk4 => core_rollout::rollout(Rk4, &models, initial, controls, &batch, buffer),
+            Method::Euler => {
+                core_rollout::rollout(Euler, &models, initial, controls, &batch, buffer)
+            }
+            Method::Exact => M::rollout_exact(&models, initial, controls, &batch, buffer),
+        }
+    })?;
+    Ok(out)
+}
+
+/// Closed-loop rollout for model type `M` under controller `C`.
+#[allow(clippy::too_many_arguments)]
+pub fn closed_loop<'py, M, C, const NX: usize, const NU: usize>(
+    py: Python<'py>,
+    models: Vec<M>,
+    controller: &C,
+    initial_state: &Bound<'py, PyAny>,
+    steps: usize,
+    dt: f64,
+    options: &Options<'py>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    M: Rollable<NX, NU>,
+    C: Controller<NX, NU> + 'static,
+{
+    let method = Method::parse(&options.method, M::HAS_EXACT, M::NAME)?;
+    let (x0, x0_rows) = initial_states::<NX>(initial_state)?;
+    let mut named = vec![("model", models.len()), ("initial_state", x0_rows)];
+    if let Some(n) = options.robots {
+        named.push(("robots", n));
+    }
+    let robots = robots_of(&named)?;
+    let output = if options.final_only {
+        Output::Final
+    } else {
+        Output::Trajectory
+    };
+    let batch = Batch::new(robots, steps, dt, output)
+        .map_err(CoreError)?
+        .with_finite_check(options.check_finite);
+    let out = output_array(py, options.out.as_ref(), &batch, NX)?;
+    let x0_read = x0.try_readonly()?;
+    let x0_slice = x0_read.as_slice()?;
+    run_detached(py, &out, |buffer| {
+        let initial = InitialStates::new(x0_slice, x0_rows);
+        match method {
+            Method::Rk4 => {
+                core_rollout::rollout_closed_loop(Rk4, &models, controller, initial, &batch, buffer)
+            }
+            Method::Euler => core_rollout::rollout_closed_loop(
+                Euler, &models, controller, initial, &batch, buffer,
+            ),
+            Method::Exact => {
+                M::rollout_closed_loop_exact(&models, controller, initial, &batch, buffer)
+            }
+        }
+    })?;
+    Ok(out)
+}
+
+fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
+    let empty = match (model.cast::<PyList>(), model.cast::<PyTuple>()) {
+        (Ok(list), _) => list.is_empty(),
+        (_, Ok(tuple)) => tuple.is_empty(),
+        _ => false,
+    };
+    if empty {
+        return Err(PyValueError::new_err(
+            "`model` is an empty sequence: a rollout needs at least one robot",
+        ));
+    }
+    Ok(())
+}
+
+/// Batched open-loop rollout: see `diffdrive.rollout` in the stubs for the contract.
+#[pyfunction]
+#[pyo3(signature = (model, initial_state, control, dt, *, method = "rk4".to_owned(), final_only = false, out = None, steps = None, check_finite = false))]
+#[allow(clippy::too_many_arguments)]
+pub fn rollout<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    initial_state: &Bound<'py, PyAny>,
+    control: &Bound<'py, PyAny>,
+    dt: f64,
+    method: String,
+    final_only: bool,
+    out: Option<Bound<'py, PyAny>>,
+    steps: Option<usize>,
+    check_finite: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let options = Options {
+        method,
+        final_only,
+        out,
+        check_finite,
+        robots: None,
+    };
+    empty_models(model)?;
+    macro_rules! try_model {
+        ($class:ty, $nx:literal, $nu:literal) => {
+            if let Some(models) = models_of::<$class>(model)? {
+                return open_loop::<_, $nx, $nu>(
+                    py,
+                    models,
+                    initial_state,
+                    control,
+                    dt,
+                    steps,
+                    &options,
+                )
+                .map(Bound::into_any);
+            }
+        };
+    }
+    try_model!(PyUnicycle, 3, 2);
+    try_model!(PyCoupledDrive, 5, 2);
+    Err(PyTypeError::new_err(format!(
+        "`model` must be a model with dynamics ({OPEN_LOOP_MODELS}) or a list of them, got {}",
+        type_name(model)
+    )))
+}
+
+/// The classes `rollout` accepts, for its error message.
+const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive";
+
+/// Batched closed-loop rollout: see `diffdrive.rollout_closed_loop` in the stubs.
+#[pyfunction]
+#[pyo3(signature = (model, controller, initial_state, steps, dt, *, method = "rk4".to_owned(), final_only = false, out = None, check_finite = false, robots = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn rollout_closed_loop<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+    controller: &Bound<'py, PyAny>,
+    initial_state: &Bound<'py, PyAny>,
+    steps: usize,
+    dt: f64,
+    method: String,
+    final_only: bool,
+    out: Option<Bound<'py, PyAny>>,
+    check_finite: bool,
+    robots: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let options = Options {
+        method,
+        final_only,
+        out,
+        check_finite,
+        robots,
+    };
+    empty_models(model)?;
+    macro_rules! try_controller {
+        ($controller:ty, $class:ty, $nx:literal, $nu:literal) => {
+            if let Ok(c) = controller.cast::<$controller>() {
+                let law = c.get().inner();
+                let models = models_of::<$class>(model)?.ok_or_else(|| {
+                    PyTypeError::new_err(format!(
+                        "{} drives a {} (or a list of them), got {}",
+                        <$controller as PyClass>::NAME,
+                        <$class as PyClass>::NAME,
+                        type_name(model)
+                    ))
+                })?;
+                return closed_loop::<_, _, $nx, $nu>(
+                    py,
+                    models,
+                    &law,
+                    initial_state,
+                    steps,
+                    dt,
+                    &options,
+                )
+                .map(Bound::into_any);
+            }
+        };
+    }
+    try_controller!(PyHandTracker, PyUnicycle, 3, 2);
+    Err(PyTypeError::new_err(format!(
+        "`controller` must be one of the library's controllers ({CONTROLLERS}), got {}",
+        type_name(controller)
+    )))
+}
+
+/// The controllers `rollout_closed_loop` accepts, for its error message.
+const CONTROLLERS: &str = "HandTracker";
+
+impl ModelClass for PyUnicycle {
+    type Inner = Unicycle;
+    fn inner(&self) -> Unicycle {
+        self.0
+    }
+}
+rollable_with_exact!(Unicycle, 3, 2, "Unicycle");
+
+impl ModelClass for PyCoupledDrive {
+    type Inner = CoupledDrive;
+    fn inner(&self) -> CoupledDrive {
+        self.0
+    }
+}
+rollable!(CoupledDrive, 5, 2, "CoupledDrive");
+
+impl ModelClass for PyHandTracker {
+    type Inner = HandTracker<CircleReference>;
+    fn inner(&self) -> Self::Inner {
+        self.0
+    }
+}
