@@ -21,7 +21,7 @@ test: lint rust-test py-test
 lint:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --all-targets -- -D warnings
-	$(CARGO) clippy -p diffdrive-py --all-targets -- -D warnings
+	$(CARGO) clippy -p diffdrive-py --all-targets --no-deps -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps
 
 rust-test:

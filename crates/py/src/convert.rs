@@ -191,7 +191,7 @@ pub fn matrix<'py>(
     row_major: &[f64],
 ) -> PyResult<Bound<'py, PyArray<f64, numpy::Ix2>>> {
     let array = PyArray::from_slice(py, row_major);
-    Ok(array.reshape([rows, cols])?)
+    array.reshape([rows, cols])
 }
 
 /// NumPy's broadcasting rule over the shapes of the named inputs.

@@ -34,7 +34,7 @@ impl Method {
                  use 'rk4' or 'euler'"
             ))),
             other => Err(PyValueError::new_err(format!(
-                "unknown method {other:?}; expected {}",
+                "unknown method '{other}'; expected {}",
                 if has_exact {
                     "'rk4', 'euler' or 'exact'"
                 } else {

@@ -462,7 +462,7 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 
 /// Batched open-loop rollout: see `diffdrive.rollout` in the stubs for the contract.
 #[pyfunction]
-#[pyo3(signature = (model, initial_state, control, dt, *, method = "rk4".to_owned(), final_only = false, out = None, steps = None, check_finite = false))]
+#[pyo3(signature = (model, initial_state, control, dt, *, method = "rk4", final_only = false, out = None, steps = None, check_finite = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout<'py>(
     py: Python<'py>,
@@ -470,14 +470,14 @@ pub fn rollout<'py>(
     initial_state: &Bound<'py, PyAny>,
     control: &Bound<'py, PyAny>,
     dt: f64,
-    method: String,
+    method: &str,
     final_only: bool,
     out: Option<Bound<'py, PyAny>>,
     steps: Option<usize>,
     check_finite: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
-        method,
+        method: method.to_owned(),
         final_only,
         out,
         check_finite,
@@ -513,7 +513,7 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive";
 
 /// Batched closed-loop rollout: see `diffdrive.rollout_closed_loop` in the stubs.
 #[pyfunction]
-#[pyo3(signature = (model, controller, initial_state, steps, dt, *, method = "rk4".to_owned(), final_only = false, out = None, check_finite = false, robots = None))]
+#[pyo3(signature = (model, controller, initial_state, steps, dt, *, method = "rk4", final_only = false, out = None, check_finite = false, robots = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout_closed_loop<'py>(
     py: Python<'py>,
@@ -522,14 +522,14 @@ pub fn rollout_closed_loop<'py>(
     initial_state: &Bound<'py, PyAny>,
     steps: usize,
     dt: f64,
-    method: String,
+    method: &str,
     final_only: bool,
     out: Option<Bound<'py, PyAny>>,
     check_finite: bool,
     robots: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
-        method,
+        method: method.to_owned(),
         final_only,
         out,
         check_finite,

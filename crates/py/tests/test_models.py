@@ -1,0 +1,141 @@
+"""Models against their closed forms (MODELS.md), and the frozen-object protocol."""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+from typing import Any
+
+import numpy as np
+import pytest
+from conftest import W2, coupled_f, w2_model
+
+import diffdrive
+
+
+def all_models() -> list[Any]:
+    hand = diffdrive.HandPoint(offset=0.1)
+    circle = diffdrive.CircleReference(center=(0.5, -1.0), radius=2.0, angular_rate=0.5, robots=8)
+    return [
+        diffdrive.Unicycle(),
+        diffdrive.Chassis(mass=1.5, yaw_inertia=0.004, wheel_radius=0.03, half_track=0.06),
+        diffdrive.WheelDrive(effective_inertia=2e-5, voltage_gain=0.3, damping=0.02),
+        w2_model(),
+        hand,
+        circle,
+        diffdrive.HandTracker(hand=hand, gain=(2.0, 3.0), reference=circle),
+    ]
+
+
+@pytest.mark.parametrize("model", all_models(), ids=lambda m: type(m).__name__)
+def test_frozen_protocol(model: Any) -> None:
+    namespace = {name: getattr(diffdrive, name) for name in diffdrive.__all__}
+    assert eval(repr(model), namespace) == model
+    assert pickle.loads(pickle.dumps(model)) == model
+    assert copy.deepcopy(model) == model
+    assert hash(copy.copy(model)) == hash(model)
+    assert model != object()
+    assert type(model).__module__ == "diffdrive"
+    assert type(model).__doc__
+    attributes = [a for a in dir(model) if not a.startswith("_") and not callable(getattr(model, a))]
+    for name in attributes:
+        with pytest.raises(AttributeError):
+            setattr(model, name, 1.0)
+
+
+def test_equality_compares_parameters() -> None:
+    a = diffdrive.WheelDrive(effective_inertia=2e-5, voltage_gain=0.3, damping=0.02)
+    b = diffdrive.WheelDrive(effective_inertia=2e-5, voltage_gain=0.3, damping=0.03)
+    assert a != b and a == copy.copy(a)
+    assert len({a, b, copy.copy(a)}) == 2
+
+
+def test_unicycle_derivative_and_exact_arc() -> None:
+    u = diffdrive.Unicycle()
+    assert u.derivative((1.0, 2.0, 0.3), (2.0, 0.5)) == pytest.approx(
+        (2 * math.cos(0.3), 2 * math.sin(0.3), 0.5), abs=1e-15
+    )
+    # A constant (v, omega) traces a circle of radius v/omega (MODELS.md §5).
+    v, w, psi, dt = 1.2, 0.7, 0.4, 0.9
+    x, y, heading = u.step((0.0, 0.0, psi), (v, w), dt, method="exact")
+    rho = v / w
+    assert x == pytest.approx(rho * (math.sin(psi + w * dt) - math.sin(psi)), abs=1e-14)
+    assert y == pytest.approx(-rho * (math.cos(psi + w * dt) - math.cos(psi)), abs=1e-14)
+    assert heading == pytest.approx(psi + w * dt, abs=1e-15)
+    assert u.step((0, 0, 0), (1.0, 0.0), 2.0, method="exact") == (2.0, 0.0, 0.0)
+
+
+def test_coupled_drive_mass_matrix_and_derivative() -> None:
+    model = w2_model()
+    p = W2
+    big_a = p["r"] ** 2 * (p["M"] / 4 + p["J"] / (4 * p["b"] ** 2))
+    big_b = p["r"] ** 2 * (p["M"] / 4 - p["J"] / (4 * p["b"] ** 2))
+    mass = np.array([[p["Je"] + big_a, big_b], [big_b, p["Je"] + big_a]])
+    np.testing.assert_allclose(model.mass_matrix, mass, rtol=1e-15)
+    np.testing.assert_allclose(model.mass_matrix_inverse, np.linalg.inv(mass), rtol=1e-12)
+    state = np.array([0.1, 0.2, 0.3, 40.0, 35.0])
+    inputs = np.array([6.0, 5.0])
+    want = coupled_f(state[None], inputs[None])[0]
+    np.testing.assert_allclose(model.derivative(state, inputs), want, rtol=1e-13)
+    assert model.left == model.right
+
+
+def test_decoupled_wheels_when_j_equals_m_b_squared() -> None:
+    # With J = M b², B = 0: each wheel sees J_e + M r²/2 alone (MODELS.md §4).
+    m, b, r = 2.0, 0.1, 0.05
+    chassis = diffdrive.Chassis(mass=m, yaw_inertia=m * b * b, wheel_radius=r, half_track=b)
+    wheel = diffdrive.WheelDrive(effective_inertia=1e-4, voltage_gain=0.2, damping=0.01)
+    matrix = diffdrive.CoupledDrive(chassis=chassis, right=wheel).mass_matrix
+    assert matrix[0, 1] == pytest.approx(0.0, abs=1e-18)
+    assert matrix[0, 0] == pytest.approx(1e-4 + m * r * r / 2, rel=1e-14)
+
+
+def test_hand_point_maps_invert_each_other_and_broadcast() -> None:
+    hand = diffdrive.HandPoint(offset=0.25)
+    psi = np.linspace(-3, 3, 7)[:, None]
+    u1 = np.array([0.3, -0.2, 1.0])
+    v, w = hand.unicycle_input(psi, u1, 0.5)
+    assert v.shape == w.shape == (7, 3)
+    z1, z2 = hand.velocity(psi, v, w)
+    np.testing.assert_allclose(z1, np.broadcast_to(u1, (7, 3)), atol=1e-14)
+    np.testing.assert_allclose(z2, 0.5, atol=1e-14)
+    zx, zy = hand.position(1.0, 2.0, math.pi / 2)
+    assert isinstance(zx, float) and (zx, zy) == pytest.approx((1.0, 2.25), abs=1e-15)
+    t = hand.input_matrix(0.3)
+    assert np.linalg.det(t) == pytest.approx(0.25)
+    # 0-d arrays give floats, as NumPy scalars would.
+    assert isinstance(hand.position(np.float64(1.0), np.array(2.0), 0)[0], float)
+    with pytest.raises(ValueError, match=r"shapes cannot be broadcast together: `x` \(3,\), `y` \(4,\)"):
+        hand.position(np.zeros(3), np.zeros(4), 0.0)
+
+
+def test_elementwise_accepts_lists_ints_and_strided_arrays() -> None:
+    hand = diffdrive.HandPoint(offset=1.0)
+    base = np.arange(12.0).reshape(3, 4)
+    strided = base[:, ::2]
+    a = hand.position(strided, [1, 2], 0)
+    b = hand.position(np.ascontiguousarray(strided), np.array([1.0, 2.0]), 0.0)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    with pytest.raises(TypeError, match="`psi` has dtype complex128"):
+        hand.position(0.0, 0.0, np.array([1j]))
+    big = np.linspace(0, 1, 100_000)
+    zx, _ = hand.position(big, 0.0, 0.0)
+    np.testing.assert_allclose(zx, big + 1.0)
+
+
+def test_circle_reference_and_tracker_control() -> None:
+    circle = diffdrive.CircleReference(center=(0.5, -1.0), radius=2.0, angular_rate=0.5, robots=4)
+    (zx, zy), (dx, dy) = circle.reference(1, 2.0)
+    phase = 2 * math.pi / 4
+    assert circle.phase(1) == pytest.approx(phase)
+    assert (zx, zy) == pytest.approx((0.5 + 2 * math.cos(1.0 + phase), -1 + 2 * math.sin(1.0 + phase)))
+    assert (dx, dy) == pytest.approx((-1.0 * math.sin(1.0 + phase), 1.0 * math.cos(1.0 + phase)))
+    hand = diffdrive.HandPoint(offset=0.1)
+    tracker = diffdrive.HandTracker(hand=hand, gain=2.0, reference=circle)
+    assert tracker.gain == (2.0, 2.0)
+    state = (0.3, 0.1, 0.2)
+    z = hand.position(*state)
+    u = (dx + 2 * (zx - z[0]), dy + 2 * (zy - z[1]))
+    assert tracker.control(1, 2.0, state) == pytest.approx(hand.unicycle_input(0.2, *u), abs=1e-14)

@@ -1,0 +1,63 @@
+"""Type-checked use of the public API (`mypy --strict` runs on this file in
+`make test`); it is also executed by test_typing_usage.py, so it must run."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+import diffdrive
+
+
+def build() -> tuple[diffdrive.CoupledDrive, diffdrive.HandTracker]:
+    chassis = diffdrive.Chassis(mass=1.5, yaw_inertia=0.004, wheel_radius=0.03, half_track=0.06)
+    wheel = diffdrive.WheelDrive(effective_inertia=2e-5, voltage_gain=0.3, damping=0.02)
+    drive = diffdrive.CoupledDrive(chassis=chassis, right=wheel, left=wheel)
+    reference = diffdrive.CircleReference(center=(0.0, 0.0), radius=1.0, angular_rate=0.5, robots=4)
+    tracker = diffdrive.HandTracker(hand=diffdrive.HandPoint(offset=0.1), gain=2.0, reference=reference)
+    return drive, tracker
+
+
+def single_steps() -> float:
+    unicycle = diffdrive.Unicycle()
+    x: tuple[float, float, float] = unicycle.step((0.0, 0.0, 0.0), (1.0, 0.5), 0.01)
+    x = unicycle.step(x, (1.0, 0.5), 0.01, method="exact")
+    dx = unicycle.derivative(np.zeros(3), [1.0, 0.0])
+    drive, tracker = build()
+    s5 = drive.step((0.0, 0.0, 0.0, 0.0, 0.0), (6.0, 6.0), 0.001)
+    v, w = tracker.control(0, 0.0, x)
+    return x[0] + dx[2] + s5[3] + v + w + float(drive.mass_matrix[0, 0])
+
+
+def elementwise() -> NDArray[np.float64]:
+    hand = diffdrive.HandPoint(offset=0.1)
+    zx, zy = hand.position(1.0, 2.0, 0.3)
+    total: float = zx + zy
+    ax, ay = hand.position(np.zeros(4), np.ones(4), np.linspace(0, 1, 4))
+    return ax + ay + total
+
+
+def batched() -> NDArray[np.float64]:
+    drive, tracker = build()
+    x0 = np.zeros((8, 5))
+    control = np.full((1, 100, 2), 6.0)
+    trajectory: NDArray[np.float64] = diffdrive.rollout(drive, x0, control, 0.001)
+    out = np.empty((8, 5))
+    final = diffdrive.rollout([drive] * 8, x0, control, 0.001, final_only=True, out=out)
+    closed = diffdrive.rollout_closed_loop(
+        diffdrive.Unicycle(), tracker, np.zeros(3), 50, 0.01, robots=4, final_only=True
+    )
+    total = trajectory[:, -1, :2].sum(axis=1) + final[:, 0] + closed[:, 0].sum()
+    return np.asarray(total, dtype=np.float64)
+
+
+def errors() -> str:
+    try:
+        diffdrive.Chassis(mass=float("nan"), yaw_inertia=1.0, wheel_radius=1.0, half_track=1.0)
+    except diffdrive.ParameterError as error:
+        return str(error)
+    return ""
+
+
+if __name__ == "__main__":
+    print(single_steps(), elementwise(), batched(), errors())
