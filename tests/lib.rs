@@ -8,4 +8,5 @@ mod master_slave;
 mod motor;
 mod pwm;
 mod rollout;
+mod send_sync;
 mod uav;

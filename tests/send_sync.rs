@@ -1,0 +1,177 @@
+//! Every public type of the core crate is `Send + Sync` (issue 6, item 5): models are
+//! shared by reference across rayon workers and across Python threads with the GIL
+//! released, so losing either bound (an `Rc`, a `Cell`, a raw pointer) must break
+//! the build, not a user's program.
+//!
+//! The check is at compile time; `every_public_type_is_listed` keeps the list honest
+//! by scanning the core's sources for `pub struct` / `pub enum` names that are not in
+//! it.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use diffdrive::adaptive::{DormandPrince, Solution};
+use diffdrive::battery::{Battery, RollingResistance};
+use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
+use diffdrive::hand_point::{
+    CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandReference,
+    HandTracker,
+};
+use diffdrive::kinematics::{Unicycle, WheelGeometry};
+use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
+use diffdrive::motor::{
+    CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor, TransferFunction,
+    WheelAssembly, ZohCoefficients,
+};
+use diffdrive::pwm::{DutyCommand, PwmDriver, PwmMotor, SwitchedPwm};
+use diffdrive::rollout::{Batch, Controller, Controls, InitialStates, Output};
+use diffdrive::uav::{
+    ConstrainedUnicycle, DutyRequest, EmulatedCommand, GuidedUav, HeadingCommand, OrbitDirection,
+    OrbitGuidance, SpeedMap, UavDrive, UavEmulator, WheelDuties,
+};
+use diffdrive::{Error, Euler, Exact, Rk4};
+
+const fn assert_send_sync<T: Send + Sync + ?Sized>() {}
+
+/// Instantiating the const fn in a `const` item makes a missing bound a compile error
+/// even if no test runs.
+macro_rules! send_sync {
+    ($($ty:ty),* $(,)?) => {
+        const _: () = { $(assert_send_sync::<$ty>();)* };
+        /// The names checked above, for the completeness test.
+        const LISTED: &[&str] = &[$(stringify!($ty)),*];
+    };
+}
+
+send_sync!(
+    // adaptive
+    DormandPrince,
+    Solution<3>,
+    Solution<5>,
+    // battery
+    Battery,
+    RollingResistance,
+    // dynamics
+    Chassis,
+    CoupledDrive,
+    PwmCoupledDrive,
+    WheelDrive,
+    // error
+    Error,
+    // hand_point
+    CircleReference,
+    FigureEightReference,
+    HandPoint,
+    HandPointUnicycle,
+    HandTracker<CircleReference>,
+    HandTracker<FigureEightReference>,
+    dyn HandReference,
+    // integrate
+    Euler,
+    Exact,
+    Rk4,
+    // kinematics
+    Unicycle,
+    WheelGeometry,
+    // master_slave
+    MasterSlave,
+    MasterSlaveDrive,
+    // motor
+    CurrentDrivenMotor,
+    DcMotor,
+    DcMotorParams,
+    FirstOrderMotor,
+    TransferFunction,
+    WheelAssembly,
+    ZohCoefficients,
+    // pwm
+    DutyCommand,
+    PwmDriver,
+    PwmMotor,
+    SwitchedPwm,
+    // rollout: the borrowed views and the batch (which holds the cancel flag) cross
+    // into rayon workers too
+    Batch<'static>,
+    Controls<'static>,
+    InitialStates<'static>,
+    Output,
+    dyn Controller<3, 2>,
+    dyn Controller<5, 2>,
+    // uav
+    ConstrainedUnicycle,
+    DutyRequest,
+    EmulatedCommand,
+    GuidedUav<OrbitGuidance>,
+    dyn HeadingCommand,
+    OrbitDirection,
+    OrbitGuidance,
+    SpeedMap,
+    UavDrive,
+    UavEmulator,
+    WheelDuties,
+);
+
+/// The bare type name of a listed entry: `HandTracker<CircleReference>` →
+/// `HandTracker`, `dyn Controller<3, 2>` → `Controller`.
+fn bare_name(listed: &str) -> &str {
+    let name = listed.trim_start_matches("dyn ").trim();
+    name.split('<').next().unwrap_or(name).trim()
+}
+
+/// `pub struct`, `pub enum` and `pub trait` names declared at the top level of a
+/// source file (indented items are inside private modules or impls).
+fn declared_public_types(source: &str) -> Vec<String> {
+    source
+        .lines()
+        .filter_map(|line| {
+            ["pub struct ", "pub enum ", "pub trait "]
+                .iter()
+                .find_map(|kw| line.strip_prefix(kw))
+        })
+        .map(|rest| {
+            rest.chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect()
+        })
+        .collect()
+}
+
+/// Traits whose objects are not types a user would share: the integrator traits are
+/// generic over a model (`FixedStep<M, ..>`) or are the model itself (`Dynamics`,
+/// `ExactStep`); each implementing type is listed instead.
+const NOT_OBJECT_TYPES: &[&str] = &["Dynamics", "ExactStep", "FixedStep"];
+
+#[test]
+fn every_public_type_is_listed() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/core/src");
+    let listed: BTreeSet<&str> = LISTED.iter().map(|t| bare_name(t)).collect();
+    let mut missing = Vec::new();
+    let mut files: Vec<_> = std::fs::read_dir(&src)
+        .expect("crates/core/src is readable")
+        .map(|entry| entry.expect("directory entry").path())
+        .filter(|path| path.extension().is_some_and(|ext| ext == "rs"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10, "found only {files:?} under {src:?}");
+    for file in files {
+        let source = std::fs::read_to_string(&file).expect("source is readable");
+        for name in declared_public_types(&source) {
+            if !listed.contains(name.as_str()) && !NOT_OBJECT_TYPES.contains(&name.as_str()) {
+                missing.push(format!("{name} ({})", file.display()));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "public types not checked for Send + Sync in tests/send_sync.rs: {missing:?}"
+    );
+}
+
+#[test]
+fn the_scanner_finds_what_it_should() {
+    // The completeness test is only as good as its parser.
+    let source = "pub struct A {\npub enum B<T> {\n    pub struct Hidden;\npub trait C: Send {\n";
+    assert_eq!(declared_public_types(source), ["A", "B", "C"]);
+    assert_eq!(bare_name("dyn Controller<3, 2>"), "Controller");
+    assert_eq!(bare_name("HandTracker<CircleReference>"), "HandTracker");
+}
