@@ -14,14 +14,13 @@ use diffdrive::adaptive::{DormandPrince, Solution};
 use diffdrive::battery::{Battery, RollingResistance};
 use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
 use diffdrive::hand_point::{
-    CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandReference,
-    HandTracker,
+    CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandReference, HandTracker,
 };
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
 use diffdrive::motor::{
-    CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor, TransferFunction,
-    WheelAssembly, ZohCoefficients,
+    CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor, TransferFunction, WheelAssembly,
+    ZohCoefficients,
 };
 use diffdrive::pwm::{DutyCommand, PwmDriver, PwmMotor, SwitchedPwm};
 use diffdrive::rollout::{Batch, Controller, Controls, InitialStates, Output};
