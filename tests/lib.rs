@@ -11,4 +11,5 @@ mod motor;
 mod pwm;
 mod pwm_check;
 mod rollout;
+mod send_sync;
 mod uav;

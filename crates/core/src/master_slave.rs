@@ -45,6 +45,7 @@ use nalgebra::{Matrix2, Vector2};
 use crate::error::{Result, check};
 use crate::integrate::{Dynamics, ExactStep, Input, State};
 use crate::kinematics::{Unicycle, WheelGeometry};
+use crate::motor::DcMotor;
 
 /// The master-slave wheel configuration `e_l = α e_r` (notes §7, MODELS.md §6).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,6 +84,17 @@ impl MasterSlave {
     /// state. It is `f64::INFINITY` at `α = 1` (a straight line) and `0` at `α = −1`
     /// (a spin in place). The centre lies to the left of the heading when the right
     /// wheel turns forward (`ω_r > 0`), to the right when it turns backward.
+    ///
+    /// ```
+    /// use diffdrive_core::kinematics::WheelGeometry;
+    /// use diffdrive_core::master_slave::MasterSlave;
+    /// let g = WheelGeometry::new(0.03, 0.06)?;
+    /// // e_l = e_r / 3: ρ = b (4/3)/(2/3) = 2b.
+    /// let ms = MasterSlave::new(1.0 / 3.0, g)?;
+    /// assert!((ms.turning_radius() - 0.12).abs() < 1e-12);
+    /// assert_eq!(MasterSlave::new(1.0, g)?.turning_radius(), f64::INFINITY);
+    /// # Ok::<(), diffdrive_core::Error>(())
+    /// ```
     pub fn turning_radius(&self) -> f64 {
         if self.ratio == 1.0 {
             f64::INFINITY
@@ -152,6 +164,19 @@ impl MasterSlaveDrive {
             input_gain: check::positive("input_gain", input_gain)?,
             decay_rate: check::positive("decay_rate", decay_rate)?,
         })
+    }
+    /// The reduced model with `motor`'s `k1` and total decay rate `k2 + β/J` (notes
+    /// eq. (8); [`DcMotor::decay_rate`]). For a robot, build `motor` with the wheel's
+    /// load including the robot's share, `J_L = J_hub + J_wheel + M r²/2`
+    /// ([`WheelAssembly::load_inertia`](crate::motor::WheelAssembly::load_inertia)):
+    /// the decoupled per-wheel load of MODELS.md §4.
+    pub fn from_motor(configuration: MasterSlave, motor: &DcMotor) -> Self {
+        // A validated motor has k1 > 0 and k2 + β/J > 0, the rules of `new`.
+        Self {
+            configuration,
+            input_gain: motor.k1(),
+            decay_rate: motor.decay_rate(),
+        }
     }
     /// The master-slave configuration (α, r, b).
     pub fn configuration(&self) -> &MasterSlave {

@@ -16,6 +16,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use crate::error::{Error, Result, check};
 use crate::integrate::{Dynamics, ExactStep, Input, State};
 use crate::kinematics::{Unicycle, WheelGeometry};
+use crate::motor::DcMotor;
 use crate::rollout::Controller;
 
 /// Largest duty-cycle magnitude, percent (notes §9 A3).
@@ -114,6 +115,23 @@ impl SpeedMap {
             })
             .collect();
         Self::new(&pairs)
+    }
+
+    /// The model-based map of [`from_gains`](Self::from_gains) for `motor` (which
+    /// must have viscous friction `β > 0`) on supply `supply_voltage` `V_s` (V):
+    /// `k1`, `k2` and `β/J` from the motor (notes §2 eq. (8), MODELS.md §1, §8).
+    ///
+    /// # Errors
+    /// [`Error::NotPositive`] naming `friction_rate` for a frictionless motor (the
+    /// steady speed would not depend on `d`); otherwise as [`from_gains`](Self::from_gains).
+    pub fn from_motor_model(motor: &DcMotor, supply_voltage: f64, samples: usize) -> Result<Self> {
+        Self::from_gains(
+            motor.k1(),
+            motor.k2(),
+            motor.friction_rate(),
+            supply_voltage,
+            samples,
+        )
     }
 
     /// The sampled duties, percent.
@@ -239,12 +257,27 @@ impl UavDrive {
     pub fn geometry(&self) -> &WheelGeometry {
         &self.geometry
     }
-    /// `v_max = r f(100)` (m/s), eq. (19).
+    /// `v_max = r f(100)` (m/s), eq. (19); `f(100)` is held at the last sample's speed
+    /// if the samples stop short of 100 %.
     pub fn max_speed(&self) -> f64 {
         self.geometry.wheel_radius() * self.speed_map.speed(MAX_DUTY)
     }
     /// `ω_max = (1 − α) v_max / b` (rad/s), eq. (20), at speed fraction
     /// `α = v/v_max` (for `α ∈ (0, 1]`; other values give the formula's value).
+    ///
+    /// ```
+    /// use diffdrive_core::kinematics::WheelGeometry;
+    /// use diffdrive_core::uav::{SpeedMap, UavDrive};
+    /// // A measured map reaching 40 rad/s at full duty, on 3 cm wheels 6 cm off centre.
+    /// let map = SpeedMap::new(&[(-100.0, -40.0), (0.0, 0.0), (100.0, 40.0)])?;
+    /// let drive = UavDrive::new(map, WheelGeometry::new(0.03, 0.06)?);
+    /// assert!((drive.max_speed() - 1.2).abs() < 1e-12); // v_max = r f(100)
+    /// assert!((drive.max_turn_rate(0.5) - 10.0).abs() < 1e-12); // (1 − α) v_max / b
+    /// // At ω_max the right wheel runs at full duty, eq. (18).
+    /// let d = drive.duty_cycles(0.6, 10.0);
+    /// assert!((d.right - 100.0).abs() < 1e-9 && !d.saturated);
+    /// # Ok::<(), diffdrive_core::Error>(())
+    /// ```
     pub fn max_turn_rate(&self, speed_fraction: f64) -> f64 {
         (1.0 - speed_fraction) * self.max_speed() / self.geometry.half_track()
     }
