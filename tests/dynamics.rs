@@ -311,3 +311,231 @@ fn constructors_reject_bad_values() {
     let chassis = Chassis::new(MASS, 0.004, R, B).unwrap();
     assert!(PwmCoupledDrive::from_motors(chassis, &motor, &motor, 1e-5, 0.0).is_err());
 }
+
+const MU: f64 = 0.5;
+const G: f64 = 9.8;
+
+fn resisted() -> CoupledDrive {
+    coupled().with_rolling_resistance(MU, G).unwrap()
+}
+
+#[test]
+fn lossless_derivative_is_unchanged_by_a_zero_coefficient() {
+    // The μ = 0 path must be the lossless arithmetic bit for bit (the SIMD rollout
+    // kernels reproduce it): M⁻¹ (a e − c ω) written out here in the same order.
+    let base = coupled();
+    let zero = base.with_rolling_resistance(0.0, G).unwrap();
+    assert!(!base.has_rolling_resistance() && !zero.has_rolling_resistance());
+    assert!(resisted().has_rolling_resistance());
+    let m = base.mass_matrix_inverse();
+    let (rw, lw) = (right_wheel(), left_wheel());
+    for (wr, wl, er, el) in [
+        (3.0, 2.0, 5.0, -1.0),
+        (-7.5, 0.25, 0.1, 9.0),
+        (0.0, 0.0, 1.0, 1.0),
+    ] {
+        let x = State::<5>::new(0.3, -0.2, 1.1, wr, wl);
+        let u = Input::<2>::new(er, el);
+        let tr = rw.voltage_gain() * er - rw.damping() * wr;
+        let tl = lw.voltage_gain() * el - lw.damping() * wl;
+        let d = zero.derivative(&x, &u);
+        assert_eq!(d[3].to_bits(), (m[(0, 0)] * tr + m[(0, 1)] * tl).to_bits());
+        assert_eq!(d[4].to_bits(), (m[(1, 0)] * tr + m[(1, 1)] * tl).to_bits());
+        assert_eq!(d, base.derivative(&x, &u));
+        assert_eq!(zero.rolling_resistance_force(&x), 0.0);
+    }
+}
+
+#[test]
+fn steady_voltages_supply_the_rolling_loss() {
+    // At constant wheel speeds the drives' net mechanical power Σ (a e − c ω) ω is
+    // exactly the rolling loss μ M g |v| (MODELS.md §7), beyond the back-EMF balance.
+    let model = resisted();
+    let (rw, lw) = (right_wheel(), left_wheel());
+    for (wr, wl) in [
+        (10.0, 8.0),
+        (-6.0, -9.0),
+        (12.0, -3.0),
+        (5.0, -5.0),
+        (0.0, 0.0),
+    ] {
+        let x = State::<5>::new(0.0, 0.0, 0.0, wr, wl);
+        let (er, el) = model.voltages_for(&x, 0.0, 0.0);
+        let power = (rw.voltage_gain() * er - rw.damping() * wr) * wr
+            + (lw.voltage_gain() * el - lw.damping() * wl) * wl;
+        let v = R * (wr + wl) / 2.0;
+        let loss = MU * MASS * G * v.abs();
+        println!("ω = ({wr}, {wl}): drive power {power:.6} W, μ M g |v| = {loss:.6} W");
+        assert!((power - loss).abs() < 1e-12 * (1.0 + loss));
+        // And those voltages do hold the speeds.
+        let d = model.derivative(&x, &Input::<2>::new(er, el));
+        assert!(d[3].abs() < 1e-9 && d[4].abs() < 1e-9, "{d:?}");
+    }
+}
+
+#[test]
+fn coasting_deceleration_is_mu_g_over_the_effective_mass() {
+    // Identical undamped wheels at zero voltage: the sum mode (1, 1) has inertia
+    // J_e + r² M/2, so v̇ = −μ M g / (M + 2 J_e / r²), whatever J and b are.
+    let je = 2e-5;
+    let wheel = WheelDrive::new(je, 0.3, 0.0).unwrap();
+    let model = CoupledDrive::new(Chassis::new(MASS, 0.004, R, B).unwrap(), wheel, wheel)
+        .with_rolling_resistance(MU, G)
+        .unwrap();
+    let expected = MU * MASS * G / (MASS + 2.0 * je / (R * R));
+    for (wr, wl, sign) in [(4.0, 2.0, -1.0), (-1.0, -3.0, 1.0), (1.0, -1.0, 0.0)] {
+        let x = State::<5>::new(0.0, 0.0, 0.0, wr, wl);
+        let (vd, wd) = model.body_accelerations(&x, &Input::<2>::zeros());
+        assert!(
+            (vd - sign * expected).abs() < 1e-12,
+            "{vd} vs {}",
+            sign * expected
+        );
+        assert!(wd.abs() < 1e-9);
+    }
+}
+
+#[test]
+fn rolling_resistance_rejects_bad_values() {
+    let m = coupled();
+    assert!(matches!(
+        m.with_rolling_resistance(-0.1, G),
+        Err(Error::Negative {
+            name: "rolling_resistance",
+            ..
+        })
+    ));
+    assert!(matches!(
+        m.with_rolling_resistance(f64::NAN, G),
+        Err(Error::NotFinite {
+            name: "rolling_resistance",
+            ..
+        })
+    ));
+    assert!(matches!(
+        m.with_rolling_resistance(0.1, 0.0),
+        Err(Error::NotPositive {
+            name: "gravity",
+            ..
+        })
+    ));
+    assert!(matches!(
+        m.with_rolling_resistance(0.1, f64::INFINITY),
+        Err(Error::NotFinite {
+            name: "gravity",
+            ..
+        })
+    ));
+    let r = resisted();
+    assert_eq!((r.rolling_resistance(), r.gravity()), (MU, G));
+    assert_eq!(coupled().rolling_resistance(), 0.0);
+}
+
+proptest! {
+    #[test]
+    fn rolling_energy_balance(
+        wr in -50.0..50.0f64, wl in -50.0..50.0f64, er in -10.0..10.0f64, el in -10.0..10.0f64,
+    ) {
+        // d(KE)/dt = Σ τ_w ω_w − μ M g |v|, KE from the body and wheel inertias.
+        let model = resisted();
+        let x = State::<5>::new(0.0, 0.0, 0.0, wr, wl);
+        let u = Input::<2>::new(er, el);
+        let d = model.derivative(&x, &u);
+        let (v, w) = model.body_velocity(&x);
+        let (vd, wd) = (R * (d[3] + d[4]) / 2.0, R * (d[3] - d[4]) / (2.0 * B));
+        let (rw, lw) = (right_wheel(), left_wheel());
+        let kinetic_rate = MASS * v * vd + 0.004 * w * wd
+            + rw.effective_inertia() * wr * d[3] + lw.effective_inertia() * wl * d[4];
+        let power = (rw.voltage_gain() * er - rw.damping() * wr) * wr
+            + (lw.voltage_gain() * el - lw.damping() * wl) * wl
+            - MU * MASS * G * v.abs();
+        prop_assert!((kinetic_rate - power).abs() < 1e-9 * (1.0 + power.abs()));
+        // Ground forces plus the resistance explain the body accelerations.
+        let (fr, fl) = model.ground_forces(&x, &u);
+        let f = model.rolling_resistance_force(&x);
+        let (vd2, wd2) = model.chassis().accelerations(fr + f / 2.0, fl + f / 2.0);
+        prop_assert!((vd - vd2).abs() < 1e-9 * (1.0 + vd.abs()));
+        prop_assert!((wd - wd2).abs() < 1e-9 * (1.0 + wd.abs()));
+    }
+}
+
+/// The largest |eigenvalue| of the model's state Jacobian by central differences
+/// (exact for the linear wheel dynamics up to rounding), with nalgebra's general
+/// eigenvalue solver: independent of the closed form under test.
+fn numerical_fastest_rate<M: Dynamics<5, 2>>(model: &M, x: &State<5>, u: &Input<2>) -> f64 {
+    let h = 1e-3;
+    let jac = nalgebra::SMatrix::<f64, 5, 5>::from_fn(|i, j| {
+        let mut xp = *x;
+        let mut xm = *x;
+        xp[j] += h;
+        xm[j] -= h;
+        (model.derivative(&xp, u)[i] - model.derivative(&xm, u)[i]) / (2.0 * h)
+    });
+    // Only the wheel block matters for the rate (pose rows are kinematic).
+    let block = jac.fixed_view::<2, 2>(3, 3).into_owned();
+    block
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn fastest_rate_is_the_wheel_eigenvalue_and_limits_rk4() {
+    let model = coupled();
+    let x = State::<5>::new(0.0, 0.0, 0.3, 2.0, 1.0);
+    let lambda = model.fastest_rate().unwrap();
+    let numeric = numerical_fastest_rate(&model, &x, &Input::<2>::new(1.0, 2.0));
+    println!("coupled: λ = {lambda:.9} 1/s, numerical {numeric:.9}");
+    assert!((lambda - numeric).abs() < 1e-6 * lambda);
+    let bound = <Rk4 as FixedStep<CoupledDrive, 5, 2>>::STABILITY_BOUND;
+    assert!(diffdrive::integrate::check_stable_step(Rk4, &model, bound / lambda * 0.999).is_ok());
+    assert!(matches!(
+        diffdrive::integrate::check_stable_step(Rk4, &model, bound / lambda * 1.001),
+        Err(Error::StepTooLarge { .. })
+    ));
+    // Near the bound RK4 indeed grows on the fastest mode: a step just past it
+    // amplifies a zero-input transient, one just below damps it.
+    let run = |dt: f64| {
+        let x0 = State::<5>::new(0.0, 0.0, 0.0, 1.0, -1.0);
+        let xf =
+            diffdrive::integrate::integrate_fixed(Rk4, &model, &x0, &Input::<2>::zeros(), dt, 4000);
+        xf[3].abs() + xf[4].abs()
+    };
+    assert!(run(bound / lambda * 0.99) < 2.0 && run(bound / lambda * 1.01) > 2.0);
+    // Undamped drives have no decay: an unlimited step is "stable" for this check.
+    let free = WheelDrive::new(1e-5, 0.3, 0.0).unwrap();
+    let m0 = CoupledDrive::new(*model.chassis(), free, free);
+    assert_eq!(m0.fastest_rate(), Some(0.0));
+    assert!(diffdrive::integrate::check_stable_step(Rk4, &m0, 1e6).is_ok());
+    // Rolling resistance leaves the rate alone.
+    assert_eq!(resisted().fastest_rate(), model.fastest_rate());
+}
+
+#[test]
+fn pwm_drive_fastest_rate_is_the_full_duty_one() {
+    let wheel = WheelAssembly::new(0.01, 0.02, MASS, 0.01, R).unwrap();
+    let params = DcMotorParams::illustrative_soccer()
+        .with_viscous_friction(2e-4)
+        .with_load_inertia(wheel.load_inertia());
+    let motor = DcMotor::new(params).unwrap();
+    let chassis = Chassis::new(MASS, 0.004, R, B).unwrap();
+    let model = PwmCoupledDrive::from_motors(
+        chassis,
+        &motor,
+        &motor,
+        wheel.wheel_inertia_without_robot(),
+        7.2,
+    )
+    .unwrap();
+    let lambda = model.fastest_rate().unwrap();
+    let x = State::<5>::new(0.0, 0.0, 0.0, 20.0, 15.0);
+    let full = numerical_fastest_rate(&model, &x, &Input::<2>::new(100.0, -100.0));
+    let half = numerical_fastest_rate(&model, &x, &Input::<2>::new(50.0, 30.0));
+    println!("pwm coupled: λ = {lambda:.6}, at |d| = 100 {full:.6}, at d = (50, 30) {half:.6}");
+    assert!((lambda - full).abs() < 1e-6 * lambda);
+    assert!(half < lambda);
+    let bound = <Rk4 as FixedStep<PwmCoupledDrive, 5, 2>>::STABILITY_BOUND;
+    assert!(diffdrive::integrate::check_stable_step(Rk4, &model, bound / lambda * 0.999).is_ok());
+    assert!(diffdrive::integrate::check_stable_step(Rk4, &model, bound / lambda * 1.001).is_err());
+}

@@ -222,3 +222,27 @@ fn reduced_model_from_a_motor_uses_k1_and_the_total_decay_rate() {
     assert_eq!(m.input_gain(), motor.k1());
     assert!((m.decay_rate() - (motor.k2() + 1e-4 / motor.total_inertia())).abs() < 1e-12);
 }
+
+#[test]
+fn reduced_model_fastest_rate_is_k2() {
+    let model =
+        MasterSlaveDrive::new(MasterSlave::new(0.4, geometry()).unwrap(), 80.0, 37.5).unwrap();
+    let (a, _) = model.state_matrices();
+    let numeric = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
+    let lambda = model.fastest_rate().unwrap();
+    assert!(
+        (lambda - numeric).abs() < 1e-12 * numeric,
+        "{lambda} vs {numeric}"
+    );
+    let bound = <Rk4 as FixedStep<MasterSlaveDrive, 2, 1>>::STABILITY_BOUND;
+    assert!(diffdrive::integrate::check_stable_step(Rk4, &model, bound / lambda * 0.999).is_ok());
+    assert!(matches!(
+        diffdrive::integrate::check_stable_step(Rk4, &model, bound / lambda * 1.001),
+        Err(Error::StepTooLarge { .. })
+    ));
+    assert!(diffdrive::integrate::check_stable_step(Exact, &model, 1e3).is_ok());
+}

@@ -196,6 +196,26 @@ impl WheelDrive {
 /// ```
 ///
 /// with the unicycle kinematics driven by `v = r(ω_r + ω_l)/2`, `ω = r(ω_r − ω_l)/(2b)`.
+///
+/// # Rolling resistance (optional)
+/// [`with_rolling_resistance`](Self::with_rolling_resistance) adds the loss of notes
+/// §6 (MODELS.md §7: power `μ M g v`, the notes' only loss in the battery estimate) as
+/// a force on the chassis opposing its speed, `M v̇ = f_r + f_l − μ M g sgn(v)`. Its
+/// virtual power `−μ M g sgn(v) δv` with `v = r(ω_r + ω_l)/2` gives each wheel
+/// coordinate the same generalised torque `∂v/∂ω_w · μ M g sgn(v) = r μ M g sgn(v)/2`,
+/// so each right-hand side above loses `r μ M g sgn(v)/2`. Kinetic energy
+/// `½ ωᵀ 𝐌 ω` (chassis and wheels) then obeys
+/// `d(KE)/dt = Σ_w τ_w ω_w − μ M g |v|` with `τ_w = a_w e_w − c_w ω_w`.
+/// The term acts on the sum mode only: a spin in place (`v = 0`) is lossless.
+///
+/// At standstill `sgn(0) = 0`: the resistance is a kinetic (Coulomb-type) force, not
+/// stiction. A drive force below `μ M g` therefore does not hold the robot exactly
+/// still; a fixed-step integrator sets it creeping and the sign flips each step,
+/// chattering about `v = 0` with an amplitude of order `μ g dt` (m/s). The default,
+/// `μ = 0`, is the notes' lossless chassis, and its derivative is computed with
+/// exactly the arithmetic of the lossless model (the fast rollout kernels rely on
+/// that; [`has_rolling_resistance`](Self::has_rolling_resistance) tells them when to
+/// fall back to the generic path).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoupledDrive {
     chassis: Chassis,
@@ -203,6 +223,26 @@ pub struct CoupledDrive {
     left: WheelDrive,
     /// Inverse of the 2×2 wheel mass matrix, kept so a derivative costs no solve.
     mass_matrix_inverse: Matrix2<f64>,
+    rolling_resistance: f64,
+    gravity: f64,
+    /// `r μ M g / 2`, N·m: the resisting torque on each wheel coordinate while moving.
+    rolling_torque: f64,
+}
+
+/// Standard gravity, m/s² (the default of [`CoupledDrive::gravity`]; the notes' §6
+/// example uses 9.8).
+pub const STANDARD_GRAVITY: f64 = 9.806_65;
+
+/// `sgn(x)` with `sgn(0) = 0` (`f64::signum` gives `±1` at `±0`).
+#[inline]
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
 }
 
 impl CoupledDrive {
@@ -219,6 +259,70 @@ impl CoupledDrive {
             right,
             left,
             mass_matrix_inverse,
+            rolling_resistance: 0.0,
+            gravity: STANDARD_GRAVITY,
+            rolling_torque: 0.0,
+        }
+    }
+
+    /// This model with rolling resistance of coefficient `coefficient` `μ`
+    /// (dimensionless, ≥ 0) under gravity `gravity` `g` (m/s², > 0): the force
+    /// `−μ M g sgn(v)` on the chassis (notes §6, MODELS.md §7; see the type's
+    /// [rolling resistance](Self#rolling-resistance-optional) section). `μ = 0` is the
+    /// lossless chassis.
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`](crate::Error::NotFinite),
+    /// [`Error::Negative`](crate::Error::Negative) naming `"rolling_resistance"`, or
+    /// [`Error::NotPositive`](crate::Error::NotPositive) naming `"gravity"`.
+    pub fn with_rolling_resistance(self, coefficient: f64, gravity: f64) -> Result<Self> {
+        let rolling_resistance = check::non_negative("rolling_resistance", coefficient)?;
+        let gravity = check::positive("gravity", gravity)?;
+        let c = &self.chassis;
+        Ok(Self {
+            rolling_resistance,
+            gravity,
+            rolling_torque: 0.5 * c.wheel_radius * rolling_resistance * c.mass * gravity,
+            ..self
+        })
+    }
+    /// Rolling-resistance coefficient `μ`, dimensionless (0 unless set with
+    /// [`with_rolling_resistance`](Self::with_rolling_resistance)).
+    pub fn rolling_resistance(&self) -> f64 {
+        self.rolling_resistance
+    }
+    /// Gravity `g`, m/s², used by the rolling resistance ([`STANDARD_GRAVITY`] unless
+    /// set).
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+    /// Whether the rolling-resistance term is active (`μ > 0`). When it is not, the
+    /// derivative is bit-identical to the lossless model's, so a specialised kernel of
+    /// the lossless model may stand in for this one; when it is, such a kernel must
+    /// fall back to [`Dynamics::derivative`].
+    #[inline]
+    pub fn has_rolling_resistance(&self) -> bool {
+        self.rolling_resistance != 0.0
+    }
+    /// The rolling-resistance force `−μ M g sgn(v)` (N) on the chassis along its
+    /// heading at `state`, `sgn(0) = 0`; its power is `−μ M g |v|` (W).
+    #[inline]
+    pub fn rolling_resistance_force(&self, state: &State<5>) -> f64 {
+        if self.has_rolling_resistance() {
+            -self.rolling_resistance * self.chassis.mass * self.gravity * sign(state[3] + state[4])
+        } else {
+            0.0
+        }
+    }
+    /// The generalised torque `r μ M g sgn(v)/2` (N·m) the rolling resistance takes
+    /// from each wheel coordinate at `state` (type-level
+    /// [rolling resistance](Self#rolling-resistance-optional) section).
+    #[inline]
+    pub fn rolling_resistance_torque(&self, state: &State<5>) -> f64 {
+        if self.has_rolling_resistance() {
+            self.rolling_torque * sign(state[3] + state[4])
+        } else {
+            0.0
         }
     }
 
@@ -271,10 +375,19 @@ impl CoupledDrive {
     }
     /// Wheel accelerations `(ω̇_r, ω̇_l)` (rad/s²) at `state` under voltages `input`
     /// `(e_r, e_l)` (V): the mass matrix solved against the drive torques.
+    /// With rolling resistance each torque first loses
+    /// [`rolling_resistance_torque`](Self::rolling_resistance_torque).
     #[inline]
     pub fn wheel_accelerations(&self, state: &State<5>, input: &Input<2>) -> (f64, f64) {
-        let tr = self.right.torque(input[0], state[3]);
-        let tl = self.left.torque(input[1], state[4]);
+        let mut tr = self.right.torque(input[0], state[3]);
+        let mut tl = self.left.torque(input[1], state[4]);
+        // Skipped at μ = 0 so the lossless arithmetic (and the SIMD kernels that
+        // reproduce it) stays bit for bit the same.
+        if self.has_rolling_resistance() {
+            let loss = self.rolling_resistance_torque(state);
+            tr -= loss;
+            tl -= loss;
+        }
         let m = &self.mass_matrix_inverse;
         (
             m[(0, 0)] * tr + m[(0, 1)] * tl,
@@ -291,7 +404,9 @@ impl CoupledDrive {
     /// at `state` under voltages `input` (V): what is left of each drive's torque after
     /// accelerating the wheel itself, at the rim, `f_w = (a e_w − c ω_w − J_e ω̇_w)/r`
     /// (notes §5, corrected `f = τ/r`). Fed to [`Chassis::accelerations`] they give
-    /// [`body_accelerations`](Self::body_accelerations).
+    /// [`body_accelerations`](Self::body_accelerations) — with rolling resistance,
+    /// after adding [`rolling_resistance_force`](Self::rolling_resistance_force) to
+    /// their sum (half to each wheel keeps `ω̇` unchanged).
     pub fn ground_forces(&self, state: &State<5>, input: &Input<2>) -> (f64, f64) {
         let (ar, al) = self.wheel_accelerations(state, input);
         let right = self.right.torque(input[0], state[3]) - self.right.effective_inertia * ar;
@@ -308,6 +423,10 @@ impl CoupledDrive {
     /// case of decoupled wheels (`J = M b²`, so `B = 0` and `𝐌` is diagonal), read with
     /// the corrected rim force `f = τ/r` and the wheel's full load in place of `J_r`.
     /// No limit on the voltages is applied; compare with the supply.
+    ///
+    /// With rolling resistance each drive also supplies
+    /// [`rolling_resistance_torque`](Self::rolling_resistance_torque) at the current
+    /// speed's sign: `e_w = ((𝐌 ω̇)_w + c_w ω_w + r μ M g sgn(v)/2) / a_w`.
     pub fn voltages_for(
         &self,
         state: &State<5>,
@@ -319,8 +438,13 @@ impl CoupledDrive {
             .geometry()
             .wheel_speeds(linear_acceleration, angular_acceleration);
         let m = self.mass_matrix();
-        let tr = m[(0, 0)] * ar + m[(0, 1)] * al;
-        let tl = m[(1, 0)] * ar + m[(1, 1)] * al;
+        let mut tr = m[(0, 0)] * ar + m[(0, 1)] * al;
+        let mut tl = m[(1, 0)] * ar + m[(1, 1)] * al;
+        if self.has_rolling_resistance() {
+            let loss = self.rolling_resistance_torque(state);
+            tr += loss;
+            tl += loss;
+        }
         (
             (tr + self.right.damping * state[3]) / self.right.voltage_gain,
             (tl + self.left.damping * state[4]) / self.left.voltage_gain,
@@ -335,6 +459,21 @@ impl CoupledDrive {
             self.left.voltage_gain * input[1] / self.left.damping,
         )
     }
+    /// The largest decay rate `λ` (1/s) of the wheel dynamics
+    /// `ω̇ = −𝐌⁻¹ diag(c_r, c_l) ω + …`: the larger eigenvalue of `P = 𝐌⁻¹ diag(c_r, c_l)`
+    /// (real and ≥ 0, since `P` is similar to the symmetric `C^{1/2} 𝐌⁻¹ C^{1/2}`). In
+    /// closed form, with `𝐌⁻¹ = [[p, q], [q, s]]`,
+    /// `λ = (p c_r + s c_l)/2 + √(((p c_r − s c_l)/2)² + q² c_r c_l)`, where the square
+    /// root's argument is a sum of squares (no cancellation). The rolling resistance
+    /// is a bounded force, not a rate, and does not enter.
+    pub fn fastest_wheel_rate(&self) -> f64 {
+        let m = &self.mass_matrix_inverse;
+        let (cr, cl) = (self.right.damping, self.left.damping);
+        let (pr, sl, q) = (m[(0, 0)] * cr, m[(1, 1)] * cl, m[(0, 1)]);
+        let half_sum = 0.5 * (pr + sl);
+        let half_difference = 0.5 * (pr - sl);
+        half_sum + (half_difference * half_difference + q * q * cr * cl).sqrt()
+    }
 }
 
 impl Dynamics<5, 2> for CoupledDrive {
@@ -344,6 +483,11 @@ impl Dynamics<5, 2> for CoupledDrive {
         let (s, c) = state[2].sin_cos();
         let (ar, al) = self.wheel_accelerations(state, input);
         State::<5>::new(v * c, v * s, w, ar, al)
+    }
+    /// [`fastest_wheel_rate`](CoupledDrive::fastest_wheel_rate): the pose states add
+    /// zero eigenvalues only.
+    fn fastest_rate(&self) -> Option<f64> {
+        Some(self.fastest_wheel_rate())
     }
 }
 
@@ -447,5 +591,12 @@ impl Dynamics<5, 2> for PwmCoupledDrive {
     #[inline]
     fn derivative(&self, state: &State<5>, input: &Input<2>) -> State<5> {
         self.drive.derivative(state, &self.voltages(state, input))
+    }
+    /// The drive's [`fastest_wheel_rate`](CoupledDrive::fastest_wheel_rate), the rate at
+    /// `|d| = 100`. Through `f(d, ω)` each wheel's effective damping is
+    /// `c_w − a_w K_s k_g (1 − |d_w|/100)`, at most `c_w` (reached at full duty), and
+    /// the rate grows with the damping, so full duty is the worst case for a step size.
+    fn fastest_rate(&self) -> Option<f64> {
+        self.drive.fastest_rate()
     }
 }

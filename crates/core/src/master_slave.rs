@@ -222,6 +222,10 @@ impl Dynamics<2, 1> for MasterSlaveDrive {
             self.input_gain * input[0] - self.decay_rate * state[1],
         )
     }
+    /// `k2` (1/s): the eigenvalues of `A` are `0` and `−k2`.
+    fn fastest_rate(&self) -> Option<f64> {
+        Some(self.decay_rate)
+    }
 }
 
 impl ExactStep<2, 1> for MasterSlaveDrive {
