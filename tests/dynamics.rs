@@ -349,7 +349,7 @@ fn lossless_derivative_is_unchanged_by_a_zero_coefficient() {
 #[test]
 fn steady_voltages_supply_the_rolling_loss() {
     // At constant wheel speeds the drives' net mechanical power Σ (a e − c ω) ω is
-    // exactly the rolling loss μ M g |v| (MODELS.md §7), beyond the back-EMF balance.
+    // exactly the rolling loss μ M g |v| (MODELS.md §3), beyond the back-EMF balance.
     let model = resisted();
     let (rw, lw) = (right_wheel(), left_wheel());
     for (wr, wl) in [

@@ -32,6 +32,7 @@
 
 use nalgebra::Matrix2;
 
+use crate::battery::STANDARD_GRAVITY;
 use crate::error::{Result, check};
 use crate::integrate::{Dynamics, Input, State};
 use crate::kinematics::WheelGeometry;
@@ -199,7 +200,7 @@ impl WheelDrive {
 ///
 /// # Rolling resistance (optional)
 /// [`with_rolling_resistance`](Self::with_rolling_resistance) adds the loss of notes
-/// §6 (MODELS.md §7: power `μ M g v`, the notes' only loss in the battery estimate) as
+/// §4 (MODELS.md §3: power `μ M g v`, the notes' only loss in the battery estimate) as
 /// a force on the chassis opposing its speed, `M v̇ = f_r + f_l − μ M g sgn(v)`. Its
 /// virtual power `−μ M g sgn(v) δv` with `v = r(ω_r + ω_l)/2` gives each wheel
 /// coordinate the same generalised torque `∂v/∂ω_w · μ M g sgn(v) = r μ M g sgn(v)/2`,
@@ -228,10 +229,6 @@ pub struct CoupledDrive {
     /// `r μ M g / 2`, N·m: the resisting torque on each wheel coordinate while moving.
     rolling_torque: f64,
 }
-
-/// Standard gravity, m/s² (the default of [`CoupledDrive::gravity`]; the notes' §6
-/// example uses 9.8).
-pub const STANDARD_GRAVITY: f64 = 9.806_65;
 
 /// `sgn(x)` with `sgn(0) = 0` (`f64::signum` gives `±1` at `±0`).
 #[inline]
@@ -267,7 +264,7 @@ impl CoupledDrive {
 
     /// This model with rolling resistance of coefficient `coefficient` `μ`
     /// (dimensionless, ≥ 0) under gravity `gravity` `g` (m/s², > 0): the force
-    /// `−μ M g sgn(v)` on the chassis (notes §6, MODELS.md §7; see the type's
+    /// `−μ M g sgn(v)` on the chassis (notes §4, MODELS.md §3; see the type's
     /// [rolling resistance](Self#rolling-resistance-optional) section). `μ = 0` is the
     /// lossless chassis.
     ///
@@ -291,8 +288,8 @@ impl CoupledDrive {
     pub fn rolling_resistance(&self) -> f64 {
         self.rolling_resistance
     }
-    /// Gravity `g`, m/s², used by the rolling resistance ([`STANDARD_GRAVITY`] unless
-    /// set).
+    /// Gravity `g`, m/s², used by the rolling resistance
+    /// ([`STANDARD_GRAVITY`] unless set).
     pub fn gravity(&self) -> f64 {
         self.gravity
     }
