@@ -539,3 +539,25 @@ fn pwm_drive_fastest_rate_is_the_full_duty_one() {
     assert!(diffdrive::integrate::check_stable_step(Rk4, &model, bound / lambda * 0.999).is_ok());
     assert!(diffdrive::integrate::check_stable_step(Rk4, &model, bound / lambda * 1.001).is_err());
 }
+
+#[test]
+fn mass_matrix_inverse_survives_extreme_valid_chassis() {
+    // M ≫ J/b²: A and B round to the same value, so m00 m11 − B² would cancel to 0.
+    // The determinant is r⁴ M J/(4b²) here (J_e = 0), from the factored form.
+    let chassis = Chassis::new(1e6, 1e-6, 1.0, 1e6).unwrap();
+    let wheel = WheelDrive::new(0.0, 1.0, 1.0).unwrap();
+    let model = CoupledDrive::new(chassis, wheel, wheel);
+    let inv = model.mass_matrix_inverse();
+    assert!(inv.iter().all(|x| x.is_finite()), "{inv}");
+    // (1, −1) is the difference mode with inertia A − B = r² J/(2b²), which M⁻¹ maps
+    // to its reciprocal. (The sum mode, r² M/2, is 1e24 times stiffer — the matrix's
+    // condition number — and below the rounding of the inverse's entries.)
+    let diff = inv * nalgebra::Vector2::new(1.0, -1.0);
+    let expected = 2.0 * 1e12 / 1e-6;
+    assert!((diff[0] - expected).abs() < 1e-9 * expected, "{diff}");
+    let d = model.derivative(
+        &State::<5>::new(0.0, 0.0, 0.0, 1.0, 2.0),
+        &Input::<2>::new(1.0, 0.0),
+    );
+    assert!(d.iter().all(|x| x.is_finite()));
+}

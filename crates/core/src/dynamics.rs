@@ -249,7 +249,18 @@ impl CoupledDrive {
     /// `(A − |B|)² > 0` with `A − |B| = r² min(M, J/b²)/2`.
     pub fn new(chassis: Chassis, right: WheelDrive, left: WheelDrive) -> Self {
         let m = Self::mass_matrix_of(&chassis, &right, &left);
-        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        // det = J_r J_l + A (J_r + J_l) + (A − B)(A + B) with A − B = r² J/(2b²) and
+        // A + B = r² M/2: a sum of non-negative terms. The textbook `m00 m11 − B²`
+        // cancels to zero when M ≫ J/b² (A and B round to the same number), which
+        // made the inverse infinite for valid, if extreme, chassis.
+        let r2 = chassis.wheel_radius * chassis.wheel_radius;
+        let jb = chassis.yaw_inertia / (4.0 * chassis.half_track * chassis.half_track);
+        let a = r2 * (0.25 * chassis.mass + jb);
+        let a_minus_b = 0.5 * r2 * chassis.yaw_inertia / (chassis.half_track * chassis.half_track);
+        let a_plus_b = 0.5 * r2 * chassis.mass;
+        let det = right.effective_inertia * left.effective_inertia
+            + a * (right.effective_inertia + left.effective_inertia)
+            + a_minus_b * a_plus_b;
         let mass_matrix_inverse = Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det;
         Self {
             chassis,
