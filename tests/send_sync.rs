@@ -13,9 +13,11 @@ use std::path::Path;
 use diffdrive::adaptive::{DormandPrince, Solution};
 use diffdrive::battery::{Battery, RollingResistance};
 use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
+use diffdrive::energy::{BatteryLife, EnergyComparison, TrajectoryEnergy, WheelEnergy, WheelPower};
 use diffdrive::hand_point::{
     CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandReference, HandTracker,
 };
+use diffdrive::identification::{DeadBand, Estimate, MotorFit, SpeedCalibration, SpeedSaturation};
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
 use diffdrive::motor::{
@@ -23,6 +25,7 @@ use diffdrive::motor::{
     ZohCoefficients,
 };
 use diffdrive::pwm::{DutyCommand, PwmDriver, PwmMotor, SwitchedPwm};
+use diffdrive::pwm_check::{PwmCheck, PwmComparison};
 use diffdrive::rollout::{Batch, Controller, Controls, InitialStates, Output};
 use diffdrive::uav::{
     ConstrainedUnicycle, DutyRequest, EmulatedCommand, GuidedUav, HeadingCommand, OrbitDirection,
@@ -55,6 +58,12 @@ send_sync!(
     CoupledDrive,
     PwmCoupledDrive,
     WheelDrive,
+    // energy
+    BatteryLife,
+    EnergyComparison,
+    TrajectoryEnergy,
+    WheelEnergy,
+    WheelPower,
     // error
     Error,
     // hand_point
@@ -65,6 +74,12 @@ send_sync!(
     HandTracker<CircleReference>,
     HandTracker<FigureEightReference>,
     dyn HandReference,
+    // identification
+    DeadBand,
+    Estimate,
+    MotorFit,
+    SpeedCalibration,
+    SpeedSaturation,
     // integrate
     Euler,
     Exact,
@@ -88,6 +103,9 @@ send_sync!(
     PwmDriver,
     PwmMotor,
     SwitchedPwm,
+    // pwm_check
+    PwmCheck,
+    PwmComparison,
     // rollout: the borrowed views and the batch (which holds the cancel flag) cross
     // into rayon workers too
     Batch<'static>,
