@@ -8,49 +8,18 @@ use diffdrive::dynamics::{Chassis, CoupledDrive, WheelDrive};
 use diffdrive::energy::trajectory_energy;
 use diffdrive::integrate::rk4_step;
 use diffdrive::motor::{DcMotor, DcMotorParams, WheelAssembly};
-use diffdrive::{Dynamics, Input, State};
-
-/// The coupled drive with each wheel loaded by the rolling-resistance torque
-/// `μ m g r / 2` against its rotation.
-struct Rolling {
-    drive: CoupledDrive,
-    load_torque: f64,
-}
-
-impl Dynamics<5, 2> for Rolling {
-    fn derivative(&self, x: &State<5>, u: &Input<2>) -> State<5> {
-        let mut dx = self.drive.derivative(x, u);
-        let m = self.drive.mass_matrix_inverse();
-        let (tr, tl) = (
-            -self.load_torque * x[3].signum(),
-            -self.load_torque * x[4].signum(),
-        );
-        dx[3] += m[(0, 0)] * tr + m[(0, 1)] * tl;
-        dx[4] += m[(1, 0)] * tr + m[(1, 1)] * tl;
-        dx
-    }
-}
+use diffdrive::{Input, State};
 
 fn main() -> Result<(), diffdrive::Error> {
     let motor = DcMotor::new(DcMotorParams::illustrative_soccer())?;
-    let (kg, ki, ks, r_a) = (
-        motor.gear_ratio(),
-        motor.torque_constant(),
-        motor.speed_constant(),
-        motor.resistance(),
-    );
-    let wheel = WheelDrive::new(
-        WheelAssembly::illustrative_soccer().wheel_inertia_without_robot()
-            + kg * kg * motor.rotor_inertia(),
-        kg * ki / r_a,
-        kg * kg * ki * ks / r_a,
+    let wheel = WheelDrive::from_motor(
+        &motor,
+        WheelAssembly::illustrative_soccer().wheel_inertia_without_robot(),
     )?;
-    let (radius, mass) = (0.03, 2.0);
-    let loss = RollingResistance::new(0.5, mass, 9.8)?; // the notes' μ = 0.5, g = 9.8
-    let robot = Rolling {
-        drive: CoupledDrive::new(Chassis::new(mass, 0.004, radius, 0.06)?, wheel, wheel),
-        load_torque: 0.5 * loss.force() * radius,
-    };
+    let (radius, mass, mu, gravity) = (0.03, 2.0, 0.5, 9.8); // the notes' robot, μ and g
+    let chassis = Chassis::new(mass, 0.004, radius, 0.06)?;
+    let drive = CoupledDrive::new(chassis, wheel, wheel).with_rolling_resistance(mu, gravity)?;
+    let loss = RollingResistance::new(mu, mass, gravity)?;
 
     // 2 s at 5 V, 6 s at 3.45 V (about 0.3 m/s), 2 s at 2.5 V; 1 ms steps.
     let dt = 1e-3;
@@ -65,7 +34,7 @@ fn main() -> Result<(), diffdrive::Error> {
         } else {
             2.5
         };
-        x = rk4_step(&robot, &x, &Input::<2>::new(e, e), dt);
+        x = rk4_step(&drive, &x, &Input::<2>::new(e, e), dt);
         times.push(t + dt);
         states.push([x[0], x[1], x[2], x[3], x[4]]);
         inputs.push([e, e]);

@@ -19,6 +19,16 @@ fn motor() -> DcMotor {
     DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap()
 }
 
+fn lossless_drive() -> CoupledDrive {
+    let wheel = WheelDrive::from_motor(
+        &motor(),
+        WheelAssembly::illustrative_soccer().wheel_inertia_without_robot(),
+    )
+    .unwrap();
+    let chassis = Chassis::new(MASS, 0.004, WHEEL_RADIUS, 0.06).unwrap();
+    CoupledDrive::new(chassis, wheel, wheel)
+}
+
 fn loss() -> RollingResistance {
     RollingResistance::new(0.5, MASS, 9.8).unwrap()
 }
@@ -35,16 +45,8 @@ struct LoadedRobot {
 impl LoadedRobot {
     fn new() -> Self {
         let m = motor();
-        let wheel = WheelDrive::new(
-            WheelAssembly::illustrative_soccer().wheel_inertia_without_robot()
-                + m.gear_ratio().powi(2) * m.rotor_inertia(),
-            m.gear_ratio() * m.torque_constant() / m.resistance(),
-            m.gear_ratio().powi(2) * m.torque_constant() * m.speed_constant() / m.resistance(),
-        )
-        .unwrap();
-        let chassis = Chassis::new(MASS, 0.004, WHEEL_RADIUS, 0.06).unwrap();
         Self {
-            drive: CoupledDrive::new(chassis, wheel, wheel),
+            drive: lossless_drive(),
             motor: m,
             load_torque: 0.5 * loss().force() * WHEEL_RADIUS,
         }
@@ -132,6 +134,34 @@ fn constant_speed_reproduces_the_notes_figure_and_the_motors_draw_more() {
     assert!(life.electrical.mean_power > 1.8 * life.notes.mean_power);
     assert!((life.electrical.hours - 7.5 / (2.0 * per_wheel)).abs() < 1e-9);
     assert!((life.electrical.missions - 5.0 * 1.5 * 3600.0 / energy.drawn()).abs() < 1e-9);
+}
+
+/// The chassis model's own optional rolling resistance (force `μ M g` against `v`)
+/// agrees with the per-wheel load above on a straight run: the same balancing
+/// voltage holds the cruise, and the energy tool gives the same figures.
+#[test]
+fn the_chassis_rolling_resistance_force_gives_the_same_cruise() {
+    let robot = LoadedRobot::new();
+    let e = robot.balancing_voltage();
+    let drive = lossless_drive().with_rolling_resistance(0.5, 9.8).unwrap();
+    let w = SPEED / WHEEL_RADIUS;
+    let (dt, steps) = (1e-3, 5_000);
+    let mut x = State::<5>::from_column_slice(&[0.0, 0.0, 0.0, w, w]);
+    let (mut times, mut states, mut inputs) = (vec![0.0], vec![[0.0, 0.0, 0.0, w, w]], vec![]);
+    for k in 0..steps {
+        x = rk4_step(&drive, &x, &Input::<2>::new(e, e), dt);
+        times.push((k + 1) as f64 * dt);
+        states.push([x[0], x[1], x[2], x[3], x[4]]);
+        inputs.push([e, e]);
+    }
+    assert!((x[3] - w).abs() < 1e-9 && (x[4] - w).abs() < 1e-9, "{x:?}");
+    let m = motor();
+    let energy =
+        trajectory_energy(&m, &m, WHEEL_RADIUS, &loss(), &times, &states, &inputs).unwrap();
+    let life = energy.compare(&Battery::new(5.0, 1.5).unwrap()).unwrap();
+    assert!((life.notes.mean_power - 2.94).abs() < 1e-9);
+    assert!((life.notes.hours - 2.55).abs() < 0.005);
+    assert!(life.electrical.mean_power > 1.8 * life.notes.mean_power);
 }
 
 /// Same mean voltage, but a 2 Hz, ±1.5 V swing: the distance and hence the notes'
