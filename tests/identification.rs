@@ -134,6 +134,17 @@ fn bias_is_identified_when_asked_and_missed_otherwise() {
     assert!(((b.value - bias) / b.standard_error).abs() < 4.0, "{b:?}");
     assert!(((fit.k1.value - truth.k1()) / fit.k1.standard_error).abs() < 4.0);
     assert!(((fit.k2.value - truth.k2()) / fit.k2.standard_error).abs() < 4.0);
+    // The fitted curve reproduces the fit's own residual.
+    let curve = fit.predict(&t, &e).unwrap();
+    let rss: f64 = curve.iter().zip(&w).map(|(c, m)| (c - m).powi(2)).sum();
+    assert!(((rss / w.len() as f64).sqrt() / fit.residual_rms - 1.0).abs() < 1e-6);
+    assert!(matches!(
+        fit.predict(&t, &e[..10]),
+        Err(Error::Shape {
+            name: "voltages",
+            ..
+        })
+    ));
     let without = identify_motor(&t, &e, &w, false).unwrap();
     assert!(without.bias.is_none());
     assert!(without.residual_rms > 3.0 * fit.residual_rms);

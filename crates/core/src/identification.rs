@@ -36,6 +36,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result, check};
+use crate::integrate::{ExactStep, Input, State};
 use crate::motor::{FirstOrderMotor, ZohCoefficients};
 use crate::uav::{MAX_DUTY, SpeedMap};
 
@@ -83,6 +84,44 @@ impl MotorFit {
     /// Number of fitted parameters `p` (3, or 4 with the bias).
     pub fn parameters(&self) -> usize {
         if self.bias.is_some() { 4 } else { 3 }
+    }
+
+    /// The fitted model's speed (rad/s) at `times` (s, strictly increasing, `n ≥ 1`)
+    /// under `voltages` (V, `n` of them, each held to the next time; the last unused),
+    /// starting from the fitted [`initial_speed`](Self::initial_speed) at `times[0]`
+    /// and including the [`bias`](Self::bias) when fitted — the curve to plot against
+    /// the measurement. Stepped with the exact ZOH discretisation (MODELS.md §1).
+    ///
+    /// # Errors
+    /// [`Error::Shape`] naming `voltages` when the lengths differ or `times` is
+    /// empty; [`Error::NotFinite`] naming the column; [`Error::NotMonotone`] naming
+    /// `times`.
+    pub fn predict(&self, times: &[f64], voltages: &[f64]) -> Result<Vec<f64>> {
+        if voltages.len() != times.len() || times.is_empty() {
+            return Err(Error::Shape {
+                name: "voltages",
+                expected: format!("({}) to match `times`, at least 1 sample", times.len()),
+                got: format!("({})", voltages.len()),
+            });
+        }
+        for (name, column) in [("times", times), ("voltages", voltages)] {
+            for &x in column {
+                check::finite(name, x)?;
+            }
+        }
+        strictly_increasing("times", times)?;
+        let offset = self.bias.map_or(0.0, |b| b.value / self.k1.value);
+        let mut speed = self.initial_speed.value;
+        let mut out = Vec::with_capacity(times.len());
+        out.push(speed);
+        for k in 0..times.len() - 1 {
+            let input = Input::<1>::new(voltages[k] - offset);
+            speed = self
+                .motor
+                .exact_step(&State::<1>::new(speed), &input, times[k + 1] - times[k])[0];
+            out.push(speed);
+        }
+        Ok(out)
     }
 
     /// The viscous-friction rate `β/J = k2 − k1 K_s k_g` (1/s), for a motor whose
