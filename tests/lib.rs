@@ -2,10 +2,14 @@
 mod adaptive;
 mod battery;
 mod dynamics;
+mod energy;
 mod hand_point;
+mod identification;
 mod kinematics;
 mod master_slave;
 mod motor;
 mod pwm;
+mod pwm_check;
 mod rollout;
+mod send_sync;
 mod uav;
