@@ -657,3 +657,51 @@ fn w3_hand_points_converge_onto_their_references() {
         assert!(err < 1e-3, "robot {r}: hand error {err:e}");
     }
 }
+
+/// Heading increments per stage from 5e-4 rad to 1 rad and beyond exercise every tier
+/// of the kernels' small-angle sin/cos (series, polynomial kernel, full reduction);
+/// all agree with the generic path.
+#[test]
+fn large_turn_rates_take_the_wider_sin_cos_paths_and_still_agree() {
+    // Far beyond these (say 1e7 rad/s) the heading reaches 1e7 rad, whose own rounding
+    // (2e-9 rad) limits any two correct methods to about 1e-11 m apart.
+    let rates = [0.1, 5.0, 50.0, 200.0, -700.0, 5000.0, 0.0];
+    let (n, t) = (rates.len(), 200);
+    let u: Vec<f64> = rates.iter().flat_map(|&w| [1.0, w]).collect();
+    let x0: Vec<f64> = (0..n).flat_map(|r| [0.0, 0.0, 0.3 * r as f64]).collect();
+    for mode in MODES {
+        let b = Batch::new(n, t, 0.01, mode).unwrap();
+        let (i, c) = (InitialStates::new(&x0, n), Controls::new(&u, n, 1));
+        let fast = open(true, &[Unicycle], i, c, &b);
+        let slow = open(false, &[Unicycle], i, c, &b);
+        for (k, (f, s)) in fast.iter().zip(&slow).enumerate() {
+            // Headings reach 1e4 rad, whose own rounding is ~2e-12: compare relative.
+            assert!(
+                (f - s).abs() <= 1e-12 * s.abs().max(1.0),
+                "W1 {mode:?} value {k}: {f} vs {s}"
+            );
+        }
+    }
+    // Coupled drive with a coarse step: wheel-speed differences of hundreds of rad/s
+    // turn the heading by more than π/4 within a stage.
+    let volts: Vec<f64> = [(12.0, -12.0), (24.0, -24.0), (6.0, 5.0), (-30.0, 30.0)]
+        .iter()
+        .flat_map(|&(r, l)| [r, l])
+        .collect();
+    let n = volts.len() / 2;
+    let x0: Vec<f64> = (0..n)
+        .flat_map(|r| [0.0, 0.0, r as f64, 300.0 * r as f64, 0.0])
+        .collect();
+    for mode in MODES {
+        let b = Batch::new(n, 100, 0.02, mode).unwrap();
+        let (i, c) = (InitialStates::new(&x0, n), Controls::new(&volts, n, 1));
+        let fast = open(true, &[w2_model()], i, c, &b);
+        let slow = open(false, &[w2_model()], i, c, &b);
+        for (k, (f, s)) in fast.iter().zip(&slow).enumerate() {
+            assert!(
+                (f - s).abs() <= 1e-12 * s.abs().max(1.0),
+                "W2 {mode:?} value {k}: {f} vs {s}"
+            );
+        }
+    }
+}
