@@ -1,0 +1,997 @@
+"""Property tests (hypothesis) over every public name of the ``diffdrive`` package.
+
+The contract under test (issue 6, item 2): whatever the arguments — NaN, ±inf,
+subnormals, huge values, -0.0, wrong shapes (zero-size, 0-d, 3-d), any dtype, any
+memory order — a call either returns a result or raises a documented exception
+(``ParameterError``/``ValueError``/``TypeError``, plus the few a function states, e.g.
+``NonFiniteStateError`` under ``check_finite``) whose message names the offending
+argument. It never raises pyo3's ``PanicException`` (a ``BaseException``), never
+crashes the interpreter and never hangs. With every argument valid the call succeeds,
+and with physically moderate arguments every number it returns is finite.
+
+Element-wise methods are also checked against their own scalar calls element by
+element, with NumPy's broadcasting (``np.broadcast``) as the reference for shapes.
+
+Profiles: ``HYPOTHESIS_PROFILE=ci`` (the default, sized for ``make test``) or
+``dev`` (more examples).
+"""
+
+from __future__ import annotations
+
+import faulthandler
+import inspect
+import math
+import os
+import pickle
+import re
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import hypothesis.extra.numpy as hnp
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import diffdrive
+
+settings.register_profile(
+    "ci",
+    max_examples=40,
+    deadline=2000,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+    print_blob=True,
+)
+settings.register_profile(
+    "dev",
+    max_examples=400,
+    deadline=2000,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+# A call that does not return within this many seconds is a hang: the watchdog dumps
+# every thread's stack and ends the process, which pytest reports as a crash (a hang
+# that holds the GIL could not be reported any other way).
+HANG_SECONDS = 60.0
+
+# --------------------------------------------------------------------------------
+# Values
+# --------------------------------------------------------------------------------
+
+SPECIAL_FLOATS = [
+    math.nan,
+    math.inf,
+    -math.inf,
+    -0.0,
+    0.0,
+    5e-324,  # smallest subnormal
+    2.2250738585072014e-308,  # smallest normal
+    1.7976931348623157e308,  # largest finite
+    -1.7976931348623157e308,
+    1e154,  # squares to ~1e308
+    -1e-300,
+]
+any_float = st.floats() | st.sampled_from(SPECIAL_FLOATS)
+# Python ints beyond int64 and beyond float range.
+any_int = st.integers() | st.sampled_from([2**63, 2**64, -(2**63) - 1, 10**400, -(10**400)])
+
+REAL_DTYPES = [
+    np.dtype(t)
+    for t in (
+        "int8",
+        "int16",
+        "int32",
+        "int64",
+        "uint8",
+        "uint16",
+        "uint32",
+        "uint64",
+        "float16",
+        "float32",
+        "float64",
+        ">f8",  # byte-swapped: must be converted, never read as native
+        ">i4",
+        "bool",
+    )
+]
+OTHER_DTYPES = [np.dtype(t) for t in ("complex64", "complex128", "U3", "S3", "M8[s]", "m8[s]")]
+LAYOUTS = ["c", "fortran", "reversed", "strided", "unaligned", "readonly"]
+
+
+def with_layout(array: np.ndarray, layout: str) -> np.ndarray:
+    """The same values in another memory layout."""
+    if layout == "fortran":
+        return np.asfortranarray(array)
+    if layout == "reversed" and array.ndim > 0:
+        # Negative strides on every axis, same values.
+        return np.flip(np.flip(array).copy())
+    if layout == "strided" and array.ndim > 0:
+        wide = np.zeros(array.shape[:-1] + (2 * array.shape[-1],), dtype=array.dtype)
+        wide[..., ::2] = array
+        return wide[..., ::2]
+    if layout == "unaligned" and array.dtype.itemsize > 1 and array.dtype.kind in "biuf":
+        raw = np.zeros(array.nbytes + 1, dtype=np.uint8)[1:]
+        moved = raw.view(array.dtype).reshape(array.shape)
+        moved[...] = array
+        return moved
+    if layout == "readonly":
+        frozen = array.copy()
+        frozen.flags.writeable = False
+        return frozen
+    return array
+
+
+small_shapes = hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=4)
+
+
+@st.composite
+def real_arrays(
+    draw: st.DrawFn,
+    shape: Any = small_shapes,
+    elements: st.SearchStrategy[float] | None = None,
+    dtypes: list[np.dtype] = REAL_DTYPES,
+) -> np.ndarray:
+    """A real array of any real dtype and layout; `elements` are float64 values, cast."""
+    dtype = draw(st.sampled_from(dtypes))
+    shape = draw(shape) if isinstance(shape, st.SearchStrategy) else shape
+    if elements is None:
+        array = draw(hnp.arrays(dtype, shape))
+    else:
+        values = draw(hnp.arrays(np.float64, shape, elements=elements))
+        with np.errstate(all="ignore"):
+            array = values.astype(dtype)
+    return with_layout(array, draw(st.sampled_from(LAYOUTS)))
+
+
+object_arrays = hnp.arrays(
+    np.dtype(object),
+    small_shapes,
+    elements=st.one_of(st.floats(), st.none(), st.text(max_size=2), st.integers()),
+)
+other_arrays = st.sampled_from(OTHER_DTYPES).flatmap(lambda d: hnp.arrays(d, small_shapes))
+numpy_scalars = st.sampled_from(REAL_DTYPES + OTHER_DTYPES[:2]).flatmap(
+    lambda d: hnp.from_dtype(d).map(lambda v: np.asarray(v, dtype=d)[()])
+)
+oddities = st.sampled_from(
+    [
+        None,
+        "1.0",
+        "",
+        b"1",
+        1 + 2j,
+        True,
+        False,
+        object(),
+        {},
+        [],
+        (),
+        [[1.0], [2.0, 3.0]],  # ragged
+        [1.0, "x"],
+        range(3),
+        slice(None),
+        Ellipsis,
+        diffdrive.Unicycle(),
+    ]
+)
+anything: st.SearchStrategy[Any] = st.one_of(
+    any_float,
+    any_int,
+    numpy_scalars,
+    real_arrays(),
+    object_arrays,
+    other_arrays,
+    oddities,
+    st.lists(any_float, max_size=6),
+    st.lists(any_float, max_size=6).map(tuple),
+)
+
+
+def moderate(low: float = 1e-3, high: float = 1e3) -> st.SearchStrategy[float]:
+    """Physically plausible positive magnitudes."""
+    return st.floats(low, high)
+
+
+positive = st.floats(min_value=0.0, exclude_min=True, allow_infinity=False)
+non_negative = st.floats(min_value=0.0, allow_infinity=False)
+finite = st.floats(allow_nan=False, allow_infinity=False)
+moderate_signed = st.floats(-1e3, 1e3)
+
+
+def vectors(n: int, elements: st.SearchStrategy[float]) -> st.SearchStrategy[Any]:
+    """An n-vector as a tuple, a list, or a 1-D array of any real dtype and layout."""
+    as_float64 = hnp.arrays(np.float64, (n,), elements=elements).flatmap(
+        lambda a: st.sampled_from(LAYOUTS).map(lambda lay: with_layout(a, lay))
+    )
+    return st.one_of(
+        st.tuples(*[elements] * n),
+        st.lists(elements, min_size=n, max_size=n),
+        as_float64,
+        # Integer arrays are converted; small positive integers survive every integer
+        # dtype and every rule (e.g. a gain > 0).
+        hnp.arrays(
+            st.sampled_from([np.dtype("int16"), np.dtype("uint8"), np.dtype(">i4")]),
+            (n,),
+            elements=st.integers(1, 100),
+        ),
+    )
+
+
+# --------------------------------------------------------------------------------
+# Outcomes
+# --------------------------------------------------------------------------------
+
+# pyo3's conversion of an out-of-range Python int raises OverflowError (an
+# ArithmeticError, not a ValueError). Tolerated here so that the properties can keep
+# running; pinned by the strict xfails in KNOWN DEVIATIONS below until fixed.
+PYO3_INT_OVERFLOW = re.compile(
+    r"int too large to convert to float|can't convert negative int to unsigned|"
+    r"int too big to convert|Python int too large"
+)
+# NumPy's own message for a ragged nested sequence does not name the argument;
+# tolerated and pinned the same way.
+NUMPY_RAGGED = re.compile(r"setting an array element with a sequence|inhomogeneous")
+# rust-numpy's refusal of a C-contiguous but misaligned float64 array, which the
+# rollout binding passes through instead of converting; tolerated and pinned.
+MISALIGNED = re.compile(r"not contiguous or is misaligned")
+# rollout_closed_loop's message for a model the controller cannot drive says what it
+# expected but not which argument; tolerated and pinned.
+CONTROLLER_MODEL = re.compile(r"drives a \w+ \(or a list of them\), got")
+
+
+@dataclass
+class Call:
+    """One drawn call and what its arguments were drawn from."""
+
+    function: Callable[..., Any]
+    args: tuple[Any, ...] = ()
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    # Names of arguments drawn from `anything` (possibly invalid).
+    wild: set[str] = field(default_factory=set)
+    # Every argument physically moderate: results must be finite.
+    moderate: bool = True
+    # Exceptions this call may raise besides ValueError and TypeError.
+    extra: tuple[type[BaseException], ...] = ()
+
+
+def message_of(error: BaseException) -> str:
+    """The message a user sees: text plus pyo3's `while processing 'name'` notes."""
+    return " ".join([str(error), *getattr(error, "__notes__", [])])
+
+
+def run(call: Call) -> tuple[bool, Any]:
+    """(True, result) or (False, documented exception); fails on anything else."""
+    faulthandler.dump_traceback_later(HANG_SECONDS, exit=True)
+    try:
+        return True, call.function(*call.args, **call.kwargs)
+    except BaseException as error:  # noqa: BLE001 - the point is to catch everything
+        if type(error).__name__ == "PanicException":
+            pytest.fail(f"PanicException from {describe(call)}: {error}")
+        documented = (ValueError, TypeError, *call.extra)
+        text = message_of(error)
+        tolerated = (
+            isinstance(error, OverflowError) and PYO3_INT_OVERFLOW.search(text) is not None
+        ) or (isinstance(error, ValueError) and NUMPY_RAGGED.search(text) is not None)
+        if isinstance(error, TypeError) and MISALIGNED.search(text) and call.wild:
+            tolerated = True
+        if not isinstance(error, documented) and not tolerated:
+            pytest.fail(f"undocumented {type(error).__name__} from {describe(call)}: {text}")
+        return False, error
+    finally:
+        faulthandler.cancel_dump_traceback_later()
+
+
+def describe(call: Call) -> str:
+    name = getattr(call.function, "__qualname__", repr(call.function))
+    return f"{name}(*{call.args!r}, **{call.kwargs!r})"
+
+
+def names_an_argument(error: BaseException, names: set[str]) -> bool:
+    text = message_of(error)
+    if NUMPY_RAGGED.search(text) or MISALIGNED.search(text) or CONTROLLER_MODEL.search(text):
+        return True  # tolerated; see NUMPY_RAGGED and MISALIGNED
+    return any(re.search(rf"\b{re.escape(n)}\b", text) for n in names)
+
+
+def all_finite(value: Any) -> bool:
+    if isinstance(value, float):
+        return math.isfinite(value)
+    if isinstance(value, int):
+        return True
+    if isinstance(value, np.ndarray):
+        return bool(np.all(np.isfinite(value)))
+    if isinstance(value, tuple):
+        return all(all_finite(v) for v in value)
+    return True  # a model object: checked by `check_model`
+
+
+def check_model(model: Any) -> None:
+    """A constructed model round-trips through pickle and repr and hashes stably."""
+    assert pickle.loads(pickle.dumps(model)) == model
+    namespace = {name: getattr(diffdrive, name) for name in diffdrive.__all__}
+    namespace.update(nan=math.nan, inf=math.inf)
+    assert eval(repr(model), namespace) == model, repr(model)
+    assert hash(model) == hash(pickle.loads(pickle.dumps(model)))
+
+
+def check_outcome(call: Call) -> None:
+    ok, value = run(call)
+    if not ok:
+        assert call.wild or isinstance(value, call.extra), (
+            f"valid arguments refused: {describe(call)}: {type(value).__name__}: "
+            f"{message_of(value)}"
+        )
+        assert names_an_argument(value, call.wild | extra_names(value, call)), (
+            f"{type(value).__name__} does not name any of {sorted(call.wild)}: "
+            f"{message_of(value)!r} from {describe(call)}"
+        )
+        return
+    if call.moderate and not call.wild:
+        assert all_finite(value), f"non-finite result {value!r} from {describe(call)}"
+    if isinstance(value, tuple(CLASSES.values())):
+        check_model(value)
+
+
+def extra_names(error: BaseException, call: Call) -> set[str]:
+    """Exceptions raised for a reason other than one argument, e.g. the state of a
+    whole simulation, may name that instead."""
+    if isinstance(error, diffdrive.NonFiniteStateError):
+        return {"robot"}
+    return set()
+
+
+# --------------------------------------------------------------------------------
+# Valid (and moderate) arguments for every public name
+# --------------------------------------------------------------------------------
+
+
+@dataclass
+class Param:
+    """One argument: the values that must be accepted, and the moderate ones among
+    them (for which results must be finite)."""
+
+    name: str
+    valid: st.SearchStrategy[Any]
+    moderate: st.SearchStrategy[Any]
+    keyword: bool = True
+
+
+def chassis_params() -> list[Param]:
+    return [
+        Param(n, positive, moderate())
+        for n in ("mass", "yaw_inertia", "wheel_radius", "half_track")
+    ]
+
+
+def wheel_drive_params() -> list[Param]:
+    return [
+        Param("effective_inertia", non_negative, moderate(1e-6, 1.0)),
+        Param("voltage_gain", positive, moderate(1e-3, 10.0)),
+        Param("damping", non_negative, moderate(1e-4, 1.0)),
+    ]
+
+
+def build(cls: type, params: list[Param]) -> st.SearchStrategy[Any]:
+    return st.fixed_dictionaries({p.name: p.moderate for p in params}).map(lambda kw: cls(**kw))
+
+
+chassis_models = build(diffdrive.Chassis, chassis_params())
+wheel_drives = build(diffdrive.WheelDrive, wheel_drive_params())
+coupled_models = st.builds(
+    lambda c, r, lft: diffdrive.CoupledDrive(chassis=c, right=r, left=lft),
+    chassis_models,
+    wheel_drives,
+    st.none() | wheel_drives,
+)
+hand_points = st.builds(
+    lambda o: diffdrive.HandPoint(offset=o), moderate(1e-2, 10.0) | moderate(-10.0, -1e-2)
+)
+circle_references = st.builds(
+    lambda c, r, w, n: diffdrive.CircleReference(center=c, radius=r, angular_rate=w, robots=n),
+    st.tuples(moderate_signed, moderate_signed),
+    moderate(1e-2, 1e2),
+    st.floats(-10, 10),
+    st.integers(1, 64),
+)
+hand_trackers = st.builds(
+    lambda h, k, r: diffdrive.HandTracker(hand=h, gain=k, reference=r),
+    hand_points,
+    moderate(1e-2, 1e2) | st.tuples(moderate(1e-2, 1e2), moderate(1e-2, 1e2)),
+    circle_references,
+)
+unicycles = st.just(diffdrive.Unicycle())
+
+CLASSES: dict[str, type] = {
+    name: getattr(diffdrive, name)
+    for name in diffdrive.__all__
+    if isinstance(getattr(diffdrive, name), type)
+    and not issubclass(getattr(diffdrive, name), BaseException)
+}
+
+# Moderate instances of each class, for its methods and properties.
+INSTANCES: dict[str, st.SearchStrategy[Any]] = {
+    "Unicycle": unicycles,
+    "Chassis": chassis_models,
+    "WheelDrive": wheel_drives,
+    "CoupledDrive": coupled_models,
+    "HandPoint": hand_points,
+    "CircleReference": circle_references,
+    "HandTracker": hand_trackers,
+}
+
+METHODS = st.sampled_from(["rk4", "euler", "exact"])
+dt_param = Param("dt", positive, moderate(1e-4, 0.05), keyword=False)
+robot_index = Param("robot", st.integers(0, 2**64 - 1), st.integers(0, 1000), keyword=False)
+time_param = Param("t", finite, moderate_signed, keyword=False)
+
+
+def positional(name: str, valid: Any, mod: Any) -> Param:
+    return Param(name, valid, mod, keyword=False)
+
+
+# Mutually broadcastable, so that independently drawn arguments are valid together
+# (arbitrary shapes are the business of the element-wise tests below).
+ELEMENTWISE_SHAPES = st.sampled_from([(), (1,), (3,), (2, 1), (0,) * 0])
+
+
+def elementwise_param(name: str) -> Param:
+    mod = moderate_signed | real_arrays(
+        shape=ELEMENTWISE_SHAPES, elements=moderate_signed, dtypes=[np.dtype("float64")]
+    )
+    return positional(name, finite | real_arrays(shape=ELEMENTWISE_SHAPES), mod)
+
+
+@dataclass
+class Entry:
+    """How to call one public name: on an instance drawn from `instance` (methods and
+    properties) or directly, with `params`; `extra` exceptions are documented for it."""
+
+    params: list[Param]
+    instance: str | None = None
+    attribute: str | None = None
+    extra: tuple[type[BaseException], ...] = ()
+    # Only the signature and the exception contract are checked (no finiteness).
+    any_result: bool = False
+
+
+def method(cls: str, attribute: str, *params: Param, **kw: Any) -> tuple[str, Entry]:
+    return f"{cls}.{attribute}", Entry(list(params), instance=cls, attribute=attribute, **kw)
+
+
+def prop(cls: str, attribute: str) -> tuple[str, Entry]:
+    return f"{cls}.{attribute}", Entry([], instance=cls, attribute=attribute)
+
+
+state3 = positional("state", vectors(3, finite), vectors(3, moderate_signed))
+input2 = positional("input", vectors(2, finite), vectors(2, moderate_signed))
+state5 = positional("state", vectors(5, finite), vectors(5, moderate_signed))
+
+ENTRIES: dict[str, Entry] = dict(
+    [
+        ("Unicycle", Entry([])),
+        method("Unicycle", "derivative", state3, input2),
+        method(
+            "Unicycle",
+            "step",
+            state3,
+            input2,
+            dt_param,
+            positional("method", METHODS, METHODS),
+        ),
+        ("Chassis", Entry(chassis_params())),
+        *[prop("Chassis", p.name) for p in chassis_params()],
+        ("WheelDrive", Entry(wheel_drive_params())),
+        *[prop("WheelDrive", p.name) for p in wheel_drive_params()],
+        (
+            "CoupledDrive",
+            Entry(
+                [
+                    Param("chassis", chassis_models, chassis_models),
+                    Param("right", wheel_drives, wheel_drives),
+                    Param("left", st.none() | wheel_drives, st.none() | wheel_drives),
+                ]
+            ),
+        ),
+        *[
+            prop("CoupledDrive", p)
+            for p in ("chassis", "right", "left", "mass_matrix", "mass_matrix_inverse")
+        ],
+        method("CoupledDrive", "derivative", state5, input2),
+        method(
+            "CoupledDrive",
+            "step",
+            state5,
+            input2,
+            dt_param,
+            positional("method", st.sampled_from(["rk4", "euler"]), st.just("rk4")),
+        ),
+        (
+            "HandPoint",
+            Entry([Param("offset", finite.filter(lambda o: o != 0), moderate(1e-2, 10.0))]),
+        ),
+        prop("HandPoint", "offset"),
+        method("HandPoint", "position", *map(elementwise_param, ("x", "y", "psi"))),
+        method("HandPoint", "velocity", *map(elementwise_param, ("psi", "v", "omega"))),
+        method("HandPoint", "unicycle_input", *map(elementwise_param, ("psi", "u1", "u2"))),
+        method("HandPoint", "input_matrix", positional("psi", finite, moderate_signed)),
+        (
+            "CircleReference",
+            Entry(
+                [
+                    Param("center", vectors(2, finite), vectors(2, moderate_signed)),
+                    Param("radius", positive, moderate(1e-2, 1e2)),
+                    Param("angular_rate", finite, st.floats(-10, 10)),
+                    Param("robots", st.integers(1, 2**64 - 1), st.integers(1, 1000)),
+                ]
+            ),
+        ),
+        *[
+            prop("CircleReference", p)
+            for p in ("center", "radius", "angular_rate", "robots")
+        ],
+        method("CircleReference", "phase", robot_index),
+        method("CircleReference", "reference", robot_index, time_param),
+        (
+            "HandTracker",
+            Entry(
+                [
+                    Param("hand", hand_points, hand_points),
+                    Param(
+                        "gain",
+                        positive | vectors(2, positive),
+                        moderate(1e-2, 1e2) | vectors(2, moderate(1e-2, 1e2)),
+                    ),
+                    Param("reference", circle_references, circle_references),
+                ]
+            ),
+        ),
+        *[prop("HandTracker", p) for p in ("hand", "gain", "reference")],
+        method("HandTracker", "control", robot_index, time_param, state3),
+    ]
+)
+
+# Names whose calls need arguments consistent with each other (shapes of a batch):
+# drawn by their own strategies below.
+JOINT = {"rollout", "rollout_closed_loop", "to_statespace"}
+EXCEPTIONS = {
+    "ParameterError": ValueError,
+    "SaturationError": ValueError,
+    "NonFiniteStateError": ArithmeticError,
+    "IntegrationError": RuntimeError,
+}
+
+
+def public_attributes(cls: type) -> list[str]:
+    """Methods and properties a user can reach (constants like STATE_SIZE excluded)."""
+    return sorted(
+        name
+        for name in dir(cls)
+        if not name.startswith("_") and not isinstance(getattr(cls, name), int)
+    )
+
+
+def test_every_public_name_has_a_strategy() -> None:
+    """A public name (or a public method of a public class) added to the package
+    without a strategy here fails this test."""
+    missing = []
+    for name in diffdrive.__all__:
+        obj = getattr(diffdrive, name)
+        if name == "__version__":
+            assert isinstance(obj, str) and re.fullmatch(r"\d+\.\d+\.\d+.*", obj)
+        elif isinstance(obj, type) and issubclass(obj, BaseException):
+            assert name in EXCEPTIONS, f"exception {name} not in the documented set"
+            assert issubclass(obj, EXCEPTIONS[name])
+        elif name not in ENTRIES and name not in JOINT:
+            missing.append(name)
+        if name in CLASSES:
+            assert name in INSTANCES, f"no instance strategy for {name}"
+            missing += [
+                f"{name}.{a}" for a in public_attributes(obj) if f"{name}.{a}" not in ENTRIES
+            ]
+    assert not missing, f"public names without a property test: {missing}"
+    stale = [key for key in ENTRIES if key.split(".")[0] not in diffdrive.__all__]
+    assert not stale, f"strategies for names that are no longer public: {stale}"
+
+
+@st.composite
+def entry_calls(draw: st.DrawFn, key: str) -> Call:
+    entry = ENTRIES[key]
+    if entry.instance is None:
+        function = getattr(diffdrive, key)
+    else:
+        instance = draw(INSTANCES[entry.instance])
+        function = getattr(type(instance), entry.attribute)
+        if inspect.isdatadescriptor(function):  # pyo3 getters are getset descriptors
+            return Call(lambda inst=instance, a=entry.attribute: getattr(inst, a))
+        function = getattr(instance, entry.attribute)
+    args: list[Any] = []
+    kwargs: dict[str, Any] = {}
+    wild: set[str] = set()
+    is_moderate = True
+    for param in entry.params:
+        mode = draw(st.sampled_from(["moderate", "valid", "wild"]))
+        if mode == "wild":
+            value = draw(anything)
+            wild.add(param.name)
+        else:
+            value = draw(param.moderate if mode == "moderate" else param.valid)
+            is_moderate &= mode == "moderate"
+        if param.keyword:
+            kwargs[param.name] = value
+        else:
+            args.append(value)
+    return Call(function, tuple(args), kwargs, wild, is_moderate and not entry.any_result,
+                entry.extra)
+
+
+@pytest.mark.parametrize("key", sorted(ENTRIES))
+@given(data=st.data())
+def test_any_arguments_give_a_result_or_a_documented_error(key: str, data: st.DataObject) -> None:
+    check_outcome(data.draw(entry_calls(key)))
+
+
+# --------------------------------------------------------------------------------
+# Element-wise methods: array calls equal the scalar calls, NumPy broadcasting
+# --------------------------------------------------------------------------------
+
+ELEMENTWISE = ["position", "velocity", "unicycle_input"]
+
+
+@st.composite
+def broadcast_arguments(draw: st.DrawFn) -> tuple[list[Any], list[np.ndarray]]:
+    """Three arguments (Python floats, NumPy scalars or arrays of any real dtype and
+    layout, shapes that may or may not broadcast) and their float64 values."""
+    if draw(st.booleans()):
+        shapes = list(
+            draw(hnp.mutually_broadcastable_shapes(num_shapes=3, max_dims=3, max_side=3)).input_shapes
+        )
+    else:
+        shapes = draw(st.lists(small_shapes, min_size=3, max_size=3))
+    arguments: list[Any] = []
+    values: list[np.ndarray] = []
+    for shape in shapes:
+        kind = draw(st.sampled_from(["array", "array", "float", "numpy scalar"]))
+        if kind == "float":
+            x = draw(any_float)
+            arguments.append(x)
+            values.append(np.float64(x))
+        elif kind == "numpy scalar":
+            x = draw(st.sampled_from(REAL_DTYPES).flatmap(hnp.from_dtype))
+            scalar = np.asarray(x)[()]
+            arguments.append(scalar)
+            values.append(np.asarray(scalar).astype(np.float64))
+        else:
+            array = draw(real_arrays(shape=shape))
+            arguments.append(array)
+            values.append(np.asarray(array).astype(np.float64))
+    return arguments, values
+
+
+@pytest.mark.parametrize("name", ELEMENTWISE)
+@given(hand=hand_points, drawn=broadcast_arguments())
+def test_elementwise_equals_scalar_calls_under_numpy_broadcasting(
+    name: str, hand: diffdrive.HandPoint, drawn: tuple[list[Any], list[np.ndarray]]
+) -> None:
+    arguments, values = drawn
+    function = getattr(hand, name)
+    ok, result = run(Call(function, tuple(arguments)))
+    try:
+        expected_shape = np.broadcast(*values).shape
+    except ValueError:
+        assert not ok and isinstance(result, ValueError), f"{name} broadcast {values}"
+        assert "broadcast" in str(result)
+        return
+    assert ok, f"{name} refused broadcastable inputs: {message_of(result)}"
+    assert isinstance(result, tuple) and len(result) == 2
+    flat = [np.broadcast_to(v, expected_shape) for v in values]
+    for k, component in enumerate(result):
+        if expected_shape == ():
+            assert isinstance(component, float), type(component)
+        else:
+            assert isinstance(component, np.ndarray) and component.dtype == np.float64
+            assert component.shape == expected_shape
+        got = np.asarray(component)
+        for index in np.ndindex(expected_shape):
+            scalar = function(*(float(v[index]) for v in flat))[k]
+            assert got[index] == scalar or (math.isnan(got[index]) and math.isnan(scalar)), (
+                f"{name}{tuple(float(v[index]) for v in flat)}[{k}]: "
+                f"array {got[index]!r} != scalar {scalar!r}"
+            )
+
+
+@pytest.mark.parametrize("name", ELEMENTWISE)
+@given(
+    hand=hand_points,
+    bad=st.one_of(other_arrays, object_arrays.filter(lambda a: a.dtype == object)),
+    position=st.integers(0, 2),
+)
+def test_elementwise_refuses_non_real_dtypes_naming_the_argument(
+    name: str, hand: diffdrive.HandPoint, bad: np.ndarray, position: int
+) -> None:
+    arguments: list[Any] = [0.5, 0.5, 0.5]
+    arguments[position] = bad
+    ok, error = run(Call(getattr(hand, name), tuple(arguments)))
+    assert not ok and isinstance(error, TypeError), (name, bad.dtype)
+    parameter = {"position": ("x", "y", "psi"), "velocity": ("psi", "v", "omega"),
+                 "unicycle_input": ("psi", "u1", "u2")}[name][position]
+    assert f"`{parameter}`" in str(error) and "dtype" in str(error)
+
+
+# --------------------------------------------------------------------------------
+# Rollouts: consistent batches, then broken ones
+# --------------------------------------------------------------------------------
+
+
+
+def near(value: float) -> st.SearchStrategy[float]:
+    return st.floats(0.5 * value, 2.0 * value)
+
+
+# Within a factor 2 of benchmark W2, whose fastest wheel mode (~2.5e2 1/s at most
+# here) keeps RK4 stable for the steps drawn below (dt <= 2 ms): the finiteness
+# checks are then about the code, not about an unstable step.
+stable_coupled = st.builds(
+    lambda m, j, r, b, je, a, c: diffdrive.CoupledDrive(
+        chassis=diffdrive.Chassis(mass=m, yaw_inertia=j, wheel_radius=r, half_track=b),
+        right=diffdrive.WheelDrive(effective_inertia=je, voltage_gain=a, damping=c),
+    ),
+    near(1.5), near(0.004), near(0.03), near(0.06), near(2e-5), near(0.3), near(0.02),
+)
+ROLLOUT_MODELS = {"Unicycle": (3, unicycles), "CoupledDrive": (5, stable_coupled)}
+
+
+@dataclass
+class Batch:
+    model: Any
+    nx: int
+    robots: int
+    steps: int
+    x0: np.ndarray  # (N | 1, nx) or (nx,), float64, C order
+    controls: np.ndarray  # (N | 1, T | 1, 2)
+    dt: float
+    method: str
+    final_only: bool
+
+
+@st.composite
+def batches(draw: st.DrawFn) -> Batch:
+    name = draw(st.sampled_from(sorted(ROLLOUT_MODELS)))
+    nx, models = ROLLOUT_MODELS[name]
+    robots = draw(st.integers(1, 5))
+    steps = draw(st.integers(0, 12))
+    per_robot = draw(st.booleans())
+    model = [draw(models) for _ in range(robots)] if per_robot else draw(models)
+    x0_rows = draw(st.sampled_from([robots, 1, None]))
+    x0_shape = (nx,) if x0_rows is None else (x0_rows, nx)
+    x0 = draw(hnp.arrays(np.float64, x0_shape, elements=moderate_signed))
+    c_rows = draw(st.sampled_from([robots, 1]))
+    c_steps = draw(st.sampled_from([steps, 1] if steps else [0]))
+    scale = 10.0 if name == "CoupledDrive" else 1.0  # volts vs m/s
+    controls = draw(
+        hnp.arrays(np.float64, (c_rows, c_steps, 2), elements=st.floats(-scale, scale))
+    )
+    methods = ["rk4", "euler", "exact"] if name == "Unicycle" else ["rk4", "euler"]
+    return Batch(
+        model=model,
+        nx=nx,
+        robots=robots if (per_robot or x0_rows == robots or c_rows == robots) else 1,
+        steps=steps,
+        x0=x0,
+        controls=controls,
+        dt=draw(moderate(1e-4, 2e-3)),
+        method=draw(st.sampled_from(methods)),
+        final_only=draw(st.booleans()),
+    )
+
+
+def rollout_of(b: Batch, **overrides: Any) -> Call:
+    kwargs: dict[str, Any] = dict(method=b.method, final_only=b.final_only)
+    steps_needed = b.controls.shape[1] == 1 and b.steps != 1
+    if steps_needed:
+        kwargs["steps"] = b.steps
+    args = {"model": b.model, "initial_state": b.x0, "control": b.controls, "dt": b.dt}
+    args.update({k: v for k, v in overrides.items() if k in args})
+    kwargs.update({k: v for k, v in overrides.items() if k not in args})
+    return Call(
+        diffdrive.rollout,
+        (args["model"], args["initial_state"], args["control"], args["dt"]),
+        kwargs,
+        extra=(diffdrive.NonFiniteStateError, MemoryError),
+    )
+
+
+def expected_shape(b: Batch) -> tuple[int, ...]:
+    return (b.robots, b.nx) if b.final_only else (b.robots, b.steps + 1, b.nx)
+
+
+# "unaligned" is left out: see test_rollout_converts_misaligned_arrays.
+@given(b=batches(), layout=st.sampled_from([x for x in LAYOUTS if x != "unaligned"]), dtype=st.sampled_from(["float64", "float32", ">f8"]))
+def test_rollout_is_independent_of_dtype_and_memory_layout(
+    b: Batch, layout: str, dtype: str
+) -> None:
+    """Converted inputs give bit-for-bit the result of the C-contiguous float64 ones."""
+    x0 = b.x0.astype(dtype)
+    controls = b.controls.astype(dtype)
+    ok, reference = run(
+        rollout_of(b, initial_state=x0.astype(np.float64), control=controls.astype(np.float64))
+    )
+    assert ok, message_of(reference)
+    assert reference.shape == expected_shape(b) and reference.dtype == np.float64
+    assert reference.flags.c_contiguous and reference.flags.writeable
+    assert np.all(np.isfinite(reference))
+    ok, result = run(
+        rollout_of(b, initial_state=with_layout(x0, layout), control=with_layout(controls, layout))
+    )
+    assert ok, message_of(result)
+    np.testing.assert_array_equal(result, reference)
+
+
+@given(b=batches())
+def test_rollout_broadcasting_equals_explicit_copies(b: Batch) -> None:
+    """A singleton robot or step axis gives the result of the array broadcast in NumPy."""
+    ok, broadcast = run(rollout_of(b))
+    assert ok, message_of(broadcast)
+    n, t = b.robots, b.steps
+    x0 = np.broadcast_to(b.x0.reshape(-1, b.nx), (n, b.nx)).copy()
+    controls = np.ascontiguousarray(np.broadcast_to(b.controls, (n, t, 2)))
+    models = b.model if isinstance(b.model, list) else [b.model] * n
+    ok, explicit = run(rollout_of(b, model=models, initial_state=x0, control=controls, steps=None))
+    assert ok, message_of(explicit)
+    np.testing.assert_array_equal(broadcast, explicit)
+
+
+@given(b=batches())
+def test_rollout_out_is_written_in_place_and_returned(b: Batch) -> None:
+    out = np.full(expected_shape(b), np.nan)
+    ok, result = run(rollout_of(b, out=out))
+    assert ok, message_of(result)
+    assert result is out or np.shares_memory(result, out)
+    ok, fresh = run(rollout_of(b))
+    np.testing.assert_array_equal(out, fresh)
+
+
+ROLLOUT_ARGUMENTS = ["model", "initial_state", "control", "dt", "method", "final_only",
+                     "out", "steps", "check_finite"]
+
+
+@given(b=batches(), broken=st.lists(st.sampled_from(ROLLOUT_ARGUMENTS), min_size=1,
+                                    max_size=2, unique=True), data=st.data())
+def test_rollout_with_broken_arguments(b: Batch, broken: list[str], data: st.DataObject) -> None:
+    """Any argument replaced by anything: a result or a documented error naming one of
+    the replaced arguments (or the robot and step, for non-finite states)."""
+    overrides = {name: data.draw(anything, label=name) for name in broken}
+    if "steps" in overrides and isinstance(overrides["steps"], int):
+        # Far past memory is the up-front check's business (test_huge_output_*).
+        overrides["steps"] = overrides["steps"] % 10**4
+    call = rollout_of(b, **overrides)
+    call.wild = set(broken)
+    check_outcome(call)
+
+
+@given(
+    tracker=hand_trackers,
+    robots=st.integers(1, 4),
+    steps=st.integers(0, 10),
+    # A copy: misaligned arrays are pinned in test_rollout_converts_misaligned_arrays.
+    x0=vectors(3, moderate_signed).map(lambda v: np.array(v, dtype=np.float64)),
+    method=METHODS,
+    final_only=st.booleans(),
+    broken=st.lists(
+        st.sampled_from(["model", "controller", "initial_state", "steps", "dt", "method",
+                         "final_only", "out", "check_finite", "robots"]),
+        max_size=2, unique=True,
+    ),
+    data=st.data(),
+)
+def test_rollout_closed_loop_any_arguments(
+    tracker: diffdrive.HandTracker, robots: int, steps: int, x0: np.ndarray, method: str,
+    final_only: bool, broken: list[str], data: st.DataObject,
+) -> None:
+    args: dict[str, Any] = dict(model=diffdrive.Unicycle(), controller=tracker,
+                                initial_state=x0, steps=steps, dt=0.01)
+    kwargs: dict[str, Any] = dict(method=method, final_only=final_only, robots=robots)
+    for name in broken:
+        value = data.draw(anything, label=name)
+        if name in ("steps", "robots") and isinstance(value, int):
+            value %= 10**4
+        (args if name in args else kwargs)[name] = value
+    call = Call(diffdrive.rollout_closed_loop, tuple(args.values()), kwargs,
+                wild=set(broken), extra=(diffdrive.NonFiniteStateError, MemoryError))
+    if broken:
+        check_outcome(call)
+        return
+    ok, result = run(call)
+    assert ok, message_of(result)
+    assert result.shape == ((robots, 3) if final_only else (robots, steps + 1, 3))
+    assert np.all(np.isfinite(result))
+
+
+HAS_CONTROL = True
+try:
+    import control  # noqa: F401
+except ImportError:
+    HAS_CONTROL = False
+
+
+@given(
+    a=st.one_of(anything, real_arrays(shape=(3, 3), elements=moderate_signed)),
+    b=st.one_of(anything, real_arrays(shape=(3, 2), elements=moderate_signed)),
+)
+def test_to_statespace_any_arguments(a: Any, b: Any) -> None:
+    call = Call(diffdrive.to_statespace, (a, b), wild={"a", "b"}, extra=(ImportError,))
+    ok, result = run(call)
+    if not HAS_CONTROL:
+        # Documented: ImportError naming the optional dependency, whatever the input.
+        assert not ok and isinstance(result, ImportError) and "control" in str(result)
+        return
+    check_outcome(call)
+
+
+# --------------------------------------------------------------------------------
+# KNOWN DEVIATIONS from the contract, found by the properties above. Each is strict:
+# it starts passing (and so fails as XPASS) once fixed, and the tolerance above
+# should then be removed.
+# --------------------------------------------------------------------------------
+
+
+@pytest.mark.xfail(strict=True, reason="bug: pyo3 OverflowError (not ParameterError) for "
+                   "an int beyond float range; binding should map it")
+def test_huge_int_parameter_is_a_parameter_error() -> None:
+    with pytest.raises(ValueError, match="mass"):
+        diffdrive.Chassis(mass=10**400, yaw_inertia=1.0, wheel_radius=1.0, half_track=1.0)
+
+
+@pytest.mark.xfail(strict=True, reason="bug: pyo3 OverflowError (not ParameterError) for "
+                   "a negative count; binding should map it")
+def test_negative_robot_count_is_a_parameter_error() -> None:
+    with pytest.raises(ValueError, match="robots"):
+        diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=1.0, robots=-1)
+
+
+@pytest.mark.xfail(strict=True, reason="bug: NumPy's ragged-sequence ValueError does not "
+                   "name the argument")
+def test_ragged_sequence_error_names_the_argument() -> None:
+    with pytest.raises(ValueError, match="`x`"):
+        diffdrive.HandPoint(offset=0.1).position([1.0, [2.0, 3.0]], 0.0, 0.0)
+
+
+@pytest.mark.xfail(strict=True, reason="bug: the message for a model the controller "
+                   "cannot drive does not name `model`")
+def test_closed_loop_wrong_model_message_names_model() -> None:
+    tracker = diffdrive.HandTracker(
+        hand=diffdrive.HandPoint(offset=0.1),
+        gain=1.0,
+        reference=diffdrive.CircleReference(center=(0, 0), radius=1, angular_rate=1, robots=1),
+    )
+    with pytest.raises(TypeError, match="`model`"):
+        diffdrive.rollout_closed_loop(0.0, tracker, np.zeros(3), 1, 0.01)
+
+
+@pytest.mark.xfail(strict=True, reason="bug: rollout passes a C-contiguous misaligned "
+                   "float64 array to rust-numpy, which refuses it (TypeError without the "
+                   "argument's name); float_array should convert it")
+def test_rollout_converts_misaligned_arrays() -> None:
+    x0 = with_layout(np.zeros((1, 3)), "unaligned")
+    assert x0.flags.c_contiguous and not x0.flags.aligned
+    controls = np.ones((1, 2, 2))
+    result = diffdrive.rollout(diffdrive.Unicycle(), x0, controls, 0.5)
+    aligned = diffdrive.rollout(diffdrive.Unicycle(), np.zeros((1, 3)), controls, 0.5)
+    np.testing.assert_array_equal(result, aligned)
+
+
+def iter_layouts() -> Iterator[str]:
+    yield from LAYOUTS
+
+
+def test_layout_helper_keeps_values_and_changes_layout() -> None:
+    """The strategies are only as good as their helpers."""
+    base = np.arange(12, dtype=np.float64).reshape(3, 4)
+    for layout in iter_layouts():
+        moved = with_layout(base, layout)
+        np.testing.assert_array_equal(moved, base)
+    assert with_layout(base, "fortran").flags.f_contiguous
+    assert with_layout(base, "reversed").strides[0] < 0
+    assert not with_layout(base, "strided").flags.c_contiguous
+    assert not with_layout(base, "unaligned").flags.aligned
+    assert not with_layout(base, "readonly").flags.writeable
