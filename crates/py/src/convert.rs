@@ -18,6 +18,10 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyFloat, PyInt, PyTuple};
 use pyo3::{IntoPyObjectExt, intern};
 
+use diffdrive_core::Result as CoreResult;
+
+use crate::error::CoreError;
+
 /// Above this many elements an element-wise call releases the GIL; below it the
 /// release costs more than it frees.
 const DETACH_THRESHOLD: usize = 1 << 14;
@@ -229,13 +233,23 @@ pub fn elementwise<'py, const I: usize, const O: usize>(
     inputs: [(&Bound<'py, PyAny>, &'static str); I],
     f: impl Fn([f64; I]) -> [f64; O] + Sync,
 ) -> PyResult<Bound<'py, PyAny>> {
+    try_elementwise(py, inputs, |x| Ok(f(x)))
+}
+
+/// [`elementwise`] for a core function that can fail: the first error (in
+/// row-major order) is raised as its Python exception.
+pub fn try_elementwise<'py, const I: usize, const O: usize>(
+    py: Python<'py>,
+    inputs: [(&Bound<'py, PyAny>, &'static str); I],
+    f: impl Fn([f64; I]) -> CoreResult<[f64; O]> + Sync,
+) -> PyResult<Bound<'py, PyAny>> {
     let mut scalars = [0.0; I];
     let all_scalar = inputs
         .iter()
         .zip(scalars.iter_mut())
         .all(|((obj, _), slot)| python_scalar(obj).map(|x| *slot = x).is_some());
     if all_scalar {
-        let out = guarded(|| f(scalars))?;
+        let out = guarded(|| f(scalars))?.map_err(CoreError)?;
         return if O == 1 {
             out[0].into_bound_py_any(py)
         } else {
@@ -274,7 +288,7 @@ pub fn elementwise<'py, const I: usize, const O: usize>(
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
 
     let count: usize = shape.iter().product();
-    let work = || {
+    let work = || -> CoreResult<()> {
         let mut iters: Vec<_> = views.iter().map(|v| v.iter()).collect();
         for k in 0..count {
             let mut x = [0.0; I];
@@ -283,17 +297,19 @@ pub fn elementwise<'py, const I: usize, const O: usize>(
                     *slot = *value;
                 }
             }
-            let y = f(x);
+            let y = f(x)?;
             for (out, value) in slices.iter_mut().zip(y) {
                 out[k] = value;
             }
         }
+        Ok(())
     };
     if count >= DETACH_THRESHOLD {
-        py.detach(|| guarded(work))?;
+        py.detach(|| guarded(work))?
     } else {
-        guarded(work)?;
+        guarded(work)?
     }
+    .map_err(CoreError)?;
     drop(writers);
 
     if shape.is_empty() {
@@ -323,4 +339,36 @@ pub fn elementwise<'py, const I: usize, const O: usize>(
     } else {
         PyTuple::new(py, outputs).map(Bound::into_any)
     }
+}
+
+/// Turn output `index` of an element-wise result (0.0 / 1.0) into booleans: a
+/// Python `bool` for scalar results, a `bool` array otherwise.
+pub fn flag_output<'py>(result: Bound<'py, PyAny>, index: usize) -> PyResult<Bound<'py, PyAny>> {
+    let py = result.py();
+    let tuple = result.cast_into::<PyTuple>()?;
+    let mut items: Vec<Bound<'py, PyAny>> = tuple.iter().collect();
+    let item = &items[index];
+    let flag = if let Ok(x) = item.extract::<f64>()
+        && item.is_instance_of::<PyFloat>()
+    {
+        pyo3::types::PyBool::new(py, x != 0.0).to_owned().into_any()
+    } else {
+        item.call_method1(intern!(py, "astype"), (intern!(py, "bool"),))?
+    };
+    items[index] = flag;
+    PyTuple::new(py, items).map(Bound::into_any)
+}
+
+/// A 1-D float64 array copied into a `Vec` (for core functions that take slices).
+pub fn float_vec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let array = float_array(obj, name, false)?;
+    let readonly = array.readonly();
+    let view = readonly.as_array();
+    if view.ndim() != 1 {
+        return Err(PyValueError::new_err(format!(
+            "`{name}` has shape {}, expected a 1-D sequence",
+            shape_str(view.shape())
+        )));
+    }
+    Ok(view.iter().copied().collect())
 }

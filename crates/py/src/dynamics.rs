@@ -1,13 +1,18 @@
-//! `Chassis`, `WheelDrive` and `CoupledDrive` (notes §5, corrected: MODELS.md §4).
+//! `Chassis`, `WheelDrive`, `CoupledDrive` and `PwmCoupledDrive` (notes §5,
+//! corrected: MODELS.md §4).
 
-use diffdrive_core::dynamics::{Chassis, CoupledDrive, WheelDrive};
+use diffdrive_core::battery::STANDARD_GRAVITY;
+use diffdrive_core::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
+use diffdrive_core::integrate::{Input, State};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::PyTuple;
 
-use crate::convert::matrix;
+use crate::convert::{elementwise, tuple, vector};
 use crate::error::CoreError;
-use crate::integrate;
-use crate::model::{self, Field};
+use crate::kinematics::{PyWheelGeometry, matrix_of};
+use crate::model::{self, Field, Fields, frozen_class};
+use crate::motor::PyDcMotor;
+use crate::pwm::{PyPwmDriver, duty_command};
 
 /// Rigid-body parameters of the chassis (notes §5, Fig. 8).
 ///
@@ -20,20 +25,19 @@ use crate::model::{self, Field};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyChassis(pub Chassis);
 
-impl PyChassis {
-    fn fields<'py>(&self, py: Python<'py>) -> [Field<'py>; 4] {
+impl Fields for PyChassis {
+    fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>> {
         let c = &self.0;
-        [
+        Ok(vec![
             model::float(py, "mass", c.mass()),
             model::float(py, "yaw_inertia", c.yaw_inertia()),
             model::float(py, "wheel_radius", c.wheel_radius()),
             model::float(py, "half_track", c.half_track()),
-        ]
+        ])
     }
 }
 
-#[pymethods]
-impl PyChassis {
+frozen_class!(PyChassis {
     #[new]
     #[pyo3(signature = (*, mass, yaw_inertia, wheel_radius, half_track))]
     fn new(mass: f64, yaw_inertia: f64, wheel_radius: f64, half_track: f64) -> PyResult<Self> {
@@ -61,19 +65,52 @@ impl PyChassis {
     fn half_track(&self) -> f64 {
         self.0.half_track()
     }
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        model::repr("Chassis", &self.fields(py))
+    /// The wheel geometry (r, b).
+    #[getter]
+    fn geometry(&self) -> PyWheelGeometry {
+        PyWheelGeometry(self.0.geometry())
     }
-    fn __hash__(&self, py: Python<'_>) -> PyResult<isize> {
-        model::hash(py, &self.fields(py))
+    /// The corrected force map ``[[1/M, 1/M], [b/J, -b/J]]`` (2×2) from wheel forces
+    /// ``(f_r, f_l)`` (N) to ``(dv/dt, domega/dt)`` (MODELS.md §4 erratum).
+    #[getter]
+    fn force_map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        matrix_of(py, &self.0.force_map())
     }
-    fn __getnewargs_ex__<'py>(
+    /// ``(dv/dt, domega/dt)`` (m/s², rad/s²) from wheel forces ``right_force``,
+    /// ``left_force`` (N): ``M dv/dt = f_r + f_l``, ``J domega/dt = b (f_r - f_l)``.
+    fn accelerations<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
-        model::newargs_ex(py, &self.fields(py))
+        right_force: &Bound<'py, PyAny>,
+        left_force: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let c = self.0;
+        elementwise(py, [(right_force, "right_force"), (left_force, "left_force")], move |[r, l]| {
+            c.accelerations(r, l).into()
+        })
     }
-}
+    /// Wheel forces ``(f_r, f_l)`` (N) that give ``linear_acceleration`` (m/s²) and
+    /// ``angular_acceleration`` (rad/s²): the inverse of ``accelerations``.
+    fn wheel_forces<'py>(
+        &self,
+        py: Python<'py>,
+        linear_acceleration: &Bound<'py, PyAny>,
+        angular_acceleration: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let c = self.0;
+        elementwise(
+            py,
+            [(linear_acceleration, "linear_acceleration"), (angular_acceleration, "angular_acceleration")],
+            move |[a, w]| c.wheel_forces(a, w).into(),
+        )
+    }
+    /// Force at the rim ``tau / r`` (N) of a wheel torque (N·m) (the notes write
+    /// ``r tau``: MODELS.md §4 erratum).
+    fn rim_force<'py>(&self, py: Python<'py>, wheel_torque: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let c = self.0;
+        elementwise(py, [(wheel_torque, "wheel_torque")], move |[t]| [c.rim_force(t)])
+    }
+});
 
 /// One wheel's drive as seen at the output shaft (MODELS.md §4).
 ///
@@ -86,24 +123,33 @@ impl PyChassis {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyWheelDrive(pub WheelDrive);
 
-impl PyWheelDrive {
-    fn fields<'py>(&self, py: Python<'py>) -> [Field<'py>; 3] {
+impl Fields for PyWheelDrive {
+    fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>> {
         let w = &self.0;
-        [
+        Ok(vec![
             model::float(py, "effective_inertia", w.effective_inertia()),
             model::float(py, "voltage_gain", w.voltage_gain()),
             model::float(py, "damping", w.damping()),
-        ]
+        ])
     }
 }
 
-#[pymethods]
-impl PyWheelDrive {
+frozen_class!(PyWheelDrive {
     #[new]
     #[pyo3(signature = (*, effective_inertia, voltage_gain, damping))]
     fn new(effective_inertia: f64, voltage_gain: f64, damping: f64) -> PyResult<Self> {
         Ok(Self(
             WheelDrive::new(effective_inertia, voltage_gain, damping).map_err(CoreError)?,
+        ))
+    }
+    /// The drive of ``motor`` turning a wheel of own inertia
+    /// ``hub_and_wheel_inertia`` J_hub + J_wheel (kg·m², ≥ 0): J_e = J_hub + J_wheel +
+    /// k_g² J_m, a = k_g K_i / R, c = k_g² K_i K_s / R + β.
+    #[staticmethod]
+    #[pyo3(signature = (motor, *, hub_and_wheel_inertia))]
+    fn from_motor(motor: &Bound<'_, PyDcMotor>, hub_and_wheel_inertia: f64) -> PyResult<Self> {
+        Ok(Self(
+            WheelDrive::from_motor(&motor.get().0, hub_and_wheel_inertia).map_err(CoreError)?,
         ))
     }
     /// Effective inertia J_e at the output shaft, kg·m².
@@ -121,19 +167,18 @@ impl PyWheelDrive {
     fn damping(&self) -> f64 {
         self.0.damping()
     }
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        model::repr("WheelDrive", &self.fields(py))
-    }
-    fn __hash__(&self, py: Python<'_>) -> PyResult<isize> {
-        model::hash(py, &self.fields(py))
-    }
-    fn __getnewargs_ex__<'py>(
+    /// Drive torque ``a e - c omega`` (N·m) at ``voltage`` (V) and output-shaft
+    /// ``speed`` (rad/s).
+    fn torque<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
-        model::newargs_ex(py, &self.fields(py))
+        voltage: &Bound<'py, PyAny>,
+        speed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let w = self.0;
+        elementwise(py, [(voltage, "voltage"), (speed, "speed")], move |[e, s]| [w.torque(e, s)])
     }
-}
+});
 
 /// The coupled motor + chassis model (MODELS.md §4, the consistent form of notes §5
 /// with §2).
@@ -149,40 +194,50 @@ impl PyWheelDrive {
 /// omega = r(omega_r - omega_l)/(2b).
 ///
 /// Keyword arguments: ``chassis`` (``Chassis``), ``right`` and ``left``
-/// (``WheelDrive``; ``left`` defaults to ``right``, identical motors).
+/// (``WheelDrive``; ``left`` defaults to ``right``, identical motors), and optionally
+/// ``rolling_resistance`` μ (≥ 0, default 0: lossless) under ``gravity`` g (m/s²),
+/// the force ``-μ M g sgn(v)`` on the chassis.
 #[pyclass(frozen, eq, module = "diffdrive", name = "CoupledDrive")]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyCoupledDrive(pub CoupledDrive);
 
-impl PyCoupledDrive {
-    fn fields<'py>(&self, py: Python<'py>) -> PyResult<[Field<'py>; 3]> {
+impl Fields for PyCoupledDrive {
+    fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>> {
         let d = &self.0;
-        Ok([
-            (
-                "chassis",
-                Bound::new(py, PyChassis(*d.chassis()))?.into_any(),
-            ),
-            (
-                "right",
-                Bound::new(py, PyWheelDrive(*d.right()))?.into_any(),
-            ),
-            ("left", Bound::new(py, PyWheelDrive(*d.left()))?.into_any()),
+        Ok(vec![
+            model::object(py, "chassis", PyChassis(*d.chassis()))?,
+            model::object(py, "right", PyWheelDrive(*d.right()))?,
+            model::object(py, "left", PyWheelDrive(*d.left()))?,
+            model::float(py, "rolling_resistance", d.rolling_resistance()),
+            model::float(py, "gravity", d.gravity()),
         ])
     }
 }
 
-#[pymethods]
-impl PyCoupledDrive {
+fn state5(state: &Bound<'_, PyAny>) -> PyResult<State<5>> {
+    Ok(State::<5>::from(vector::<5>(state, "state")?))
+}
+
+fn input2(input: &Bound<'_, PyAny>) -> PyResult<Input<2>> {
+    Ok(Input::<2>::from(vector::<2>(input, "input")?))
+}
+
+frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
     #[new]
-    #[pyo3(signature = (*, chassis, right, left = None))]
+    #[pyo3(signature = (*, chassis, right, left = None, rolling_resistance = 0.0, gravity = STANDARD_GRAVITY))]
     fn new(
         chassis: &Bound<'_, PyChassis>,
         right: &Bound<'_, PyWheelDrive>,
         left: Option<&Bound<'_, PyWheelDrive>>,
-    ) -> Self {
+        rolling_resistance: f64,
+        gravity: f64,
+    ) -> PyResult<Self> {
         let right = right.get().0;
         let left = left.map_or(right, |l| l.get().0);
-        Self(CoupledDrive::new(chassis.get().0, right, left))
+        let drive = CoupledDrive::new(chassis.get().0, right, left)
+            .with_rolling_resistance(rolling_resistance, gravity)
+            .map_err(CoreError)?;
+        Ok(Self(drive))
     }
     /// The chassis parameters.
     #[getter]
@@ -199,61 +254,184 @@ impl PyCoupledDrive {
     fn left(&self) -> PyWheelDrive {
         PyWheelDrive(*self.0.left())
     }
+    /// Rolling-resistance coefficient μ (0: lossless).
+    #[getter]
+    fn rolling_resistance(&self) -> f64 {
+        self.0.rolling_resistance()
+    }
+    /// Gravity g used by the rolling resistance, m/s².
+    #[getter]
+    fn gravity(&self) -> f64 {
+        self.0.gravity()
+    }
     /// The wheel mass matrix ``[[J_e,r + A, B], [B, J_e,l + A]]`` (2×2), kg·m².
     #[getter]
     fn mass_matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let m = self.0.mass_matrix();
-        Ok(matrix(py, 2, 2, &[m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]])?.into_any())
+        matrix_of(py, &self.0.mass_matrix())
     }
     /// Its inverse (2×2), 1/(kg·m²).
     #[getter]
     fn mass_matrix_inverse<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let m = self.0.mass_matrix_inverse();
-        Ok(matrix(py, 2, 2, &[m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]])?.into_any())
+        matrix_of(py, &self.0.mass_matrix_inverse())
     }
-
-    /// Time derivative of ``state`` ``(x, y, psi, omega_r, omega_l)`` under ``input``
-    /// ``(e_r, e_l)`` (V): (m/s, m/s, rad/s, rad/s², rad/s²).
-    fn derivative<'py>(
+    /// The largest decay rate of the wheel dynamics, 1/s (RK4 is stable for
+    /// ``dt < 2.785 / rate``).
+    #[getter]
+    fn fastest_wheel_rate(&self) -> f64 {
+        self.0.fastest_wheel_rate()
+    }
+    /// Body velocity ``(v, omega)`` (m/s, rad/s) at ``state``.
+    fn body_velocity<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+        let (v, w) = self.0.body_velocity(&state5(state)?);
+        tuple(py, [v, w])
+    }
+    /// Wheel accelerations ``(domega_r/dt, domega_l/dt)`` (rad/s²) at ``state`` under
+    /// voltages ``input`` (V).
+    fn wheel_accelerations<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
         input: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        integrate::derivative(py, &self.0, state, input)
+        let (r, l) = self.0.wheel_accelerations(&state5(state)?, &input2(input)?);
+        tuple(py, [r, l])
     }
-
-    /// The state after ``dt`` seconds (> 0) with ``input`` held constant, by
-    /// ``method`` ``"rk4"`` (default) or ``"euler"``.
-    #[pyo3(signature = (state, input, dt, method = "rk4"))]
-    fn step<'py>(
+    /// Body accelerations ``(dv/dt, domega/dt)`` (m/s², rad/s²) at ``state`` under
+    /// voltages ``input`` (V).
+    fn body_accelerations<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
         input: &Bound<'py, PyAny>,
-        dt: f64,
-        method: &str,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        integrate::step(py, &self.0, "CoupledDrive", state, input, dt, method)
+        let (a, w) = self.0.body_accelerations(&state5(state)?, &input2(input)?);
+        tuple(py, [a, w])
     }
-
-    /// Number of states, 5.
-    #[classattr]
-    const STATE_SIZE: usize = 5;
-    /// Number of inputs, 2.
-    #[classattr]
-    const INPUT_SIZE: usize = 2;
-
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        model::repr("CoupledDrive", &self.fields(py)?)
-    }
-    fn __hash__(&self, py: Python<'_>) -> PyResult<isize> {
-        model::hash(py, &self.fields(py)?)
-    }
-    fn __getnewargs_ex__<'py>(
+    /// Ground forces ``(f_r, f_l)`` (N) the wheels exert on the chassis at ``state``
+    /// under voltages ``input`` (V).
+    fn ground_forces<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
-        model::newargs_ex(py, &self.fields(py)?)
+        state: &Bound<'py, PyAny>,
+        input: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let (r, l) = self.0.ground_forces(&state5(state)?, &input2(input)?);
+        tuple(py, [r, l])
+    }
+    /// Inverse dynamics: voltages ``(e_r, e_l)`` (V) that give
+    /// ``linear_acceleration`` (m/s²) and ``angular_acceleration`` (rad/s²) at
+    /// ``state`` (no supply limit applied).
+    fn voltages_for<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        linear_acceleration: f64,
+        angular_acceleration: f64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let (r, l) = self.0.voltages_for(&state5(state)?, linear_acceleration, angular_acceleration);
+        tuple(py, [r, l])
+    }
+    /// Steady wheel speeds ``(a_r e_r / c_r, a_l e_l / c_l)`` (rad/s) at constant
+    /// voltages ``input`` (V).
+    fn steady_wheel_speeds<'py>(&self, py: Python<'py>, input: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+        let (r, l) = self.0.steady_wheel_speeds(&input2(input)?);
+        tuple(py, [r, l])
+    }
+});
+
+/// The coupled drive behind two averaged PWM drivers (MODELS.md §2, §4): same state
+/// as ``CoupledDrive``, input the duty cycles ``(d_r, d_l)`` in percent (clamped to
+/// ±100), the terminal voltages being ``f(d, omega)`` of each driver.
+///
+/// Keyword arguments: ``drive`` (``CoupledDrive``), ``right_driver`` and
+/// ``left_driver`` (``PwmDriver``; ``left_driver`` defaults to ``right_driver``).
+/// ``PwmCoupledDrive.from_motors`` builds all of it from two ``DcMotor``.
+#[pyclass(frozen, eq, module = "diffdrive", name = "PwmCoupledDrive")]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PyPwmCoupledDrive(pub PwmCoupledDrive);
+
+impl Fields for PyPwmCoupledDrive {
+    fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>> {
+        let d = &self.0;
+        Ok(vec![
+            model::object(py, "drive", PyCoupledDrive(*d.drive()))?,
+            model::object(py, "right_driver", PyPwmDriver(*d.right_driver()))?,
+            model::object(py, "left_driver", PyPwmDriver(*d.left_driver()))?,
+        ])
     }
 }
+
+frozen_class!(PyPwmCoupledDrive, dynamics(5, 2, step) {
+    #[new]
+    #[pyo3(signature = (*, drive, right_driver, left_driver = None))]
+    fn new(
+        drive: &Bound<'_, PyCoupledDrive>,
+        right_driver: &Bound<'_, PyPwmDriver>,
+        left_driver: Option<&Bound<'_, PyPwmDriver>>,
+    ) -> Self {
+        let right = right_driver.get().0;
+        let left = left_driver.map_or(right, |l| l.get().0);
+        Self(PwmCoupledDrive::new(drive.get().0, right, left))
+    }
+    /// Chassis, drives and drivers from two motors (``left_motor`` defaults to
+    /// ``right_motor``), each turning a wheel of own inertia ``hub_and_wheel_inertia``
+    /// (kg·m², ≥ 0), both drivers on ``supply_voltage`` V_s (V, > 0).
+    #[staticmethod]
+    #[pyo3(signature = (*, chassis, right_motor, left_motor = None, hub_and_wheel_inertia, supply_voltage))]
+    fn from_motors(
+        chassis: &Bound<'_, PyChassis>,
+        right_motor: &Bound<'_, PyDcMotor>,
+        left_motor: Option<&Bound<'_, PyDcMotor>>,
+        hub_and_wheel_inertia: f64,
+        supply_voltage: f64,
+    ) -> PyResult<Self> {
+        let right = right_motor.get().0;
+        let left = left_motor.map_or(right, |l| l.get().0);
+        Ok(Self(
+            PwmCoupledDrive::from_motors(chassis.get().0, &right, &left, hub_and_wheel_inertia, supply_voltage)
+                .map_err(CoreError)?,
+        ))
+    }
+    /// The voltage-driven model underneath.
+    #[getter]
+    fn drive(&self) -> PyCoupledDrive {
+        PyCoupledDrive(*self.0.drive())
+    }
+    /// The right wheel's driver.
+    #[getter]
+    fn right_driver(&self) -> PyPwmDriver {
+        PyPwmDriver(*self.0.right_driver())
+    }
+    /// The left wheel's driver.
+    #[getter]
+    fn left_driver(&self) -> PyPwmDriver {
+        PyPwmDriver(*self.0.left_driver())
+    }
+    /// The averaged terminal voltages ``(e_r, e_l)`` (V) at ``state`` for duties
+    /// ``input`` (percent).
+    fn voltages<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        input: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let e = self.0.voltages(&state5(state)?, &input2(input)?);
+        tuple(py, [e[0], e[1]])
+    }
+    /// Inverse dynamics in duty cycles: ``((d_r, saturated_r), (d_l, saturated_l))``
+    /// giving ``linear_acceleration`` (m/s²) and ``angular_acceleration`` (rad/s²) at
+    /// ``state``, saturated (and flagged) where the voltage is out of reach.
+    fn duties_for<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        linear_acceleration: f64,
+        angular_acceleration: f64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let (r, l) = self
+            .0
+            .duties_for(&state5(state)?, linear_acceleration, angular_acceleration)
+            .map_err(CoreError)?;
+        PyTuple::new(py, [duty_command(py, r)?, duty_command(py, l)?])
+    }
+});

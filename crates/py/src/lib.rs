@@ -4,14 +4,20 @@
 //! (shapes, dtypes), releases the GIL for batched work, calls `diffdrive-core`, and
 //! converts the result. Every model and every rule lives in the core.
 
+mod adaptive;
+mod battery;
 mod convert;
 mod dynamics;
 mod error;
 mod hand_point;
 mod integrate;
 mod kinematics;
+mod master_slave;
 mod model;
+mod motor;
+mod pwm;
 mod rollout;
+mod uav;
 
 use pyo3::prelude::*;
 
@@ -26,13 +32,40 @@ fn _diffdrive(m: &Bound<'_, PyModule>) -> PyResult<()> {
         py.get_type::<error::NonFiniteStateError>(),
     )?;
     m.add("IntegrationError", py.get_type::<error::IntegrationError>())?;
+    m.add(
+        "STANDARD_GRAVITY",
+        diffdrive_core::battery::STANDARD_GRAVITY,
+    )?;
     m.add_class::<kinematics::PyUnicycle>()?;
+    m.add_class::<kinematics::PyWheelGeometry>()?;
     m.add_class::<dynamics::PyChassis>()?;
     m.add_class::<dynamics::PyWheelDrive>()?;
     m.add_class::<dynamics::PyCoupledDrive>()?;
+    m.add_class::<dynamics::PyPwmCoupledDrive>()?;
+    m.add_class::<motor::PyDcMotor>()?;
+    m.add_class::<motor::PyFirstOrderMotor>()?;
+    m.add_class::<motor::PyWheelAssembly>()?;
+    m.add_class::<pwm::PyPwmDriver>()?;
+    m.add_class::<pwm::PyPwmMotor>()?;
+    m.add_class::<pwm::PySwitchedPwm>()?;
+    m.add_class::<battery::PyRollingResistance>()?;
+    m.add_class::<battery::PyBattery>()?;
+    m.add_class::<master_slave::PyMasterSlave>()?;
+    m.add_class::<master_slave::PyMasterSlaveDrive>()?;
     m.add_class::<hand_point::PyHandPoint>()?;
+    m.add_class::<hand_point::PyHandPointUnicycle>()?;
     m.add_class::<hand_point::PyCircleReference>()?;
+    m.add_class::<hand_point::PyFigureEightReference>()?;
     m.add_class::<hand_point::PyHandTracker>()?;
+    m.add_class::<uav::PySpeedMap>()?;
+    m.add_class::<uav::PyUavDrive>()?;
+    m.add_class::<uav::PyConstrainedUnicycle>()?;
+    m.add_class::<uav::PyUavEmulator>()?;
+    m.add_class::<uav::PyOrbitGuidance>()?;
+    m.add_class::<uav::PyGuidedUav>()?;
+    m.add_class::<adaptive::PyDormandPrince>()?;
+    m.add_function(wrap_pyfunction!(kinematics::is_controllable, m)?)?;
+    m.add_function(wrap_pyfunction!(battery::energy_of_power_profile, m)?)?;
     m.add_function(wrap_pyfunction!(rollout::rollout, m)?)?;
     m.add_function(wrap_pyfunction!(rollout::rollout_closed_loop, m)?)?;
     Ok(())

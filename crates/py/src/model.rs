@@ -40,3 +40,93 @@ pub fn hash(py: Python<'_>, fields: &[Field<'_>]) -> PyResult<isize> {
 pub fn float<'py>(py: Python<'py>, name: &'static str, value: f64) -> Field<'py> {
     (name, pyo3::types::PyFloat::new(py, value).into_any())
 }
+
+/// A frozen model class: the keyword arguments that rebuild it, in order.
+pub trait Fields {
+    /// `(keyword, value)` pairs such that `Class(**dict(fields))` equals `self`.
+    fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>>;
+}
+
+/// A nested model as a field.
+pub fn object<'py, T: pyo3::PyClass + Into<pyo3::PyClassInitializer<T>>>(
+    py: Python<'py>,
+    name: &'static str,
+    value: T,
+) -> PyResult<Field<'py>> {
+    Ok((name, Bound::new(py, value)?.into_any()))
+}
+
+/// `#[pymethods]` of a frozen model class: `__repr__`, `__hash__` and
+/// `__getnewargs_ex__` from its [`Fields`], plus the class's own methods; with
+/// `dynamics(NX, NU, step_fn)` also `derivative`, `step` (through
+/// [`crate::integrate`]'s `step_fn`) and the `STATE_SIZE` / `INPUT_SIZE` constants.
+macro_rules! frozen_class {
+    ($class:ty { $($body:tt)* }) => {
+        #[pyo3::pymethods]
+        impl $class {
+            fn __repr__(&self, py: pyo3::Python<'_>) -> pyo3::PyResult<String> {
+                $crate::model::repr(
+                    <Self as pyo3::PyClass>::NAME,
+                    &$crate::model::Fields::fields(self, py)?,
+                )
+            }
+            fn __hash__(&self, py: pyo3::Python<'_>) -> pyo3::PyResult<isize> {
+                $crate::model::hash(py, &$crate::model::Fields::fields(self, py)?)
+            }
+            fn __getnewargs_ex__<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+            ) -> pyo3::PyResult<(
+                pyo3::Bound<'py, pyo3::types::PyTuple>,
+                pyo3::Bound<'py, pyo3::types::PyDict>,
+            )> {
+                $crate::model::newargs_ex(py, &$crate::model::Fields::fields(self, py)?)
+            }
+            $($body)*
+        }
+    };
+    ($class:ty, dynamics($nx:literal, $nu:literal, $step:ident) { $($body:tt)* }) => {
+        $crate::model::frozen_class!($class {
+            /// Time derivative ``f(state, input)`` of the state (state units per
+            /// second; the class docstring gives the state and input).
+            fn derivative<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+                state: &pyo3::Bound<'py, pyo3::PyAny>,
+                input: &pyo3::Bound<'py, pyo3::PyAny>,
+            ) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyTuple>> {
+                $crate::integrate::derivative::<_, $nx, $nu>(py, &self.0, state, input)
+            }
+            /// The state after ``dt`` seconds (> 0) with ``input`` held constant, by
+            /// ``method``: ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the
+            /// closed form, where the model has one).
+            #[pyo3(signature = (state, input, dt, method = "rk4"))]
+            fn step<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+                state: &pyo3::Bound<'py, pyo3::PyAny>,
+                input: &pyo3::Bound<'py, pyo3::PyAny>,
+                dt: f64,
+                method: &str,
+            ) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyTuple>> {
+                $crate::integrate::$step::<_, $nx, $nu>(
+                    py,
+                    &self.0,
+                    <Self as pyo3::PyClass>::NAME,
+                    state,
+                    input,
+                    dt,
+                    method,
+                )
+            }
+            /// Number of states.
+            #[classattr]
+            const STATE_SIZE: usize = $nx;
+            /// Number of inputs.
+            #[classattr]
+            const INPUT_SIZE: usize = $nu;
+            $($body)*
+        });
+    };
+}
+pub(crate) use frozen_class;

@@ -18,19 +18,20 @@ use pyo3::pyclass::PyClass;
 use pyo3::types::{PyList, PyTuple};
 
 use diffdrive_core::dynamics::CoupledDrive;
-use diffdrive_core::hand_point::{CircleReference, HandTracker};
+use diffdrive_core::hand_point::{CircleReference, FigureEightReference, HandTracker};
 use diffdrive_core::kinematics::Unicycle;
 
 use crate::convert::{float_array, guarded, shape_str};
 use crate::dynamics::PyCoupledDrive;
 use crate::error::CoreError;
-use crate::hand_point::PyHandTracker;
+use crate::hand_point::{PyHandTracker, Tracker};
 use crate::integrate::Method;
 use crate::kinematics::PyUnicycle;
+use crate::uav::PyGuidedUav;
 
 /// A model class whose Rust model can be rolled out with `NX` states and `NU` inputs.
 pub trait Rollable<const NX: usize, const NU: usize>:
-    Dynamics<NX, NU> + Copy + Send + Sync + 'static
+    Dynamics<NX, NU> + Clone + Send + Sync + 'static
 {
     /// The Python class name, for messages.
     const NAME: &'static str;
@@ -58,7 +59,7 @@ pub trait Rollable<const NX: usize, const NU: usize>:
 /// A Python model class wrapping a [`Rollable`] Rust model.
 pub trait ModelClass: PyClass<Frozen = pyo3::pyclass::boolean_struct::True> + Sync {
     /// The wrapped Rust model.
-    type Inner: Copy;
+    type Inner: Clone;
     /// A copy of it.
     fn inner(&self) -> Self::Inner;
 }
@@ -500,8 +501,7 @@ pub fn rollout<'py>(
             }
         };
     }
-    try_model!(PyUnicycle, 3, 2);
-    try_model!(PyCoupledDrive, 5, 2);
+    crate::rollout::for_each_model!(try_model);
     Err(PyTypeError::new_err(format!(
         "`model` must be a model with dynamics ({OPEN_LOOP_MODELS}) or a list of them, got {}",
         type_name(model)
@@ -509,7 +509,9 @@ pub fn rollout<'py>(
 }
 
 /// The classes `rollout` accepts, for its error message.
-const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive";
+const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor, \
+                                FirstOrderMotor, PwmMotor, MasterSlaveDrive, HandPointUnicycle, \
+                                ConstrainedUnicycle, UavEmulator";
 
 /// Batched closed-loop rollout: see `diffdrive.rollout_closed_loop` in the stubs.
 #[pyfunction]
@@ -537,31 +539,40 @@ pub fn rollout_closed_loop<'py>(
     };
     empty_models(model)?;
     macro_rules! try_controller {
-        ($controller:ty, $class:ty, $nx:literal, $nu:literal) => {
+        ($controller:ty, $extract:expr, $class:ty, $nx:literal, $nu:literal) => {
             if let Ok(c) = controller.cast::<$controller>() {
-                let law = c.get().inner();
-                let models = models_of::<$class>(model)?.ok_or_else(|| {
-                    PyTypeError::new_err(format!(
-                        "{} drives a {} (or a list of them), got {}",
-                        <$controller as PyClass>::NAME,
-                        <$class as PyClass>::NAME,
-                        type_name(model)
-                    ))
-                })?;
-                return closed_loop::<_, _, $nx, $nu>(
-                    py,
-                    models,
-                    &law,
-                    initial_state,
-                    steps,
-                    dt,
-                    &options,
-                )
-                .map(Bound::into_any);
+                if let Some(law) = $extract(c.get()) {
+                    let models = models_of::<$class>(model)?.ok_or_else(|| {
+                        PyTypeError::new_err(format!(
+                            "{} drives a {} (or a list of them), got {}",
+                            <$controller as PyClass>::NAME,
+                            <$class as PyClass>::NAME,
+                            type_name(model)
+                        ))
+                    })?;
+                    return closed_loop::<_, _, $nx, $nu>(
+                        py,
+                        models,
+                        &law,
+                        initial_state,
+                        steps,
+                        dt,
+                        &options,
+                    )
+                    .map(Bound::into_any);
+                }
             }
         };
     }
-    try_controller!(PyHandTracker, PyUnicycle, 3, 2);
+    try_controller!(PyHandTracker, circle_tracker, PyUnicycle, 3, 2);
+    try_controller!(PyHandTracker, eight_tracker, PyUnicycle, 3, 2);
+    try_controller!(
+        PyGuidedUav,
+        |g: &PyGuidedUav| Some(g.controller.clone()),
+        PyUnicycle,
+        3,
+        2
+    );
     Err(PyTypeError::new_err(format!(
         "`controller` must be one of the library's controllers ({CONTROLLERS}), got {}",
         type_name(controller)
@@ -569,27 +580,108 @@ pub fn rollout_closed_loop<'py>(
 }
 
 /// The controllers `rollout_closed_loop` accepts, for its error message.
-const CONTROLLERS: &str = "HandTracker";
+const CONTROLLERS: &str = "HandTracker, GuidedUav";
 
-impl ModelClass for PyUnicycle {
-    type Inner = Unicycle;
-    fn inner(&self) -> Unicycle {
-        self.0
+fn circle_tracker(t: &PyHandTracker) -> Option<HandTracker<CircleReference>> {
+    match t.0 {
+        Tracker::Circle(c) => Some(c),
+        Tracker::FigureEight(_) => None,
     }
 }
+
+fn eight_tracker(t: &PyHandTracker) -> Option<HandTracker<FigureEightReference>> {
+    match t.0 {
+        Tracker::FigureEight(c) => Some(c),
+        Tracker::Circle(_) => None,
+    }
+}
+
+/// Call `$callback!(PyClass, NX, NU)` for every model class with dynamics.
+macro_rules! for_each_model {
+    ($callback:ident) => {
+        $callback!(crate::kinematics::PyUnicycle, 3, 2);
+        $callback!(crate::dynamics::PyCoupledDrive, 5, 2);
+        $callback!(crate::dynamics::PyPwmCoupledDrive, 5, 2);
+        $callback!(crate::motor::PyDcMotor, 1, 1);
+        $callback!(crate::motor::PyFirstOrderMotor, 1, 1);
+        $callback!(crate::pwm::PyPwmMotor, 1, 1);
+        $callback!(crate::master_slave::PyMasterSlaveDrive, 2, 1);
+        $callback!(crate::hand_point::PyHandPointUnicycle, 3, 2);
+        $callback!(crate::uav::PyConstrainedUnicycle, 3, 2);
+        $callback!(crate::uav::PyUavEmulator, 3, 1);
+    };
+}
+pub(crate) use for_each_model;
+
+/// [`ModelClass`] for a tuple-struct wrapper `Class(pub Inner)`.
+macro_rules! model_class {
+    ($class:ty, $inner:ty) => {
+        impl ModelClass for $class {
+            type Inner = $inner;
+            fn inner(&self) -> $inner {
+                self.0.clone()
+            }
+        }
+    };
+}
+
+model_class!(PyUnicycle, Unicycle);
 rollable_with_exact!(Unicycle, 3, 2, "Unicycle");
-
-impl ModelClass for PyCoupledDrive {
-    type Inner = CoupledDrive;
-    fn inner(&self) -> CoupledDrive {
-        self.0
-    }
-}
+model_class!(PyCoupledDrive, CoupledDrive);
 rollable!(CoupledDrive, 5, 2, "CoupledDrive");
-
-impl ModelClass for PyHandTracker {
-    type Inner = HandTracker<CircleReference>;
-    fn inner(&self) -> Self::Inner {
-        self.0
-    }
-}
+model_class!(
+    crate::dynamics::PyPwmCoupledDrive,
+    diffdrive_core::dynamics::PwmCoupledDrive
+);
+rollable!(
+    diffdrive_core::dynamics::PwmCoupledDrive,
+    5,
+    2,
+    "PwmCoupledDrive"
+);
+model_class!(crate::motor::PyDcMotor, diffdrive_core::motor::DcMotor);
+rollable_with_exact!(diffdrive_core::motor::DcMotor, 1, 1, "DcMotor");
+model_class!(
+    crate::motor::PyFirstOrderMotor,
+    diffdrive_core::motor::FirstOrderMotor
+);
+rollable_with_exact!(
+    diffdrive_core::motor::FirstOrderMotor,
+    1,
+    1,
+    "FirstOrderMotor"
+);
+model_class!(crate::pwm::PyPwmMotor, diffdrive_core::pwm::PwmMotor);
+rollable_with_exact!(diffdrive_core::pwm::PwmMotor, 1, 1, "PwmMotor");
+model_class!(
+    crate::master_slave::PyMasterSlaveDrive,
+    diffdrive_core::master_slave::MasterSlaveDrive
+);
+rollable_with_exact!(
+    diffdrive_core::master_slave::MasterSlaveDrive,
+    2,
+    1,
+    "MasterSlaveDrive"
+);
+model_class!(
+    crate::hand_point::PyHandPointUnicycle,
+    diffdrive_core::hand_point::HandPointUnicycle
+);
+rollable!(
+    diffdrive_core::hand_point::HandPointUnicycle,
+    3,
+    2,
+    "HandPointUnicycle"
+);
+model_class!(
+    crate::uav::PyConstrainedUnicycle,
+    diffdrive_core::uav::ConstrainedUnicycle
+);
+rollable_with_exact!(
+    diffdrive_core::uav::ConstrainedUnicycle,
+    3,
+    2,
+    "ConstrainedUnicycle"
+);
+model_class!(crate::uav::PyUavEmulator, diffdrive_core::uav::UavEmulator);
+rollable!(diffdrive_core::uav::UavEmulator, 3, 1, "UavEmulator");
