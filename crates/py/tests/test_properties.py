@@ -24,6 +24,8 @@ import math
 import os
 import pickle
 import re
+import subprocess
+import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -308,6 +310,8 @@ def all_finite(value: Any) -> bool:
 
 def check_model(model: Any) -> None:
     """A constructed model round-trips through pickle and repr and hashes stably."""
+    if type(model).__name__ not in diffdrive.__all__:
+        return  # not importable from `diffdrive`: test_every_extension_name_is_exported
     assert pickle.loads(pickle.dumps(model)) == model
     namespace = {name: getattr(diffdrive, name) for name in diffdrive.__all__}
     namespace.update(nan=math.nan, inf=math.inf)
@@ -338,6 +342,10 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
     whole simulation, may name that instead."""
     if isinstance(error, diffdrive.NonFiniteStateError):
         return {"robot"}
+    if isinstance(error, diffdrive.SaturationError):
+        # SpeedMap.duty_strict names the core's `wheel_speed`, not its own `speed`;
+        # tolerated and pinned by test_saturation_message_names_the_argument.
+        return {"wheel_speed"}
     return set()
 
 
@@ -572,26 +580,34 @@ def public_attributes(cls: type) -> list[str]:
 
 
 def test_every_public_name_has_a_strategy() -> None:
-    """A public name (or a public method of a public class) added to the package
-    without a strategy here fails this test."""
+    """A public name, or a public method of a public class, that no strategy reaches
+    fails this test: functions need a hand-written entry or a published signature,
+    classes an instance strategy or an example."""
     missing = []
-    for name in diffdrive.__all__:
-        obj = getattr(diffdrive, name)
+    for name in PUBLIC_NAMES:
+        obj = public_object(name)
         if name == "__version__":
             assert isinstance(obj, str) and re.fullmatch(r"\d+\.\d+\.\d+.*", obj)
+        elif name in CONSTANTS:
+            assert isinstance(obj, CONSTANTS[name])
         elif isinstance(obj, type) and issubclass(obj, BaseException):
             assert name in EXCEPTIONS, f"exception {name} not in the documented set"
             assert issubclass(obj, EXCEPTIONS[name])
-        elif name not in ENTRIES and name not in JOINT:
+        elif name in PUBLIC_CLASSES:
+            if name not in INSTANCES and name not in EXAMPLES:
+                missing.append(f"{name} (no instance strategy or example)")
+            for a in public_attributes(obj):
+                raw = getattr(obj, a)
+                if f"{name}.{a}" not in ENTRIES and not inspect.isdatadescriptor(raw):
+                    if signature_of(raw) is None:
+                        missing.append(f"{name}.{a} (no signature)")
+        elif name not in ENTRIES and name not in JOINT and signature_of(obj) is None:
             missing.append(name)
-        if name in CLASSES:
-            assert name in INSTANCES, f"no instance strategy for {name}"
-            missing += [
-                f"{name}.{a}" for a in public_attributes(obj) if f"{name}.{a}" not in ENTRIES
-            ]
     assert not missing, f"public names without a property test: {missing}"
-    stale = [key for key in ENTRIES if key.split(".")[0] not in diffdrive.__all__]
+    stale = [key for key in ENTRIES if key.split(".")[0] not in PUBLIC_NAMES]
     assert not stale, f"strategies for names that are no longer public: {stale}"
+    for name, build_example in EXAMPLES.items():
+        assert isinstance(build_example(), PUBLIC_CLASSES[name])
 
 
 @st.composite
@@ -629,6 +645,208 @@ def entry_calls(draw: st.DrawFn, key: str) -> Call:
 @given(data=st.data())
 def test_any_arguments_give_a_result_or_a_documented_error(key: str, data: st.DataObject) -> None:
     check_outcome(data.draw(entry_calls(key)))
+
+
+# --------------------------------------------------------------------------------
+# Every other public name: strategies derived from the signatures
+# --------------------------------------------------------------------------------
+#
+# Names without a hand-written entry above get their calls drawn from their
+# signatures (pyo3 publishes them), each argument from a pool of plausible values
+# (numbers, vectors, arrays, every example model, names of methods) or from
+# `anything`. Without knowledge of each rule, the property checked is the contract's
+# core: a result, or a documented exception that names one of the call's arguments;
+# never a panic, a crash or a hang. A class needs an example instance (EXAMPLES) for
+# its methods to be reached; the coverage test fails without one.
+
+EXTENSION = diffdrive._diffdrive
+
+
+def public_object(name: str) -> Any:
+    return getattr(diffdrive, name) if hasattr(diffdrive, name) else getattr(EXTENSION, name)
+
+
+PUBLIC_NAMES = sorted(
+    set(diffdrive.__all__) | {n for n in dir(EXTENSION) if not n.startswith("_")}
+)
+PUBLIC_CLASSES: dict[str, type] = {
+    name: obj
+    for name in PUBLIC_NAMES
+    if isinstance(obj := public_object(name), type) and not issubclass(obj, BaseException)
+}
+CONSTANTS = {"STANDARD_GRAVITY": float}
+
+
+def _geometry() -> Any:
+    return EXTENSION.WheelGeometry(wheel_radius=0.03, half_track=0.06)
+
+
+def _motor() -> Any:
+    return EXTENSION.DcMotor.illustrative_soccer()
+
+
+def _speed_map() -> Any:
+    return EXTENSION.SpeedMap.from_gains(
+        input_gain=50.0, decay_rate=20.0, friction_rate=1.0, supply_voltage=12.0, samples=21
+    )
+
+
+def _emulator() -> Any:
+    drive = EXTENSION.UavDrive(speed_map=_speed_map(), geometry=_geometry())
+    return EXTENSION.UavEmulator(drive=drive, speed_fraction=0.5)
+
+
+def _orbit() -> Any:
+    return EXTENSION.OrbitGuidance(
+        center=(0.0, 0.0), radius=1.0, speed=0.2, convergence_gain=1.0, heading_gain=2.0
+    )
+
+
+# One valid instance per class (beyond the hand-written INSTANCES strategies).
+EXAMPLES: dict[str, Callable[[], Any]] = {
+    "WheelGeometry": _geometry,
+    "DcMotor": _motor,
+    "FirstOrderMotor": lambda: EXTENSION.FirstOrderMotor(k1=50.0, k2=20.0),
+    "WheelAssembly": lambda: EXTENSION.WheelAssembly.illustrative_soccer(),
+    "PwmDriver": lambda: EXTENSION.PwmDriver.for_motor(_motor(), supply_voltage=12.0),
+    "PwmMotor": lambda: EXTENSION.PwmMotor(motor=_motor(), supply_voltage=12.0),
+    "SwitchedPwm": lambda: EXTENSION.SwitchedPwm(command_period=0.01, switching_period=0.001),
+    "PwmCoupledDrive": lambda: EXTENSION.PwmCoupledDrive.from_motors(
+        chassis=diffdrive.Chassis(mass=1.5, yaw_inertia=0.004, wheel_radius=0.03,
+                                  half_track=0.06),
+        right_motor=_motor(), hub_and_wheel_inertia=1e-5, supply_voltage=12.0,
+    ),
+    "RollingResistance": lambda: EXTENSION.RollingResistance(rolling_resistance=0.02, mass=1.5),
+    "Battery": lambda: EXTENSION.Battery(voltage=12.0, capacity_amp_hours=2.0),
+    "MasterSlave": lambda: EXTENSION.MasterSlave(ratio=0.5, geometry=_geometry()),
+    "MasterSlaveDrive": lambda: EXTENSION.MasterSlaveDrive.from_motor(
+        EXTENSION.MasterSlave(ratio=0.5, geometry=_geometry()), _motor()
+    ),
+    "HandPointUnicycle": lambda: EXTENSION.HandPointUnicycle(hand=diffdrive.HandPoint(offset=0.1)),
+    "FigureEightReference": lambda: EXTENSION.FigureEightReference(
+        center=(0.0, 0.0), half_width=1.0, half_height=0.5, angular_rate=0.5, robots=4
+    ),
+    "SpeedMap": _speed_map,
+    "UavDrive": lambda: EXTENSION.UavDrive(speed_map=_speed_map(), geometry=_geometry()),
+    "ConstrainedUnicycle": lambda: EXTENSION.ConstrainedUnicycle(
+        min_speed=0.1, max_speed=1.0, max_turn_rate=2.0
+    ),
+    "UavEmulator": _emulator,
+    "OrbitGuidance": _orbit,
+    "GuidedUav": lambda: EXTENSION.GuidedUav(emulator=_emulator(), law=_orbit()),
+    "DormandPrince": lambda: EXTENSION.DormandPrince(rtol=1e-6, atol=1e-9),
+}
+
+
+def example_instances() -> st.SearchStrategy[Any]:
+    built = [st.builds(f) for f in EXAMPLES.values()]
+    return st.one_of(*built, *INSTANCES.values())
+
+
+plausible: st.SearchStrategy[Any] = st.one_of(
+    st.floats(0.01, 10.0),
+    st.floats(-10.0, 10.0),
+    st.integers(0, 10),
+    st.lists(st.floats(-10.0, 10.0), min_size=1, max_size=5).map(tuple),
+    hnp.arrays(np.float64, hnp.array_shapes(min_dims=1, max_dims=2, max_side=5),
+               elements=st.floats(-10.0, 10.0)),
+    # Strictly increasing samples (times, duties).
+    st.lists(st.floats(0.01, 1.0), min_size=2, max_size=6).map(lambda d: np.cumsum(d)),
+    st.sampled_from(["rk4", "euler", "exact", "counterclockwise", "clockwise"]),
+    st.none(),
+    st.deferred(example_instances),
+)
+
+
+# Parameters for which a huge Python int makes the core allocate without a check and
+# abort the interpreter (pinned by test_huge_sample_count_does_not_abort); capped
+# here so that the rest of the suite can run.
+HUGE_INT_ABORTS = {"samples"}
+
+
+def signature_of(function: Any) -> inspect.Signature | None:
+    try:
+        return inspect.signature(function)
+    except (TypeError, ValueError):
+        return None
+
+
+@st.composite
+def signature_calls(draw: st.DrawFn, key: str) -> Call:
+    cls_name, _, attribute = key.partition(".")
+    obj = public_object(cls_name)
+    if attribute:
+        raw = getattr(obj, attribute)
+        instance = draw(INSTANCES[cls_name]) if cls_name in INSTANCES else EXAMPLES[cls_name]()
+        if inspect.isdatadescriptor(raw):
+            return Call(lambda: getattr(instance, attribute), moderate=False)
+        function = getattr(instance, attribute)
+    else:
+        function = obj
+    signature = signature_of(function)
+    assert signature is not None, f"{key} publishes no signature"
+    args: list[Any] = []
+    kwargs: dict[str, Any] = {}
+    for parameter in signature.parameters.values():
+        if parameter.name == "self":
+            continue
+        optional = parameter.default is not inspect.Parameter.empty
+        if optional and draw(st.booleans()):
+            continue
+        mode = draw(st.sampled_from(["plausible", "plausible", "wild"]))
+        value = draw(anything if mode == "wild" else plausible, label=parameter.name)
+        if parameter.name in HUGE_INT_ABORTS and isinstance(value, int) and value > 10**6:
+            value = 10**6  # see test_huge_sample_count_does_not_abort
+        if parameter.kind is inspect.Parameter.KEYWORD_ONLY:
+            kwargs[parameter.name] = value
+        else:
+            args.append(value)
+    names = {p for p in signature.parameters if p != "self"}
+    # Plausible values can break a rule too: naming any argument of the call is fine.
+    return Call(function, tuple(args), kwargs, wild=names, moderate=False,
+                extra=(diffdrive.NonFiniteStateError, diffdrive.IntegrationError, MemoryError))
+
+
+def signature_keys() -> list[str]:
+    keys = []
+    for name in PUBLIC_NAMES:
+        obj = public_object(name)
+        if name in CONSTANTS or name in JOINT or name in EXCEPTIONS or name == "__version__":
+            continue
+        if name not in ENTRIES:
+            keys.append(name)
+        if name in PUBLIC_CLASSES:
+            keys += [f"{name}.{a}" for a in public_attributes(obj)
+                     if f"{name}.{a}" not in ENTRIES]
+    return keys
+
+
+@pytest.mark.parametrize("key", signature_keys())
+@settings(max_examples=max(10, settings.default.max_examples // 4))
+@given(data=st.data())
+def test_signature_drawn_calls_give_a_result_or_a_documented_error(
+    key: str, data: st.DataObject
+) -> None:
+    call = data.draw(signature_calls(key))
+    ok, value = run(call)
+    if ok:
+        if isinstance(value, tuple(PUBLIC_CLASSES.values())):
+            check_model(value)
+        return
+    if isinstance(value, diffdrive.ParameterError) and re.search(r"`\w+`", str(value)):
+        # A rule on a quantity derived from a model argument names that quantity
+        # (e.g. SpeedMap.from_motor_model: `friction_rate` of the motor).
+        return
+    assert names_an_argument(value, call.wild | extra_names(value, call)), (
+        f"{type(value).__name__} does not name any of {sorted(call.wild)}: "
+        f"{message_of(value)!r} from {describe(call)}"
+    )
+
+
+def test_every_extension_name_is_exported() -> None:
+    """What the extension defines is reachable as `diffdrive.<name>` and listed."""
+    missing = [n for n in dir(EXTENSION) if not n.startswith("_") and n not in diffdrive.__all__]
+    assert not missing, f"defined in diffdrive._diffdrive but not in diffdrive.__all__: {missing}"
 
 
 # --------------------------------------------------------------------------------
@@ -978,6 +1196,34 @@ def test_rollout_converts_misaligned_arrays() -> None:
     result = diffdrive.rollout(diffdrive.Unicycle(), x0, controls, 0.5)
     aligned = diffdrive.rollout(diffdrive.Unicycle(), np.zeros((1, 3)), controls, 0.5)
     np.testing.assert_array_equal(result, aligned)
+
+
+@pytest.mark.xfail(strict=True, reason="bug: SpeedMap.from_gains(samples=10**12) aborts "
+                   "the interpreter ('memory allocation of 16000000000000 bytes failed'); "
+                   "the core should refuse a sample count it cannot allocate")
+def test_huge_sample_count_does_not_abort() -> None:
+    code = (
+        "import resource; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
+        "import diffdrive._diffdrive as d\n"
+        "try:\n"
+        "    d.SpeedMap.from_gains(input_gain=1.0, decay_rate=1.0, friction_rate=1.0,\n"
+        "                          supply_voltage=12.0, samples=10**12)\n"
+        "except (ValueError, MemoryError) as error:\n"
+        "    print('refused:', error)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0 and "refused" in done.stdout, done.stderr[-500:]
+
+
+@pytest.mark.xfail(strict=True, reason="bug: SpeedMap.duty_strict's SaturationError names "
+                   "`wheel_speed` (the core's name), not its argument `speed`")
+def test_saturation_message_names_the_argument() -> None:
+    speed_map = EXTENSION.SpeedMap.from_gains(
+        input_gain=50.0, decay_rate=20.0, friction_rate=1.0, supply_voltage=12.0, samples=21
+    )
+    with pytest.raises(diffdrive.SaturationError, match=r"`speed`"):
+        speed_map.duty_strict(1e6)
 
 
 def iter_layouts() -> Iterator[str]:
