@@ -1226,6 +1226,14 @@ def test_saturation_message_names_the_argument() -> None:
         speed_map.duty_strict(1e6)
 
 
+@pytest.mark.xfail(strict=True, reason="bug: a NumPy complex scalar for a float parameter "
+                   "is accepted with its imaginary part dropped (only a ComplexWarning); "
+                   "it should be a TypeError like Python's complex")
+def test_numpy_complex_scalar_parameter_is_refused() -> None:
+    with pytest.raises(TypeError, match="offset"):
+        diffdrive.HandPoint(offset=np.complex128(1 + 2j))
+
+
 def iter_layouts() -> Iterator[str]:
     yield from LAYOUTS
 
