@@ -44,7 +44,7 @@ py-wheel: py-venv
 
 py-test: py-wheel
 	$(VENV_PYTHON) -m pytest $(PY_TESTS)
-	$(VENV_PYTHON) -m mypy $(PY_TESTS)/typing_usage.py
+	$(VENV_PYTHON) -m mypy crates/py/python/diffdrive $(PY_TESTS)/typing_usage.py
 	$(VENV_PYTHON) -m mypy.stubtest diffdrive._diffdrive
 
 bench:

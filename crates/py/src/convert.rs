@@ -15,7 +15,7 @@ use numpy::{
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyFloat, PyInt, PyTuple};
+use pyo3::types::{PyFloat, PyInt, PyList, PyTuple};
 use pyo3::{IntoPyObjectExt, intern};
 
 use diffdrive_core::Result as CoreResult;
@@ -131,6 +131,15 @@ pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f
             return Err(length_error(name, N, &[tuple.len()]));
         }
         for (slot, item) in out.iter_mut().zip(tuple.iter()) {
+            *slot = item_as_f64(&item, name)?;
+        }
+        return Ok(out);
+    }
+    if let Ok(list) = obj.cast::<PyList>() {
+        if list.len() != N {
+            return Err(length_error(name, N, &[list.len()]));
+        }
+        for (slot, item) in out.iter_mut().zip(list.iter()) {
             *slot = item_as_f64(&item, name)?;
         }
         return Ok(out);

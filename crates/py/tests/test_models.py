@@ -17,15 +17,63 @@ import diffdrive
 def all_models() -> list[Any]:
     hand = diffdrive.HandPoint(offset=0.1)
     circle = diffdrive.CircleReference(center=(0.5, -1.0), radius=2.0, angular_rate=0.5, robots=8)
+    eight = diffdrive.FigureEightReference(center=(0, 0), half_width=1, half_height=0.5, angular_rate=0.3, robots=2)
+    motor = diffdrive.DcMotor.illustrative_soccer()
+    friction = diffdrive.DcMotor(
+        resistance=2, torque_constant=0.01, speed_constant=0.01, gear_ratio=19, rotor_inertia=1e-6,
+        load_inertia=4.6e-4, viscous_friction=2e-4,
+    )
+    geometry = diffdrive.WheelGeometry(wheel_radius=0.03, half_track=0.06)
+    speed_map = diffdrive.SpeedMap.from_motor_model(friction, supply_voltage=6.0, samples=11)
+    emulator = diffdrive.UavEmulator(drive=diffdrive.UavDrive(speed_map=speed_map, geometry=geometry), speed_fraction=0.5)
+    orbit = diffdrive.OrbitGuidance(center=(0, 1), radius=2, speed=0.2, convergence_gain=1, heading_gain=2, direction="clockwise")
+    master_slave = diffdrive.MasterSlave(ratio=0.5, geometry=geometry)
     return [
         diffdrive.Unicycle(),
+        geometry,
         diffdrive.Chassis(mass=1.5, yaw_inertia=0.004, wheel_radius=0.03, half_track=0.06),
         diffdrive.WheelDrive(effective_inertia=2e-5, voltage_gain=0.3, damping=0.02),
         w2_model(),
+        diffdrive.CoupledDrive(chassis=w2_model().chassis, right=w2_model().right, rolling_resistance=0.2, gravity=9.8),
+        diffdrive.PwmCoupledDrive.from_motors(
+            chassis=w2_model().chassis, right_motor=motor, left_motor=friction, hub_and_wheel_inertia=1e-5,
+            supply_voltage=6.0,
+        ),
+        motor,
+        friction,
+        motor.first_order(),
+        diffdrive.WheelAssembly.illustrative_soccer(),
+        diffdrive.PwmDriver.for_motor(motor, supply_voltage=6.0),
+        diffdrive.PwmMotor(motor=motor, supply_voltage=6.0),
+        diffdrive.SwitchedPwm(command_period=0.01, switching_period=0.001),
+        diffdrive.RollingResistance(rolling_resistance=0.5, mass=2.0),
+        diffdrive.Battery(voltage=5.0, capacity_amp_hours=1.5),
+        master_slave,
+        diffdrive.MasterSlaveDrive.from_motor(master_slave, motor),
         hand,
+        diffdrive.HandPointUnicycle(hand=hand),
         circle,
+        eight,
         diffdrive.HandTracker(hand=hand, gain=(2.0, 3.0), reference=circle),
+        diffdrive.HandTracker(hand=hand, gain=1.0, reference=eight),
+        speed_map,
+        emulator.drive,
+        emulator.limits,
+        emulator,
+        orbit,
+        diffdrive.GuidedUav(emulator=emulator, law=orbit),
+        diffdrive.DormandPrince(rtol=1e-8, atol=1e-10, initial_step=1e-3),
     ]
+
+
+def test_every_public_class_is_covered() -> None:
+    covered = {type(m).__name__ for m in all_models()}
+    classes = {
+        name
+        for name in diffdrive.__all__
+        if isinstance(getattr(diffdrive, name), type) and not issubclass(getattr(diffdrive, name), Exception)
+    }
+    assert classes == covered
 
 
 @pytest.mark.parametrize("model", all_models(), ids=lambda m: type(m).__name__)

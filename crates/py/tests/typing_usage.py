@@ -51,6 +51,28 @@ def batched() -> NDArray[np.float64]:
     return np.asarray(total, dtype=np.float64)
 
 
+def families() -> float:
+    motor = diffdrive.DcMotor.illustrative_soccer()
+    omega: float = motor.step_response(0.1, 6.0)
+    curve = motor.step_response(np.linspace(0.0, 1.0, 5), 6.0, initial_speed=1.0)
+    driver = diffdrive.PwmDriver.for_motor(motor, supply_voltage=6.0)
+    duty, saturated = driver.duty_cycle(3.0, omega)
+    duties, flags = driver.duty_cycle(np.array([3.0, 9.0]), 1.0)
+    battery = diffdrive.Battery(voltage=5.0, capacity_amp_hours=1.5)
+    loss = diffdrive.RollingResistance(rolling_resistance=0.5, mass=2.0, gravity=9.8)
+    hours: float = battery.life_hours(loss.power(0.3))
+    a, b = diffdrive.Unicycle().linearize((0.0, 0.0, 0.1), (1.0, 0.0))
+    ok: bool = diffdrive.is_controllable(a, b)
+    pwm = diffdrive.PwmMotor(motor=motor, supply_voltage=6.0)
+    response = diffdrive.SwitchedPwm(command_period=0.01, switching_period=0.001).switched_response(pwm, 0.0, [50.0])
+    solution = diffdrive.DormandPrince(rtol=1e-8, atol=1e-10).integrate(motor, (0.0,), (6.0,), 0.0, 0.1)
+    trajectory = diffdrive.rollout(motor, [0.0], [[[6.0]]], 0.01, steps=10, method="exact")
+    return (
+        omega + float(curve[-1]) + duty + float(saturated) + float(duties[0]) + float(flags.sum())
+        + hours + float(ok) + float(response[-1]) + float(solution["state"][0]) + float(trajectory[0, -1, 0])
+    )
+
+
 def errors() -> str:
     try:
         diffdrive.Chassis(mass=float("nan"), yaw_inertia=1.0, wheel_radius=1.0, half_track=1.0)
@@ -60,4 +82,4 @@ def errors() -> str:
 
 
 if __name__ == "__main__":
-    print(single_steps(), elementwise(), batched(), errors())
+    print(single_steps(), elementwise(), batched(), families(), errors())
