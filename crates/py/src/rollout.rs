@@ -12,7 +12,10 @@ use diffdrive_core::rollout::{
 use diffdrive_core::{Error, Result as CoreResult};
 use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::pyclass::PyClass;
 use pyo3::types::{PyList, PyTuple};
@@ -293,11 +296,26 @@ fn output_array<'py>(
     }
 }
 
+/// Rollouts of at least this many robot-steps watch for Ctrl-C; below it the
+/// watcher thread would cost more than the rollout.
+const WATCH_SIGNALS_FROM: u128 = 1 << 18;
+
+/// How often a long rollout looks for pending Python signals.
+const SIGNAL_POLL: Duration = Duration::from_millis(25);
+
 /// Run `work` on the flat output with the GIL released, turning a panic into a
 /// `RuntimeError` and a core error into its Python exception.
+///
+/// For large batches the work runs on a scoped thread while this thread polls for
+/// Python signals; a pending signal (Ctrl-C) sets `cancel`, which the core reads
+/// every few hundred steps, and the signal handler's exception (usually
+/// `KeyboardInterrupt`) is raised. The output's contents are then unspecified, and
+/// no result is returned.
 fn run_detached<'py>(
     py: Python<'py>,
     output: &Bound<'py, PyArrayDyn<f64>>,
+    batch: &Batch<'_>,
+    cancel: &AtomicBool,
     work: impl FnOnce(&mut [f64]) -> CoreResult<()> + Send,
 ) -> PyResult<()> {
     let mut writer = output.try_readwrite().map_err(|e| {
@@ -309,8 +327,42 @@ fn run_detached<'py>(
     let slice = writer
         .as_slice_mut()
         .map_err(|e| PyValueError::new_err(format!("`out`: {e}")))?;
-    py.detach(|| guarded(|| work(slice)))?
-        .map_err(|e| CoreError(e).into())
+    let size = batch.robots() as u128 * batch.steps() as u128;
+    if size < WATCH_SIGNALS_FROM {
+        return py
+            .detach(|| guarded(|| work(slice)))?
+            .map_err(|e| CoreError(e).into());
+    }
+    let (result, signal) = py.detach(|| {
+        std::thread::scope(|scope| {
+            let waiter = std::thread::current();
+            let worker = scope.spawn(move || {
+                let result = guarded(|| work(slice));
+                waiter.unpark();
+                result
+            });
+            let mut signal = None;
+            while !worker.is_finished() {
+                std::thread::park_timeout(SIGNAL_POLL);
+                if signal.is_none()
+                    && let Err(e) = Python::attach(|py| py.check_signals())
+                {
+                    cancel.store(true, Ordering::Relaxed);
+                    signal = Some(e);
+                }
+            }
+            let result = worker.join().unwrap_or_else(|_| {
+                Err(PyRuntimeError::new_err(
+                    "internal error in diffdrive: rollout thread panicked",
+                ))
+            });
+            (result, signal)
+        })
+    });
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    result?.map_err(|e| CoreError(e).into())
 }
 
 /// Arguments common to both rollouts, already converted.
@@ -375,15 +427,17 @@ where
     } else {
         Output::Trajectory
     };
+    let cancel = AtomicBool::new(false);
     let batch = Batch::new(robots, steps, dt, output)
         .map_err(CoreError)?
-        .with_finite_check(options.check_finite);
+        .with_finite_check(options.check_finite)
+        .with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
     let x0_read = x0.try_readonly()?;
     let c_read = controls.try_readonly()?;
     let x0_slice = x0_read.as_slice()?;
     let c_slice = c_read.as_slice()?;
-    run_detached(py, &out, |buffer| {
+    run_detached(py, &out, &batch, &cancel, |buffer| {
         let initial = InitialStates::new(x0_slice, x0_rows);
         let controls = Controls::new(c_slice, c_rows, c_steps);
         match method {
@@ -424,13 +478,15 @@ where
     } else {
         Output::Trajectory
     };
+    let cancel = AtomicBool::new(false);
     let batch = Batch::new(robots, steps, dt, output)
         .map_err(CoreError)?
-        .with_finite_check(options.check_finite);
+        .with_finite_check(options.check_finite)
+        .with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
     let x0_read = x0.try_readonly()?;
     let x0_slice = x0_read.as_slice()?;
-    run_detached(py, &out, |buffer| {
+    run_detached(py, &out, &batch, &cancel, |buffer| {
         let initial = InitialStates::new(x0_slice, x0_rows);
         match method {
             Method::Rk4 => {
