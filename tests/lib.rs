@@ -2,6 +2,7 @@
 mod adaptive;
 mod battery;
 mod dynamics;
+mod fuzz_regressions;
 mod hand_point;
 mod kinematics;
 mod master_slave;

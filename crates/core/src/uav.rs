@@ -218,7 +218,20 @@ fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> (f64, bool) {
     // First index with xs[i] > x; 1 ≤ i ≤ last here.
     let i = xs.partition_point(|&v| v <= x);
     let (x0, x1, y0, y1) = (xs[i - 1], xs[i], ys[i - 1], ys[i]);
-    (y0 + (y1 - y0) * (x - x0) / (x1 - x0), false)
+    // Samples spanning more than f64::MAX (e.g. −1 and 1e308) overflow the plain
+    // differences; halving them (exact above the subnormals) and the weighted form
+    // keep every result inside [y0, y1] for any finite samples.
+    let t = if (x1 - x0).is_finite() {
+        (x - x0) / (x1 - x0)
+    } else {
+        (0.5 * x - 0.5 * x0) / (0.5 * x1 - 0.5 * x0)
+    };
+    let y = if (y1 - y0).is_finite() {
+        y0 + (y1 - y0) * t
+    } else {
+        (1.0 - t) * y0 + t * y1
+    };
+    (y.clamp(y0.min(y1), y0.max(y1)), false)
 }
 
 /// Duty cycles for both wheels (percent), with whether either was clamped to the
