@@ -451,8 +451,13 @@ pub fn check_chassis(data: &[u8]) {
         &[fr, fl, a, b, chassis.rim_force(u[0])],
     );
     if strict_all {
+        // Each force mixes M v̇ and J ω̇/b; the smaller is lost to rounding in the
+        // larger, so each acceleration is recovered to eps times the other's share.
+        let (m, j, hb) = (chassis.mass(), chassis.yaw_inertia(), chassis.half_track());
+        let tol_v = 1e-12 * (vd.abs() + wd.abs() * j / (hb * m)) + 1e-300;
+        let tol_w = 1e-12 * (wd.abs() + vd.abs() * m * hb / j) + 1e-300;
         assert!(
-            (a - vd).abs() <= 1e-6 * (1.0 + vd.abs()) && (b - wd).abs() <= 1e-6 * (1.0 + wd.abs()),
+            (a - vd).abs() <= tol_v && (b - wd).abs() <= tol_w,
             "accelerations(wheel_forces({vd}, {wd})) = ({a}, {b}) for {chassis:?}"
         );
     }
@@ -515,7 +520,10 @@ pub fn check_chassis(data: &[u8]) {
         if let Ok((dr, dl)) = seen(pwm.duties_for(&x, vd, wd)) {
             no_nan(strict, "duties_for", &[dr.duty, dl.duty]);
         }
-        assert_eq!(pwm.fastest_rate(), model.fastest_rate());
+        assert_eq!(
+            pwm.fastest_rate().map(f64::to_bits),
+            model.fastest_rate().map(f64::to_bits)
+        );
     }
 
     let (motor, _) = motor_from(&mut bytes);
@@ -912,9 +920,24 @@ fn fill(bytes: &mut Bytes<'_>, len: usize) -> Vec<f64> {
     (0..len).map(|i| pool[i % pool.len()]).collect()
 }
 
-/// Property 4. The states are compared only for moderate inputs: with huge ones the
-/// fast kernels' different (but equally valid) operation order may overflow to a
-/// different non-finite value (e.g. −∞ vs NaN from ∞ − ∞), which is not a defect.
+/// Property 4. The states are compared only for moderate inputs and stable steps:
+/// with huge ones the fast kernels' different (but equally valid) operation order and
+/// `sin`/`cos` range reduction (e.g. at ψ = 1e302 rad) may overflow differently
+/// (−∞ vs NaN from ∞ − ∞, or one path tripping the finite check and not the other),
+/// which is not a defect. Errors of any other kind must match in every case.
+///
+/// `perturbed` is the generic result from initial states moved by a few ulps: a
+/// discrete closed loop at a large step can be sensitive enough (measured: dt = 1 s,
+/// K = 1/s, 17 steps turn 1 ulp into 1e-8) that any two roundings differ by more
+/// than a fixed tolerance; 100 times the spread it shows is allowed on top.
+/// `values` moved by 4 ulps each (zeros stay), for [`same_outcome`]'s spread.
+fn nudge(values: &[f64]) -> Vec<f64> {
+    values
+        .iter()
+        .map(|x| x * (1.0 + 4.0 * f64::EPSILON))
+        .collect()
+}
+
 fn same_outcome(
     what: &str,
     strict: bool,
@@ -922,13 +945,43 @@ fn same_outcome(
     generic: &Result<(), Error>,
     a: &[f64],
     b: &[f64],
+    perturbed: &[f64],
 ) {
+    let spread = b
+        .iter()
+        .zip(perturbed)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    // The kernels may evaluate sin/cos of a stage heading ψ + δ by rotating (sin ψ,
+    // cos ψ) by δ, the generic path of the rounded sum: they differ by about
+    // ulp(ψ) per evaluation, amplified by the distance travelled. So the tolerance
+    // grows with the largest heading |ψ| (state 2 of a pose) times the output scale.
+    let nx = match what {
+        "coupled" => 5,
+        "motor" => 1,
+        _ => 3,
+    };
+    let heading = if nx >= 3 {
+        a.chunks(nx)
+            .chain(b.chunks(nx))
+            .filter(|row| row.len() == nx)
+            .map(|row| row[2].abs())
+            .fold(0.0, f64::max)
+    } else {
+        0.0
+    };
+    let scale = a.iter().chain(b).map(|x| x.abs()).fold(0.0, f64::max);
+    let slack = 64.0 * f64::EPSILON * heading * (1.0 + scale) + 100.0 * spread;
     match (fast, generic) {
         (Ok(()), Ok(())) if !strict => {}
+        // Likewise the finite check may trip on one path only.
+        (Ok(()), Err(Error::NonFiniteState { .. }))
+        | (Err(Error::NonFiniteState { .. }), Ok(()))
+            if !strict => {}
         (Ok(()), Ok(())) => {
             for (i, (x, y)) in a.iter().zip(b).enumerate() {
                 let agree = x.to_bits() == y.to_bits()
-                    || (x - y).abs() <= 1e-9 * (1.0 + x.abs().max(y.abs()))
+                    || (x - y).abs() <= 1e-9 * (1.0 + x.abs().max(y.abs())) + slack
                     || (x.is_nan() && y.is_nan());
                 assert!(agree, "{what}: fast {x} vs generic {y} at output[{i}]");
             }
@@ -938,7 +991,11 @@ fn same_outcome(
             discriminant(f),
             "{what}: fast {e} vs generic {f}"
         ),
-        _ => panic!("{what}: fast {fast:?} vs generic {generic:?}"),
+        _ => panic!(
+            "{what}: fast {fast:?} vs generic {generic:?}; outputs (first 30) fast {:?} generic {:?}",
+            &a[..a.len().min(30)],
+            &b[..b.len().min(30)]
+        ),
     }
 }
 
@@ -986,7 +1043,20 @@ fn run_open<M, const NX: usize, const NU: usize>(
         }
     });
     let strict = strict && method_stable;
-    same_outcome(what, strict, &fast, &generic, &a, &b);
+    let mut c = vec![0.0; len];
+    if strict && fast.is_ok() {
+        let nudged = nudge(&initial);
+        let init = InitialStates::new(&nudged, shapes.initial_rows);
+        let again = if euler {
+            rollout_generic(Euler, models, init, ctrl, batch, &mut c)
+        } else {
+            rollout_generic(Rk4, models, init, ctrl, batch, &mut c)
+        };
+        if again.is_err() {
+            c.clone_from(&b);
+        }
+    }
+    same_outcome(what, strict, &fast, &generic, &a, &b, &c);
     if fast.is_ok() {
         no_nan(strict, what, &a);
     }
@@ -1095,12 +1165,6 @@ fn check_closed_loop(
 ) {
     let initial = fill(bytes, shapes.initial_rows * 3 + shapes.initial_len_delta);
     let models = vec![Unicycle; shapes.model_rows];
-    let Ok(len) = seen(batch.output_len(3)) else {
-        return;
-    };
-    let len = len + shapes.output_len_delta;
-    let init = InitialStates::new(&initial, shapes.initial_rows);
-    let (mut a, mut b) = (vec![0.0; len], vec![0.0; len]);
     let [offset, cx, cy, radius, rate, gx, gy] = bytes.f64s::<7>();
     let robots = if bytes.flag() {
         shapes.robots
@@ -1108,53 +1172,73 @@ fn check_closed_loop(
         bytes.upto(64)
     };
     let strict = strict && bytes.moderate();
-    let (fast, generic, rate_bound) = if uav {
-        let Some(guided) = guided(bytes, [cx, cy], radius, rate, gx, gy) else {
-            return;
-        };
-        (
-            seen(rollout_closed_loop(
-                Rk4, &models, &guided, init, batch, &mut a,
-            )),
-            seen(rollout_closed_loop_generic(
-                Rk4, &models, &guided, init, batch, &mut b,
-            )),
-            // The guidance's turn rate is clipped: bounded growth at any step.
-            true,
-        )
-    } else {
-        let (Ok(h), Ok(c)) = (
-            HandPoint::new(offset),
-            CircleReference::new(Vector2::new(cx, cy), radius, rate, robots),
-        ) else {
-            return;
-        };
-        let Ok(tracker) = HandTracker::new(h, Vector2::new(gx, gy), c) else {
-            return;
-        };
-        // The hand error decays at the gain: RK4 bounds it only within its bound.
-        let bound = <Rk4 as FixedStep<Unicycle, 3, 2>>::STABILITY_BOUND;
-        (
-            seen(rollout_closed_loop(
-                Rk4, &models, &tracker, init, batch, &mut a,
-            )),
-            seen(rollout_closed_loop_generic(
-                Rk4, &models, &tracker, init, batch, &mut b,
-            )),
-            gx.max(gy) * batch.dt() <= bound,
-        )
+    let closed = Closed {
+        models: &models,
+        initial: &initial,
+        rows: shapes.initial_rows,
+        batch,
+        extra: shapes.output_len_delta,
     };
-    let strict = strict && rate_bound;
-    same_outcome(
-        if uav { "guided uav" } else { "hand tracker" },
-        strict,
-        &fast,
-        &generic,
-        &a,
-        &b,
+    if uav {
+        if let Some(guided) = guided(bytes, [cx, cy], radius, rate, gx, gy) {
+            // The guidance's turn rate is clipped: bounded growth at any step.
+            closed.run("guided uav", &guided, strict && bytes.moderate());
+        }
+        return;
+    }
+    let (Ok(h), Ok(c)) = (
+        HandPoint::new(offset),
+        CircleReference::new(Vector2::new(cx, cy), radius, rate, robots),
+    ) else {
+        return;
+    };
+    let Ok(tracker) = HandTracker::new(h, Vector2::new(gx, gy), c) else {
+        return;
+    };
+    // The hand error decays at the gain: RK4 bounds it only within its bound.
+    let bound = <Rk4 as FixedStep<Unicycle, 3, 2>>::STABILITY_BOUND;
+    closed.run(
+        "hand tracker",
+        &tracker,
+        strict && gx.max(gy) * batch.dt() <= bound,
     );
-    if fast.is_ok() {
-        no_nan(strict, "closed loop", &a);
+}
+
+/// One closed-loop rollout of unicycles, fast router against generic path.
+struct Closed<'a> {
+    models: &'a [Unicycle],
+    initial: &'a [f64],
+    rows: usize,
+    batch: &'a Batch<'a>,
+    extra: usize,
+}
+
+impl Closed<'_> {
+    fn run<C: Controller<3, 2> + 'static>(&self, what: &str, controller: &C, strict: bool) {
+        let Ok(len) = seen(self.batch.output_len(3)) else {
+            return;
+        };
+        let len = len + self.extra;
+        let (mut a, mut b, mut c) = (vec![0.0; len], vec![0.0; len], vec![0.0; len]);
+        let init = InitialStates::new(self.initial, self.rows);
+        let (models, batch) = (self.models, self.batch);
+        let fast = seen(rollout_closed_loop(
+            Rk4, models, controller, init, batch, &mut a,
+        ));
+        let generic = seen(rollout_closed_loop_generic(
+            Rk4, models, controller, init, batch, &mut b,
+        ));
+        if strict && fast.is_ok() {
+            let nudged = nudge(self.initial);
+            let init = InitialStates::new(&nudged, self.rows);
+            if rollout_closed_loop_generic(Rk4, models, controller, init, batch, &mut c).is_err() {
+                c.clone_from(&b);
+            }
+        }
+        same_outcome(what, strict, &fast, &generic, &a, &b, &c);
+        if fast.is_ok() {
+            no_nan(strict, what, &a);
+        }
     }
 }
 
