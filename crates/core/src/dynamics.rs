@@ -32,6 +32,7 @@
 
 use nalgebra::Matrix2;
 
+use crate::battery::STANDARD_GRAVITY;
 use crate::error::{Result, check};
 use crate::integrate::{Dynamics, Input, State};
 use crate::kinematics::WheelGeometry;
@@ -199,7 +200,7 @@ impl WheelDrive {
 ///
 /// # Rolling resistance (optional)
 /// [`with_rolling_resistance`](Self::with_rolling_resistance) adds the loss of notes
-/// §6 (MODELS.md §7: power `μ M g v`, the notes' only loss in the battery estimate) as
+/// §4 (MODELS.md §3: power `μ M g v`, the notes' only loss in the battery estimate) as
 /// a force on the chassis opposing its speed, `M v̇ = f_r + f_l − μ M g sgn(v)`. Its
 /// virtual power `−μ M g sgn(v) δv` with `v = r(ω_r + ω_l)/2` gives each wheel
 /// coordinate the same generalised torque `∂v/∂ω_w · μ M g sgn(v) = r μ M g sgn(v)/2`,
@@ -229,10 +230,6 @@ pub struct CoupledDrive {
     rolling_torque: f64,
 }
 
-/// Standard gravity, m/s² (the default of [`CoupledDrive::gravity`]; the notes' §6
-/// example uses 9.8).
-pub const STANDARD_GRAVITY: f64 = 9.806_65;
-
 /// `sgn(x)` with `sgn(0) = 0` (`f64::signum` gives `±1` at `±0`).
 #[inline]
 fn sign(x: f64) -> f64 {
@@ -252,7 +249,18 @@ impl CoupledDrive {
     /// `(A − |B|)² > 0` with `A − |B| = r² min(M, J/b²)/2`.
     pub fn new(chassis: Chassis, right: WheelDrive, left: WheelDrive) -> Self {
         let m = Self::mass_matrix_of(&chassis, &right, &left);
-        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        // det = J_r J_l + A (J_r + J_l) + (A − B)(A + B) with A − B = r² J/(2b²) and
+        // A + B = r² M/2: a sum of non-negative terms. The textbook `m00 m11 − B²`
+        // cancels to zero when M ≫ J/b² (A and B round to the same number), which
+        // made the inverse infinite for valid, if extreme, chassis.
+        let r2 = chassis.wheel_radius * chassis.wheel_radius;
+        let jb = chassis.yaw_inertia / (4.0 * chassis.half_track * chassis.half_track);
+        let a = r2 * (0.25 * chassis.mass + jb);
+        let a_minus_b = 0.5 * r2 * chassis.yaw_inertia / (chassis.half_track * chassis.half_track);
+        let a_plus_b = 0.5 * r2 * chassis.mass;
+        let det = right.effective_inertia * left.effective_inertia
+            + a * (right.effective_inertia + left.effective_inertia)
+            + a_minus_b * a_plus_b;
         let mass_matrix_inverse = Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det;
         Self {
             chassis,
@@ -267,7 +275,7 @@ impl CoupledDrive {
 
     /// This model with rolling resistance of coefficient `coefficient` `μ`
     /// (dimensionless, ≥ 0) under gravity `gravity` `g` (m/s², > 0): the force
-    /// `−μ M g sgn(v)` on the chassis (notes §6, MODELS.md §7; see the type's
+    /// `−μ M g sgn(v)` on the chassis (notes §4, MODELS.md §3; see the type's
     /// [rolling resistance](Self#rolling-resistance-optional) section). `μ = 0` is the
     /// lossless chassis.
     ///
@@ -291,8 +299,8 @@ impl CoupledDrive {
     pub fn rolling_resistance(&self) -> f64 {
         self.rolling_resistance
     }
-    /// Gravity `g`, m/s², used by the rolling resistance ([`STANDARD_GRAVITY`] unless
-    /// set).
+    /// Gravity `g`, m/s², used by the rolling resistance
+    /// ([`STANDARD_GRAVITY`] unless set).
     pub fn gravity(&self) -> f64 {
         self.gravity
     }
