@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+from typing import Any
 
 import numpy as np
 import pytest
@@ -244,3 +245,46 @@ def test_step_agrees_with_a_one_step_rollout(method: str, coupled: diffdrive.Cou
     state, inputs = (0.1, 0.2, 0.3, 4.0, 5.0), (6.0, 3.0)
     one = diffdrive.rollout(coupled, state, [[inputs]], 0.001, method=method, final_only=True)[0]
     np.testing.assert_allclose(coupled.step(state, inputs, 0.001, method=method), one, rtol=0, atol=1e-13)
+
+
+def _rollable_models() -> list[tuple[object, int, int]]:
+    motor = diffdrive.DcMotor(
+        resistance=2, torque_constant=0.01, speed_constant=0.01, gear_ratio=19, rotor_inertia=1e-6,
+        load_inertia=4.6e-4, viscous_friction=2e-4,
+    )
+    geometry = diffdrive.WheelGeometry(wheel_radius=0.03, half_track=0.06)
+    speed_map = diffdrive.SpeedMap.from_motor_model(motor, supply_voltage=6.0)
+    base = w2_model()
+    return [
+        (diffdrive.Unicycle(), 3, 2),
+        (base, 5, 2),
+        (diffdrive.CoupledDrive(chassis=base.chassis, right=base.right, rolling_resistance=0.3), 5, 2),
+        (diffdrive.PwmCoupledDrive.from_motors(
+            chassis=base.chassis, right_motor=motor, hub_and_wheel_inertia=1e-5, supply_voltage=6.0), 5, 2),
+        (motor, 1, 1),
+        (motor.first_order(), 1, 1),
+        (diffdrive.PwmMotor(motor=motor, supply_voltage=6.0), 1, 1),
+        (diffdrive.MasterSlaveDrive.from_motor(diffdrive.MasterSlave(ratio=0.3, geometry=geometry), motor), 2, 1),
+        (diffdrive.HandPointUnicycle(hand=diffdrive.HandPoint(offset=0.1)), 3, 2),
+        (diffdrive.ConstrainedUnicycle(min_speed=0.1, max_speed=0.5, max_turn_rate=1.0), 3, 2),
+        (diffdrive.UavEmulator(drive=diffdrive.UavDrive(speed_map=speed_map, geometry=geometry), speed_fraction=0.5), 3, 1),
+    ]
+
+
+@pytest.mark.parametrize(("model", "nx", "nu"), _rollable_models(), ids=lambda m: type(m).__name__)
+def test_rollout_equals_repeated_single_steps(model: Any, nx: int, nu: int) -> None:
+    """Every model's batched rollout (fast kernel or generic path) equals its own
+    single-step calls, robot by robot."""
+    rng = np.random.default_rng(7)
+    n, t, dt = 5, 60, 0.002
+    x0 = rng.uniform(-1, 1, (n, nx))
+    u = rng.uniform(-1, 1, (n, t, nu)) * (50.0 if nu == 2 and nx == 5 else 1.0)
+    assert model.STATE_SIZE == nx and model.INPUT_SIZE == nu
+    for method in ("rk4", "euler"):
+        out = diffdrive.rollout(model, x0, u, dt, method=method)
+        for i in range(n):
+            x = tuple(x0[i])
+            for k in range(t):
+                x = model.step(x, u[i, k], dt, method=method)
+            scale = max(1.0, float(np.max(np.abs(x))))
+            assert np.max(np.abs(np.array(x) - out[i, -1])) <= 1e-12 * scale
