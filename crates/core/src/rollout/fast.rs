@@ -72,6 +72,10 @@ where
         ));
     }
     if let Some(models) = same_slice::<M, CoupledDrive>(models) {
+        // The kernel is the lossless model; rolling resistance needs the generic path.
+        if models.iter().any(CoupledDrive::has_rolling_resistance) {
+            return None;
+        }
         let kernel = coupled::Coupled {
             models,
             dt: plan.dt,
