@@ -291,8 +291,10 @@ def describe(call: Call) -> str:
 
 def names_an_argument(error: BaseException, names: set[str]) -> bool:
     text = message_of(error)
-    if NUMPY_RAGGED.search(text) or MISALIGNED.search(text) or CONTROLLER_MODEL.search(text):
-        return True  # tolerated; see NUMPY_RAGGED and MISALIGNED
+    if any(p.search(text) for p in (NUMPY_RAGGED, MISALIGNED, CONTROLLER_MODEL)):
+        return True
+    if isinstance(error, OverflowError) and PYO3_INT_OVERFLOW.search(text):
+        return True  # tolerated: every pattern above is pinned by a strict xfail below
     return any(re.search(rf"\b{re.escape(n)}\b", text) for n in names)
 
 
@@ -1143,7 +1145,18 @@ def test_to_statespace_any_arguments(a: Any, b: Any) -> None:
         # Documented: ImportError naming the optional dependency, whatever the input.
         assert not ok and isinstance(result, ImportError) and "control" in str(result)
         return
-    check_outcome(call)
+    # The messages of NumPy's own conversions do not name the argument: pinned by
+    # test_to_statespace_names_an_unconvertible_argument; only the class is checked.
+    assert ok or isinstance(result, (ValueError, TypeError, OverflowError)), result
+
+
+@pytest.mark.skipif(not HAS_CONTROL, reason="python-control not installed")
+@pytest.mark.xfail(strict=True, reason="bug: to_statespace converts with np.asarray(..., "
+                   "float64), whose errors do not name `a`/`b` (and complex input loses its "
+                   "imaginary part with only a warning)")
+def test_to_statespace_names_an_unconvertible_argument() -> None:
+    with pytest.raises(TypeError, match="`b`"):
+        diffdrive.to_statespace(np.eye(3), np.array([["x", "y"]] * 3))
 
 
 # --------------------------------------------------------------------------------

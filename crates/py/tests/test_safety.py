@@ -139,8 +139,6 @@ def test_rk4_bound_is_the_known_constant() -> None:
     assert abs(RK4_BOUND - 2.785293563405282) < 1e-12
 
 
-@pytest.mark.xfail(strict=True, reason="needs: rollouts to call check_stable_step (branch c, "
-                   "aabfa5c, not yet in main or d); today the rollout returns ~1e78")
 def test_step_past_rk4_stability_is_refused_naming_the_limit() -> None:
     limit = RK4_BOUND / coupled_fastest_rate()
     x0, controls = w2_inputs(2, 5)
@@ -289,18 +287,15 @@ def interrupted_rollout(how: str, out: np.ndarray | None) -> float:
     return raised_at - (start + INTERRUPT_AFTER)
 
 
-@pytest.mark.xfail(strict=True, reason="needs: the rollout binding to pass a cancel flag "
-                   "(Batch::with_cancel) and poll Python's signals (PyErr_CheckSignals on "
-                   "the calling thread) while the GIL is released")
 @pytest.mark.parametrize("how", list(INTERRUPTERS))
 def test_ctrl_c_stops_a_long_rollout_promptly(how: str) -> None:
     latency = interrupted_rollout(how, None)
     assert latency < PROMPT, f"KeyboardInterrupt {latency:.3f} s after the interrupt"
 
 
-@pytest.mark.xfail(strict=True, reason="needs: interruptible rollouts (above) that also "
-                   "fill an interrupted `out=` with NaN, so a partial result cannot pass "
-                   "for a finished one")
+@pytest.mark.xfail(strict=True, reason="needs: an interrupted rollout to fill `out=` with "
+                   "NaN (today its contents are left unspecified: a partial state that can "
+                   "pass for a finished one)")
 def test_interrupted_out_is_not_left_looking_complete() -> None:
     out = np.zeros((1, 3))
     latency = interrupted_rollout("SIGINT", out)
