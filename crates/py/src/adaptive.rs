@@ -57,7 +57,7 @@ macro_rules! with_model {
 frozen_class!(PyDormandPrince {
     #[new]
     #[pyo3(signature = (*, rtol, atol, max_steps = DormandPrince::DEFAULT_MAX_STEPS, initial_step = None, min_step = 0.0))]
-    fn new(rtol: f64, atol: f64, max_steps: usize, initial_step: Option<f64>, min_step: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] rtol: f64, #[pyo3(from_py_with = crate::convert::real)] atol: f64, #[pyo3(from_py_with = crate::convert::max_steps)] max_steps: usize, initial_step: Option<f64>, #[pyo3(from_py_with = crate::convert::real)] min_step: f64) -> PyResult<Self> {
         let mut d = DormandPrince::new(rtol, atol)
             .and_then(|d| d.with_max_steps(max_steps))
             .and_then(|d| d.with_min_step(min_step))
@@ -101,8 +101,8 @@ frozen_class!(PyDormandPrince {
         model: &Bound<'py, PyAny>,
         state: &Bound<'py, PyAny>,
         input: &Bound<'py, PyAny>,
-        t0: f64,
-        t1: f64,
+        #[pyo3(from_py_with = crate::convert::real)] t0: f64,
+        #[pyo3(from_py_with = crate::convert::real)] t1: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let solver = self.0;
         with_model!(model, |m, NX, NU| {
@@ -131,7 +131,7 @@ frozen_class!(PyDormandPrince {
         model: &Bound<'py, PyAny>,
         state: &Bound<'py, PyAny>,
         input: &Bound<'py, PyAny>,
-        t0: f64,
+        #[pyo3(from_py_with = crate::convert::real)] t0: f64,
         times: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let solver = self.0;

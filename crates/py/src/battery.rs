@@ -29,7 +29,7 @@ impl Fields for PyRollingResistance {
 frozen_class!(PyRollingResistance {
     #[new]
     #[pyo3(signature = (*, rolling_resistance, mass, gravity = STANDARD_GRAVITY))]
-    fn new(rolling_resistance: f64, mass: f64, gravity: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] rolling_resistance: f64, #[pyo3(from_py_with = crate::convert::real)] mass: f64, #[pyo3(from_py_with = crate::convert::real)] gravity: f64) -> PyResult<Self> {
         Ok(Self(RollingResistance::new(rolling_resistance, mass, gravity).map_err(CoreError)?))
     }
     /// Coefficient μ.
@@ -85,7 +85,7 @@ impl Fields for PyBattery {
 frozen_class!(PyBattery {
     #[new]
     #[pyo3(signature = (*, voltage, capacity_amp_hours))]
-    fn new(voltage: f64, capacity_amp_hours: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] voltage: f64, #[pyo3(from_py_with = crate::convert::real)] capacity_amp_hours: f64) -> PyResult<Self> {
         Ok(Self(Battery::new(voltage, capacity_amp_hours).map_err(CoreError)?))
     }
     /// Rated voltage, V.

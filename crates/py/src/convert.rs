@@ -92,27 +92,44 @@ pub fn float_array<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let py = obj.py();
     if let Ok(array) = obj.cast::<PyArrayDyn<f64>>()
+        && array.is_aligned()
         && (!contiguous || array.is_c_contiguous())
     {
         return Ok(array.clone());
     }
     let np = numpy(py)?;
-    let array = np.call_method1(intern!(py, "asarray"), (obj,))?;
+    let array = np
+        .call_method1(intern!(py, "asarray"), (obj,))
+        .map_err(|e| name_error(py, e, name))?;
     let untyped = array.cast::<PyUntypedArray>()?;
     check_real_dtype(untyped, name)?;
-    let convert = if contiguous {
-        intern!(py, "ascontiguousarray")
+    // `require` also copies misaligned data, which Rust cannot borrow.
+    let requirements = if contiguous {
+        intern!(py, "CA")
     } else {
-        intern!(py, "asarray")
+        intern!(py, "A")
     };
-    let converted = np.call_method1(convert, (array, intern!(py, "float64")))?;
+    let converted = np.call_method1(
+        intern!(py, "require"),
+        (array, intern!(py, "float64"), requirements),
+    )?;
     Ok(converted.cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// NumPy's conversion errors (e.g. a ragged nested sequence) with the argument's
+/// name in front.
+fn name_error(py: Python<'_>, error: PyErr, name: &str) -> PyErr {
+    if error.is_instance_of::<PyValueError>(py) {
+        PyValueError::new_err(format!("`{name}`: {}", error.value(py)))
+    } else {
+        error
+    }
 }
 
 /// A Python number (not an array): the fast path of the element-wise functions.
 fn python_scalar(obj: &Bound<'_, PyAny>) -> Option<f64> {
     if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() {
-        obj.extract::<f64>().ok()
+        real(obj).ok()
     } else {
         None
     }
@@ -161,9 +178,7 @@ fn item_as_f64(item: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
         return Ok(x);
     }
     // NumPy scalars and other real numbers; complex and strings are refused.
-    if item.is_instance_of::<pyo3::types::PyComplex>()
-        || item.is_instance_of::<pyo3::types::PyString>()
-    {
+    if is_complex(item) || item.is_instance_of::<pyo3::types::PyString>() {
         return Err(PyTypeError::new_err(format!(
             "`{name}` holds {}, expected real numbers",
             item.get_type().name()?
@@ -380,4 +395,100 @@ pub fn float_vec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
         )));
     }
     Ok(view.iter().copied().collect())
+}
+
+/// A real parameter: a Python int beyond float range becomes ±inf (which the core
+/// then refuses, naming the parameter) instead of pyo3's unnamed `OverflowError`.
+pub fn real(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if is_complex(obj) {
+        return Err(PyTypeError::new_err(format!(
+            "expected a real number, got {}",
+            obj.get_type().name()?
+        )));
+    }
+    match obj.extract::<f64>() {
+        Ok(x) => Ok(x),
+        Err(e)
+            if obj.is_instance_of::<PyInt>()
+                && e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) =>
+        {
+            let negative = obj.lt(0)?;
+            Ok(if negative {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            })
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// A Python or NumPy complex scalar (whose `__float__` would drop the imaginary
+/// part with only a warning).
+fn is_complex(obj: &Bound<'_, PyAny>) -> bool {
+    if obj.is_exact_instance_of::<PyFloat>() || obj.is_exact_instance_of::<PyInt>() {
+        return false;
+    }
+    if obj.is_instance_of::<pyo3::types::PyComplex>() {
+        return true;
+    }
+    obj.getattr(intern!(obj.py(), "dtype"))
+        .and_then(|d| d.getattr(intern!(obj.py(), "kind")))
+        .and_then(|k| k.extract::<String>())
+        .is_ok_and(|k| k == "c")
+}
+
+/// A count (robots, steps, samples): a non-negative integer, else `ParameterError`
+/// naming it.
+fn count(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<usize> {
+    if !obj.is_instance_of::<PyInt>() && obj.getattr(intern!(obj.py(), "__index__")).is_err() {
+        return Err(PyTypeError::new_err(format!(
+            "`{name}` must be an integer, got {}",
+            obj.get_type().name()?
+        )));
+    }
+    obj.extract::<usize>().map_err(|_| {
+        let shown = obj.repr().map(|r| r.to_string()).unwrap_or_default();
+        crate::error::ParameterError::new_err(format!(
+            "parameter `{name}` = {shown} must be a non-negative integer below 2**64"
+        ))
+    })
+}
+
+/// [`count`] named `robots`.
+pub fn robots(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "robots")
+}
+
+/// [`count`] named `robots`, optional.
+pub fn optional_robots(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        count(obj, "robots").map(Some)
+    }
+}
+
+/// [`count`] named `steps`.
+pub fn steps(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "steps")
+}
+
+/// [`count`] named `steps`, optional.
+pub fn optional_steps(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        count(obj, "steps").map(Some)
+    }
+}
+
+/// [`count`] named `samples`.
+pub fn samples(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "samples")
+}
+
+/// [`count`] named `max_steps`.
+pub fn max_steps(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "max_steps")
 }

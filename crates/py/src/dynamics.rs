@@ -40,7 +40,7 @@ impl Fields for PyChassis {
 frozen_class!(PyChassis {
     #[new]
     #[pyo3(signature = (*, mass, yaw_inertia, wheel_radius, half_track))]
-    fn new(mass: f64, yaw_inertia: f64, wheel_radius: f64, half_track: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] mass: f64, #[pyo3(from_py_with = crate::convert::real)] yaw_inertia: f64, #[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64, #[pyo3(from_py_with = crate::convert::real)] half_track: f64) -> PyResult<Self> {
         Ok(Self(
             Chassis::new(mass, yaw_inertia, wheel_radius, half_track).map_err(CoreError)?,
         ))
@@ -137,7 +137,7 @@ impl Fields for PyWheelDrive {
 frozen_class!(PyWheelDrive {
     #[new]
     #[pyo3(signature = (*, effective_inertia, voltage_gain, damping))]
-    fn new(effective_inertia: f64, voltage_gain: f64, damping: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] effective_inertia: f64, #[pyo3(from_py_with = crate::convert::real)] voltage_gain: f64, #[pyo3(from_py_with = crate::convert::real)] damping: f64) -> PyResult<Self> {
         Ok(Self(
             WheelDrive::new(effective_inertia, voltage_gain, damping).map_err(CoreError)?,
         ))
@@ -147,7 +147,7 @@ frozen_class!(PyWheelDrive {
     /// k_g² J_m, a = k_g K_i / R, c = k_g² K_i K_s / R + β.
     #[staticmethod]
     #[pyo3(signature = (motor, *, hub_and_wheel_inertia))]
-    fn from_motor(motor: &Bound<'_, PyDcMotor>, hub_and_wheel_inertia: f64) -> PyResult<Self> {
+    fn from_motor(motor: &Bound<'_, PyDcMotor>, #[pyo3(from_py_with = crate::convert::real)] hub_and_wheel_inertia: f64) -> PyResult<Self> {
         Ok(Self(
             WheelDrive::from_motor(&motor.get().0, hub_and_wheel_inertia).map_err(CoreError)?,
         ))
@@ -229,8 +229,8 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
         chassis: &Bound<'_, PyChassis>,
         right: &Bound<'_, PyWheelDrive>,
         left: Option<&Bound<'_, PyWheelDrive>>,
-        rolling_resistance: f64,
-        gravity: f64,
+        #[pyo3(from_py_with = crate::convert::real)] rolling_resistance: f64,
+        #[pyo3(from_py_with = crate::convert::real)] gravity: f64,
     ) -> PyResult<Self> {
         let right = right.get().0;
         let left = left.map_or(right, |l| l.get().0);
@@ -325,8 +325,8 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
-        linear_acceleration: f64,
-        angular_acceleration: f64,
+        #[pyo3(from_py_with = crate::convert::real)] linear_acceleration: f64,
+        #[pyo3(from_py_with = crate::convert::real)] angular_acceleration: f64,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (r, l) = self.0.voltages_for(&state5(state)?, linear_acceleration, angular_acceleration);
         tuple(py, [r, l])
@@ -382,8 +382,8 @@ frozen_class!(PyPwmCoupledDrive, dynamics(5, 2, step) {
         chassis: &Bound<'_, PyChassis>,
         right_motor: &Bound<'_, PyDcMotor>,
         left_motor: Option<&Bound<'_, PyDcMotor>>,
-        hub_and_wheel_inertia: f64,
-        supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::real)] hub_and_wheel_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
     ) -> PyResult<Self> {
         let right = right_motor.get().0;
         let left = left_motor.map_or(right, |l| l.get().0);
@@ -425,8 +425,8 @@ frozen_class!(PyPwmCoupledDrive, dynamics(5, 2, step) {
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
-        linear_acceleration: f64,
-        angular_acceleration: f64,
+        #[pyo3(from_py_with = crate::convert::real)] linear_acceleration: f64,
+        #[pyo3(from_py_with = crate::convert::real)] angular_acceleration: f64,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (r, l) = self
             .0

@@ -34,7 +34,7 @@ impl Fields for PyHandPoint {
 frozen_class!(PyHandPoint {
     #[new]
     #[pyo3(signature = (*, offset))]
-    fn new(offset: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] offset: f64) -> PyResult<Self> {
         Ok(Self(HandPoint::new(offset).map_err(CoreError)?))
     }
     /// The offset L, m.
@@ -99,11 +99,11 @@ frozen_class!(PyHandPoint {
         })
     }
     /// ``T(psi)`` (2×2 array) at heading ``psi`` (rad).
-    fn input_matrix<'py>(&self, py: Python<'py>, psi: f64) -> PyResult<Bound<'py, PyAny>> {
+    fn input_matrix<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::real)] psi: f64) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.input_matrix(psi))
     }
     /// ``T(psi)⁻¹ = [[cos psi, sin psi], [-sin psi/L, cos psi/L]]`` (2×2 array).
-    fn input_matrix_inverse<'py>(&self, py: Python<'py>, psi: f64) -> PyResult<Bound<'py, PyAny>> {
+    fn input_matrix_inverse<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::real)] psi: f64) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.input_matrix_inverse(psi))
     }
 });
@@ -173,7 +173,7 @@ impl Fields for PyCircleReference {
 frozen_class!(PyCircleReference {
     #[new]
     #[pyo3(signature = (*, center, radius, angular_rate, robots))]
-    fn new(center: &Bound<'_, PyAny>, radius: f64, angular_rate: f64, robots: usize) -> PyResult<Self> {
+    fn new(center: &Bound<'_, PyAny>, #[pyo3(from_py_with = crate::convert::real)] radius: f64, #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64, #[pyo3(from_py_with = crate::convert::robots)] robots: usize) -> PyResult<Self> {
         let [cx, cy] = vector::<2>(center, "center")?;
         Ok(Self(
             CircleReference::new(Vector2::new(cx, cy), radius, angular_rate, robots)
@@ -206,7 +206,7 @@ frozen_class!(PyCircleReference {
     }
     /// Wanted hand position ``z_d`` (m) and velocity ``dz_d/dt`` (m/s) of robot
     /// ``robot`` at time ``t`` (s): ``((z1, z2), (dz1, dz2))``.
-    fn reference<'py>(&self, py: Python<'py>, robot: usize, t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+    fn reference<'py>(&self, py: Python<'py>, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
 });
@@ -239,7 +239,7 @@ impl Fields for PyFigureEightReference {
 frozen_class!(PyFigureEightReference {
     #[new]
     #[pyo3(signature = (*, center, half_width, half_height, angular_rate, robots))]
-    fn new(center: &Bound<'_, PyAny>, half_width: f64, half_height: f64, angular_rate: f64, robots: usize) -> PyResult<Self> {
+    fn new(center: &Bound<'_, PyAny>, #[pyo3(from_py_with = crate::convert::real)] half_width: f64, #[pyo3(from_py_with = crate::convert::real)] half_height: f64, #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64, #[pyo3(from_py_with = crate::convert::robots)] robots: usize) -> PyResult<Self> {
         let [cx, cy] = vector::<2>(center, "center")?;
         Ok(Self(
             FigureEightReference::new(Vector2::new(cx, cy), half_width, half_height, angular_rate, robots)
@@ -276,7 +276,7 @@ frozen_class!(PyFigureEightReference {
         self.0.phase(robot)
     }
     /// Wanted hand position (m) and velocity (m/s) of robot ``robot`` at time ``t``.
-    fn reference<'py>(&self, py: Python<'py>, robot: usize, t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+    fn reference<'py>(&self, py: Python<'py>, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
 });
@@ -332,7 +332,7 @@ frozen_class!(PyHandTracker {
     #[pyo3(signature = (*, hand, gain, reference))]
     fn new(hand: &Bound<'_, PyHandPoint>, gain: &Bound<'_, PyAny>, reference: &Bound<'_, PyAny>) -> PyResult<Self> {
         let gain = if gain.is_instance_of::<PyFloat>() || gain.is_instance_of::<PyInt>() {
-            let k: f64 = gain.extract()?;
+            let k = crate::convert::real(gain)?;
             Vector2::new(k, k)
         } else {
             Vector2::from(vector::<2>(gain, "gain")?)
@@ -371,7 +371,7 @@ frozen_class!(PyHandTracker {
     }
     /// The unicycle input ``(v, omega)`` (m/s, rad/s) for robot ``robot`` at time
     /// ``t`` (s) in ``state`` ``(x, y, psi)``.
-    fn control<'py>(&self, py: Python<'py>, robot: usize, t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn control<'py>(&self, py: Python<'py>, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
         let x = State::<3>::from(vector::<3>(state, "state")?);
         let u = match &self.0 {
             Tracker::Circle(c) => c.control(robot, t, &x),

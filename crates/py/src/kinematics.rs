@@ -88,7 +88,7 @@ impl Fields for PyWheelGeometry {
 frozen_class!(PyWheelGeometry {
     #[new]
     #[pyo3(signature = (*, wheel_radius, half_track))]
-    fn new(wheel_radius: f64, half_track: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64, #[pyo3(from_py_with = crate::convert::real)] half_track: f64) -> PyResult<Self> {
         Ok(Self(WheelGeometry::new(wheel_radius, half_track).map_err(CoreError)?))
     }
     /// Wheel radius r, m.

@@ -31,7 +31,7 @@ impl Fields for PyMasterSlave {
 frozen_class!(PyMasterSlave {
     #[new]
     #[pyo3(signature = (*, ratio, geometry))]
-    fn new(ratio: f64, geometry: &Bound<'_, PyWheelGeometry>) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] ratio: f64, geometry: &Bound<'_, PyWheelGeometry>) -> PyResult<Self> {
         Ok(Self(MasterSlave::new(ratio, geometry.get().0).map_err(CoreError)?))
     }
     /// Slave ratio alpha = e_l / e_r.
@@ -73,7 +73,7 @@ frozen_class!(PyMasterSlave {
     }
     /// The pose ``(x, y, psi)`` reached from ``initial`` after the right wheel turned
     /// through ``right_wheel_angle`` (rad), whatever its time profile.
-    fn pose_after<'py>(&self, py: Python<'py>, initial: &Bound<'py, PyAny>, right_wheel_angle: f64) -> PyResult<Bound<'py, PyTuple>> {
+    fn pose_after<'py>(&self, py: Python<'py>, initial: &Bound<'py, PyAny>, #[pyo3(from_py_with = crate::convert::real)] right_wheel_angle: f64) -> PyResult<Bound<'py, PyTuple>> {
         let x = State::<3>::from(vector::<3>(initial, "initial")?);
         tuple(py, self.0.pose_after(&x, right_wheel_angle).into())
     }
@@ -103,7 +103,7 @@ impl Fields for PyMasterSlaveDrive {
 frozen_class!(PyMasterSlaveDrive, dynamics(2, 1, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, configuration, input_gain, decay_rate))]
-    fn new(configuration: &Bound<'_, PyMasterSlave>, input_gain: f64, decay_rate: f64) -> PyResult<Self> {
+    fn new(configuration: &Bound<'_, PyMasterSlave>, #[pyo3(from_py_with = crate::convert::real)] input_gain: f64, #[pyo3(from_py_with = crate::convert::real)] decay_rate: f64) -> PyResult<Self> {
         Ok(Self(
             MasterSlaveDrive::new(configuration.get().0, input_gain, decay_rate).map_err(CoreError)?,
         ))

@@ -81,13 +81,13 @@ frozen_class!(PyDcMotor, dynamics(1, 1, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, resistance, torque_constant, speed_constant, gear_ratio, rotor_inertia, load_inertia, viscous_friction = 0.0))]
     fn new(
-        resistance: f64,
-        torque_constant: f64,
-        speed_constant: f64,
-        gear_ratio: f64,
-        rotor_inertia: f64,
-        load_inertia: f64,
-        viscous_friction: f64,
+        #[pyo3(from_py_with = crate::convert::real)] resistance: f64,
+        #[pyo3(from_py_with = crate::convert::real)] torque_constant: f64,
+        #[pyo3(from_py_with = crate::convert::real)] speed_constant: f64,
+        #[pyo3(from_py_with = crate::convert::real)] gear_ratio: f64,
+        #[pyo3(from_py_with = crate::convert::real)] rotor_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::real)] load_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::real)] viscous_friction: f64,
     ) -> PyResult<Self> {
         let params = DcMotorParams::new(
             resistance,
@@ -159,11 +159,11 @@ frozen_class!(PyDcMotor, dynamics(1, 1, step_with_exact) {
     fn transfer_function(&self) -> Polynomials { polynomials(self.0.transfer_function()) }
     /// Exact zero-order-hold coefficients ``(a, b)`` for step ``dt`` (s, > 0):
     /// ``omega[k+1] = a omega[k] + b e[k]``, ``a = exp(-k2 dt)``.
-    fn zoh_coefficients(&self, dt: f64) -> PyResult<(f64, f64)> {
+    fn zoh_coefficients(&self, #[pyo3(from_py_with = crate::convert::real)] dt: f64) -> PyResult<(f64, f64)> {
         Ok(zoh(self.0.zoh_coefficients(dt).map_err(CoreError)?))
     }
     /// ``dt`` if RK4 is stable at that step, else ``ParameterError`` naming the limit.
-    fn check_rk4_step(&self, dt: f64) -> PyResult<f64> {
+    fn check_rk4_step(&self, #[pyo3(from_py_with = crate::convert::real)] dt: f64) -> PyResult<f64> {
         Ok(self.0.check_rk4_step(dt).map_err(CoreError)?)
     }
     /// The identified-form model (k1, k2 + β/J) of this motor.
@@ -236,7 +236,7 @@ impl Fields for PyFirstOrderMotor {
 frozen_class!(PyFirstOrderMotor, dynamics(1, 1, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, k1, k2))]
-    fn new(k1: f64, k2: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] k1: f64, #[pyo3(from_py_with = crate::convert::real)] k2: f64) -> PyResult<Self> {
         Ok(Self(FirstOrderMotor::new(k1, k2).map_err(CoreError)?))
     }
     /// Voltage gain k1, rad/s² per V.
@@ -257,11 +257,11 @@ frozen_class!(PyFirstOrderMotor, dynamics(1, 1, step_with_exact) {
     /// Transfer function ``k1 / (s + k2)`` as ``(numerator, denominator)``.
     fn transfer_function(&self) -> Polynomials { polynomials(self.0.transfer_function()) }
     /// Exact zero-order-hold coefficients ``(a, b)`` for step ``dt`` (s, > 0).
-    fn zoh_coefficients(&self, dt: f64) -> PyResult<(f64, f64)> {
+    fn zoh_coefficients(&self, #[pyo3(from_py_with = crate::convert::real)] dt: f64) -> PyResult<(f64, f64)> {
         Ok(zoh(self.0.zoh_coefficients(dt).map_err(CoreError)?))
     }
     /// ``dt`` if RK4 is stable at that step, else ``ParameterError`` naming the limit.
-    fn check_rk4_step(&self, dt: f64) -> PyResult<f64> {
+    fn check_rk4_step(&self, #[pyo3(from_py_with = crate::convert::real)] dt: f64) -> PyResult<f64> {
         Ok(self.0.check_rk4_step(dt).map_err(CoreError)?)
     }
     /// Speed (rad/s) at time ``t`` (s, ≥ 0) after a ``voltage`` (V) step from
@@ -307,7 +307,7 @@ impl Fields for PyWheelAssembly {
 frozen_class!(PyWheelAssembly {
     #[new]
     #[pyo3(signature = (*, hub_mass, wheel_mass, robot_mass, inner_radius, outer_radius))]
-    fn new(hub_mass: f64, wheel_mass: f64, robot_mass: f64, inner_radius: f64, outer_radius: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] hub_mass: f64, #[pyo3(from_py_with = crate::convert::real)] wheel_mass: f64, #[pyo3(from_py_with = crate::convert::real)] robot_mass: f64, #[pyo3(from_py_with = crate::convert::real)] inner_radius: f64, #[pyo3(from_py_with = crate::convert::real)] outer_radius: f64) -> PyResult<Self> {
         Ok(Self(
             WheelAssembly::new(hub_mass, wheel_mass, robot_mass, inner_radius, outer_radius)
                 .map_err(CoreError)?,

@@ -46,13 +46,13 @@ impl Fields for PyPwmDriver {
 frozen_class!(PyPwmDriver {
     #[new]
     #[pyo3(signature = (*, supply_voltage, back_emf_per_speed))]
-    fn new(supply_voltage: f64, back_emf_per_speed: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64, #[pyo3(from_py_with = crate::convert::real)] back_emf_per_speed: f64) -> PyResult<Self> {
         Ok(Self(PwmDriver::new(supply_voltage, back_emf_per_speed).map_err(CoreError)?))
     }
     /// A driver on ``supply_voltage`` (V, > 0) for ``motor`` (its K_s k_g).
     #[staticmethod]
     #[pyo3(signature = (motor, *, supply_voltage))]
-    fn for_motor(motor: &Bound<'_, PyDcMotor>, supply_voltage: f64) -> PyResult<Self> {
+    fn for_motor(motor: &Bound<'_, PyDcMotor>, #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64) -> PyResult<Self> {
         Ok(Self(PwmDriver::for_motor(supply_voltage, &motor.get().0).map_err(CoreError)?))
     }
     /// Supply voltage V_s, V.
@@ -145,7 +145,7 @@ impl Fields for PyPwmMotor {
 frozen_class!(PyPwmMotor, dynamics(1, 1, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, motor, supply_voltage))]
-    fn new(motor: &Bound<'_, PyDcMotor>, supply_voltage: f64) -> PyResult<Self> {
+    fn new(motor: &Bound<'_, PyDcMotor>, #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64) -> PyResult<Self> {
         Ok(Self(PwmMotor::new(motor.get().0, supply_voltage).map_err(CoreError)?))
     }
     /// The motor.
@@ -185,7 +185,7 @@ impl Fields for PySwitchedPwm {
 frozen_class!(PySwitchedPwm {
     #[new]
     #[pyo3(signature = (*, command_period, switching_period))]
-    fn new(command_period: f64, switching_period: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] command_period: f64, #[pyo3(from_py_with = crate::convert::real)] switching_period: f64) -> PyResult<Self> {
         Ok(Self(SwitchedPwm::new(command_period, switching_period).map_err(CoreError)?))
     }
     /// Command period T_1, s.
@@ -210,7 +210,7 @@ frozen_class!(PySwitchedPwm {
         &self,
         py: Python<'py>,
         drive: &Bound<'py, PyPwmMotor>,
-        initial_speed: f64,
+        #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
         duties: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let duties = float_vec(duties, "duties")?;
@@ -226,7 +226,7 @@ frozen_class!(PySwitchedPwm {
         &self,
         py: Python<'py>,
         drive: &Bound<'py, PyPwmMotor>,
-        initial_speed: f64,
+        #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
         duties: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let duties = float_vec(duties, "duties")?;
@@ -243,7 +243,7 @@ frozen_class!(PySwitchedPwm {
         &self,
         py: Python<'py>,
         drive: &Bound<'py, PyPwmMotor>,
-        initial_speed: f64,
+        #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
         duties: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let duties = float_vec(duties, "duties")?;

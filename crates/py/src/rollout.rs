@@ -526,11 +526,11 @@ pub fn rollout<'py>(
     model: &Bound<'py, PyAny>,
     initial_state: &Bound<'py, PyAny>,
     control: &Bound<'py, PyAny>,
-    dt: f64,
+    #[pyo3(from_py_with = crate::convert::real)] dt: f64,
     method: &str,
     final_only: bool,
     out: Option<Bound<'py, PyAny>>,
-    steps: Option<usize>,
+    #[pyo3(from_py_with = crate::convert::optional_steps)] steps: Option<usize>,
     check_finite: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
@@ -578,13 +578,13 @@ pub fn rollout_closed_loop<'py>(
     model: &Bound<'py, PyAny>,
     controller: &Bound<'py, PyAny>,
     initial_state: &Bound<'py, PyAny>,
-    steps: usize,
-    dt: f64,
+    #[pyo3(from_py_with = crate::convert::steps)] steps: usize,
+    #[pyo3(from_py_with = crate::convert::real)] dt: f64,
     method: &str,
     final_only: bool,
     out: Option<Bound<'py, PyAny>>,
     check_finite: bool,
-    robots: Option<usize>,
+    #[pyo3(from_py_with = crate::convert::optional_robots)] robots: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
         method: method.to_owned(),
@@ -600,9 +600,9 @@ pub fn rollout_closed_loop<'py>(
                 if let Some(law) = $extract(c.get()) {
                     let models = models_of::<$class>(model)?.ok_or_else(|| {
                         PyTypeError::new_err(format!(
-                            "{} drives a {} (or a list of them), got {}",
-                            <$controller as PyClass>::NAME,
+                            "`model` must be a {} (or a list of them) for a {}, got {}",
                             <$class as PyClass>::NAME,
+                            <$controller as PyClass>::NAME,
                             type_name(model)
                         ))
                     })?;

@@ -60,7 +60,7 @@ frozen_class!(PySpeedMap {
     /// ``supply_voltage`` V_s.
     #[staticmethod]
     #[pyo3(signature = (*, input_gain, decay_rate, friction_rate, supply_voltage, samples = 201))]
-    fn from_gains(input_gain: f64, decay_rate: f64, friction_rate: f64, supply_voltage: f64, samples: usize) -> PyResult<Self> {
+    fn from_gains(#[pyo3(from_py_with = crate::convert::real)] input_gain: f64, #[pyo3(from_py_with = crate::convert::real)] decay_rate: f64, #[pyo3(from_py_with = crate::convert::real)] friction_rate: f64, #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64, #[pyo3(from_py_with = crate::convert::samples)] samples: usize) -> PyResult<Self> {
         Ok(Self(
             SpeedMap::from_gains(input_gain, decay_rate, friction_rate, supply_voltage, samples)
                 .map_err(CoreError)?,
@@ -69,7 +69,7 @@ frozen_class!(PySpeedMap {
     /// ``from_gains`` with the constants of ``motor`` (which needs viscous friction).
     #[staticmethod]
     #[pyo3(signature = (motor, *, supply_voltage, samples = 201))]
-    fn from_motor_model(motor: &Bound<'_, PyDcMotor>, supply_voltage: f64, samples: usize) -> PyResult<Self> {
+    fn from_motor_model(motor: &Bound<'_, PyDcMotor>, #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64, #[pyo3(from_py_with = crate::convert::samples)] samples: usize) -> PyResult<Self> {
         Ok(Self(
             SpeedMap::from_motor_model(&motor.get().0, supply_voltage, samples).map_err(CoreError)?,
         ))
@@ -194,7 +194,7 @@ impl Fields for PyConstrainedUnicycle {
 frozen_class!(PyConstrainedUnicycle, dynamics(3, 2, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, min_speed, max_speed, max_turn_rate))]
-    fn new(min_speed: f64, max_speed: f64, max_turn_rate: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::real)] min_speed: f64, #[pyo3(from_py_with = crate::convert::real)] max_speed: f64, #[pyo3(from_py_with = crate::convert::real)] max_turn_rate: f64) -> PyResult<Self> {
         Ok(Self(ConstrainedUnicycle::new(min_speed, max_speed, max_turn_rate).map_err(CoreError)?))
     }
     /// Minimum speed, m/s.
@@ -240,7 +240,7 @@ impl Fields for PyUavEmulator {
 frozen_class!(PyUavEmulator, dynamics(3, 1, step) {
     #[new]
     #[pyo3(signature = (*, drive, speed_fraction))]
-    fn new(drive: &Bound<'_, PyUavDrive>, speed_fraction: f64) -> PyResult<Self> {
+    fn new(drive: &Bound<'_, PyUavDrive>, #[pyo3(from_py_with = crate::convert::real)] speed_fraction: f64) -> PyResult<Self> {
         Ok(Self(UavEmulator::new(drive.get().0.clone(), speed_fraction).map_err(CoreError)?))
     }
     /// The drive.
@@ -272,7 +272,7 @@ frozen_class!(PyUavEmulator, dynamics(3, 1, step) {
     /// ``right_duty``, ``left_duty`` (percent), ``saturated``,
     /// ``commanded_turn_rate`` (rad/s), ``turn_rate_clipped``, ``linear_speed`` (m/s)
     /// and ``angular_speed`` (rad/s).
-    fn command<'py>(&self, py: Python<'py>, turn_rate: f64) -> PyResult<Bound<'py, PyDict>> {
+    fn command<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::real)] turn_rate: f64) -> PyResult<Bound<'py, PyDict>> {
         let c = self.0.command(turn_rate);
         let d = PyDict::new(py);
         d.set_item("right_duty", c.duties.right)?;
@@ -338,7 +338,7 @@ impl Fields for PyOrbitGuidance {
 frozen_class!(PyOrbitGuidance {
     #[new]
     #[pyo3(signature = (*, center, radius, speed, convergence_gain, heading_gain, direction = "counterclockwise"))]
-    fn new(center: &Bound<'_, PyAny>, radius: f64, speed: f64, convergence_gain: f64, heading_gain: f64, direction: &str) -> PyResult<Self> {
+    fn new(center: &Bound<'_, PyAny>, #[pyo3(from_py_with = crate::convert::real)] radius: f64, #[pyo3(from_py_with = crate::convert::real)] speed: f64, #[pyo3(from_py_with = crate::convert::real)] convergence_gain: f64, #[pyo3(from_py_with = crate::convert::real)] heading_gain: f64, direction: &str) -> PyResult<Self> {
         let law = OrbitGuidance::new(
             vector::<2>(center, "center")?,
             radius,
@@ -386,7 +386,7 @@ frozen_class!(PyOrbitGuidance {
     }
     /// The requested heading rate (rad/s) for robot ``robot`` at time ``t`` (s) in
     /// ``state`` ``(x, y, psi)``.
-    fn heading_rate(&self, robot: usize, t: f64, state: &Bound<'_, PyAny>) -> PyResult<f64> {
+    fn heading_rate(&self, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'_, PyAny>) -> PyResult<f64> {
         Ok(self.law.heading_rate(robot, t, &State::<3>::from(vector::<3>(state, "state")?)))
     }
 });
@@ -435,7 +435,7 @@ frozen_class!(PyGuidedUav {
     }
     /// The unicycle input ``(v, omega)`` (m/s, rad/s) for robot ``robot`` at time
     /// ``t`` (s) in ``state``.
-    fn control<'py>(&self, py: Python<'py>, robot: usize, t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn control<'py>(&self, py: Python<'py>, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
         let u = self.controller.control(robot, t, &State::<3>::from(vector::<3>(state, "state")?));
         tuple(py, [u[0], u[1]])
     }

@@ -173,7 +173,7 @@ def test_bad_model_and_controller() -> None:
         diffdrive.rollout(3, np.zeros(3), np.zeros((1, 1, 2)), 0.1)  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="item 1 is HandPoint"):
         diffdrive.rollout([U, diffdrive.HandPoint(offset=1)], np.zeros(3), np.zeros((1, 1, 2)), 0.1)  # type: ignore[list-item]
-    with pytest.raises(TypeError, match="HandTracker drives a Unicycle"):
+    with pytest.raises(TypeError, match="`model` must be a Unicycle .* for a HandTracker"):
         from conftest import w2_model
 
         diffdrive.rollout_closed_loop(w2_model(), _tracker(), np.zeros(5), 3, 0.1)  # type: ignore[arg-type]
@@ -193,3 +193,24 @@ def test_check_finite_names_robot_and_step() -> None:
 def test_huge_output_fails_up_front() -> None:
     with pytest.raises(MemoryError, match="`output` would need"):
         diffdrive.rollout(U, np.zeros(3), np.zeros((1, 1, 2)), 0.1, steps=2**62)
+
+
+def test_counts_and_huge_numbers_are_parameter_errors() -> None:
+    with pytest.raises(diffdrive.ParameterError, match="`robots` = -1 must be a non-negative integer"):
+        diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=1.0, robots=-1)
+    with pytest.raises(diffdrive.ParameterError, match="`mass` = inf is not finite"):
+        diffdrive.Chassis(mass=10**400, yaw_inertia=1.0, wheel_radius=1.0, half_track=1.0)
+    with pytest.raises(diffdrive.ParameterError, match="`steps` = -3"):
+        diffdrive.rollout(U, np.zeros(3), np.zeros((1, 1, 2)), 0.1, steps=-3)
+    with pytest.raises(TypeError, match="`steps` must be an integer, got float"):
+        diffdrive.rollout_closed_loop(U, _tracker(), np.zeros(3), 2.5, 0.1)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="^`x`: "):
+        diffdrive.HandPoint(offset=0.1).position([1.0, [2.0, 3.0]], 0.0, 0.0)
+
+
+def test_misaligned_arrays_are_copied() -> None:
+    raw = np.zeros(3 * 8 + 1, dtype=np.uint8)
+    x0 = raw[1:].view(np.float64).reshape(1, 3)
+    assert x0.flags.c_contiguous and not x0.flags.aligned
+    out = diffdrive.rollout(U, x0, np.ones((1, 2, 2)), 0.5)
+    np.testing.assert_array_equal(out, diffdrive.rollout(U, np.zeros((1, 3)), np.ones((1, 2, 2)), 0.5))

@@ -935,29 +935,21 @@ def test_to_statespace_any_arguments(a: Any, b: Any) -> None:
 # --------------------------------------------------------------------------------
 
 
-@pytest.mark.xfail(strict=True, reason="bug: pyo3 OverflowError (not ParameterError) for "
-                   "an int beyond float range; binding should map it")
 def test_huge_int_parameter_is_a_parameter_error() -> None:
     with pytest.raises(ValueError, match="mass"):
         diffdrive.Chassis(mass=10**400, yaw_inertia=1.0, wheel_radius=1.0, half_track=1.0)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: pyo3 OverflowError (not ParameterError) for "
-                   "a negative count; binding should map it")
 def test_negative_robot_count_is_a_parameter_error() -> None:
     with pytest.raises(ValueError, match="robots"):
         diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=1.0, robots=-1)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: NumPy's ragged-sequence ValueError does not "
-                   "name the argument")
 def test_ragged_sequence_error_names_the_argument() -> None:
     with pytest.raises(ValueError, match="`x`"):
         diffdrive.HandPoint(offset=0.1).position([1.0, [2.0, 3.0]], 0.0, 0.0)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: the message for a model the controller "
-                   "cannot drive does not name `model`")
 def test_closed_loop_wrong_model_message_names_model() -> None:
     tracker = diffdrive.HandTracker(
         hand=diffdrive.HandPoint(offset=0.1),
@@ -968,9 +960,6 @@ def test_closed_loop_wrong_model_message_names_model() -> None:
         diffdrive.rollout_closed_loop(0.0, tracker, np.zeros(3), 1, 0.01)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: rollout passes a C-contiguous misaligned "
-                   "float64 array to rust-numpy, which refuses it (TypeError without the "
-                   "argument's name); float_array should convert it")
 def test_rollout_converts_misaligned_arrays() -> None:
     x0 = with_layout(np.zeros((1, 3)), "unaligned")
     assert x0.flags.c_contiguous and not x0.flags.aligned

@@ -12,9 +12,10 @@ out, computed in Rust with the GIL released).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from numpy.typing import ArrayLike
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ._diffdrive import (
     __version__,
@@ -103,6 +104,20 @@ __all__ = [
 ]
 
 
+def _matrix(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    """``value`` as a 2-D float64 matrix, errors naming the argument."""
+    try:
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "biuf":
+            raise TypeError(f"dtype {raw.dtype} is not real numbers (bool, integer or float)")
+        matrix = raw.astype(np.float64)
+    except (TypeError, ValueError, OverflowError) as bad:
+        raise type(bad)(f"`{name}`: {bad}") from bad
+    if matrix.ndim != 2:
+        raise ValueError(f"`{name}` has shape {matrix.shape}, expected a 2-D matrix")
+    return matrix
+
+
 def to_statespace(
     a: ArrayLike,
     b: ArrayLike,
@@ -123,19 +138,15 @@ def to_statespace(
             "diffdrive.to_statespace needs python-control; install it with "
             "`pip install 'diffdrive[control]'` (or `pip install control`)"
         ) from missing
-    import numpy as np
-
-    a_matrix = np.asarray(a, dtype=np.float64)
-    b_matrix = np.asarray(b, dtype=np.float64)
-    if a_matrix.ndim != 2 or a_matrix.shape[0] != a_matrix.shape[1]:
+    a_matrix = _matrix(a, "a")
+    b_matrix = _matrix(b, "b")
+    if a_matrix.shape[0] != a_matrix.shape[1]:
         raise ValueError(f"`a` has shape {a_matrix.shape}, expected a square (n, n) matrix")
     n = a_matrix.shape[0]
-    if b_matrix.ndim != 2 or b_matrix.shape[0] != n:
+    if b_matrix.shape[0] != n:
         raise ValueError(f"`b` has shape {b_matrix.shape}, expected ({n}, m)")
-    c_matrix = np.eye(n) if c is None else np.asarray(c, dtype=np.float64)
-    d_matrix: Any = (
-        np.zeros((c_matrix.shape[0], b_matrix.shape[1]))
-        if d is None
-        else np.asarray(d, dtype=np.float64)
+    c_matrix = np.eye(n) if c is None else _matrix(c, "c")
+    d_matrix = (
+        np.zeros((c_matrix.shape[0], b_matrix.shape[1])) if d is None else _matrix(d, "d")
     )
     return control.ss(a_matrix, b_matrix, c_matrix, d_matrix)
