@@ -73,7 +73,9 @@ def test_every_public_class_is_covered() -> None:
         for name in diffdrive.__all__
         if isinstance(getattr(diffdrive, name), type) and not issubclass(getattr(diffdrive, name), Exception)
     }
-    assert classes == covered
+    # Results of a computation, not models: no constructor, so no pickling either.
+    results = {"MotorFit"}
+    assert classes - results == covered
 
 
 @pytest.mark.parametrize("model", all_models(), ids=lambda m: type(m).__name__)

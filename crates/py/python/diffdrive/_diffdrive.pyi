@@ -40,6 +40,10 @@ __all__ = [
     "OrbitGuidance",
     "GuidedUav",
     "DormandPrince",
+    "MotorFit",
+    "identify_motor",
+    "fit_step_response",
+    "calibrate_speed_map",
     "is_controllable",
     "energy_of_power_profile",
     "rollout",
@@ -881,3 +885,43 @@ def is_controllable(a: ArrayLike, b: ArrayLike, tolerance: float = 1e-9) -> bool
 
 def energy_of_power_profile(times: ArrayLike, powers: ArrayLike) -> float:
     """Energy (J) of powers (W) sampled at times (s): the trapezoid rule."""
+
+@final
+class MotorFit:
+    """Result of identify_motor / fit_step_response: estimates are (value, standard_error)."""
+
+    @property
+    def k1(self) -> tuple[float, float]: ...
+    @property
+    def k2(self) -> tuple[float, float]: ...
+    @property
+    def initial_speed(self) -> tuple[float, float]: ...
+    @property
+    def bias(self) -> tuple[float, float] | None: ...
+    @property
+    def time_constant(self) -> tuple[float, float]: ...
+    @property
+    def dc_gain(self) -> tuple[float, float]: ...
+    @property
+    def residual_rms(self) -> float: ...
+    @property
+    def samples(self) -> int: ...
+    @property
+    def covariance(self) -> _FloatArray: ...
+    @property
+    def motor(self) -> FirstOrderMotor: ...
+    def predict(self, times: ArrayLike, voltages: ArrayLike) -> _FloatArray: ...
+    def friction_rate(self, back_emf_per_speed: float) -> tuple[float, float]: ...
+
+def identify_motor(
+    times: ArrayLike, voltages: ArrayLike, speeds: ArrayLike, *, fit_bias: bool = False
+) -> MotorFit:
+    """Fit k1, k2 (and the initial speed) to logged times (s), voltages (V), speeds (rad/s)."""
+
+def fit_step_response(times: ArrayLike, speeds: ArrayLike, step_voltage: float) -> MotorFit:
+    """Fit a voltage-step response: time constant 1/k2 and DC gain k1/k2."""
+
+def calibrate_speed_map(
+    duties: ArrayLike, speeds: ArrayLike, *, speed_tolerance: float
+) -> dict[str, Any]:
+    """The speed map f(d) from measured duties and speeds, with dead band and saturation."""
