@@ -94,7 +94,7 @@ where
     } else {
         rollout_generic(Rk4, models, x0, u, batch, &mut out).unwrap();
     }
-    out
+    out.into_vec()
 }
 
 #[test]
@@ -356,7 +356,7 @@ fn results_do_not_depend_on_the_thread_count() {
             } else {
                 rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, init, &b, &mut c).unwrap();
             }
-            outs.push(c);
+            outs.push(c.into_vec());
         }
         outs
     };

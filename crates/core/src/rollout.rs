@@ -39,8 +39,8 @@
 //!   chunking or the thread count, so results are bit-identical whatever the pool.
 //! - Nothing is allocated inside the time loop; peak memory is the output plus a
 //!   small constant per thread. The output is written by the threads that compute
-//!   it, so fresh memory (e.g. from [`Batch::zeroed_output`], which uses the
-//!   allocator's zeroed pages, or `numpy.empty`) is first touched in parallel.
+//!   it, so fresh memory (e.g. from [`Batch::zeroed_output`], on huge pages where
+//!   the OS offers them, or `numpy.zeros`) is first touched in parallel.
 //! - Optional: a cancellation flag ([`Batch::with_cancel`]) checked every
 //!   [`CANCEL_CHECK_STEPS`] steps returns [`Error::Interrupted`]; a finite check
 //!   ([`Batch::with_finite_check`]) returns [`Error::NonFiniteState`] for the
@@ -118,8 +118,11 @@ use rayon::prelude::*;
 use crate::error::{Error, Result, check};
 use crate::integrate::{Dynamics, FixedStep, Input, Rk4, State, check_stable_step};
 
+mod buffer;
 mod fast;
 mod simd;
+
+pub use buffer::OutputBuffer;
 
 /// A state-feedback law evaluated once per step inside a closed-loop rollout.
 ///
@@ -266,14 +269,15 @@ impl<'a> Batch<'a> {
         Ok(len)
     }
 
-    /// A zero-filled output buffer of [`output_len`](Self::output_len) values. It
-    /// comes from the allocator's zeroed memory, so for large outputs the pages are
-    /// only touched (in parallel) by the rollout that fills them.
+    /// A zero-filled output buffer of [`output_len`](Self::output_len) values
+    /// (dereferences to `[f64]`). Large ones are mapped on huge pages where the OS
+    /// offers them (see [`OutputBuffer`]); either way the pages are first touched,
+    /// in parallel, by the rollout that fills them.
     ///
     /// # Errors
     /// As [`output_len`](Self::output_len).
-    pub fn zeroed_output(&self, state_dim: usize) -> Result<Vec<f64>> {
-        Ok(vec![0.0; self.output_len(state_dim)?])
+    pub fn zeroed_output(&self, state_dim: usize) -> Result<OutputBuffer> {
+        Ok(OutputBuffer::zeroed(self.output_len(state_dim)?))
     }
 }
 

@@ -171,7 +171,8 @@ where
     let stride = plan.out_stride(NX);
     let count = chunk.len() / stride;
     let open_loop = !plan.controls.is_empty();
-    let step_stride = if plan.controls_shared_steps { 0 } else { NU };
+    // One control row held over every step.
+    let held = plan.controls_shared_steps;
     let mut u_tile = [[[0.0; L]; NU]; TILE];
     let mut x_tile = [[[0.0; L]; NX]; TILE];
     for block_start in (0..count).step_by(L) {
@@ -201,17 +202,29 @@ where
                 return Err(Error::Interrupted);
             }
             let tile = TILE.min(plan.steps - k0);
-            if open_loop {
-                let src: [&[f64]; L] = std::array::from_fn(|l| {
+            if open_loop && held {
+                for l in 0..L {
+                    let at = plan.control_offset(robots[l], 0, NU);
+                    let c = &plan.controls[at..at + NU];
+                    for u in &mut u_tile[..tile] {
+                        for j in 0..NU {
+                            u[j][l] = c[j];
+                        }
+                    }
+                }
+            } else if open_loop {
+                // Slices of exactly `tile` rows, so the loop below needs no bounds
+                // checks.
+                let src: [&[[f64; NU]]; L] = std::array::from_fn(|l| {
                     let at = plan.control_offset(robots[l], k0, NU);
-                    &plan.controls[at..at + (tile - 1) * step_stride + NU]
+                    &plan.controls[at..at + tile * NU].as_chunks::<NU>().0[..tile]
                 });
                 // Step-major, so that each step's vectors are assembled long before
                 // the kernel loads them (no store-forwarding stall on the last lanes).
                 for (kk, u) in u_tile[..tile].iter_mut().enumerate() {
                     for l in 0..L {
                         for j in 0..NU {
-                            u[j][l] = src[l][kk * step_stride + j];
+                            u[j][l] = src[l][kk][j];
                         }
                     }
                 }

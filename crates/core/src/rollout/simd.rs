@@ -112,7 +112,7 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 /// `|x| > limit`, or `x` is NaN.
 #[inline(always)]
 fn beyond(x: f64, limit: f64) -> bool {
-    x.is_nan() || x.abs() > limit
+    !(x.abs() <= limit)
 }
 
 /// `(sin x, cos x)` for `|x| ≤ π/4` (fdlibm's `__kernel_sin`/`__kernel_cos` with no
