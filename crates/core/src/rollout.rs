@@ -50,9 +50,9 @@
 //! # Fast kernels
 //! [`rollout`] and [`rollout_closed_loop`] route `Unicycle` + [`Rk4`] (open loop, and
 //! closed loop under `HandTracker<CircleReference>`) and `CoupledDrive` + [`Rk4`] to
-//! structure-of-arrays SIMD kernels, blocks of 8 robots in lock-step, compiled for
-//! AVX-512, AVX2 and the build's baseline (SSE2 on x86-64) and chosen at run time
-//! for the CPU (no `-C target-cpu` needed). Every other model, method or controller
+//! structure-of-arrays SIMD kernels, blocks of 8 robots in lock-step (16 for the
+//! tracker on AVX-512), compiled for AVX-512, AVX2 and the build's baseline (SSE2 on
+//! x86-64) and chosen at run time for the CPU (no `-C target-cpu` needed). Every other model, method or controller
 //! takes the generic scalar path ([`rollout_generic`], [`rollout_closed_loop_generic`]);
 //! the choice is made from the types alone, so callers (and the Python binding) get
 //! the fast path without asking.

@@ -30,6 +30,12 @@ mod unicycle;
 /// SSE2 too (more independent work per instruction), by 1.2–3x.
 const LANES: usize = 8;
 
+/// Robots per block of the closed-loop tracker kernel (W3) on AVX-512: two
+/// registers per quantity hide its longer dependency chains (measured W3 mode B
+/// 17 -> 12 ms); on AVX2 and SSE2, and for the open-loop kernels, 16 lanes measured
+/// no faster or slower than 8.
+const WIDE_LANES: usize = 16;
+
 /// Steps per tile of the block driver.
 const TILE: usize = 32;
 
@@ -69,7 +75,7 @@ where
 {
     let level = Level::detect();
     if same_slice::<M, Unicycle>(models).is_some() {
-        return Some(run::<_, 3, 2>(
+        return Some(run::<_, 3, 2, LANES>(
             &unicycle::OpenLoop { dt: plan.dt },
             plan,
             output,
@@ -85,7 +91,7 @@ where
             models,
             dt: plan.dt,
         };
-        return Some(run::<_, 5, 2>(&kernel, plan, output, level));
+        return Some(run::<_, 5, 2, LANES>(&kernel, plan, output, level));
     }
     None
 }
@@ -104,57 +110,61 @@ where
     let tracker = (controller as &dyn Any).downcast_ref::<HandTracker<CircleReference>>()?;
     same_slice::<M, Unicycle>(models)?;
     let kernel = unicycle::Tracking::new(tracker, plan.dt);
-    Some(run::<_, 3, 2>(&kernel, plan, output, Level::detect()))
+    let level = Level::detect();
+    Some(match level {
+        Level::Avx512 => run::<_, 3, 2, WIDE_LANES>(&kernel, plan, output, level),
+        _ => run::<_, 3, 2, LANES>(&kernel, plan, output, level),
+    })
 }
 
 /// Run `kernel` over the whole batch at `level`, in parallel over chunks.
-pub(super) fn run<K, const NX: usize, const NU: usize>(
+pub(super) fn run<K, const NX: usize, const NU: usize, const L: usize>(
     kernel: &K,
     plan: &Plan<'_>,
     output: &mut [f64],
     level: Level,
 ) -> Result<()>
 where
-    K: Kernel<NX, NU, LANES>,
+    K: Kernel<NX, NU, L>,
 {
     for_each_chunk(plan, NX, output, |first, chunk| match level {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Level::detect` returned Avx512 only after run-time detection of
         // AVX-512F and AVX-512DQ on this CPU (and Avx2 only after AVX2 and FMA).
-        Level::Avx512 => unsafe { chunk_avx512::<K, NX, NU>(kernel, plan, first, chunk) },
+        Level::Avx512 => unsafe { chunk_avx512::<K, NX, NU, L>(kernel, plan, first, chunk) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
-        Level::Avx2 => unsafe { chunk_avx2::<K, NX, NU>(kernel, plan, first, chunk) },
-        _ => drive::<K, NX, NU, LANES>(kernel, plan, first, chunk),
+        Level::Avx2 => unsafe { chunk_avx2::<K, NX, NU, L>(kernel, plan, first, chunk) },
+        _ => drive::<K, NX, NU, L>(kernel, plan, first, chunk),
     })
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx2,fma")]
-fn chunk_avx512<K, const NX: usize, const NU: usize>(
+fn chunk_avx512<K, const NX: usize, const NU: usize, const L: usize>(
     kernel: &K,
     plan: &Plan<'_>,
     first: usize,
     chunk: &mut [f64],
 ) -> Result<()>
 where
-    K: Kernel<NX, NU, LANES>,
+    K: Kernel<NX, NU, L>,
 {
-    drive::<K, NX, NU, LANES>(kernel, plan, first, chunk)
+    drive::<K, NX, NU, L>(kernel, plan, first, chunk)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn chunk_avx2<K, const NX: usize, const NU: usize>(
+fn chunk_avx2<K, const NX: usize, const NU: usize, const L: usize>(
     kernel: &K,
     plan: &Plan<'_>,
     first: usize,
     chunk: &mut [f64],
 ) -> Result<()>
 where
-    K: Kernel<NX, NU, LANES>,
+    K: Kernel<NX, NU, L>,
 {
-    drive::<K, NX, NU, LANES>(kernel, plan, first, chunk)
+    drive::<K, NX, NU, L>(kernel, plan, first, chunk)
 }
 
 /// The block driver: robots `first ..` whose output rows are `chunk`.
@@ -292,8 +302,8 @@ mod tests {
     use super::*;
     use crate::rollout::{Batch, Controls, InitialStates, Output, validate};
 
-    /// The kernels use no fused multiply-add, so every instruction set computes the
-    /// same bits (here W1-like inputs with a remainder block).
+    /// The kernels use no fused multiply-add, so every instruction set and block
+    /// width computes the same bits (here W1-like inputs with a remainder block).
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
         let (n, t) = (13, 70);
@@ -330,13 +340,14 @@ mod tests {
                 .unwrap();
                 let mut out = batch.zeroed_output(nx).unwrap();
                 if nx == 3 {
-                    run(&unicycle::OpenLoop { dt: 0.01 }, &plan, &mut out, level).unwrap();
+                    run::<_, 3, 2, LANES>(&unicycle::OpenLoop { dt: 0.01 }, &plan, &mut out, level)
+                        .unwrap();
                 } else {
                     let kernel = coupled::Coupled {
                         models: &models,
                         dt: 0.01,
                     };
-                    run(&kernel, &plan, &mut out, level).unwrap();
+                    run::<_, 5, 2, LANES>(&kernel, &plan, &mut out, level).unwrap();
                 }
                 one.push(out);
             }
@@ -350,14 +361,15 @@ mod tests {
                 batch.output_len(3).unwrap(),
             )
             .unwrap();
+            let kernel = unicycle::Tracking::new(&tracker, 0.01);
             let mut out = batch.zeroed_output(3).unwrap();
-            run(
-                &unicycle::Tracking::new(&tracker, 0.01),
-                &plan,
-                &mut out,
-                level,
-            )
-            .unwrap();
+            run::<_, 3, 2, LANES>(&kernel, &plan, &mut out, level).unwrap();
+            let mut wide = batch.zeroed_output(3).unwrap();
+            run::<_, 3, 2, WIDE_LANES>(&kernel, &plan, &mut wide, level).unwrap();
+            assert!(
+                out == wide,
+                "{level:?}: {WIDE_LANES} lanes differ from {LANES}"
+            );
             one.push(out);
             results.push((level, one));
         }
