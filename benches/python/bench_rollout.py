@@ -20,6 +20,7 @@ of ``--repeat`` calls after a warm-up call. Figures are million robot-steps per 
 (N*T / time). ``--quick`` (N = 256, T = 100) is a smoke test of the script itself.
 
 Usage: python benches/python/bench_rollout.py [--quick] [--repeat K] [--only NAMES]
+       python benches/python/bench_rollout.py --memory   (peak memory beyond the output)
 """
 
 from __future__ import annotations
@@ -466,6 +467,46 @@ def machine() -> list[str]:
     return lines
 
 
+def proc_status_kib(field: str) -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+    raise KeyError(field)
+
+
+def peak_memory(robots: int, steps: int) -> None:
+    """Peak resident memory of each diffdrive rollout minus its output (Linux only).
+
+    The peak is reset through /proc/self/clear_refs before each call, so VmHWM after
+    it is the call's own high-water mark; the inputs exist before and are not counted.
+    """
+    print(f"| {'workload':8} | {'mode':4} | {'output (KiB)':>12} | {'peak - before (KiB)':>19} | {'beyond output (KiB)':>19} |")
+    print(f"|{'-' * 10}|{'-' * 6}|{'-' * 14}|{'-' * 21}|{'-' * 21}|")
+    inputs = {"W1": w1_inputs, "W2": w2_inputs, "W3": w3_inputs}
+    for wname, make in inputs.items():
+        w = make(robots, steps)
+        for mode, final_only in (("A", False), ("B", True)):
+            call = diffdrive_runner(w, final_only)
+            call()  # warm-up: thread pool, first-call allocations
+            with open("/proc/self/clear_refs", "w") as f:
+                f.write("5")
+            before = proc_status_kib("VmRSS")
+            out = call()
+            peak = proc_status_kib("VmHWM")
+            out_kib = out.nbytes / 1024
+            print(
+                f"| {wname:8} | {mode:4} | {out_kib:12.0f} | {peak - before:19.0f} "
+                f"| {peak - before - out_kib:19.0f} |"
+            )
+            del out
+    print(
+        "# beyond output <= 0: the small output came from memory the process already held; "
+        "the per-thread tiles (~14 KiB each) live on the rayon threads' stacks, touched "
+        "by the warm-up call"
+    )
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="N = 256, T = 100 (smoke test)")
@@ -476,8 +517,19 @@ def main() -> int:
         help="comma-separated implementations to run (diffdrive is always the reference)",
     )
     parser.add_argument("--workloads", default="W1,W2,W3", help="comma-separated workloads")
+    parser.add_argument(
+        "--memory",
+        action="store_true",
+        help="only measure the peak memory of each diffdrive rollout beyond its output",
+    )
     args = parser.parse_args()
     robots, steps = (256, 100) if args.quick else (4096, 1000)
+    if args.memory:
+        print(f"# Peak memory of diffdrive rollouts, N = {robots}, T = {steps}")
+        for line in machine():
+            print(f"# {line}")
+        peak_memory(robots, steps)
+        return 0
     wanted = {s.strip() for s in args.only.split(",")}
 
     runners: dict[str, Callable[[Workload, bool], Callable[[], np.ndarray]]] = {
