@@ -242,3 +242,22 @@ fn motor_model_map_agrees_with_the_pwm_motor_steady_speed() {
         })
     ));
 }
+
+#[test]
+fn speed_map_spanning_more_than_f64_max_stays_in_range() {
+    // Found by fuzz_uav: speeds −1 and f64::MAX have a difference that overflows, and
+    // the plain interpolation returned +∞ for a duty inside the map.
+    let map = SpeedMap::new(&[(-100.0, -1.0), (100.0, f64::MAX)]).unwrap();
+    let mid = map.speed(0.0);
+    // Exactly halfway: (−1 + MAX)/2, computed without the overflowing sum.
+    assert!(
+        mid.is_finite() && (mid - f64::MAX / 2.0).abs() <= f64::MAX * 1e-15,
+        "{mid}"
+    );
+    assert_eq!(map.speed(-100.0), -1.0);
+    assert_eq!(map.speed(100.0), f64::MAX);
+    let back = map.duty(mid);
+    assert!(!back.saturated && back.duty.abs() < 1e-9, "{back:?}");
+    let wide = SpeedMap::new(&[(-100.0, -f64::MAX), (100.0, f64::MAX)]).unwrap();
+    assert!(wide.speed(50.0).is_finite() && wide.duty(f64::MAX / 2.0).duty.is_finite());
+}

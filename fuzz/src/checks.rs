@@ -894,7 +894,7 @@ impl Shapes {
         let robots = bytes.upto(40);
         let steps = bytes.upto(48);
         let off = |bytes: &mut Bytes<'_>| {
-            if bytes.byte() % 8 == 0 {
+            if bytes.byte().is_multiple_of(8) {
                 bytes.upto(3)
             } else {
                 0
@@ -956,10 +956,12 @@ fn same_outcome(
     // cos ψ) by δ, the generic path of the rounded sum: they differ by about
     // ulp(ψ) per evaluation, amplified by the distance travelled. So the tolerance
     // grows with the largest heading |ψ| (state 2 of a pose) times the output scale.
-    let nx = match what {
-        "coupled" => 5,
-        "motor" => 1,
-        _ => 3,
+    let nx = if what.starts_with("coupled") {
+        5
+    } else if what == "motor" {
+        1
+    } else {
+        3
     };
     let heading = if nx >= 3 {
         a.chunks(nx)
@@ -1078,22 +1080,22 @@ pub fn check_rollout(data: &[u8]) {
     // each, which overflows any `usize` output length: `Batch::output_len` panics
     // (u128 overflow in its error's byte count) when N and T are both near 2^64 —
     // reported to the lead; widen to the full range once fixed.
-    if bytes.byte() % 16 == 0 {
+    if bytes.byte().is_multiple_of(16) {
         let (n, t) = (bytes.any_usize() >> 4, bytes.any_usize() >> 4);
         if let Ok(batch) = seen(Batch::new(n, t, dt, output)) {
             let _ = seen(batch.output_len(5));
         }
         return;
     }
-    let cancel = AtomicBool::new(bytes.byte() % 16 == 0);
+    let cancel = AtomicBool::new(bytes.byte().is_multiple_of(16));
     let mut batch = match seen(Batch::new(shapes.robots, shapes.steps, dt, output)) {
         Ok(b) => b.with_finite_check(bytes.flag()),
         Err(_) => return,
     };
-    if bytes.byte() % 8 == 0 {
+    if bytes.byte().is_multiple_of(8) {
         batch = batch.with_cancel(&cancel);
     }
-    let euler = bytes.byte() % 4 == 0;
+    let euler = bytes.byte().is_multiple_of(4);
     let strict = bytes.moderate();
     match kind {
         0 => {
@@ -1107,7 +1109,17 @@ pub fn check_rollout(data: &[u8]) {
             if let Some(models) = models {
                 let strict = strict && bytes.moderate();
                 run_open::<_, 5, 2>(
-                    "coupled", &mut bytes, &shapes, &models, &batch, euler, strict,
+                    if kind == 2 {
+                        "coupled (rolling resistance)"
+                    } else {
+                        "coupled"
+                    },
+                    &mut bytes,
+                    &shapes,
+                    &models,
+                    &batch,
+                    euler,
+                    strict,
                 );
             }
         }
