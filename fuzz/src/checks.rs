@@ -926,7 +926,8 @@ fn fill(bytes: &mut Bytes<'_>, len: usize) -> Vec<f64> {
 /// (−∞ vs NaN from ∞ − ∞, or one path tripping the finite check and not the other),
 /// which is not a defect. Errors of any other kind must match in every case.
 ///
-/// `perturbed` is the generic result from initial states moved by a few ulps: a
+/// `perturbed` is the generic result from initial states (and a closed loop's
+/// reference rate) moved by a few ulps: a
 /// discrete closed loop at a large step can be sensitive enough (measured: dt = 1 s,
 /// K = 1/s, 17 steps turn 1 ulp into 1e-8) that any two roundings differ by more
 /// than a fixed tolerance; 100 times the spread it shows is allowed on top.
@@ -1194,7 +1195,7 @@ fn check_closed_loop(
     if uav {
         if let Some(guided) = guided(bytes, [cx, cy], radius, rate, gx, gy) {
             // The guidance's turn rate is clipped: bounded growth at any step.
-            closed.run("guided uav", &guided, strict && bytes.moderate());
+            closed.run("guided uav", &guided, &guided, strict && bytes.moderate());
         }
         return;
     }
@@ -1207,11 +1208,19 @@ fn check_closed_loop(
     let Ok(tracker) = HandTracker::new(h, Vector2::new(gx, gy), c) else {
         return;
     };
+    // A fast reference (Ω t of 1e5 rad and more) makes the loop sensitive to the
+    // rounding of its phase: measured, one ulp of Ω moved the state by 2e-2 where
+    // the two paths differed by 8e-3. The sensitivity rerun nudges Ω too.
+    let nudged_rate = rate * (1.0 + 4.0 * f64::EPSILON);
+    let nudged = CircleReference::new(Vector2::new(cx, cy), radius, nudged_rate, robots)
+        .and_then(|c| HandTracker::new(h, Vector2::new(gx, gy), c))
+        .unwrap_or(tracker);
     // The hand error decays at the gain: RK4 bounds it only within its bound.
     let bound = <Rk4 as FixedStep<Unicycle, 3, 2>>::STABILITY_BOUND;
     closed.run(
         "hand tracker",
         &tracker,
+        &nudged,
         strict && gx.max(gy) * batch.dt() <= bound,
     );
 }
@@ -1226,7 +1235,15 @@ struct Closed<'a> {
 }
 
 impl Closed<'_> {
-    fn run<C: Controller<3, 2> + 'static>(&self, what: &str, controller: &C, strict: bool) {
+    /// `nudged` is `controller` with its parameters moved by a few ulps, for the
+    /// sensitivity rerun of [`same_outcome`].
+    fn run<C: Controller<3, 2> + 'static>(
+        &self,
+        what: &str,
+        controller: &C,
+        nudged_controller: &C,
+        strict: bool,
+    ) {
         let Ok(len) = seen(self.batch.output_len(3)) else {
             return;
         };
@@ -1243,7 +1260,9 @@ impl Closed<'_> {
         if strict && fast.is_ok() {
             let nudged = nudge(self.initial);
             let init = InitialStates::new(&nudged, self.rows);
-            if rollout_closed_loop_generic(Rk4, models, controller, init, batch, &mut c).is_err() {
+            if rollout_closed_loop_generic(Rk4, models, nudged_controller, init, batch, &mut c)
+                .is_err()
+            {
                 c.clone_from(&b);
             }
         }
