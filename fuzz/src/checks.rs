@@ -1225,6 +1225,32 @@ fn check_closed_loop(
     );
 }
 
+impl Closed<'_> {
+    /// The largest heading change over one step, rad, on the generic path.
+    fn max_turn_per_step<C: Controller<3, 2>>(&self, controller: &C) -> f64 {
+        let b = self.batch;
+        let Ok(batch) = Batch::new(b.robots(), b.steps(), b.dt(), Output::Trajectory) else {
+            return f64::INFINITY;
+        };
+        let Ok(mut out) = batch.zeroed_output(3) else {
+            return f64::INFINITY;
+        };
+        let init = InitialStates::new(self.initial, self.rows);
+        if rollout_closed_loop_generic(Rk4, self.models, controller, init, &batch, &mut out)
+            .is_err()
+        {
+            return f64::INFINITY;
+        }
+        out.chunks(3 * batch.rows_per_robot())
+            .flat_map(|robot| robot.chunks(3).zip(robot.chunks(3).skip(1)))
+            .map(|(x, y)| (y[2] - x[2]).abs())
+            .fold(
+                0.0,
+                |m, d| if d.is_nan() { f64::INFINITY } else { m.max(d) },
+            )
+    }
+}
+
 /// One closed-loop rollout of unicycles, fast router against generic path.
 struct Closed<'a> {
     models: &'a [Unicycle],
@@ -1257,7 +1283,12 @@ impl Closed<'_> {
         let generic = seen(rollout_closed_loop_generic(
             Rk4, models, controller, init, batch, &mut b,
         ));
-        if strict && fast.is_ok() {
+        // RK4 resolves the loop only while the heading turns by less than about a
+        // radian per step; past that (e.g. a hand offset of 2 mm chasing a point
+        // 190 km away: ψ̇ ≈ 1e8 rad/s) the discrete loop is chaotic and any two
+        // roundings part ways, so the paths are compared only within it.
+        let resolved = strict && fast.is_ok() && self.max_turn_per_step(controller) <= 1.0;
+        if resolved {
             let nudged = nudge(self.initial);
             let init = InitialStates::new(&nudged, self.rows);
             if rollout_closed_loop_generic(Rk4, models, nudged_controller, init, batch, &mut c)
@@ -1266,7 +1297,7 @@ impl Closed<'_> {
                 c.clone_from(&b);
             }
         }
-        same_outcome(what, strict, &fast, &generic, &a, &b, &c);
+        same_outcome(what, resolved, &fast, &generic, &a, &b, &c);
         if fast.is_ok() {
             no_nan(strict, what, &a);
         }
