@@ -561,3 +561,16 @@ fn mass_matrix_inverse_survives_extreme_valid_chassis() {
     );
     assert!(d.iter().all(|x| x.is_finite()));
 }
+
+#[test]
+fn fastest_rate_is_never_nan() {
+    // r = 1e-160: r⁴ underflows, the inverse mass matrix overflows, and with an
+    // undamped wheel ∞ · 0 would make the rate NaN, which every step check passes.
+    let chassis = Chassis::new(1.0, 1.0, 1e-160, 1.0).unwrap();
+    let undamped = WheelDrive::new(0.0, 1.0, 0.0).unwrap();
+    let damped = WheelDrive::new(0.0, 1.0, 1.0).unwrap();
+    let model = CoupledDrive::new(chassis, undamped, damped);
+    let rate = model.fastest_rate().unwrap();
+    assert!(!rate.is_nan(), "{rate}");
+    assert!(diffdrive::integrate::check_stable_step(Rk4, &model, 1e-3).is_err());
+}

@@ -473,14 +473,19 @@ impl CoupledDrive {
     /// closed form, with `𝐌⁻¹ = [[p, q], [q, s]]`,
     /// `λ = (p c_r + s c_l)/2 + √(((p c_r − s c_l)/2)² + q² c_r c_l)`, where the square
     /// root's argument is a sum of squares (no cancellation). The rolling resistance
-    /// is a bounded force, not a rate, and does not enter.
+    /// is a bounded force, not a rate, and does not enter. `+∞` where extreme
+    /// parameters overflow the inverse mass matrix (never NaN).
     pub fn fastest_wheel_rate(&self) -> f64 {
         let m = &self.mass_matrix_inverse;
         let (cr, cl) = (self.right.damping, self.left.damping);
         let (pr, sl, q) = (m[(0, 0)] * cr, m[(1, 1)] * cl, m[(0, 1)]);
         let half_sum = 0.5 * (pr + sl);
         let half_difference = 0.5 * (pr - sl);
-        half_sum + (half_difference * half_difference + q * q * cr * cl).sqrt()
+        let rate = half_sum + (half_difference * half_difference + q * q * cr * cl).sqrt();
+        // Only parameters so extreme that the inverse overflowed (∞ · 0) get here;
+        // an infinite rate makes `check_stable_step` refuse every step rather than
+        // pass a NaN comparison.
+        if rate.is_nan() { f64::INFINITY } else { rate }
     }
 }
 
