@@ -17,7 +17,9 @@
 //!    this file documents. Functions documented to return ±∞ or NaN at an edge
 //!    (e.g. a steady speed with zero damping) are only called away from it.
 //! 4. **Agreement**: the batched rollout's fast SIMD path and its generic path give
-//!    the same result (same error variant, or states within `1e-9` relative).
+//!    the same result: the same error variant, or states within `1e-9` relative plus
+//!    what the conditioning explains (see `same_outcome`), for moderate inputs, stable
+//!    steps and — closed loop — a heading resolved by the step.
 
 use std::mem::discriminant;
 use std::sync::atomic::AtomicBool;
