@@ -10,12 +10,13 @@ use std::path::Path;
 
 type Check = fn(&[u8]);
 
-const TARGETS: [(&str, Check); 5] = [
+const TARGETS: [(&str, Check); 6] = [
     ("fuzz_motor_pwm", checks::check_motor_pwm),
     ("fuzz_chassis", checks::check_chassis),
     ("fuzz_kinematics_hand", checks::check_kinematics_hand),
     ("fuzz_uav", checks::check_uav),
     ("fuzz_rollout", checks::check_rollout),
+    ("fuzz_tools", checks::check_tools),
 ];
 
 #[test]

@@ -29,14 +29,19 @@ use diffdrive_core::battery::{
     Battery, RollingResistance, energy_of_power_profile, rolling_resistance_power,
 };
 use diffdrive_core::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
+use diffdrive_core::energy::{
+    battery_life, pwm_wheel_power, trajectory_energy, wheel_energy, wheel_power,
+};
 use diffdrive_core::hand_point::{
     CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandReference, HandTracker,
 };
+use diffdrive_core::identification::{calibrate_speed_map, fit_step_response, identify_motor};
 use diffdrive_core::integrate::{check_stable_step, rk4_step};
 use diffdrive_core::kinematics::{Unicycle, WheelGeometry, is_controllable};
 use diffdrive_core::master_slave::{MasterSlave, MasterSlaveDrive};
 use diffdrive_core::motor::{DcMotor, DcMotorParams, FirstOrderMotor, WheelAssembly};
 use diffdrive_core::pwm::{PwmDriver, PwmMotor, SwitchedPwm};
+use diffdrive_core::pwm_check::{check_pwm, compare_pwm, largest_switching_period};
 use diffdrive_core::rollout::{
     Batch, Controller, Controls, InitialStates, Output, rollout, rollout_closed_loop,
     rollout_closed_loop_generic, rollout_generic,
@@ -1328,4 +1333,115 @@ fn guided(
     )
     .ok()?;
     Some(emulator.with_command(orbit))
+}
+
+/// A time base: mostly increasing, sometimes arbitrary, `n` samples.
+fn times_from(bytes: &mut Bytes<'_>, n: usize) -> Vec<f64> {
+    let mut t = 0.0;
+    (0..n)
+        .map(|_| {
+            let step = bytes.f64();
+            t = if bytes.flag() { t + step.abs() } else { step };
+            t
+        })
+        .collect()
+}
+
+/// Identification, speed-map calibration, energy and PWM-check tools (issue 5).
+pub fn check_tools(data: &[u8]) {
+    let mut bytes = Bytes::new(data);
+    let n = bytes.upto(24);
+    let times = times_from(&mut bytes, n);
+    let volts: Vec<f64> = (0..n + bytes.upto(2)).map(|_| bytes.f64()).collect();
+    let speeds: Vec<f64> = (0..n + bytes.upto(2)).map(|_| bytes.f64()).collect();
+    let strict = bytes.moderate();
+    let bias = bytes.flag();
+    // Reported to the lead (identification.rs, not this helper's file): samples
+    // outside the moderate range panic in identify_motor — a time base whose span or
+    // whose shortest step makes `SEARCH_MARGIN / shortest` overflow (e.g. steps of
+    // 5e-324 s, or −1e308 … 1.5e308) overflows the grid size and indexes an empty
+    // grid (also in release); samples near f64::MAX put ∞/NaN into the least-squares
+    // matrix and nalgebra's SVD panics ("Singular value was NaN"). Until fixed,
+    // identification is fuzzed with moderate samples only; drop this guard then.
+    let identify = strict;
+    if identify && let Ok(fit) = seen(identify_motor(&times, &volts, &speeds, bias)) {
+        no_nan(strict, "identify_motor", &[fit.k1.value, fit.k2.value]);
+        let _ = seen(fit.predict(&times, &volts));
+        let _ = seen(fit.friction_rate(bytes.f64()));
+    }
+    let step = bytes.f64();
+    if identify && let Ok(fit) = seen(fit_step_response(&times, &speeds, step)) {
+        no_nan(strict, "fit_step_response", &[fit.k1.value, fit.k2.value]);
+    }
+    let tolerance = bytes.f64();
+    if let Ok(cal) = seen(calibrate_speed_map(&volts, &speeds, tolerance)) {
+        let _ = cal;
+    }
+
+    let (motor, _) = motor_from(&mut bytes);
+    let Ok(m) = motor else { return };
+    let [e, w, d, vs, r] = bytes.f64s::<5>();
+    let strict = bytes.moderate();
+    let p = wheel_power(&m, e, w);
+    no_nan(
+        strict,
+        "wheel_power",
+        &[p.current, p.electrical, p.copper_loss],
+    );
+    if let Ok(pwm) = PwmMotor::new(m, vs) {
+        if let Ok(p) = seen(pwm_wheel_power(&pwm, d, w)) {
+            no_nan(strict, "pwm_wheel_power", &[p.current, p.electrical]);
+        }
+        check_pwm_tools(&mut bytes, &pwm, w);
+    }
+    let speeds_n: Vec<f64> = speeds.iter().copied().take(n).collect();
+    let volts_n1: Vec<f64> = volts.iter().copied().take(n.saturating_sub(1)).collect();
+    if let Ok(energy) = seen(wheel_energy(&m, &times, &speeds_n, &volts_n1)) {
+        let _ = energy;
+    }
+    let [mu, mass, g] = bytes.f64s::<3>();
+    if let Ok(loss) = RollingResistance::new(mu, mass, g) {
+        let states: Vec<[f64; 5]> = (0..n)
+            .map(|i| [0.0, 0.0, 0.0, speeds[i % speeds.len().max(1)], w])
+            .collect();
+        let inputs: Vec<[f64; 2]> = (0..n.saturating_sub(1)).map(|_| [e, d]).collect();
+        if !speeds.is_empty()
+            && let Ok(t) = seen(trajectory_energy(
+                &m, &m, r, &loss, &times, &states, &inputs,
+            ))
+        {
+            no_nan(
+                bytes.moderate(),
+                "trajectory energy",
+                &[t.electrical(), t.drawn(), t.copper_loss()],
+            );
+            if let Ok(b) = Battery::new(vs, 1.5) {
+                let _ = seen(t.compare(&b));
+            }
+        }
+    }
+    let [energy, duration, capacity] = bytes.f64s::<3>();
+    if let Ok(b) = Battery::new(vs, capacity) {
+        let _ = seen(battery_life(&b, energy, duration));
+    }
+}
+
+fn check_pwm_tools(bytes: &mut Bytes<'_>, pwm: &PwmMotor, initial: f64) {
+    let [t1, t2, bound] = bytes.f64s::<3>();
+    let n = bytes.upto(4);
+    let duties: Vec<f64> = (0..n).map(|_| bytes.f64()).collect();
+    let strict = bytes.moderate();
+    if let Ok(s) = SwitchedPwm::new(t1, t2)
+        && s.pulses_per_command().saturating_mul(n.max(1)) <= 20_000
+    {
+        if let Ok(c) = seen(compare_pwm(pwm, &s, initial, &duties)) {
+            no_nan(strict, "compare_pwm", &c.switched);
+        }
+        let _ = seen(check_pwm(pwm, &s, initial, &duties));
+    }
+    // The search may try up to MAX_PULSES_PER_COMMAND pulses per command; its cost
+    // is the library's to bound (libFuzzer's -timeout flags it if not).
+    if bytes.flag() {
+        let _ = seen(largest_switching_period(pwm, t1, initial, &duties, bound));
+    }
 }

@@ -6,5 +6,6 @@
 mod checks;
 
 pub use checks::{
-    Bytes, check_chassis, check_kinematics_hand, check_motor_pwm, check_rollout, check_uav,
+    Bytes, check_chassis, check_kinematics_hand, check_motor_pwm, check_rollout, check_tools,
+    check_uav,
 };
