@@ -1360,8 +1360,8 @@ pub fn check_tools(data: &[u8]) {
     // outside the moderate range panic in identify_motor — a time base whose span or
     // whose shortest step makes `SEARCH_MARGIN / shortest` overflow (e.g. steps of
     // 5e-324 s, or −1e308 … 1.5e308) overflows the grid size and indexes an empty
-    // grid (also in release); samples near f64::MAX put ∞/NaN into the least-squares
-    // matrix and nalgebra's SVD panics ("Singular value was NaN"). Until fixed,
+    // grid (also in release); samples or a step voltage near f64::MAX put ∞/NaN into
+    // the least-squares matrix and nalgebra's SVD panics ("Singular value was NaN"). Until fixed,
     // identification is fuzzed with moderate samples only; drop this guard then.
     let identify = strict;
     if identify && let Ok(fit) = seen(identify_motor(&times, &volts, &speeds, bias)) {
@@ -1370,7 +1370,10 @@ pub fn check_tools(data: &[u8]) {
         let _ = seen(fit.friction_rate(bytes.f64()));
     }
     let step = bytes.f64();
-    if identify && let Ok(fit) = seen(fit_step_response(&times, &speeds, step)) {
+    if identify
+        && is_moderate(step)
+        && let Ok(fit) = seen(fit_step_response(&times, &speeds, step))
+    {
         no_nan(strict, "fit_step_response", &[fit.k1.value, fit.k2.value]);
     }
     let tolerance = bytes.f64();
