@@ -382,3 +382,40 @@ mod identify_motor_example {
         main().unwrap();
     }
 }
+
+/// Fuzzer findings: a time base spanning ±1e308 overflowed the search grid's size, and
+/// a step voltage of −f64::MAX put NaN into the least-squares matrix (nalgebra's SVD
+/// panics on NaN). Both must be typed errors.
+#[test]
+fn fuzz_findings_extreme_logs_are_errors_not_panics() {
+    let r = identify_motor(
+        &[-1e308, -1., 0., 1., 1e308, 1.5e308],
+        &[1.; 6],
+        &[0., 1., 2., 2.5, 2.7, 2.8],
+        false,
+    );
+    assert!(
+        matches!(r, Err(Error::Invalid { name: "times", .. })),
+        "{r:?}"
+    );
+    let r = fit_step_response(
+        &[
+            -1.0,
+            -0.9988539581298828,
+            0.0011460418701172426,
+            1.0011460418701172,
+            2.0011460418701175,
+            3.0011460418701175,
+        ],
+        &[
+            0.0016226043701171875,
+            -0.0010631256103515625,
+            0.0010941162109375001,
+            0.0,
+            0.0,
+            -1.0,
+        ],
+        -f64::MAX,
+    );
+    assert!(r.is_err(), "{r:?}");
+}

@@ -1356,24 +1356,13 @@ pub fn check_tools(data: &[u8]) {
     let speeds: Vec<f64> = (0..n + bytes.upto(2)).map(|_| bytes.f64()).collect();
     let strict = bytes.moderate();
     let bias = bytes.flag();
-    // Reported to the lead (identification.rs, not this helper's file): samples
-    // outside the moderate range panic in identify_motor — a time base whose span or
-    // whose shortest step makes `SEARCH_MARGIN / shortest` overflow (e.g. steps of
-    // 5e-324 s, or −1e308 … 1.5e308) overflows the grid size and indexes an empty
-    // grid (also in release); samples or a step voltage near f64::MAX put ∞/NaN into
-    // the least-squares matrix and nalgebra's SVD panics ("Singular value was NaN"). Until fixed,
-    // identification is fuzzed with moderate samples only; drop this guard then.
-    let identify = strict;
-    if identify && let Ok(fit) = seen(identify_motor(&times, &volts, &speeds, bias)) {
+    if let Ok(fit) = seen(identify_motor(&times, &volts, &speeds, bias)) {
         no_nan(strict, "identify_motor", &[fit.k1.value, fit.k2.value]);
         let _ = seen(fit.predict(&times, &volts));
         let _ = seen(fit.friction_rate(bytes.f64()));
     }
     let step = bytes.f64();
-    if identify
-        && is_moderate(step)
-        && let Ok(fit) = seen(fit_step_response(&times, &speeds, step))
-    {
+    if let Ok(fit) = seen(fit_step_response(&times, &speeds, step)) {
         no_nan(strict, "fit_step_response", &[fit.k1.value, fit.k2.value]);
     }
     let tolerance = bytes.f64();

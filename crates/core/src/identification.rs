@@ -329,6 +329,10 @@ impl Problem<'_> {
 
     fn linear_fit(&self, k2: f64) -> Option<LinearFit> {
         let basis = self.basis(k2);
+        // Inputs near f64::MAX overflow the recursion; nalgebra's SVD panics on NaN.
+        if !basis.iter().all(|v| v.is_finite()) {
+            return None;
+        }
         let y = DVector::from_column_slice(self.speeds);
         let coefficients = basis.clone().svd(true, true).solve(&y, 1e-14).ok()?;
         let residual_sum_of_squares = (&y - &basis * &coefficients).norm_squared();
@@ -358,6 +362,15 @@ impl Problem<'_> {
             (1.0 / (SEARCH_MARGIN * duration)).ln(),
             (SEARCH_MARGIN / shortest).ln(),
         );
+        if !(low.is_finite() && high.is_finite() && high > low) {
+            return Err(Error::Invalid {
+                name: "times",
+                value: duration,
+                rule: "the record length and the shortest sampling interval must be finite and \
+                       positive with a representable ratio (times span too wide a range)"
+                    .into(),
+            });
+        }
         let points =
             (((high - low) / std::f64::consts::LN_10) * GRID_PER_DECADE).ceil() as usize + 1;
         let grid: Vec<f64> = (0..points)
