@@ -224,22 +224,12 @@ def vectors(n: int, elements: st.SearchStrategy[float]) -> st.SearchStrategy[Any
 # Outcomes
 # --------------------------------------------------------------------------------
 
-# pyo3's conversion of an out-of-range Python int raises OverflowError (an
-# ArithmeticError, not a ValueError). Tolerated here so that the properties can keep
-# running; pinned by the strict xfails in KNOWN DEVIATIONS below until fixed.
-PYO3_INT_OVERFLOW = re.compile(
-    r"int too large to convert to float|can't convert negative int to unsigned|"
-    r"int too big to convert|Python int too large"
+# pyo3's OverflowError (an ArithmeticError, not a ValueError) for a negative or huge
+# `robot` index of the per-robot methods; tolerated so that the properties keep
+# running, pinned by test_negative_robot_index_is_a_value_error.
+ROBOT_INDEX_OVERFLOW = re.compile(
+    r"(can't convert negative int to unsigned|int too big to convert) while processing 'robot'"
 )
-# NumPy's own message for a ragged nested sequence does not name the argument;
-# tolerated and pinned the same way.
-NUMPY_RAGGED = re.compile(r"setting an array element with a sequence|inhomogeneous")
-# rust-numpy's refusal of a C-contiguous but misaligned float64 array, which the
-# rollout binding passes through instead of converting; tolerated and pinned.
-MISALIGNED = re.compile(r"not contiguous or is misaligned")
-# rollout_closed_loop's message for a model the controller cannot drive says what it
-# expected but not which argument; tolerated and pinned.
-CONTROLLER_MODEL = re.compile(r"drives a \w+ \(or a list of them\), got")
 
 
 @dataclass
@@ -272,11 +262,7 @@ def run(call: Call) -> tuple[bool, Any]:
             pytest.fail(f"PanicException from {describe(call)}: {error}")
         documented = (ValueError, TypeError, *call.extra)
         text = message_of(error)
-        tolerated = (
-            isinstance(error, OverflowError) and PYO3_INT_OVERFLOW.search(text) is not None
-        ) or (isinstance(error, ValueError) and NUMPY_RAGGED.search(text) is not None)
-        if isinstance(error, TypeError) and MISALIGNED.search(text) and call.wild:
-            tolerated = True
+        tolerated = isinstance(error, OverflowError) and ROBOT_INDEX_OVERFLOW.search(text)
         if not isinstance(error, documented) and not tolerated:
             pytest.fail(f"undocumented {type(error).__name__} from {describe(call)}: {text}")
         return False, error
@@ -291,10 +277,6 @@ def describe(call: Call) -> str:
 
 def names_an_argument(error: BaseException, names: set[str]) -> bool:
     text = message_of(error)
-    if any(p.search(text) for p in (NUMPY_RAGGED, MISALIGNED, CONTROLLER_MODEL)):
-        return True
-    if isinstance(error, OverflowError) and PYO3_INT_OVERFLOW.search(text):
-        return True  # tolerated: every pattern above is pinned by a strict xfail below
     return any(re.search(rf"\b{re.escape(n)}\b", text) for n in names)
 
 
@@ -314,6 +296,8 @@ def check_model(model: Any) -> None:
     """A constructed model round-trips through pickle and repr and hashes stably."""
     if type(model).__name__ not in diffdrive.__all__:
         return  # not importable from `diffdrive`: test_every_extension_name_is_exported
+    if not constructible(type(model)):
+        return  # a result object (e.g. MotorFit): no constructor to round-trip through
     assert pickle.loads(pickle.dumps(model)) == model
     namespace = {name: getattr(diffdrive, name) for name in diffdrive.__all__}
     namespace.update(nan=math.nan, inf=math.inf)
@@ -737,7 +721,26 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "OrbitGuidance": _orbit,
     "GuidedUav": lambda: EXTENSION.GuidedUav(emulator=_emulator(), law=_orbit()),
     "DormandPrince": lambda: EXTENSION.DormandPrince(rtol=1e-6, atol=1e-9),
+    "MotorFit": lambda: _motor_fit(),
 }
+
+
+def _motor_fit() -> Any:
+    """A fit of a noiseless first-order step response (MotorFit has no constructor)."""
+    motor = EXTENSION.FirstOrderMotor(k1=50.0, k2=20.0)
+    times = np.linspace(0.0, 0.5, 51)
+    return EXTENSION.identify_motor(times, np.full_like(times, 6.0), motor.step_response(times, 6.0))
+
+
+def constructible(cls: type) -> bool:
+    """Result classes (e.g. MotorFit) have no public constructor."""
+    try:
+        cls()
+    except TypeError as error:
+        return "cannot create" not in str(error)
+    except Exception:  # noqa: BLE001 - a constructor that refused no arguments exists
+        return True
+    return True
 
 
 def example_instances() -> st.SearchStrategy[Any]:
@@ -815,7 +818,7 @@ def signature_keys() -> list[str]:
         obj = public_object(name)
         if name in CONSTANTS or name in JOINT or name in EXCEPTIONS or name == "__version__":
             continue
-        if name not in ENTRIES:
+        if name not in ENTRIES and (name not in PUBLIC_CLASSES or constructible(obj)):
             keys.append(name)
         if name in PUBLIC_CLASSES:
             keys += [f"{name}.{a}" for a in public_attributes(obj)
@@ -1025,8 +1028,7 @@ def expected_shape(b: Batch) -> tuple[int, ...]:
     return (b.robots, b.nx) if b.final_only else (b.robots, b.steps + 1, b.nx)
 
 
-# "unaligned" is left out: see test_rollout_converts_misaligned_arrays.
-@given(b=batches(), layout=st.sampled_from([x for x in LAYOUTS if x != "unaligned"]), dtype=st.sampled_from(["float64", "float32", ">f8"]))
+@given(b=batches(), layout=st.sampled_from(LAYOUTS), dtype=st.sampled_from(["float64", "float32", ">f8"]))
 def test_rollout_is_independent_of_dtype_and_memory_layout(
     b: Batch, layout: str, dtype: str
 ) -> None:
@@ -1093,8 +1095,7 @@ def test_rollout_with_broken_arguments(b: Batch, broken: list[str], data: st.Dat
     tracker=hand_trackers,
     robots=st.integers(1, 4),
     steps=st.integers(0, 10),
-    # A copy: misaligned arrays are pinned in test_rollout_converts_misaligned_arrays.
-    x0=vectors(3, moderate_signed).map(lambda v: np.array(v, dtype=np.float64)),
+    x0=vectors(3, moderate_signed).map(lambda v: np.asarray(v, dtype=np.float64)),
     method=METHODS,
     final_only=st.booleans(),
     broken=st.lists(
@@ -1145,25 +1146,29 @@ def test_to_statespace_any_arguments(a: Any, b: Any) -> None:
         # Documented: ImportError naming the optional dependency, whatever the input.
         assert not ok and isinstance(result, ImportError) and "control" in str(result)
         return
-    # The messages of NumPy's own conversions do not name the argument: pinned by
-    # test_to_statespace_names_an_unconvertible_argument; only the class is checked.
-    assert ok or isinstance(result, (ValueError, TypeError, OverflowError)), result
+    check_outcome(call)
 
 
 @pytest.mark.skipif(not HAS_CONTROL, reason="python-control not installed")
-@pytest.mark.xfail(strict=True, reason="bug: to_statespace converts with np.asarray(..., "
-                   "float64), whose errors do not name `a`/`b` (and complex input loses its "
-                   "imaginary part with only a warning)")
 def test_to_statespace_names_an_unconvertible_argument() -> None:
     with pytest.raises(TypeError, match="`b`"):
         diffdrive.to_statespace(np.eye(3), np.array([["x", "y"]] * 3))
 
 
 # --------------------------------------------------------------------------------
-# KNOWN DEVIATIONS from the contract, found by the properties above. Each is strict:
-# it starts passing (and so fails as XPASS) once fixed, and the tolerance above
-# should then be removed.
+# Deviations the properties above found, each pinned by its smallest input. The
+# strict xfails are still open (they fail as XPASS once fixed, and the tolerance they
+# name should then go); the others were fixed and stay as regression tests.
 # --------------------------------------------------------------------------------
+
+
+@pytest.mark.xfail(strict=True, reason="bug: a negative `robot` index gives pyo3's "
+                   "OverflowError, not a ValueError (the constructors' counts were fixed; "
+                   "phase/reference/control/heading_rate were not)")
+def test_negative_robot_index_is_a_value_error() -> None:
+    reference = diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=1.0, robots=2)
+    with pytest.raises(ValueError, match="robot"):
+        reference.phase(-1)
 
 
 def test_huge_int_parameter_is_a_parameter_error() -> None:
@@ -1228,9 +1233,6 @@ def test_saturation_message_names_the_argument() -> None:
         speed_map.duty_strict(1e6)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: a NumPy complex scalar for a float parameter "
-                   "is accepted with its imaginary part dropped (only a ComplexWarning); "
-                   "it should be a TypeError like Python's complex")
 def test_numpy_complex_scalar_parameter_is_refused() -> None:
     with pytest.raises(TypeError, match="offset"):
         diffdrive.HandPoint(offset=np.complex128(1 + 2j))
