@@ -15,8 +15,12 @@ use numpy::{
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyFloat, PyInt, PyTuple};
+use pyo3::types::{PyFloat, PyInt, PyList, PyTuple};
 use pyo3::{IntoPyObjectExt, intern};
+
+use diffdrive_core::Result as CoreResult;
+
+use crate::error::CoreError;
 
 /// Above this many elements an element-wise call releases the GIL; below it the
 /// release costs more than it frees.
@@ -88,27 +92,44 @@ pub fn float_array<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let py = obj.py();
     if let Ok(array) = obj.cast::<PyArrayDyn<f64>>()
+        && array.is_aligned()
         && (!contiguous || array.is_c_contiguous())
     {
         return Ok(array.clone());
     }
     let np = numpy(py)?;
-    let array = np.call_method1(intern!(py, "asarray"), (obj,))?;
+    let array = np
+        .call_method1(intern!(py, "asarray"), (obj,))
+        .map_err(|e| name_error(py, e, name))?;
     let untyped = array.cast::<PyUntypedArray>()?;
     check_real_dtype(untyped, name)?;
-    let convert = if contiguous {
-        intern!(py, "ascontiguousarray")
+    // `require` also copies misaligned data, which Rust cannot borrow.
+    let requirements = if contiguous {
+        intern!(py, "CA")
     } else {
-        intern!(py, "asarray")
+        intern!(py, "A")
     };
-    let converted = np.call_method1(convert, (array, intern!(py, "float64")))?;
+    let converted = np.call_method1(
+        intern!(py, "require"),
+        (array, intern!(py, "float64"), requirements),
+    )?;
     Ok(converted.cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// NumPy's conversion errors (e.g. a ragged nested sequence) with the argument's
+/// name in front.
+fn name_error(py: Python<'_>, error: PyErr, name: &str) -> PyErr {
+    if error.is_instance_of::<PyValueError>(py) {
+        PyValueError::new_err(format!("`{name}`: {}", error.value(py)))
+    } else {
+        error
+    }
 }
 
 /// A Python number (not an array): the fast path of the element-wise functions.
 fn python_scalar(obj: &Bound<'_, PyAny>) -> Option<f64> {
     if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() {
-        obj.extract::<f64>().ok()
+        real(obj).ok()
     } else {
         None
     }
@@ -131,6 +152,15 @@ pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f
         }
         return Ok(out);
     }
+    if let Ok(list) = obj.cast::<PyList>() {
+        if list.len() != N {
+            return Err(length_error(name, N, &[list.len()]));
+        }
+        for (slot, item) in out.iter_mut().zip(list.iter()) {
+            *slot = item_as_f64(&item, name)?;
+        }
+        return Ok(out);
+    }
     let array = float_array(obj, name, false)?;
     let readonly = array.readonly();
     let view = readonly.as_array();
@@ -148,9 +178,7 @@ fn item_as_f64(item: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
         return Ok(x);
     }
     // NumPy scalars and other real numbers; complex and strings are refused.
-    if item.is_instance_of::<pyo3::types::PyComplex>()
-        || item.is_instance_of::<pyo3::types::PyString>()
-    {
+    if is_complex(item) || item.is_instance_of::<pyo3::types::PyString>() {
         return Err(PyTypeError::new_err(format!(
             "`{name}` holds {}, expected real numbers",
             item.get_type().name()?
@@ -229,13 +257,23 @@ pub fn elementwise<'py, const I: usize, const O: usize>(
     inputs: [(&Bound<'py, PyAny>, &'static str); I],
     f: impl Fn([f64; I]) -> [f64; O] + Sync,
 ) -> PyResult<Bound<'py, PyAny>> {
+    try_elementwise(py, inputs, |x| Ok(f(x)))
+}
+
+/// [`elementwise`] for a core function that can fail: the first error (in
+/// row-major order) is raised as its Python exception.
+pub fn try_elementwise<'py, const I: usize, const O: usize>(
+    py: Python<'py>,
+    inputs: [(&Bound<'py, PyAny>, &'static str); I],
+    f: impl Fn([f64; I]) -> CoreResult<[f64; O]> + Sync,
+) -> PyResult<Bound<'py, PyAny>> {
     let mut scalars = [0.0; I];
     let all_scalar = inputs
         .iter()
         .zip(scalars.iter_mut())
         .all(|((obj, _), slot)| python_scalar(obj).map(|x| *slot = x).is_some());
     if all_scalar {
-        let out = guarded(|| f(scalars))?;
+        let out = guarded(|| f(scalars))?.map_err(CoreError)?;
         return if O == 1 {
             out[0].into_bound_py_any(py)
         } else {
@@ -274,7 +312,7 @@ pub fn elementwise<'py, const I: usize, const O: usize>(
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
 
     let count: usize = shape.iter().product();
-    let work = || {
+    let work = || -> CoreResult<()> {
         let mut iters: Vec<_> = views.iter().map(|v| v.iter()).collect();
         for k in 0..count {
             let mut x = [0.0; I];
@@ -283,17 +321,19 @@ pub fn elementwise<'py, const I: usize, const O: usize>(
                     *slot = *value;
                 }
             }
-            let y = f(x);
+            let y = f(x)?;
             for (out, value) in slices.iter_mut().zip(y) {
                 out[k] = value;
             }
         }
+        Ok(())
     };
     if count >= DETACH_THRESHOLD {
-        py.detach(|| guarded(work))?;
+        py.detach(|| guarded(work))?
     } else {
-        guarded(work)?;
+        guarded(work)?
     }
+    .map_err(CoreError)?;
     drop(writers);
 
     if shape.is_empty() {
@@ -323,4 +363,132 @@ pub fn elementwise<'py, const I: usize, const O: usize>(
     } else {
         PyTuple::new(py, outputs).map(Bound::into_any)
     }
+}
+
+/// Turn output `index` of an element-wise result (0.0 / 1.0) into booleans: a
+/// Python `bool` for scalar results, a `bool` array otherwise.
+pub fn flag_output<'py>(result: Bound<'py, PyAny>, index: usize) -> PyResult<Bound<'py, PyAny>> {
+    let py = result.py();
+    let tuple = result.cast_into::<PyTuple>()?;
+    let mut items: Vec<Bound<'py, PyAny>> = tuple.iter().collect();
+    let item = &items[index];
+    let flag = if let Ok(x) = item.extract::<f64>()
+        && item.is_instance_of::<PyFloat>()
+    {
+        pyo3::types::PyBool::new(py, x != 0.0).to_owned().into_any()
+    } else {
+        item.call_method1(intern!(py, "astype"), (intern!(py, "bool"),))?
+    };
+    items[index] = flag;
+    PyTuple::new(py, items).map(Bound::into_any)
+}
+
+/// A 1-D float64 array copied into a `Vec` (for core functions that take slices).
+pub fn float_vec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let array = float_array(obj, name, false)?;
+    let readonly = array.readonly();
+    let view = readonly.as_array();
+    if view.ndim() != 1 {
+        return Err(PyValueError::new_err(format!(
+            "`{name}` has shape {}, expected a 1-D sequence",
+            shape_str(view.shape())
+        )));
+    }
+    Ok(view.iter().copied().collect())
+}
+
+/// A real parameter: a Python int beyond float range becomes ±inf (which the core
+/// then refuses, naming the parameter) instead of pyo3's unnamed `OverflowError`.
+pub fn real(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if is_complex(obj) {
+        return Err(PyTypeError::new_err(format!(
+            "expected a real number, got {}",
+            obj.get_type().name()?
+        )));
+    }
+    match obj.extract::<f64>() {
+        Ok(x) => Ok(x),
+        Err(e)
+            if obj.is_instance_of::<PyInt>()
+                && e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) =>
+        {
+            let negative = obj.lt(0)?;
+            Ok(if negative {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            })
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// A Python or NumPy complex scalar (whose `__float__` would drop the imaginary
+/// part with only a warning).
+fn is_complex(obj: &Bound<'_, PyAny>) -> bool {
+    if obj.is_exact_instance_of::<PyFloat>() || obj.is_exact_instance_of::<PyInt>() {
+        return false;
+    }
+    if obj.is_instance_of::<pyo3::types::PyComplex>() {
+        return true;
+    }
+    obj.getattr(intern!(obj.py(), "dtype"))
+        .and_then(|d| d.getattr(intern!(obj.py(), "kind")))
+        .and_then(|k| k.extract::<String>())
+        .is_ok_and(|k| k == "c")
+}
+
+/// A count (robots, steps, samples): a non-negative integer, else `ParameterError`
+/// naming it.
+fn count(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<usize> {
+    if !obj.is_instance_of::<PyInt>() && obj.getattr(intern!(obj.py(), "__index__")).is_err() {
+        return Err(PyTypeError::new_err(format!(
+            "`{name}` must be an integer, got {}",
+            obj.get_type().name()?
+        )));
+    }
+    obj.extract::<usize>().map_err(|_| {
+        let shown = obj.repr().map(|r| r.to_string()).unwrap_or_default();
+        crate::error::ParameterError::new_err(format!(
+            "parameter `{name}` = {shown} must be a non-negative integer below 2**64"
+        ))
+    })
+}
+
+/// [`count`] named `robots`.
+pub fn robots(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "robots")
+}
+
+/// [`count`] named `robots`, optional.
+pub fn optional_robots(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        count(obj, "robots").map(Some)
+    }
+}
+
+/// [`count`] named `steps`.
+pub fn steps(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "steps")
+}
+
+/// [`count`] named `steps`, optional.
+pub fn optional_steps(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        count(obj, "steps").map(Some)
+    }
+}
+
+/// [`count`] named `samples`.
+pub fn samples(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "samples")
+}
+
+/// [`count`] named `max_steps`.
+pub fn max_steps(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "max_steps")
 }

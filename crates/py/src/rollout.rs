@@ -12,25 +12,29 @@ use diffdrive_core::rollout::{
 use diffdrive_core::{Error, Result as CoreResult};
 use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::pyclass::PyClass;
 use pyo3::types::{PyList, PyTuple};
 
 use diffdrive_core::dynamics::CoupledDrive;
-use diffdrive_core::hand_point::{CircleReference, HandTracker};
+use diffdrive_core::hand_point::{CircleReference, FigureEightReference, HandTracker};
 use diffdrive_core::kinematics::Unicycle;
 
 use crate::convert::{float_array, guarded, shape_str};
 use crate::dynamics::PyCoupledDrive;
 use crate::error::CoreError;
-use crate::hand_point::PyHandTracker;
+use crate::hand_point::{PyHandTracker, Tracker};
 use crate::integrate::Method;
 use crate::kinematics::PyUnicycle;
+use crate::uav::PyGuidedUav;
 
 /// A model class whose Rust model can be rolled out with `NX` states and `NU` inputs.
 pub trait Rollable<const NX: usize, const NU: usize>:
-    Dynamics<NX, NU> + Copy + Send + Sync + 'static
+    Dynamics<NX, NU> + Clone + Send + Sync + 'static
 {
     /// The Python class name, for messages.
     const NAME: &'static str;
@@ -58,7 +62,7 @@ pub trait Rollable<const NX: usize, const NU: usize>:
 /// A Python model class wrapping a [`Rollable`] Rust model.
 pub trait ModelClass: PyClass<Frozen = pyo3::pyclass::boolean_struct::True> + Sync {
     /// The wrapped Rust model.
-    type Inner: Copy;
+    type Inner: Clone;
     /// A copy of it.
     fn inner(&self) -> Self::Inner;
 }
@@ -292,11 +296,26 @@ fn output_array<'py>(
     }
 }
 
+/// Rollouts of at least this many robot-steps watch for Ctrl-C; below it the
+/// watcher thread would cost more than the rollout.
+const WATCH_SIGNALS_FROM: u128 = 1 << 18;
+
+/// How often a long rollout looks for pending Python signals.
+const SIGNAL_POLL: Duration = Duration::from_millis(25);
+
 /// Run `work` on the flat output with the GIL released, turning a panic into a
 /// `RuntimeError` and a core error into its Python exception.
+///
+/// For large batches the work runs on a scoped thread while this thread polls for
+/// Python signals; a pending signal (Ctrl-C) sets `cancel`, which the core reads
+/// every few hundred steps, and the signal handler's exception (usually
+/// `KeyboardInterrupt`) is raised. The output's contents are then unspecified, and
+/// no result is returned.
 fn run_detached<'py>(
     py: Python<'py>,
     output: &Bound<'py, PyArrayDyn<f64>>,
+    batch: &Batch<'_>,
+    cancel: &AtomicBool,
     work: impl FnOnce(&mut [f64]) -> CoreResult<()> + Send,
 ) -> PyResult<()> {
     let mut writer = output.try_readwrite().map_err(|e| {
@@ -308,8 +327,42 @@ fn run_detached<'py>(
     let slice = writer
         .as_slice_mut()
         .map_err(|e| PyValueError::new_err(format!("`out`: {e}")))?;
-    py.detach(|| guarded(|| work(slice)))?
-        .map_err(|e| CoreError(e).into())
+    let size = batch.robots() as u128 * batch.steps() as u128;
+    if size < WATCH_SIGNALS_FROM {
+        return py
+            .detach(|| guarded(|| work(slice)))?
+            .map_err(|e| CoreError(e).into());
+    }
+    let (result, signal) = py.detach(|| {
+        std::thread::scope(|scope| {
+            let waiter = std::thread::current();
+            let worker = scope.spawn(move || {
+                let result = guarded(|| work(slice));
+                waiter.unpark();
+                result
+            });
+            let mut signal = None;
+            while !worker.is_finished() {
+                std::thread::park_timeout(SIGNAL_POLL);
+                if signal.is_none()
+                    && let Err(e) = Python::attach(|py| py.check_signals())
+                {
+                    cancel.store(true, Ordering::Relaxed);
+                    signal = Some(e);
+                }
+            }
+            let result = worker.join().unwrap_or_else(|_| {
+                Err(PyRuntimeError::new_err(
+                    "internal error in diffdrive: rollout thread panicked",
+                ))
+            });
+            (result, signal)
+        })
+    });
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    result?.map_err(|e| CoreError(e).into())
 }
 
 /// Arguments common to both rollouts, already converted.
@@ -374,15 +427,17 @@ where
     } else {
         Output::Trajectory
     };
+    let cancel = AtomicBool::new(false);
     let batch = Batch::new(robots, steps, dt, output)
         .map_err(CoreError)?
-        .with_finite_check(options.check_finite);
+        .with_finite_check(options.check_finite)
+        .with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
     let x0_read = x0.try_readonly()?;
     let c_read = controls.try_readonly()?;
     let x0_slice = x0_read.as_slice()?;
     let c_slice = c_read.as_slice()?;
-    run_detached(py, &out, |buffer| {
+    run_detached(py, &out, &batch, &cancel, |buffer| {
         let initial = InitialStates::new(x0_slice, x0_rows);
         let controls = Controls::new(c_slice, c_rows, c_steps);
         match method {
@@ -423,13 +478,15 @@ where
     } else {
         Output::Trajectory
     };
+    let cancel = AtomicBool::new(false);
     let batch = Batch::new(robots, steps, dt, output)
         .map_err(CoreError)?
-        .with_finite_check(options.check_finite);
+        .with_finite_check(options.check_finite)
+        .with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
     let x0_read = x0.try_readonly()?;
     let x0_slice = x0_read.as_slice()?;
-    run_detached(py, &out, |buffer| {
+    run_detached(py, &out, &batch, &cancel, |buffer| {
         let initial = InitialStates::new(x0_slice, x0_rows);
         match method {
             Method::Rk4 => {
@@ -469,11 +526,11 @@ pub fn rollout<'py>(
     model: &Bound<'py, PyAny>,
     initial_state: &Bound<'py, PyAny>,
     control: &Bound<'py, PyAny>,
-    dt: f64,
+    #[pyo3(from_py_with = crate::convert::real)] dt: f64,
     method: &str,
     final_only: bool,
     out: Option<Bound<'py, PyAny>>,
-    steps: Option<usize>,
+    #[pyo3(from_py_with = crate::convert::optional_steps)] steps: Option<usize>,
     check_finite: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
@@ -500,8 +557,7 @@ pub fn rollout<'py>(
             }
         };
     }
-    try_model!(PyUnicycle, 3, 2);
-    try_model!(PyCoupledDrive, 5, 2);
+    crate::rollout::for_each_model!(try_model);
     Err(PyTypeError::new_err(format!(
         "`model` must be a model with dynamics ({OPEN_LOOP_MODELS}) or a list of them, got {}",
         type_name(model)
@@ -509,7 +565,9 @@ pub fn rollout<'py>(
 }
 
 /// The classes `rollout` accepts, for its error message.
-const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive";
+const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor, \
+                                FirstOrderMotor, PwmMotor, MasterSlaveDrive, HandPointUnicycle, \
+                                ConstrainedUnicycle, UavEmulator";
 
 /// Batched closed-loop rollout: see `diffdrive.rollout_closed_loop` in the stubs.
 #[pyfunction]
@@ -520,13 +578,13 @@ pub fn rollout_closed_loop<'py>(
     model: &Bound<'py, PyAny>,
     controller: &Bound<'py, PyAny>,
     initial_state: &Bound<'py, PyAny>,
-    steps: usize,
-    dt: f64,
+    #[pyo3(from_py_with = crate::convert::steps)] steps: usize,
+    #[pyo3(from_py_with = crate::convert::real)] dt: f64,
     method: &str,
     final_only: bool,
     out: Option<Bound<'py, PyAny>>,
     check_finite: bool,
-    robots: Option<usize>,
+    #[pyo3(from_py_with = crate::convert::optional_robots)] robots: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
         method: method.to_owned(),
@@ -537,31 +595,40 @@ pub fn rollout_closed_loop<'py>(
     };
     empty_models(model)?;
     macro_rules! try_controller {
-        ($controller:ty, $class:ty, $nx:literal, $nu:literal) => {
+        ($controller:ty, $extract:expr, $class:ty, $nx:literal, $nu:literal) => {
             if let Ok(c) = controller.cast::<$controller>() {
-                let law = c.get().inner();
-                let models = models_of::<$class>(model)?.ok_or_else(|| {
-                    PyTypeError::new_err(format!(
-                        "{} drives a {} (or a list of them), got {}",
-                        <$controller as PyClass>::NAME,
-                        <$class as PyClass>::NAME,
-                        type_name(model)
-                    ))
-                })?;
-                return closed_loop::<_, _, $nx, $nu>(
-                    py,
-                    models,
-                    &law,
-                    initial_state,
-                    steps,
-                    dt,
-                    &options,
-                )
-                .map(Bound::into_any);
+                if let Some(law) = $extract(c.get()) {
+                    let models = models_of::<$class>(model)?.ok_or_else(|| {
+                        PyTypeError::new_err(format!(
+                            "`model` must be a {} (or a list of them) for a {}, got {}",
+                            <$class as PyClass>::NAME,
+                            <$controller as PyClass>::NAME,
+                            type_name(model)
+                        ))
+                    })?;
+                    return closed_loop::<_, _, $nx, $nu>(
+                        py,
+                        models,
+                        &law,
+                        initial_state,
+                        steps,
+                        dt,
+                        &options,
+                    )
+                    .map(Bound::into_any);
+                }
             }
         };
     }
-    try_controller!(PyHandTracker, PyUnicycle, 3, 2);
+    try_controller!(PyHandTracker, circle_tracker, PyUnicycle, 3, 2);
+    try_controller!(PyHandTracker, eight_tracker, PyUnicycle, 3, 2);
+    try_controller!(
+        PyGuidedUav,
+        |g: &PyGuidedUav| Some(g.controller.clone()),
+        PyUnicycle,
+        3,
+        2
+    );
     Err(PyTypeError::new_err(format!(
         "`controller` must be one of the library's controllers ({CONTROLLERS}), got {}",
         type_name(controller)
@@ -569,27 +636,108 @@ pub fn rollout_closed_loop<'py>(
 }
 
 /// The controllers `rollout_closed_loop` accepts, for its error message.
-const CONTROLLERS: &str = "HandTracker";
+const CONTROLLERS: &str = "HandTracker, GuidedUav";
 
-impl ModelClass for PyUnicycle {
-    type Inner = Unicycle;
-    fn inner(&self) -> Unicycle {
-        self.0
+fn circle_tracker(t: &PyHandTracker) -> Option<HandTracker<CircleReference>> {
+    match t.0 {
+        Tracker::Circle(c) => Some(c),
+        Tracker::FigureEight(_) => None,
     }
 }
+
+fn eight_tracker(t: &PyHandTracker) -> Option<HandTracker<FigureEightReference>> {
+    match t.0 {
+        Tracker::FigureEight(c) => Some(c),
+        Tracker::Circle(_) => None,
+    }
+}
+
+/// Call `$callback!(PyClass, NX, NU)` for every model class with dynamics.
+macro_rules! for_each_model {
+    ($callback:ident) => {
+        $callback!(crate::kinematics::PyUnicycle, 3, 2);
+        $callback!(crate::dynamics::PyCoupledDrive, 5, 2);
+        $callback!(crate::dynamics::PyPwmCoupledDrive, 5, 2);
+        $callback!(crate::motor::PyDcMotor, 1, 1);
+        $callback!(crate::motor::PyFirstOrderMotor, 1, 1);
+        $callback!(crate::pwm::PyPwmMotor, 1, 1);
+        $callback!(crate::master_slave::PyMasterSlaveDrive, 2, 1);
+        $callback!(crate::hand_point::PyHandPointUnicycle, 3, 2);
+        $callback!(crate::uav::PyConstrainedUnicycle, 3, 2);
+        $callback!(crate::uav::PyUavEmulator, 3, 1);
+    };
+}
+pub(crate) use for_each_model;
+
+/// [`ModelClass`] for a tuple-struct wrapper `Class(pub Inner)`.
+macro_rules! model_class {
+    ($class:ty, $inner:ty) => {
+        impl ModelClass for $class {
+            type Inner = $inner;
+            fn inner(&self) -> $inner {
+                self.0.clone()
+            }
+        }
+    };
+}
+
+model_class!(PyUnicycle, Unicycle);
 rollable_with_exact!(Unicycle, 3, 2, "Unicycle");
-
-impl ModelClass for PyCoupledDrive {
-    type Inner = CoupledDrive;
-    fn inner(&self) -> CoupledDrive {
-        self.0
-    }
-}
+model_class!(PyCoupledDrive, CoupledDrive);
 rollable!(CoupledDrive, 5, 2, "CoupledDrive");
-
-impl ModelClass for PyHandTracker {
-    type Inner = HandTracker<CircleReference>;
-    fn inner(&self) -> Self::Inner {
-        self.0
-    }
-}
+model_class!(
+    crate::dynamics::PyPwmCoupledDrive,
+    diffdrive_core::dynamics::PwmCoupledDrive
+);
+rollable!(
+    diffdrive_core::dynamics::PwmCoupledDrive,
+    5,
+    2,
+    "PwmCoupledDrive"
+);
+model_class!(crate::motor::PyDcMotor, diffdrive_core::motor::DcMotor);
+rollable_with_exact!(diffdrive_core::motor::DcMotor, 1, 1, "DcMotor");
+model_class!(
+    crate::motor::PyFirstOrderMotor,
+    diffdrive_core::motor::FirstOrderMotor
+);
+rollable_with_exact!(
+    diffdrive_core::motor::FirstOrderMotor,
+    1,
+    1,
+    "FirstOrderMotor"
+);
+model_class!(crate::pwm::PyPwmMotor, diffdrive_core::pwm::PwmMotor);
+rollable_with_exact!(diffdrive_core::pwm::PwmMotor, 1, 1, "PwmMotor");
+model_class!(
+    crate::master_slave::PyMasterSlaveDrive,
+    diffdrive_core::master_slave::MasterSlaveDrive
+);
+rollable_with_exact!(
+    diffdrive_core::master_slave::MasterSlaveDrive,
+    2,
+    1,
+    "MasterSlaveDrive"
+);
+model_class!(
+    crate::hand_point::PyHandPointUnicycle,
+    diffdrive_core::hand_point::HandPointUnicycle
+);
+rollable!(
+    diffdrive_core::hand_point::HandPointUnicycle,
+    3,
+    2,
+    "HandPointUnicycle"
+);
+model_class!(
+    crate::uav::PyConstrainedUnicycle,
+    diffdrive_core::uav::ConstrainedUnicycle
+);
+rollable_with_exact!(
+    diffdrive_core::uav::ConstrainedUnicycle,
+    3,
+    2,
+    "ConstrainedUnicycle"
+);
+model_class!(crate::uav::PyUavEmulator, diffdrive_core::uav::UavEmulator);
+rollable!(diffdrive_core::uav::UavEmulator, 3, 1, "UavEmulator");
