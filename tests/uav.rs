@@ -261,3 +261,20 @@ fn speed_map_spanning_more_than_f64_max_stays_in_range() {
     let wide = SpeedMap::new(&[(-100.0, -f64::MAX), (100.0, f64::MAX)]).unwrap();
     assert!(wide.speed(50.0).is_finite() && wide.duty(f64::MAX / 2.0).duty.is_finite());
 }
+
+/// A model-based table larger than `MAX_MODEL_SAMPLES` is refused before allocating
+/// (10¹² samples once aborted the Python interpreter), and a saturated strict request
+/// names its argument `speed`.
+#[test]
+fn model_map_sample_count_is_bounded_and_strict_duty_names_speed() {
+    use diffdrive::uav::MAX_MODEL_SAMPLES;
+    let too_many = SpeedMap::from_gains(50.0, 20.0, 1.0, 12.0, 1_000_000_000_000);
+    assert!(
+        matches!(too_many, Err(Error::OutOfRange { name: "samples", max, .. }) if max == MAX_MODEL_SAMPLES as f64),
+        "{too_many:?}"
+    );
+    assert!(SpeedMap::from_gains(50.0, 20.0, 1.0, 12.0, 1).is_err());
+    let map = SpeedMap::from_gains(50.0, 20.0, 1.0, 12.0, 21).unwrap();
+    let e = map.duty_strict(1e6).unwrap_err();
+    assert!(matches!(e, Error::Saturated { name: "speed", .. }), "{e:?}");
+}

@@ -19,6 +19,9 @@ use crate::kinematics::{Unicycle, WheelGeometry};
 use crate::motor::DcMotor;
 use crate::rollout::Controller;
 
+/// Largest table [`SpeedMap::from_gains`] builds (10⁶ samples, 16 MB).
+pub const MAX_MODEL_SAMPLES: usize = 1_000_000;
+
 /// Largest duty-cycle magnitude, percent (notes §9 A3).
 pub const MAX_DUTY: f64 = 100.0;
 
@@ -88,7 +91,9 @@ impl SpeedMap {
     /// why the notes measure it (MODELS.md §8). Hence `friction_rate > 0` is required.
     ///
     /// # Errors
-    /// A typed [`Error`] naming the bad parameter; [`Error::Invalid`] for `samples < 2`.
+    /// A typed [`Error`] naming the bad parameter; [`Error::OutOfRange`] for `samples`
+    /// outside `[2, MAX_MODEL_SAMPLES]` (a larger table is refused rather than
+    /// attempted: it would only cost memory, the map being smooth).
     pub fn from_gains(
         input_gain: f64,
         decay_rate: f64,
@@ -100,11 +105,12 @@ impl SpeedMap {
         let k2 = check::non_negative("decay_rate", decay_rate)?;
         let friction = check::positive("friction_rate", friction_rate)?;
         let vs = check::positive("supply_voltage", supply_voltage)?;
-        if samples < 2 {
-            return Err(Error::Invalid {
+        if !(2..=MAX_MODEL_SAMPLES).contains(&samples) {
+            return Err(Error::OutOfRange {
                 name: "samples",
                 value: samples as f64,
-                rule: "at least 2 samples are needed".into(),
+                min: 2.0,
+                max: MAX_MODEL_SAMPLES as f64,
             });
         }
         let pairs: Vec<(f64, f64)> = (0..samples)
@@ -166,15 +172,15 @@ impl SpeedMap {
     /// Strict variant of [`duty`](Self::duty).
     ///
     /// # Errors
-    /// [`Error::Saturated`] (named `"wheel_speed"`) when `speed` lies outside the
+    /// [`Error::Saturated`] (named `"speed"`) when `speed` lies outside the
     /// map's range; [`Error::NotFinite`] for NaN or infinity.
     pub fn duty_strict(&self, speed: f64) -> Result<f64> {
-        check::finite("wheel_speed", speed)?;
+        check::finite("speed", speed)?;
         let d = self.duty(speed);
         if d.saturated {
             let (lo, hi) = self.speed_range();
             Err(Error::Saturated {
-                name: "wheel_speed",
+                name: "speed",
                 value: speed,
                 limit: if speed > hi { hi } else { lo },
             })

@@ -328,10 +328,6 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
     whole simulation, may name that instead."""
     if isinstance(error, diffdrive.NonFiniteStateError):
         return {"robot"}
-    if isinstance(error, diffdrive.SaturationError):
-        # SpeedMap.duty_strict names the core's `wheel_speed`, not its own `speed`;
-        # tolerated and pinned by test_saturation_message_names_the_argument.
-        return {"wheel_speed"}
     return set()
 
 
@@ -763,12 +759,6 @@ plausible: st.SearchStrategy[Any] = st.one_of(
 )
 
 
-# Parameters for which a huge Python int makes the core allocate without a check and
-# abort the interpreter (pinned by test_huge_sample_count_does_not_abort); capped
-# here so that the rest of the suite can run.
-HUGE_INT_ABORTS = {"samples"}
-
-
 def signature_of(function: Any) -> inspect.Signature | None:
     try:
         return inspect.signature(function)
@@ -800,8 +790,6 @@ def signature_calls(draw: st.DrawFn, key: str) -> Call:
             continue
         mode = draw(st.sampled_from(["plausible", "plausible", "wild"]))
         value = draw(anything if mode == "wild" else plausible, label=parameter.name)
-        if parameter.name in HUGE_INT_ABORTS and isinstance(value, int) and value > 10**6:
-            value = 10**6  # see test_huge_sample_count_does_not_abort
         if parameter.kind is inspect.Parameter.KEYWORD_ONLY:
             kwargs[parameter.name] = value
         else:
@@ -1205,9 +1193,6 @@ def test_rollout_converts_misaligned_arrays() -> None:
     np.testing.assert_array_equal(result, aligned)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: SpeedMap.from_gains(samples=10**12) aborts "
-                   "the interpreter ('memory allocation of 16000000000000 bytes failed'); "
-                   "the core should refuse a sample count it cannot allocate")
 def test_huge_sample_count_does_not_abort() -> None:
     code = (
         "import resource; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
@@ -1223,8 +1208,6 @@ def test_huge_sample_count_does_not_abort() -> None:
     assert done.returncode == 0 and "refused" in done.stdout, done.stderr[-500:]
 
 
-@pytest.mark.xfail(strict=True, reason="bug: SpeedMap.duty_strict's SaturationError names "
-                   "`wheel_speed` (the core's name), not its argument `speed`")
 def test_saturation_message_names_the_argument() -> None:
     speed_map = EXTENSION.SpeedMap.from_gains(
         input_gain=50.0, decay_rate=20.0, friction_rate=1.0, supply_voltage=12.0, samples=21
