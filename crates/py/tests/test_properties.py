@@ -1151,9 +1151,6 @@ def test_to_statespace_any_arguments(a: Any, b: Any) -> None:
 
 
 @pytest.mark.skipif(not HAS_CONTROL, reason="python-control not installed")
-@pytest.mark.xfail(strict=True, reason="bug: to_statespace converts with np.asarray(..., "
-                   "float64), whose errors do not name `a`/`b` (and complex input loses its "
-                   "imaginary part with only a warning)")
 def test_to_statespace_names_an_unconvertible_argument() -> None:
     with pytest.raises(TypeError, match="`b`"):
         diffdrive.to_statespace(np.eye(3), np.array([["x", "y"]] * 3))
@@ -1228,9 +1225,6 @@ def test_saturation_message_names_the_argument() -> None:
         speed_map.duty_strict(1e6)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: a NumPy complex scalar for a float parameter "
-                   "is accepted with its imaginary part dropped (only a ComplexWarning); "
-                   "it should be a TypeError like Python's complex")
 def test_numpy_complex_scalar_parameter_is_refused() -> None:
     with pytest.raises(TypeError, match="offset"):
         diffdrive.HandPoint(offset=np.complex128(1 + 2j))
