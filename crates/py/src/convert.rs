@@ -301,9 +301,8 @@ pub fn try_elementwise<'py, const I: usize, const O: usize>(
         })
         .collect::<PyResult<_>>()?;
 
-    let outputs: Vec<Bound<'py, PyArrayDyn<f64>>> = (0..O)
-        .map(|_| PyArrayDyn::<f64>::zeros(py, IxDyn(&shape), false))
-        .collect();
+    let outputs: Vec<Bound<'py, PyArrayDyn<f64>>> =
+        (0..O).map(|_| zeros(py, &shape)).collect::<PyResult<_>>()?;
     let mut writers: Vec<_> = outputs.iter().map(|a| a.readwrite()).collect();
     let mut slices: Vec<&mut [f64]> = writers
         .iter_mut()
@@ -483,12 +482,42 @@ pub fn optional_steps(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
     }
 }
 
-/// [`count`] named `samples`.
+/// Most samples a sampled curve (e.g. a model-based speed map) may ask for: 1 GiB of
+/// `(f64, f64)` pairs. Larger requests would abort the process when the allocation
+/// fails, so they are refused up front.
+const MAX_SAMPLES: usize = (1 << 30) / 16;
+
+/// [`count`] named `samples`, at most [`MAX_SAMPLES`] (else `MemoryError`).
 pub fn samples(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
-    count(obj, "samples")
+    let n = count(obj, "samples")?;
+    if n > MAX_SAMPLES {
+        return Err(CoreError(diffdrive_core::Error::TooLarge {
+            name: "samples",
+            bytes: n as u128 * 16,
+            limit: (MAX_SAMPLES * 16) as u128,
+        })
+        .into());
+    }
+    Ok(n)
 }
 
 /// [`count`] named `max_steps`.
 pub fn max_steps(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
     count(obj, "max_steps")
+}
+
+/// [`count`] named `robot` (an index).
+pub fn robot(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "robot")
+}
+
+/// A zero-filled C-contiguous float64 array from `numpy.zeros`, so that a failed
+/// allocation is NumPy's `MemoryError` (rust-numpy's constructor would panic). NumPy
+/// takes zeroed memory from `calloc`: its pages are first touched by whoever fills
+/// them.
+pub fn zeros<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let dims = PyTuple::new(py, shape)?;
+    Ok(numpy(py)?
+        .call_method1(intern!(py, "zeros"), (dims,))?
+        .cast_into::<PyArrayDyn<f64>>()?)
 }

@@ -201,12 +201,12 @@ frozen_class!(PyCircleReference {
         self.0.robots()
     }
     /// Start phase ``phi_n = 2 pi n / robots`` of robot ``robot``, rad.
-    fn phase(&self, robot: usize) -> f64 {
+    fn phase(&self, #[pyo3(from_py_with = crate::convert::robot)] robot: usize) -> f64 {
         self.0.phase(robot)
     }
     /// Wanted hand position ``z_d`` (m) and velocity ``dz_d/dt`` (m/s) of robot
     /// ``robot`` at time ``t`` (s): ``((z1, z2), (dz1, dz2))``.
-    fn reference<'py>(&self, py: Python<'py>, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+    fn reference<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
 });
@@ -272,11 +272,11 @@ frozen_class!(PyFigureEightReference {
         self.0.robots()
     }
     /// Start phase of robot ``robot``, rad.
-    fn phase(&self, robot: usize) -> f64 {
+    fn phase(&self, #[pyo3(from_py_with = crate::convert::robot)] robot: usize) -> f64 {
         self.0.phase(robot)
     }
     /// Wanted hand position (m) and velocity (m/s) of robot ``robot`` at time ``t``.
-    fn reference<'py>(&self, py: Python<'py>, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+    fn reference<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
 });
@@ -371,7 +371,7 @@ frozen_class!(PyHandTracker {
     }
     /// The unicycle input ``(v, omega)`` (m/s, rad/s) for robot ``robot`` at time
     /// ``t`` (s) in ``state`` ``(x, y, psi)``.
-    fn control<'py>(&self, py: Python<'py>, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn control<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
         let x = State::<3>::from(vector::<3>(state, "state")?);
         let u = match &self.0 {
             Tracker::Circle(c) => c.control(robot, t, &x),

@@ -10,7 +10,6 @@ use diffdrive_core::rollout::{
     self as core_rollout, Batch, Controller, Controls, InitialStates, Output,
 };
 use diffdrive_core::{Error, Result as CoreResult};
-use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -24,7 +23,7 @@ use diffdrive_core::dynamics::CoupledDrive;
 use diffdrive_core::hand_point::{CircleReference, FigureEightReference, HandTracker};
 use diffdrive_core::kinematics::Unicycle;
 
-use crate::convert::{float_array, guarded, shape_str};
+use crate::convert::{float_array, guarded, shape_str, zeros};
 use crate::dynamics::PyCoupledDrive;
 use crate::error::CoreError;
 use crate::hand_point::{PyHandTracker, Tracker};
@@ -290,9 +289,7 @@ fn output_array<'py>(
     let shape = batch.output_shape(nx);
     match out {
         Some(out) => checked_out(out, &shape),
-        // Zeroed memory comes from calloc: its pages are first touched by the
-        // rollout threads that fill them.
-        None => Ok(PyArrayDyn::<f64>::zeros(py, IxDyn(&shape), false)),
+        None => zeros(py, &shape),
     }
 }
 
@@ -328,11 +325,29 @@ fn run_detached<'py>(
         .as_slice_mut()
         .map_err(|e| PyValueError::new_err(format!("`out`: {e}")))?;
     let size = batch.robots() as u128 * batch.steps() as u128;
-    if size < WATCH_SIGNALS_FROM {
-        return py
-            .detach(|| guarded(|| work(slice)))?
-            .map_err(|e| CoreError(e).into());
+    let outcome = if size < WATCH_SIGNALS_FROM {
+        py.detach(|| guarded(|| work(slice)))
+            .and_then(|r| r.map_err(|e| CoreError(e).into()))
+    } else {
+        watched(py, cancel, slice, work)
+    };
+    if outcome.is_err() {
+        // A failed or interrupted rollout leaves no partial state that could pass for
+        // a result in a caller's `out=`.
+        if let Ok(slice) = writer.as_slice_mut() {
+            slice.fill(f64::NAN);
+        }
     }
+    outcome
+}
+
+/// The work on a scoped thread while this one polls for Python signals.
+fn watched(
+    py: Python<'_>,
+    cancel: &AtomicBool,
+    slice: &mut [f64],
+    work: impl FnOnce(&mut [f64]) -> CoreResult<()> + Send,
+) -> PyResult<()> {
     let (result, signal) = py.detach(|| {
         std::thread::scope(|scope| {
             let waiter = std::thread::current();

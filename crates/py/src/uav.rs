@@ -386,7 +386,7 @@ frozen_class!(PyOrbitGuidance {
     }
     /// The requested heading rate (rad/s) for robot ``robot`` at time ``t`` (s) in
     /// ``state`` ``(x, y, psi)``.
-    fn heading_rate(&self, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'_, PyAny>) -> PyResult<f64> {
+    fn heading_rate(&self, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'_, PyAny>) -> PyResult<f64> {
         Ok(self.law.heading_rate(robot, t, &State::<3>::from(vector::<3>(state, "state")?)))
     }
 });
@@ -435,7 +435,7 @@ frozen_class!(PyGuidedUav {
     }
     /// The unicycle input ``(v, omega)`` (m/s, rad/s) for robot ``robot`` at time
     /// ``t`` (s) in ``state``.
-    fn control<'py>(&self, py: Python<'py>, robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn control<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
         let u = self.controller.control(robot, t, &State::<3>::from(vector::<3>(state, "state")?));
         tuple(py, [u[0], u[1]])
     }

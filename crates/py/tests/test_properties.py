@@ -1162,9 +1162,6 @@ def test_to_statespace_names_an_unconvertible_argument() -> None:
 # --------------------------------------------------------------------------------
 
 
-@pytest.mark.xfail(strict=True, reason="bug: a negative `robot` index gives pyo3's "
-                   "OverflowError, not a ValueError (the constructors' counts were fixed; "
-                   "phase/reference/control/heading_rate were not)")
 def test_negative_robot_index_is_a_value_error() -> None:
     reference = diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=1.0, robots=2)
     with pytest.raises(ValueError, match="robot"):
@@ -1205,9 +1202,6 @@ def test_rollout_converts_misaligned_arrays() -> None:
     np.testing.assert_array_equal(result, aligned)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: SpeedMap.from_gains(samples=10**12) aborts "
-                   "the interpreter ('memory allocation of 16000000000000 bytes failed'); "
-                   "the core should refuse a sample count it cannot allocate")
 def test_huge_sample_count_does_not_abort() -> None:
     code = (
         "import resource; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"

@@ -218,10 +218,6 @@ def test_output_past_the_address_space_is_refused(call: str) -> None:
     check_refused_up_front(outcome, (steps + 1) * 3 * 8)
 
 
-@pytest.mark.xfail(strict=True, reason="needs: an up-front check of the output size "
-                   "against available memory, and a fallible allocation (today NumPy's "
-                   "MemoryError becomes a PanicException 'PyObject pointer is null' in "
-                   "output_array)")
 @pytest.mark.parametrize("call", ["open", "closed"])
 def test_output_larger_than_memory_is_refused_up_front(call: str) -> None:
     """Addressable but far more than the machine has (4x physical memory)."""
@@ -293,9 +289,6 @@ def test_ctrl_c_stops_a_long_rollout_promptly(how: str) -> None:
     assert latency < PROMPT, f"KeyboardInterrupt {latency:.3f} s after the interrupt"
 
 
-@pytest.mark.xfail(strict=True, reason="needs: an interrupted rollout to fill `out=` with "
-                   "NaN (today its contents are left unspecified: a partial state that can "
-                   "pass for a finished one)")
 def test_interrupted_out_is_not_left_looking_complete() -> None:
     out = np.zeros((1, 3))
     latency = interrupted_rollout("SIGINT", out)
