@@ -1150,9 +1150,6 @@ def test_to_statespace_names_an_unconvertible_argument() -> None:
 # --------------------------------------------------------------------------------
 
 
-@pytest.mark.xfail(strict=True, reason="bug: a negative `robot` index gives pyo3's "
-                   "OverflowError, not a ValueError (the constructors' counts were fixed; "
-                   "phase/reference/control/heading_rate were not)")
 def test_negative_robot_index_is_a_value_error() -> None:
     reference = diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=1.0, robots=2)
     with pytest.raises(ValueError, match="robot"):
