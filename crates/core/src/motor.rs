@@ -293,6 +293,19 @@ impl DcMotor {
     pub fn check_rk4_step(&self, dt: f64) -> Result<f64> {
         self.first_order.check_rk4_step(dt)
     }
+    /// The output-shaft speed (rad/s) at `time` `t` (s, ≥ 0) after a step to the
+    /// constant terminal `voltage` `e` (V) from `initial_speed` `ω0` (rad/s): the
+    /// exact solution of eq. (8),
+    /// `ω(t) = e^{−λt} ω0 + (k1/λ)(1 − e^{−λt}) e` with `λ = k2 + β/J`.
+    ///
+    /// Non-finite `voltage` or `initial_speed` propagate into the result, as in
+    /// the other element-wise formulas.
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`] or [`Error::Negative`] naming `time`.
+    pub fn step_response(&self, voltage: f64, time: f64, initial_speed: f64) -> Result<f64> {
+        self.first_order.step_response(voltage, time, initial_speed)
+    }
     /// The identified-form model `ω̇ = −k2' ω + k1 e` with `k2' = k2 + β/J`.
     pub fn first_order(&self) -> FirstOrderMotor {
         self.first_order
@@ -395,6 +408,26 @@ impl FirstOrderMotor {
         check_stable_step(Rk4, self, dt)?;
         Ok(dt)
     }
+    /// The speed (rad/s) at `time` `t` (s, ≥ 0) after a step to the constant
+    /// `voltage` `e` (V) from `initial_speed` `ω0` (rad/s): the exact solution
+    /// `ω(t) = e^{−k2 t} ω0 + (k1/k2)(1 − e^{−k2 t}) e` of eq. (8).
+    ///
+    /// ```
+    /// use diffdrive_core::motor::FirstOrderMotor;
+    /// let motor = FirstOrderMotor::new(50.0, 20.0)?;
+    /// // One time constant covers 1 − 1/e of the way to the steady speed k1 e / k2.
+    /// let w = motor.step_response(4.0, motor.time_constant(), 0.0)?;
+    /// assert!((w - 10.0 * (1.0 - (-1.0f64).exp())).abs() < 1e-12);
+    /// # Ok::<(), diffdrive_core::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`] or [`Error::Negative`] naming `time`.
+    pub fn step_response(&self, voltage: f64, time: f64, initial_speed: f64) -> Result<f64> {
+        let time = check::non_negative("time", time)?;
+        let zoh = ZohCoefficients::first_order(self.k2, self.k1, time);
+        Ok(zoh.step(initial_speed, voltage))
+    }
 }
 
 impl Dynamics<1, 1> for FirstOrderMotor {
@@ -420,7 +453,8 @@ impl ExactStep<1, 1> for FirstOrderMotor {
 /// The motor driven by its armature current (notes §2, after eq. (8)):
 /// `ω̇ = (k_g K_i / J) i − (β/J) ω`, state `ω` (rad/s, output shaft), input `i` (A).
 ///
-/// Built by [`DcMotor::current_driven`]. Without friction it is a pure integrator.
+/// Built from a [`DcMotor`] by [`DcMotor::current_driven`], or from its two
+/// constants by [`new`](Self::new). Without friction it is a pure integrator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurrentDrivenMotor {
     current_gain: f64,
@@ -428,6 +462,19 @@ pub struct CurrentDrivenMotor {
 }
 
 impl CurrentDrivenMotor {
+    /// A model with current gain `current_gain` `k_g K_i / J` (rad/s² per A, > 0)
+    /// and friction decay rate `friction_rate` `β/J` (1/s, ≥ 0; `0` as in the
+    /// notes).
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`] or [`Error::NotPositive`] naming `current_gain`;
+    /// [`Error::NotFinite`] or [`Error::Negative`] naming `friction_rate`.
+    pub fn new(current_gain: f64, friction_rate: f64) -> Result<Self> {
+        Ok(Self {
+            current_gain: check::positive("current_gain", current_gain)?,
+            friction_rate: check::non_negative("friction_rate", friction_rate)?,
+        })
+    }
     /// Current gain `k_g K_i / J`, rad/s² per A.
     pub fn current_gain(&self) -> f64 {
         self.current_gain
@@ -454,6 +501,27 @@ impl CurrentDrivenMotor {
     /// friction (an integrator is integrated exactly by RK4).
     pub fn rk4_stability_limit(&self) -> f64 {
         RK4_STABILITY_BOUND / self.friction_rate
+    }
+    /// `dt` if RK4 is stable at that step (every positive step without friction).
+    ///
+    /// # Errors
+    /// [`Error::StepTooLarge`] past [`rk4_stability_limit`](Self::rk4_stability_limit),
+    /// or the [`check::time_step`] errors for a non-finite or non-positive `dt`.
+    pub fn check_rk4_step(&self, dt: f64) -> Result<f64> {
+        check_stable_step(Rk4, self, dt)?;
+        Ok(dt)
+    }
+    /// The output-shaft speed (rad/s) at `time` `t` (s, ≥ 0) after a step to the
+    /// constant armature `current` `i` (A) from `initial_speed` `ω0` (rad/s):
+    /// `ω(t) = e^{−(β/J) t} ω0 + (k_g K_i/β)(1 − e^{−(β/J) t}) i`, which is the ramp
+    /// `ω0 + (k_g K_i/J) i t` without friction.
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`] or [`Error::Negative`] naming `time`.
+    pub fn step_response(&self, current: f64, time: f64, initial_speed: f64) -> Result<f64> {
+        let time = check::non_negative("time", time)?;
+        let zoh = ZohCoefficients::first_order(self.friction_rate, self.current_gain, time);
+        Ok(zoh.step(initial_speed, current))
     }
 }
 
@@ -680,6 +748,83 @@ mod tests {
                 name: "load_inertia",
                 ..
             })
+        ));
+    }
+
+    #[test]
+    fn step_response_is_the_closed_form_and_refuses_negative_time() {
+        let m = DcMotor::new(DcMotorParams::illustrative_soccer().with_viscous_friction(2e-4))
+            .unwrap();
+        let lambda = m.decay_rate();
+        for &(e, t, w0) in &[(6.0, 0.0, 1.5), (6.0, 0.02, 0.0), (-3.0, 0.3, 4.0)] {
+            // Written out independently of ZohCoefficients.
+            let steady = m.k1() / lambda * e;
+            let reference = steady + (w0 - steady) * (-lambda * t).exp();
+            let got = m.step_response(e, t, w0).unwrap();
+            assert!((got - reference).abs() <= 1e-12 * reference.abs().max(1.0), "{got}");
+            assert_eq!(got, m.first_order().step_response(e, t, w0).unwrap());
+        }
+        assert!(matches!(
+            m.step_response(6.0, -1e-3, 0.0),
+            Err(Error::Negative { name: "time", .. })
+        ));
+        assert!(matches!(
+            m.first_order().step_response(6.0, f64::NAN, 0.0),
+            Err(Error::NotFinite { name: "time", .. })
+        ));
+    }
+
+    #[test]
+    fn current_driven_constructor_validates_and_matches_the_derived_model() {
+        let m = DcMotor::new(DcMotorParams::illustrative_soccer().with_viscous_friction(1e-3))
+            .unwrap();
+        let derived = m.current_driven();
+        let built =
+            CurrentDrivenMotor::new(derived.current_gain(), derived.friction_rate()).unwrap();
+        assert_eq!(built, derived);
+        assert!(matches!(
+            CurrentDrivenMotor::new(0.0, 0.0),
+            Err(Error::NotPositive { name: "current_gain", .. })
+        ));
+        assert!(matches!(
+            CurrentDrivenMotor::new(f64::INFINITY, 0.0),
+            Err(Error::NotFinite { name: "current_gain", .. })
+        ));
+        assert!(matches!(
+            CurrentDrivenMotor::new(1.0, -1e-9),
+            Err(Error::Negative { name: "friction_rate", .. })
+        ));
+        assert!(matches!(
+            CurrentDrivenMotor::new(1.0, f64::NAN),
+            Err(Error::NotFinite { name: "friction_rate", .. })
+        ));
+    }
+
+    #[test]
+    fn current_step_response_is_a_ramp_without_friction_and_an_exponential_with() {
+        let (gain, i, w0) = (412.0, 0.25, 3.0);
+        let ideal = CurrentDrivenMotor::new(gain, 0.0).unwrap();
+        for &t in &[0.0, 1e-3, 0.5, 20.0] {
+            let ramp = w0 + gain * i * t;
+            let got = ideal.step_response(i, t, w0).unwrap();
+            assert!((got - ramp).abs() <= 1e-13 * ramp, "t = {t}: {got} vs {ramp}");
+        }
+        let rate = 2.5;
+        let lossy = CurrentDrivenMotor::new(gain, rate).unwrap();
+        for &t in &[0.0, 1e-3, 0.5, 20.0] {
+            let steady = gain * i / rate;
+            let reference = steady + (w0 - steady) * (-rate * t).exp();
+            let got = lossy.step_response(i, t, w0).unwrap();
+            assert!((got - reference).abs() <= 1e-13 * reference, "t = {t}");
+        }
+        assert!(matches!(
+            lossy.step_response(i, -1.0, w0),
+            Err(Error::Negative { name: "time", .. })
+        ));
+        assert_eq!(ideal.check_rk4_step(1e6).unwrap(), 1e6);
+        assert!(matches!(
+            lossy.check_rk4_step(2.0 * lossy.rk4_stability_limit()),
+            Err(Error::StepTooLarge { .. })
         ));
     }
 

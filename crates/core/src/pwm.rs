@@ -62,6 +62,25 @@ pub struct DutyCommand {
     pub saturated: bool,
 }
 
+/// How many requests of a batch conversion ([`PwmDriver::duty_cycles`]) were out
+/// of reach and saturated (notes §3: `|e| > V_s` while `|e_emf| ≤ V_s`), so that a
+/// saturated command is counted and reported rather than hidden in the duties.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct SaturationReport {
+    /// Number of saturated requests.
+    pub saturated: usize,
+    /// Index of the first saturated request, `None` when none was.
+    pub first_saturated: Option<usize>,
+}
+
+impl SaturationReport {
+    /// Count request `index` as saturated (indices arrive in increasing order).
+    fn record(&mut self, index: usize) {
+        self.saturated += 1;
+        self.first_saturated.get_or_insert(index);
+    }
+}
+
 impl PwmDriver {
     /// A driver with supply `supply_voltage` `V_s` (V, > 0) for a motor whose back-EMF
     /// per output-shaft speed is `back_emf_per_speed` `K_s k_g` (V·s/rad, > 0).
@@ -179,6 +198,76 @@ impl PwmDriver {
         })
     }
 
+    /// [`duty_cycle`](Self::duty_cycle) over a batch: `duties[k] = g(voltages[k],
+    /// speeds[k])` (percent), saturating out-of-reach requests, and the count of those
+    /// that saturated with the index of the first.
+    ///
+    /// ```
+    /// use diffdrive_core::pwm::PwmDriver;
+    /// let driver = PwmDriver::new(6.0, 0.2)?;
+    /// let mut duties = [0.0; 4];
+    /// let report = driver.duty_cycles(&[3.0, 7.0, -2.0, -9.0], &[0.0; 4], &mut duties)?;
+    /// assert_eq!((report.saturated, report.first_saturated), (2, Some(1)));
+    /// assert_eq!(duties, [50.0, 100.0, -100.0 / 3.0, -100.0]);
+    /// # Ok::<(), diffdrive_core::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::Shape`] naming `speeds` or `duties` when its length differs from
+    /// `voltages`'s; otherwise the first error of [`duty_cycle`](Self::duty_cycle)
+    /// in index order (`duties` then holds the commands before it).
+    pub fn duty_cycles(
+        &self,
+        voltages: &[f64],
+        speeds: &[f64],
+        duties: &mut [f64],
+    ) -> Result<SaturationReport> {
+        check_batch(voltages.len(), "speeds", speeds.len())?;
+        check_batch(voltages.len(), "duties", duties.len())?;
+        self.convert_batch(voltages, speeds, |k, command| duties[k] = command.duty)
+    }
+
+    /// [`duty_cycles`](Self::duty_cycles) that also writes each request's
+    /// `saturated` flag into `saturated[k]`.
+    ///
+    /// # Errors
+    /// As [`duty_cycles`](Self::duty_cycles), and [`Error::Shape`] naming
+    /// `saturated` when its length differs from `voltages`'s.
+    pub fn duty_cycles_with_flags(
+        &self,
+        voltages: &[f64],
+        speeds: &[f64],
+        duties: &mut [f64],
+        saturated: &mut [bool],
+    ) -> Result<SaturationReport> {
+        check_batch(voltages.len(), "speeds", speeds.len())?;
+        check_batch(voltages.len(), "duties", duties.len())?;
+        check_batch(voltages.len(), "saturated", saturated.len())?;
+        self.convert_batch(voltages, speeds, |k, command| {
+            duties[k] = command.duty;
+            saturated[k] = command.saturated;
+        })
+    }
+
+    /// Convert equal-length batches, handing each command to `store` and counting
+    /// the saturated ones.
+    fn convert_batch(
+        &self,
+        voltages: &[f64],
+        speeds: &[f64],
+        mut store: impl FnMut(usize, DutyCommand),
+    ) -> Result<SaturationReport> {
+        let mut report = SaturationReport::default();
+        for (k, (&voltage, &speed)) in voltages.iter().zip(speeds).enumerate() {
+            let command = self.duty_cycle(voltage, speed)?;
+            if command.saturated {
+                report.record(k);
+            }
+            store(k, command);
+        }
+        Ok(report)
+    }
+
     /// As [`duty_cycle`](Self::duty_cycle), but a voltage out of reach is an error
     /// instead of a saturated command. Returns the duty cycle, percent.
     ///
@@ -213,6 +302,19 @@ impl PwmDriver {
         let s = difference.signum();
         let magnitude = 100.0 * difference / (self.supply_voltage * s - e_emf);
         s * magnitude.clamp(0.0, 100.0)
+    }
+}
+
+/// A batch buffer `name` must have `expected` elements (the length of `voltages`).
+fn check_batch(expected: usize, name: &'static str, len: usize) -> Result<()> {
+    if len == expected {
+        Ok(())
+    } else {
+        Err(Error::Shape {
+            name,
+            expected: format!("({expected},), the length of `voltages`"),
+            got: format!("({len},)"),
+        })
     }
 }
 
@@ -344,7 +446,8 @@ impl SwitchedPwm {
         }
         if ratio > MAX_PULSES_PER_COMMAND as f64 + 0.5 {
             return Err(invalid(format!(
-                "command_period / switching_period = {ratio} exceeds {MAX_PULSES_PER_COMMAND} pulses per command"
+                "command_period / switching_period = {ratio} exceeds \
+                 {MAX_PULSES_PER_COMMAND} pulses per command"
             )));
         }
         let pulses = ratio.round();
@@ -492,5 +595,102 @@ impl SwitchedPwm {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A request is out of reach when it lies outside `[min(−V_s, e_emf),
+    /// max(V_s, e_emf)]`, written out here from the notes' average `f(d, ω)` over
+    /// `d ∈ [−100, 100]` rather than taken from the driver.
+    fn out_of_reach(supply: f64, k: f64, voltage: f64, speed: f64) -> bool {
+        let e_emf = k * speed;
+        voltage > supply.max(e_emf) || voltage < (-supply).min(e_emf)
+    }
+
+    #[test]
+    fn batch_counts_every_request_beyond_the_achievable_range() {
+        let (supply, k) = (6.0, 0.2);
+        let driver = PwmDriver::new(supply, k).unwrap();
+        // Voltages across ±2 V_s against speeds whose back-EMF runs past the supply
+        // (e_emf up to ±10 V), so both the |e| > V_s and the coasting cases occur.
+        let n = 997;
+        let voltages: Vec<f64> = (0..n)
+            .map(|i| -12.0 + 24.0 * ((i * 37) % n) as f64 / (n - 1) as f64)
+            .collect();
+        let speeds: Vec<f64> = (0..n)
+            .map(|i| -50.0 + 100.0 * ((i * 11) % n) as f64 / (n - 1) as f64)
+            .collect();
+        let expected: Vec<bool> = voltages
+            .iter()
+            .zip(&speeds)
+            .map(|(&e, &w)| out_of_reach(supply, k, e, w))
+            .collect();
+        let count = expected.iter().filter(|&&b| b).count();
+        assert!(count > 100 && count < n - 100, "{count} of {n}");
+        let mut duties = vec![f64::NAN; n];
+        let mut flags = vec![false; n];
+        let report = driver
+            .duty_cycles_with_flags(&voltages, &speeds, &mut duties, &mut flags)
+            .unwrap();
+        assert_eq!(report.saturated, count);
+        assert_eq!(report.first_saturated, expected.iter().position(|&b| b));
+        assert_eq!(flags, expected);
+        let mut plain = vec![f64::NAN; n];
+        assert_eq!(driver.duty_cycles(&voltages, &speeds, &mut plain).unwrap(), report);
+        for k in 0..n {
+            let single = driver.duty_cycle(voltages[k], speeds[k]).unwrap();
+            assert_eq!((duties[k], plain[k]), (single.duty, single.duty));
+            // Reachable requests are met exactly by the averaged voltage.
+            if !expected[k] {
+                let e = driver.average_voltage(duties[k], speeds[k]).unwrap();
+                assert!((e - voltages[k]).abs() < 1e-12 * supply, "k = {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn batch_without_saturation_reports_none_and_first_index_is_the_first() {
+        let driver = PwmDriver::new(5.0, 0.19).unwrap();
+        let mut duties = [0.0; 3];
+        let report = driver
+            .duty_cycles(&[1.0, -4.0, 5.0], &[0.0, 3.0, 1.0], &mut duties)
+            .unwrap();
+        assert_eq!(report, SaturationReport::default());
+        let report = driver
+            .duty_cycles(&[1.0, 5.5, -9.0], &[0.0; 3], &mut duties)
+            .unwrap();
+        assert_eq!((report.saturated, report.first_saturated), (2, Some(1)));
+        assert_eq!(&duties[1..], &[100.0, -100.0]);
+        let empty = driver.duty_cycles(&[], &[], &mut []).unwrap();
+        assert_eq!(empty, SaturationReport::default());
+    }
+
+    #[test]
+    fn batch_refuses_mismatched_lengths_and_bad_values_by_name() {
+        let driver = PwmDriver::new(5.0, 0.19).unwrap();
+        let mut duties = [0.0; 2];
+        assert!(matches!(
+            driver.duty_cycles(&[1.0, 2.0], &[0.0], &mut duties),
+            Err(Error::Shape { name: "speeds", .. })
+        ));
+        assert!(matches!(
+            driver.duty_cycles(&[1.0], &[0.0], &mut duties),
+            Err(Error::Shape { name: "duties", .. })
+        ));
+        assert!(matches!(
+            driver.duty_cycles_with_flags(&[1.0, 2.0], &[0.0; 2], &mut duties, &mut [false]),
+            Err(Error::Shape { name: "saturated", .. })
+        ));
+        assert!(matches!(
+            driver.duty_cycles(&[1.0, f64::NAN], &[0.0; 2], &mut duties),
+            Err(Error::NotFinite { name: "voltage", .. })
+        ));
+        assert!(matches!(
+            driver.duty_cycles(&[1.0, 2.0], &[0.0, f64::INFINITY], &mut duties),
+            Err(Error::NotFinite { name: "speed", .. })
+        ));
     }
 }

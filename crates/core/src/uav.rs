@@ -573,6 +573,15 @@ impl OrbitGuidance {
     pub fn speed(&self) -> f64 {
         self.speed
     }
+    /// Convergence gain `k_o` (dimensionless): how sharply the field turns toward
+    /// the circle.
+    pub fn convergence_gain(&self) -> f64 {
+        self.convergence_gain
+    }
+    /// Heading gain `k_ψ`, 1/s: the rate at which the heading error decays.
+    pub fn heading_gain(&self) -> f64 {
+        self.heading_gain
+    }
     /// Distance of `state`'s position from the orbit (m): `|p − c| − R`.
     pub fn distance_error(&self, state: &State<3>) -> f64 {
         (state[0] - self.center[0]).hypot(state[1] - self.center[1]) - self.radius
@@ -624,5 +633,38 @@ impl<H: HeadingCommand> Controller<3, 2> for GuidedUav<H> {
             .emulator
             .command(self.law.heading_rate(robot, t, state));
         Input::<2>::new(c.linear_speed, c.angular_speed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orbit_guidance_returns_the_parameters_it_was_built_from() {
+        let law = OrbitGuidance::new(
+            [1.5, -2.0],
+            3.0,
+            OrbitDirection::Clockwise,
+            0.4,
+            1.7,
+            2.3,
+        )
+        .unwrap();
+        assert_eq!(law.center(), [1.5, -2.0]);
+        assert_eq!((law.radius(), law.speed()), (3.0, 0.4));
+        assert_eq!(law.direction(), OrbitDirection::Clockwise);
+        assert_eq!((law.convergence_gain(), law.heading_gain()), (1.7, 2.3));
+        // Rebuilding from the getters gives the same law (what pickling relies on).
+        let rebuilt = OrbitGuidance::new(
+            law.center(),
+            law.radius(),
+            law.direction(),
+            law.speed(),
+            law.convergence_gain(),
+            law.heading_gain(),
+        )
+        .unwrap();
+        assert_eq!(rebuilt, law);
     }
 }
