@@ -753,15 +753,18 @@ mod tests {
 
     #[test]
     fn step_response_is_the_closed_form_and_refuses_negative_time() {
-        let m = DcMotor::new(DcMotorParams::illustrative_soccer().with_viscous_friction(2e-4))
-            .unwrap();
+        let m =
+            DcMotor::new(DcMotorParams::illustrative_soccer().with_viscous_friction(2e-4)).unwrap();
         let lambda = m.decay_rate();
         for &(e, t, w0) in &[(6.0, 0.0, 1.5), (6.0, 0.02, 0.0), (-3.0, 0.3, 4.0)] {
             // Written out independently of ZohCoefficients.
             let steady = m.k1() / lambda * e;
             let reference = steady + (w0 - steady) * (-lambda * t).exp();
             let got = m.step_response(e, t, w0).unwrap();
-            assert!((got - reference).abs() <= 1e-12 * reference.abs().max(1.0), "{got}");
+            assert!(
+                (got - reference).abs() <= 1e-12 * reference.abs().max(1.0),
+                "{got}"
+            );
             assert_eq!(got, m.first_order().step_response(e, t, w0).unwrap());
         }
         assert!(matches!(
@@ -776,27 +779,39 @@ mod tests {
 
     #[test]
     fn current_driven_constructor_validates_and_matches_the_derived_model() {
-        let m = DcMotor::new(DcMotorParams::illustrative_soccer().with_viscous_friction(1e-3))
-            .unwrap();
+        let m =
+            DcMotor::new(DcMotorParams::illustrative_soccer().with_viscous_friction(1e-3)).unwrap();
         let derived = m.current_driven();
         let built =
             CurrentDrivenMotor::new(derived.current_gain(), derived.friction_rate()).unwrap();
         assert_eq!(built, derived);
         assert!(matches!(
             CurrentDrivenMotor::new(0.0, 0.0),
-            Err(Error::NotPositive { name: "current_gain", .. })
+            Err(Error::NotPositive {
+                name: "current_gain",
+                ..
+            })
         ));
         assert!(matches!(
             CurrentDrivenMotor::new(f64::INFINITY, 0.0),
-            Err(Error::NotFinite { name: "current_gain", .. })
+            Err(Error::NotFinite {
+                name: "current_gain",
+                ..
+            })
         ));
         assert!(matches!(
             CurrentDrivenMotor::new(1.0, -1e-9),
-            Err(Error::Negative { name: "friction_rate", .. })
+            Err(Error::Negative {
+                name: "friction_rate",
+                ..
+            })
         ));
         assert!(matches!(
             CurrentDrivenMotor::new(1.0, f64::NAN),
-            Err(Error::NotFinite { name: "friction_rate", .. })
+            Err(Error::NotFinite {
+                name: "friction_rate",
+                ..
+            })
         ));
     }
 
@@ -807,7 +822,10 @@ mod tests {
         for &t in &[0.0, 1e-3, 0.5, 20.0] {
             let ramp = w0 + gain * i * t;
             let got = ideal.step_response(i, t, w0).unwrap();
-            assert!((got - ramp).abs() <= 1e-13 * ramp, "t = {t}: {got} vs {ramp}");
+            assert!(
+                (got - ramp).abs() <= 1e-13 * ramp,
+                "t = {t}: {got} vs {ramp}"
+            );
         }
         let rate = 2.5;
         let lossy = CurrentDrivenMotor::new(gain, rate).unwrap();

@@ -639,7 +639,10 @@ mod tests {
         assert_eq!(report.first_saturated, expected.iter().position(|&b| b));
         assert_eq!(flags, expected);
         let mut plain = vec![f64::NAN; n];
-        assert_eq!(driver.duty_cycles(&voltages, &speeds, &mut plain).unwrap(), report);
+        assert_eq!(
+            driver.duty_cycles(&voltages, &speeds, &mut plain).unwrap(),
+            report
+        );
         for k in 0..n {
             let single = driver.duty_cycle(voltages[k], speeds[k]).unwrap();
             assert_eq!((duties[k], plain[k]), (single.duty, single.duty));
@@ -682,11 +685,17 @@ mod tests {
         ));
         assert!(matches!(
             driver.duty_cycles_with_flags(&[1.0, 2.0], &[0.0; 2], &mut duties, &mut [false]),
-            Err(Error::Shape { name: "saturated", .. })
+            Err(Error::Shape {
+                name: "saturated",
+                ..
+            })
         ));
         assert!(matches!(
             driver.duty_cycles(&[1.0, f64::NAN], &[0.0; 2], &mut duties),
-            Err(Error::NotFinite { name: "voltage", .. })
+            Err(Error::NotFinite {
+                name: "voltage",
+                ..
+            })
         ));
         assert!(matches!(
             driver.duty_cycles(&[1.0, 2.0], &[0.0, f64::INFINITY], &mut duties),

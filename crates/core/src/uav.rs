@@ -642,15 +642,8 @@ mod tests {
 
     #[test]
     fn orbit_guidance_returns_the_parameters_it_was_built_from() {
-        let law = OrbitGuidance::new(
-            [1.5, -2.0],
-            3.0,
-            OrbitDirection::Clockwise,
-            0.4,
-            1.7,
-            2.3,
-        )
-        .unwrap();
+        let law =
+            OrbitGuidance::new([1.5, -2.0], 3.0, OrbitDirection::Clockwise, 0.4, 1.7, 2.3).unwrap();
         assert_eq!(law.center(), [1.5, -2.0]);
         assert_eq!((law.radius(), law.speed()), (3.0, 0.4));
         assert_eq!(law.direction(), OrbitDirection::Clockwise);

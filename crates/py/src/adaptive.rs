@@ -56,8 +56,21 @@ macro_rules! with_model {
 
 frozen_class!(PyDormandPrince {
     #[new]
-    #[pyo3(signature = (*, rtol, atol, max_steps = DormandPrince::DEFAULT_MAX_STEPS, initial_step = None, min_step = 0.0))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] rtol: f64, #[pyo3(from_py_with = crate::convert::real)] atol: f64, #[pyo3(from_py_with = crate::convert::max_steps)] max_steps: usize, initial_step: Option<f64>, #[pyo3(from_py_with = crate::convert::real)] min_step: f64) -> PyResult<Self> {
+    #[pyo3(signature = (
+        *,
+        rtol,
+        atol,
+        max_steps = DormandPrince::DEFAULT_MAX_STEPS,
+        initial_step = None,
+        min_step = 0.0,
+    ))]
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] rtol: f64,
+        #[pyo3(from_py_with = crate::convert::real)] atol: f64,
+        #[pyo3(from_py_with = crate::convert::max_steps)] max_steps: usize,
+        initial_step: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::real)] min_step: f64,
+    ) -> PyResult<Self> {
         let mut d = DormandPrince::new(rtol, atol)
             .and_then(|d| d.with_max_steps(max_steps))
             .and_then(|d| d.with_min_step(min_step))

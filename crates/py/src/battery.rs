@@ -29,8 +29,14 @@ impl Fields for PyRollingResistance {
 frozen_class!(PyRollingResistance {
     #[new]
     #[pyo3(signature = (*, rolling_resistance, mass, gravity = STANDARD_GRAVITY))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] rolling_resistance: f64, #[pyo3(from_py_with = crate::convert::real)] mass: f64, #[pyo3(from_py_with = crate::convert::real)] gravity: f64) -> PyResult<Self> {
-        Ok(Self(RollingResistance::new(rolling_resistance, mass, gravity).map_err(CoreError)?))
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] rolling_resistance: f64,
+        #[pyo3(from_py_with = crate::convert::real)] mass: f64,
+        #[pyo3(from_py_with = crate::convert::real)] gravity: f64,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            RollingResistance::new(rolling_resistance, mass, gravity).map_err(CoreError)?,
+        ))
     }
     /// Coefficient μ.
     #[getter]
@@ -53,7 +59,11 @@ frozen_class!(PyRollingResistance {
         self.0.force()
     }
     /// The power ``μ m g |v|`` (W) at ``speed`` (m/s).
-    fn power<'py>(&self, py: Python<'py>, speed: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn power<'py>(
+        &self,
+        py: Python<'py>,
+        speed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let loss = self.0;
         try_elementwise(py, [(speed, "speed")], move |[v]| {
             Ok([loss.power(diffdrive_core::error::check::finite("speed", v)?)])
@@ -85,8 +95,13 @@ impl Fields for PyBattery {
 frozen_class!(PyBattery {
     #[new]
     #[pyo3(signature = (*, voltage, capacity_amp_hours))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] voltage: f64, #[pyo3(from_py_with = crate::convert::real)] capacity_amp_hours: f64) -> PyResult<Self> {
-        Ok(Self(Battery::new(voltage, capacity_amp_hours).map_err(CoreError)?))
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] voltage: f64,
+        #[pyo3(from_py_with = crate::convert::real)] capacity_amp_hours: f64,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            Battery::new(voltage, capacity_amp_hours).map_err(CoreError)?,
+        ))
     }
     /// Rated voltage, V.
     #[getter]
@@ -109,15 +124,29 @@ frozen_class!(PyBattery {
         self.0.energy_joules()
     }
     /// Life ``V · Ah / P`` (hours) at a constant draw ``power_watts`` (W, > 0).
-    fn life_hours<'py>(&self, py: Python<'py>, power_watts: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn life_hours<'py>(
+        &self,
+        py: Python<'py>,
+        power_watts: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let b = self.0;
-        try_elementwise(py, [(power_watts, "power_watts")], move |[p]| Ok([b.life_hours(p)?]))
+        try_elementwise(py, [(power_watts, "power_watts")], move |[p]| {
+            Ok([b.life_hours(p)?])
+        })
     }
     /// Life (hours) repeating a mission whose speed profile (``times`` in s,
     /// ``speeds`` in m/s) costs ``loss.profile_energy`` per repetition.
-    fn life_hours_for_profile(&self, loss: &Bound<'_, PyRollingResistance>, times: &Bound<'_, PyAny>, speeds: &Bound<'_, PyAny>) -> PyResult<f64> {
+    fn life_hours_for_profile(
+        &self,
+        loss: &Bound<'_, PyRollingResistance>,
+        times: &Bound<'_, PyAny>,
+        speeds: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
         let (t, v) = (float_vec(times, "times")?, float_vec(speeds, "speeds")?);
-        Ok(self.0.life_hours_for_profile(&loss.get().0, &t, &v).map_err(CoreError)?)
+        Ok(self
+            .0
+            .life_hours_for_profile(&loss.get().0, &t, &v)
+            .map_err(CoreError)?)
     }
 });
 

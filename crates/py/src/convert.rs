@@ -12,7 +12,7 @@ use numpy::ndarray::{ArrayViewD, IxDyn};
 use numpy::{
     PyArray, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyFloat, PyInt, PyList, PyTuple};
@@ -127,7 +127,7 @@ fn name_error(py: Python<'_>, error: PyErr, name: &str) -> PyErr {
 }
 
 /// A Python number (not an array): the fast path of the element-wise functions.
-fn python_scalar(obj: &Bound<'_, PyAny>) -> Option<f64> {
+pub fn python_scalar(obj: &Bound<'_, PyAny>) -> Option<f64> {
     if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() {
         real(obj).ok()
     } else {
@@ -364,6 +364,91 @@ pub fn try_elementwise<'py, const I: usize, const O: usize>(
     }
 }
 
+/// Inputs broadcast against each other like a ufunc's operands, each copied in
+/// row-major order into a vector over the broadcast shape: the equal-length slices
+/// a core batch function (e.g. `PwmDriver::duty_cycles`) takes.
+pub struct Columns<const I: usize> {
+    /// The broadcast shape (`()` for scalars).
+    pub shape: Vec<usize>,
+    /// Each input's values over `shape`, row-major.
+    pub values: [Vec<f64>; I],
+}
+
+impl<const I: usize> Columns<I> {
+    /// Number of elements of the broadcast shape.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+}
+
+/// [`Columns`] of the named inputs.
+///
+/// # Errors
+/// `ValueError` when the shapes do not broadcast, `TypeError` for non-real dtypes,
+/// `MemoryError` when the broadcast copies cannot be allocated.
+pub fn broadcast_columns<const I: usize>(
+    inputs: [(&Bound<'_, PyAny>, &'static str); I],
+) -> PyResult<Columns<I>> {
+    let arrays = inputs
+        .iter()
+        .map(|(obj, name)| float_array(obj, name, false))
+        .collect::<PyResult<Vec<_>>>()?;
+    let readonly: Vec<_> = arrays.iter().map(|a| a.readonly()).collect();
+    let shapes: Vec<(&str, Vec<usize>)> = inputs
+        .iter()
+        .zip(&readonly)
+        .map(|((_, name), r)| (*name, r.as_array().shape().to_vec()))
+        .collect();
+    let shape = broadcast_shape(&shapes)?;
+    let too_large = || {
+        PyMemoryError::new_err(format!(
+            "broadcasting {} to shape {} needs more memory than is available",
+            shapes
+                .iter()
+                .map(|(n, _)| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            shape_str(&shape)
+        ))
+    };
+    let count = shape
+        .iter()
+        .try_fold(1usize, |n, &len| n.checked_mul(len))
+        .ok_or_else(too_large)?;
+    let mut values: [Vec<f64>; I] = std::array::from_fn(|_| Vec::new());
+    for (column, r) in values.iter_mut().zip(&readonly) {
+        let view = r.as_array();
+        let view = view
+            .broadcast(IxDyn(&shape))
+            .ok_or_else(|| PyValueError::new_err("shapes cannot be broadcast together"))?;
+        column.try_reserve_exact(count).map_err(|_| too_large())?;
+        column.extend(view.iter().copied());
+    }
+    Ok(Columns { shape, values })
+}
+
+/// Run `work` (guarded against panics), releasing the GIL when `count` elements
+/// make the release worth its cost.
+pub fn run_batch<T: Send>(
+    py: Python<'_>,
+    count: usize,
+    work: impl FnOnce() -> T + Send,
+) -> PyResult<T> {
+    if count >= DETACH_THRESHOLD {
+        py.detach(|| guarded(work))
+    } else {
+        guarded(work)
+    }
+}
+
+/// A zero-filled C-contiguous bool array from `numpy.zeros` (see [`zeros`]).
+pub fn bool_zeros<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<bool>>> {
+    let dims = PyTuple::new(py, shape)?;
+    Ok(numpy(py)?
+        .call_method1(intern!(py, "zeros"), (dims, intern!(py, "bool")))?
+        .cast_into::<PyArrayDyn<bool>>()?)
+}
+
 /// Turn output `index` of an element-wise result (0.0 / 1.0) into booleans: a
 /// Python `bool` for scalar results, a `bool` array otherwise.
 pub fn flag_output<'py>(result: Bound<'py, PyAny>, index: usize) -> PyResult<Bound<'py, PyAny>> {
@@ -482,23 +567,11 @@ pub fn optional_steps(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
     }
 }
 
-/// Most samples a sampled curve (e.g. a model-based speed map) may ask for: 1 GiB of
-/// `(f64, f64)` pairs. Larger requests would abort the process when the allocation
-/// fails, so they are refused up front.
-const MAX_SAMPLES: usize = (1 << 30) / 16;
-
-/// [`count`] named `samples`, at most [`MAX_SAMPLES`] (else `MemoryError`).
+/// [`count`] named `samples`. Its upper bound is the core's (e.g.
+/// `uav::MAX_MODEL_SAMPLES` for a model-based speed map), checked before it
+/// allocates.
 pub fn samples(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
-    let n = count(obj, "samples")?;
-    if n > MAX_SAMPLES {
-        return Err(CoreError(diffdrive_core::Error::TooLarge {
-            name: "samples",
-            bytes: n as u128 * 16,
-            limit: (MAX_SAMPLES * 16) as u128,
-        })
-        .into());
-    }
-    Ok(n)
+    count(obj, "samples")
 }
 
 /// [`count`] named `max_steps`.

@@ -40,7 +40,12 @@ impl Fields for PyChassis {
 frozen_class!(PyChassis {
     #[new]
     #[pyo3(signature = (*, mass, yaw_inertia, wheel_radius, half_track))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] mass: f64, #[pyo3(from_py_with = crate::convert::real)] yaw_inertia: f64, #[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64, #[pyo3(from_py_with = crate::convert::real)] half_track: f64) -> PyResult<Self> {
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] mass: f64,
+        #[pyo3(from_py_with = crate::convert::real)] yaw_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64,
+        #[pyo3(from_py_with = crate::convert::real)] half_track: f64,
+    ) -> PyResult<Self> {
         Ok(Self(
             Chassis::new(mass, yaw_inertia, wheel_radius, half_track).map_err(CoreError)?,
         ))
@@ -85,9 +90,11 @@ frozen_class!(PyChassis {
         left_force: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let c = self.0;
-        elementwise(py, [(right_force, "right_force"), (left_force, "left_force")], move |[r, l]| {
-            c.accelerations(r, l).into()
-        })
+        elementwise(
+            py,
+            [(right_force, "right_force"), (left_force, "left_force")],
+            move |[r, l]| c.accelerations(r, l).into(),
+        )
     }
     /// Wheel forces ``(f_r, f_l)`` (N) that give ``linear_acceleration`` (m/s²) and
     /// ``angular_acceleration`` (rad/s²): the inverse of ``accelerations``.
@@ -100,15 +107,24 @@ frozen_class!(PyChassis {
         let c = self.0;
         elementwise(
             py,
-            [(linear_acceleration, "linear_acceleration"), (angular_acceleration, "angular_acceleration")],
+            [
+                (linear_acceleration, "linear_acceleration"),
+                (angular_acceleration, "angular_acceleration"),
+            ],
             move |[a, w]| c.wheel_forces(a, w).into(),
         )
     }
     /// Force at the rim ``tau / r`` (N) of a wheel torque (N·m) (the notes write
     /// ``r tau``: MODELS.md §4 erratum).
-    fn rim_force<'py>(&self, py: Python<'py>, wheel_torque: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn rim_force<'py>(
+        &self,
+        py: Python<'py>,
+        wheel_torque: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let c = self.0;
-        elementwise(py, [(wheel_torque, "wheel_torque")], move |[t]| [c.rim_force(t)])
+        elementwise(py, [(wheel_torque, "wheel_torque")], move |[t]| {
+            [c.rim_force(t)]
+        })
     }
 });
 
@@ -137,7 +153,11 @@ impl Fields for PyWheelDrive {
 frozen_class!(PyWheelDrive {
     #[new]
     #[pyo3(signature = (*, effective_inertia, voltage_gain, damping))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] effective_inertia: f64, #[pyo3(from_py_with = crate::convert::real)] voltage_gain: f64, #[pyo3(from_py_with = crate::convert::real)] damping: f64) -> PyResult<Self> {
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] effective_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::real)] voltage_gain: f64,
+        #[pyo3(from_py_with = crate::convert::real)] damping: f64,
+    ) -> PyResult<Self> {
         Ok(Self(
             WheelDrive::new(effective_inertia, voltage_gain, damping).map_err(CoreError)?,
         ))
@@ -147,7 +167,10 @@ frozen_class!(PyWheelDrive {
     /// k_g² J_m, a = k_g K_i / R, c = k_g² K_i K_s / R + β.
     #[staticmethod]
     #[pyo3(signature = (motor, *, hub_and_wheel_inertia))]
-    fn from_motor(motor: &Bound<'_, PyDcMotor>, #[pyo3(from_py_with = crate::convert::real)] hub_and_wheel_inertia: f64) -> PyResult<Self> {
+    fn from_motor(
+        motor: &Bound<'_, PyDcMotor>,
+        #[pyo3(from_py_with = crate::convert::real)] hub_and_wheel_inertia: f64,
+    ) -> PyResult<Self> {
         Ok(Self(
             WheelDrive::from_motor(&motor.get().0, hub_and_wheel_inertia).map_err(CoreError)?,
         ))
@@ -176,7 +199,11 @@ frozen_class!(PyWheelDrive {
         speed: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let w = self.0;
-        elementwise(py, [(voltage, "voltage"), (speed, "speed")], move |[e, s]| [w.torque(e, s)])
+        elementwise(
+            py,
+            [(voltage, "voltage"), (speed, "speed")],
+            move |[e, s]| [w.torque(e, s)],
+        )
     }
 });
 
@@ -224,7 +251,14 @@ fn input2(input: &Bound<'_, PyAny>) -> PyResult<Input<2>> {
 
 frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
     #[new]
-    #[pyo3(signature = (*, chassis, right, left = None, rolling_resistance = 0.0, gravity = STANDARD_GRAVITY))]
+    #[pyo3(signature = (
+        *,
+        chassis,
+        right,
+        left = None,
+        rolling_resistance = 0.0,
+        gravity = STANDARD_GRAVITY,
+    ))]
     fn new(
         chassis: &Bound<'_, PyChassis>,
         right: &Bound<'_, PyWheelDrive>,
@@ -281,7 +315,11 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
         self.0.fastest_wheel_rate()
     }
     /// Body velocity ``(v, omega)`` (m/s, rad/s) at ``state``.
-    fn body_velocity<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn body_velocity<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let (v, w) = self.0.body_velocity(&state5(state)?);
         tuple(py, [v, w])
     }
@@ -328,12 +366,18 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
         #[pyo3(from_py_with = crate::convert::real)] linear_acceleration: f64,
         #[pyo3(from_py_with = crate::convert::real)] angular_acceleration: f64,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let (r, l) = self.0.voltages_for(&state5(state)?, linear_acceleration, angular_acceleration);
+        let (r, l) =
+            self.0
+                .voltages_for(&state5(state)?, linear_acceleration, angular_acceleration);
         tuple(py, [r, l])
     }
     /// Steady wheel speeds ``(a_r e_r / c_r, a_l e_l / c_l)`` (rad/s) at constant
     /// voltages ``input`` (V).
-    fn steady_wheel_speeds<'py>(&self, py: Python<'py>, input: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn steady_wheel_speeds<'py>(
+        &self,
+        py: Python<'py>,
+        input: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let (r, l) = self.0.steady_wheel_speeds(&input2(input)?);
         tuple(py, [r, l])
     }
@@ -377,7 +421,14 @@ frozen_class!(PyPwmCoupledDrive, dynamics(5, 2, step) {
     /// ``right_motor``), each turning a wheel of own inertia ``hub_and_wheel_inertia``
     /// (kg·m², ≥ 0), both drivers on ``supply_voltage`` V_s (V, > 0).
     #[staticmethod]
-    #[pyo3(signature = (*, chassis, right_motor, left_motor = None, hub_and_wheel_inertia, supply_voltage))]
+    #[pyo3(signature = (
+        *,
+        chassis,
+        right_motor,
+        left_motor = None,
+        hub_and_wheel_inertia,
+        supply_voltage,
+    ))]
     fn from_motors(
         chassis: &Bound<'_, PyChassis>,
         right_motor: &Bound<'_, PyDcMotor>,
@@ -388,8 +439,14 @@ frozen_class!(PyPwmCoupledDrive, dynamics(5, 2, step) {
         let right = right_motor.get().0;
         let left = left_motor.map_or(right, |l| l.get().0);
         Ok(Self(
-            PwmCoupledDrive::from_motors(chassis.get().0, &right, &left, hub_and_wheel_inertia, supply_voltage)
-                .map_err(CoreError)?,
+            PwmCoupledDrive::from_motors(
+                chassis.get().0,
+                &right,
+                &left,
+                hub_and_wheel_inertia,
+                supply_voltage,
+            )
+            .map_err(CoreError)?,
         ))
     }
     /// The voltage-driven model underneath.

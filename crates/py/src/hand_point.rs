@@ -52,9 +52,11 @@ frozen_class!(PyHandPoint {
         psi: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let hand = self.0;
-        elementwise(py, [(x, "x"), (y, "y"), (psi, "psi")], move |[x, y, psi]| {
-            hand.position(&State::<3>::new(x, y, psi)).into()
-        })
+        elementwise(
+            py,
+            [(x, "x"), (y, "y"), (psi, "psi")],
+            move |[x, y, psi]| hand.position(&State::<3>::new(x, y, psi)).into(),
+        )
     }
     /// Hand velocity ``(dz1, dz2) = T(psi) (v, omega)`` (m/s) at heading ``psi``
     /// (rad) for body velocity ``v`` (m/s), ``omega`` (rad/s).
@@ -66,9 +68,14 @@ frozen_class!(PyHandPoint {
         omega: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let hand = self.0;
-        elementwise(py, [(psi, "psi"), (v, "v"), (omega, "omega")], move |[psi, v, w]| {
-            hand.hand_velocity(&State::<3>::new(0.0, 0.0, psi), &Input::<2>::new(v, w)).into()
-        })
+        elementwise(
+            py,
+            [(psi, "psi"), (v, "v"), (omega, "omega")],
+            move |[psi, v, w]| {
+                hand.hand_velocity(&State::<3>::new(0.0, 0.0, psi), &Input::<2>::new(v, w))
+                    .into()
+            },
+        )
     }
     /// ``(v, omega) = T(psi)⁻¹ u`` (m/s, rad/s) that moves the hand at ``u = (u1,
     /// u2)`` (m/s) from heading ``psi`` (rad).
@@ -80,9 +87,11 @@ frozen_class!(PyHandPoint {
         u2: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let hand = self.0;
-        elementwise(py, [(psi, "psi"), (u1, "u1"), (u2, "u2")], move |[psi, u1, u2]| {
-            hand.unicycle_input(psi, &Vector2::new(u1, u2)).into()
-        })
+        elementwise(
+            py,
+            [(psi, "psi"), (u1, "u1"), (u2, "u2")],
+            move |[psi, u1, u2]| hand.unicycle_input(psi, &Vector2::new(u1, u2)).into(),
+        )
     }
     /// The internal dynamics ``dpsi/dt = (-sin psi u1 + cos psi u2)/L`` (rad/s) at
     /// heading ``psi`` (rad) under hand velocity ``(u1, u2)`` (m/s).
@@ -94,16 +103,26 @@ frozen_class!(PyHandPoint {
         u2: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let hand = self.0;
-        elementwise(py, [(psi, "psi"), (u1, "u1"), (u2, "u2")], move |[psi, u1, u2]| {
-            [hand.heading_rate(psi, &Vector2::new(u1, u2))]
-        })
+        elementwise(
+            py,
+            [(psi, "psi"), (u1, "u1"), (u2, "u2")],
+            move |[psi, u1, u2]| [hand.heading_rate(psi, &Vector2::new(u1, u2))],
+        )
     }
     /// ``T(psi)`` (2×2 array) at heading ``psi`` (rad).
-    fn input_matrix<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::real)] psi: f64) -> PyResult<Bound<'py, PyAny>> {
+    fn input_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::real)] psi: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.input_matrix(psi))
     }
     /// ``T(psi)⁻¹ = [[cos psi, sin psi], [-sin psi/L, cos psi/L]]`` (2×2 array).
-    fn input_matrix_inverse<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::real)] psi: f64) -> PyResult<Bound<'py, PyAny>> {
+    fn input_matrix_inverse<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::real)] psi: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.input_matrix_inverse(psi))
     }
 });
@@ -173,7 +192,12 @@ impl Fields for PyCircleReference {
 frozen_class!(PyCircleReference {
     #[new]
     #[pyo3(signature = (*, center, radius, angular_rate, robots))]
-    fn new(center: &Bound<'_, PyAny>, #[pyo3(from_py_with = crate::convert::real)] radius: f64, #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64, #[pyo3(from_py_with = crate::convert::robots)] robots: usize) -> PyResult<Self> {
+    fn new(
+        center: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] radius: f64,
+        #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64,
+        #[pyo3(from_py_with = crate::convert::robots)] robots: usize,
+    ) -> PyResult<Self> {
         let [cx, cy] = vector::<2>(center, "center")?;
         Ok(Self(
             CircleReference::new(Vector2::new(cx, cy), radius, angular_rate, robots)
@@ -206,7 +230,12 @@ frozen_class!(PyCircleReference {
     }
     /// Wanted hand position ``z_d`` (m) and velocity ``dz_d/dt`` (m/s) of robot
     /// ``robot`` at time ``t`` (s): ``((z1, z2), (dz1, dz2))``.
-    fn reference<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+    fn reference<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
+        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
 });
@@ -239,11 +268,23 @@ impl Fields for PyFigureEightReference {
 frozen_class!(PyFigureEightReference {
     #[new]
     #[pyo3(signature = (*, center, half_width, half_height, angular_rate, robots))]
-    fn new(center: &Bound<'_, PyAny>, #[pyo3(from_py_with = crate::convert::real)] half_width: f64, #[pyo3(from_py_with = crate::convert::real)] half_height: f64, #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64, #[pyo3(from_py_with = crate::convert::robots)] robots: usize) -> PyResult<Self> {
+    fn new(
+        center: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] half_width: f64,
+        #[pyo3(from_py_with = crate::convert::real)] half_height: f64,
+        #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64,
+        #[pyo3(from_py_with = crate::convert::robots)] robots: usize,
+    ) -> PyResult<Self> {
         let [cx, cy] = vector::<2>(center, "center")?;
         Ok(Self(
-            FigureEightReference::new(Vector2::new(cx, cy), half_width, half_height, angular_rate, robots)
-                .map_err(CoreError)?,
+            FigureEightReference::new(
+                Vector2::new(cx, cy),
+                half_width,
+                half_height,
+                angular_rate,
+                robots,
+            )
+            .map_err(CoreError)?,
         ))
     }
     /// Centre (x, y), m.
@@ -276,7 +317,12 @@ frozen_class!(PyFigureEightReference {
         self.0.phase(robot)
     }
     /// Wanted hand position (m) and velocity (m/s) of robot ``robot`` at time ``t``.
-    fn reference<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
+    fn reference<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
+        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
 });
@@ -330,7 +376,11 @@ impl Fields for PyHandTracker {
 frozen_class!(PyHandTracker {
     #[new]
     #[pyo3(signature = (*, hand, gain, reference))]
-    fn new(hand: &Bound<'_, PyHandPoint>, gain: &Bound<'_, PyAny>, reference: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn new(
+        hand: &Bound<'_, PyHandPoint>,
+        gain: &Bound<'_, PyAny>,
+        reference: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
         let gain = if gain.is_instance_of::<PyFloat>() || gain.is_instance_of::<PyInt>() {
             let k = crate::convert::real(gain)?;
             Vector2::new(k, k)
@@ -366,12 +416,20 @@ frozen_class!(PyHandTracker {
     fn reference<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         Ok(match &self.0 {
             Tracker::Circle(t) => Bound::new(py, PyCircleReference(*t.reference()))?.into_any(),
-            Tracker::FigureEight(t) => Bound::new(py, PyFigureEightReference(*t.reference()))?.into_any(),
+            Tracker::FigureEight(t) => {
+                Bound::new(py, PyFigureEightReference(*t.reference()))?.into_any()
+            }
         })
     }
     /// The unicycle input ``(v, omega)`` (m/s, rad/s) for robot ``robot`` at time
     /// ``t`` (s) in ``state`` ``(x, y, psi)``.
-    fn control<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn control<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
+        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        state: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let x = State::<3>::from(vector::<3>(state, "state")?);
         let u = match &self.0 {
             Tracker::Circle(c) => c.control(robot, t, &x),

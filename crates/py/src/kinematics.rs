@@ -88,8 +88,13 @@ impl Fields for PyWheelGeometry {
 frozen_class!(PyWheelGeometry {
     #[new]
     #[pyo3(signature = (*, wheel_radius, half_track))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64, #[pyo3(from_py_with = crate::convert::real)] half_track: f64) -> PyResult<Self> {
-        Ok(Self(WheelGeometry::new(wheel_radius, half_track).map_err(CoreError)?))
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64,
+        #[pyo3(from_py_with = crate::convert::real)] half_track: f64,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            WheelGeometry::new(wheel_radius, half_track).map_err(CoreError)?,
+        ))
     }
     /// Wheel radius r, m.
     #[getter]
@@ -111,9 +116,11 @@ frozen_class!(PyWheelGeometry {
         left_speed: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let g = self.0;
-        elementwise(py, [(right_speed, "right_speed"), (left_speed, "left_speed")], move |[r, l]| {
-            g.body_velocity(r, l).into()
-        })
+        elementwise(
+            py,
+            [(right_speed, "right_speed"), (left_speed, "left_speed")],
+            move |[r, l]| g.body_velocity(r, l).into(),
+        )
     }
     /// Wheel speeds ``(omega_r, omega_l)`` (rad/s) for a body velocity
     /// ``linear_speed`` (m/s), ``angular_speed`` (rad/s): ``(v ± b omega)/r``.
@@ -124,9 +131,14 @@ frozen_class!(PyWheelGeometry {
         angular_speed: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let g = self.0;
-        elementwise(py, [(linear_speed, "linear_speed"), (angular_speed, "angular_speed")], move |[v, w]| {
-            g.wheel_speeds(v, w).into()
-        })
+        elementwise(
+            py,
+            [
+                (linear_speed, "linear_speed"),
+                (angular_speed, "angular_speed"),
+            ],
+            move |[v, w]| g.wheel_speeds(v, w).into(),
+        )
     }
 });
 

@@ -45,8 +45,10 @@ fn _diffdrive(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<dynamics::PyPwmCoupledDrive>()?;
     m.add_class::<motor::PyDcMotor>()?;
     m.add_class::<motor::PyFirstOrderMotor>()?;
+    m.add_class::<motor::PyCurrentDrivenMotor>()?;
     m.add_class::<motor::PyWheelAssembly>()?;
     m.add_class::<pwm::PyPwmDriver>()?;
+    m.add_class::<pwm::PySaturationReport>()?;
     m.add_class::<pwm::PyPwmMotor>()?;
     m.add_class::<pwm::PySwitchedPwm>()?;
     m.add_class::<battery::PyRollingResistance>()?;

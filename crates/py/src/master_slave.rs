@@ -31,8 +31,13 @@ impl Fields for PyMasterSlave {
 frozen_class!(PyMasterSlave {
     #[new]
     #[pyo3(signature = (*, ratio, geometry))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] ratio: f64, geometry: &Bound<'_, PyWheelGeometry>) -> PyResult<Self> {
-        Ok(Self(MasterSlave::new(ratio, geometry.get().0).map_err(CoreError)?))
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] ratio: f64,
+        geometry: &Bound<'_, PyWheelGeometry>,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            MasterSlave::new(ratio, geometry.get().0).map_err(CoreError)?,
+        ))
     }
     /// Slave ratio alpha = e_l / e_r.
     #[getter]
@@ -56,24 +61,47 @@ frozen_class!(PyMasterSlave {
         self.0.arc_gain()
     }
     /// Slave voltage ``e_l = alpha e_r`` (V) for master ``right_voltage`` (V).
-    fn left_voltage<'py>(&self, py: Python<'py>, right_voltage: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn left_voltage<'py>(
+        &self,
+        py: Python<'py>,
+        right_voltage: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.0;
-        elementwise(py, [(right_voltage, "right_voltage")], move |[e]| [m.left_voltage(e)])
+        elementwise(py, [(right_voltage, "right_voltage")], move |[e]| {
+            [m.left_voltage(e)]
+        })
     }
     /// Arc speed ``r omega_r (1 + alpha)/2`` (m/s) at right wheel ``right_speed``
     /// (rad/s).
-    fn arc_speed<'py>(&self, py: Python<'py>, right_speed: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn arc_speed<'py>(
+        &self,
+        py: Python<'py>,
+        right_speed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.0;
-        elementwise(py, [(right_speed, "right_speed")], move |[w]| [m.arc_speed(w)])
+        elementwise(py, [(right_speed, "right_speed")], move |[w]| {
+            [m.arc_speed(w)]
+        })
     }
     /// Heading rate ``r omega_r (1 - alpha)/(2b)`` (rad/s) at ``right_speed`` (rad/s).
-    fn angular_rate<'py>(&self, py: Python<'py>, right_speed: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn angular_rate<'py>(
+        &self,
+        py: Python<'py>,
+        right_speed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.0;
-        elementwise(py, [(right_speed, "right_speed")], move |[w]| [m.angular_rate(w)])
+        elementwise(py, [(right_speed, "right_speed")], move |[w]| {
+            [m.angular_rate(w)]
+        })
     }
     /// The pose ``(x, y, psi)`` reached from ``initial`` after the right wheel turned
     /// through ``right_wheel_angle`` (rad), whatever its time profile.
-    fn pose_after<'py>(&self, py: Python<'py>, initial: &Bound<'py, PyAny>, #[pyo3(from_py_with = crate::convert::real)] right_wheel_angle: f64) -> PyResult<Bound<'py, PyTuple>> {
+    fn pose_after<'py>(
+        &self,
+        py: Python<'py>,
+        initial: &Bound<'py, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] right_wheel_angle: f64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let x = State::<3>::from(vector::<3>(initial, "initial")?);
         tuple(py, self.0.pose_after(&x, right_wheel_angle).into())
     }
@@ -103,16 +131,24 @@ impl Fields for PyMasterSlaveDrive {
 frozen_class!(PyMasterSlaveDrive, dynamics(2, 1, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, configuration, input_gain, decay_rate))]
-    fn new(configuration: &Bound<'_, PyMasterSlave>, #[pyo3(from_py_with = crate::convert::real)] input_gain: f64, #[pyo3(from_py_with = crate::convert::real)] decay_rate: f64) -> PyResult<Self> {
+    fn new(
+        configuration: &Bound<'_, PyMasterSlave>,
+        #[pyo3(from_py_with = crate::convert::real)] input_gain: f64,
+        #[pyo3(from_py_with = crate::convert::real)] decay_rate: f64,
+    ) -> PyResult<Self> {
         Ok(Self(
-            MasterSlaveDrive::new(configuration.get().0, input_gain, decay_rate).map_err(CoreError)?,
+            MasterSlaveDrive::new(configuration.get().0, input_gain, decay_rate)
+                .map_err(CoreError)?,
         ))
     }
     /// The reduced model with ``motor``'s k1 and total decay rate.
     #[staticmethod]
     #[pyo3(signature = (configuration, motor))]
     fn from_motor(configuration: &Bound<'_, PyMasterSlave>, motor: &Bound<'_, PyDcMotor>) -> Self {
-        Self(MasterSlaveDrive::from_motor(configuration.get().0, &motor.get().0))
+        Self(MasterSlaveDrive::from_motor(
+            configuration.get().0,
+            &motor.get().0,
+        ))
     }
     /// The configuration.
     #[getter]
@@ -137,13 +173,22 @@ frozen_class!(PyMasterSlaveDrive, dynamics(2, 1, step_with_exact) {
     }
     /// State-space ``(A, B)`` of ``d(s, omega_r)/dt = A (s, omega_r) + B e_r``, arrays
     /// of shape (2, 2) and (2, 1).
-    fn state_matrices<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    fn state_matrices<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let (a, b) = self.0.state_matrices();
         Ok((matrix_of(py, &a)?, matrix_of(py, &b)?))
     }
     /// Steady arc speed ``r (1+alpha)/2 (k1/k2) e_r`` (m/s) at ``right_voltage`` (V).
-    fn steady_arc_speed<'py>(&self, py: Python<'py>, right_voltage: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn steady_arc_speed<'py>(
+        &self,
+        py: Python<'py>,
+        right_voltage: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.0;
-        elementwise(py, [(right_voltage, "right_voltage")], move |[e]| [m.steady_arc_speed(e)])
+        elementwise(py, [(right_voltage, "right_voltage")], move |[e]| {
+            [m.steady_arc_speed(e)]
+        })
     }
 });

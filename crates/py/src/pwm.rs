@@ -1,11 +1,15 @@
 //! `PwmDriver`, `PwmMotor` and `SwitchedPwm` (notes §3, MODELS.md §2).
 
-use diffdrive_core::pwm::{DutyCommand, PwmDriver, PwmMotor, SwitchedPwm};
-use numpy::PyArray1;
+use diffdrive_core::pwm::{DutyCommand, PwmDriver, PwmMotor, SaturationReport, SwitchedPwm};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyTuple};
 
-use crate::convert::{flag_output, float_vec, guarded, matrix, try_elementwise};
+use crate::convert::{
+    bool_zeros, broadcast_columns, float_vec, guarded, matrix, python_scalar, run_batch,
+    try_elementwise, zeros,
+};
 use crate::error::CoreError;
 use crate::model::{self, Field, Fields, frozen_class};
 use crate::motor::PyDcMotor;
@@ -19,6 +23,81 @@ pub fn duty_command<'py>(py: Python<'py>, c: DutyCommand) -> PyResult<Bound<'py,
             PyBool::new(py, c.saturated).to_owned().into_any(),
         ],
     )
+}
+
+/// `g(e, ω)` over broadcast `voltage` and `speed` by the core's batch conversion:
+/// the duties (percent) and saturation flags, as Python scalars for a 0-d result or
+/// arrays of the broadcast shape, and the core's count of saturated requests.
+fn duty_batch<'py>(
+    py: Python<'py>,
+    driver: PwmDriver,
+    voltage: &Bound<'py, PyAny>,
+    speed: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, SaturationReport)> {
+    let columns = broadcast_columns([(voltage, "voltage"), (speed, "speed")])?;
+    let duties = zeros(py, &columns.shape)?;
+    let flags = bool_zeros(py, &columns.shape)?;
+    let report = {
+        let mut duty_writer = duties.readwrite();
+        let mut flag_writer = flags.readwrite();
+        let duty_slice = duty_writer
+            .as_slice_mut()
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let flag_slice = flag_writer
+            .as_slice_mut()
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let [voltages, speeds] = &columns.values;
+        run_batch(py, columns.len(), || {
+            driver.duty_cycles_with_flags(voltages, speeds, duty_slice, flag_slice)
+        })?
+        .map_err(CoreError)?
+    };
+    if columns.shape.is_empty() {
+        let duty = duties.readonly().as_array().iter().next().copied();
+        let flag = flags.readonly().as_array().iter().next().copied();
+        return Ok((
+            duty.unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+            PyBool::new(py, flag.unwrap_or(false)).to_owned().into_any(),
+            report,
+        ));
+    }
+    Ok((duties.into_any(), flags.into_any(), report))
+}
+
+/// How many requests of a ``PwmDriver.duty_cycles`` batch were out of reach of the
+/// supply and saturated: ``saturated`` (the count) and ``first_saturated`` (the
+/// flat, row-major index of the first into the broadcast shape, or ``None``;
+/// ``numpy.unravel_index`` turns it into a position). A result object, built only
+/// by ``duty_cycles``; it is falsy when nothing saturated.
+#[pyclass(frozen, eq, hash, module = "diffdrive", name = "SaturationReport")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PySaturationReport(pub SaturationReport);
+
+#[pymethods]
+impl PySaturationReport {
+    /// Number of saturated requests.
+    #[getter]
+    fn saturated(&self) -> usize {
+        self.0.saturated
+    }
+    /// Row-major index of the first saturated request, or ``None``.
+    #[getter]
+    fn first_saturated(&self) -> Option<usize> {
+        self.0.first_saturated
+    }
+    fn __bool__(&self) -> bool {
+        self.0.saturated > 0
+    }
+    fn __repr__(&self) -> String {
+        let first = self
+            .0
+            .first_saturated
+            .map_or_else(|| "None".to_owned(), |k| k.to_string());
+        format!(
+            "SaturationReport(saturated={}, first_saturated={first})",
+            self.0.saturated
+        )
+    }
 }
 
 /// The averaging relation of a PWM driver (notes §3): an H-bridge acting as a
@@ -46,14 +125,24 @@ impl Fields for PyPwmDriver {
 frozen_class!(PyPwmDriver {
     #[new]
     #[pyo3(signature = (*, supply_voltage, back_emf_per_speed))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64, #[pyo3(from_py_with = crate::convert::real)] back_emf_per_speed: f64) -> PyResult<Self> {
-        Ok(Self(PwmDriver::new(supply_voltage, back_emf_per_speed).map_err(CoreError)?))
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::real)] back_emf_per_speed: f64,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            PwmDriver::new(supply_voltage, back_emf_per_speed).map_err(CoreError)?,
+        ))
     }
     /// A driver on ``supply_voltage`` (V, > 0) for ``motor`` (its K_s k_g).
     #[staticmethod]
     #[pyo3(signature = (motor, *, supply_voltage))]
-    fn for_motor(motor: &Bound<'_, PyDcMotor>, #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64) -> PyResult<Self> {
-        Ok(Self(PwmDriver::for_motor(supply_voltage, &motor.get().0).map_err(CoreError)?))
+    fn for_motor(
+        motor: &Bound<'_, PyDcMotor>,
+        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            PwmDriver::for_motor(supply_voltage, &motor.get().0).map_err(CoreError)?,
+        ))
     }
     /// Supply voltage V_s, V.
     #[getter]
@@ -93,20 +182,34 @@ frozen_class!(PyPwmDriver {
     }
     /// The corrected inverse ``d = g(e, omega) = s |d|`` with ``s = sign(e - e_emf)``
     /// (MODELS.md §2 erratum: the notes drop ``s``): returns ``(duty, saturated)``
-    /// for ``voltage`` (V) at ``speed`` (rad/s). A voltage out of reach saturates to
-    /// ±100 with ``saturated`` True (a bool array for array inputs).
+    /// for ``voltage`` (V) at ``speed`` (rad/s). A voltage out of reach saturates
+    /// (to ±100 while the back-EMF is below the supply) with ``saturated`` True (a
+    /// bool array for array inputs); ``duty_cycles`` also counts them.
     fn duty_cycle<'py>(
         &self,
         py: Python<'py>,
         voltage: &Bound<'py, PyAny>,
         speed: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let d = self.0;
-        let out = try_elementwise(py, [(voltage, "voltage"), (speed, "speed")], move |[e, w]| {
-            let c = d.duty_cycle(e, w)?;
-            Ok([c.duty, if c.saturated { 1.0 } else { 0.0 }])
-        })?;
-        flag_output(out, 1)
+        if let (Some(e), Some(w)) = (python_scalar(voltage), python_scalar(speed)) {
+            let command = guarded(|| self.0.duty_cycle(e, w))?.map_err(CoreError)?;
+            return Ok(duty_command(py, command)?.into_any());
+        }
+        let (duty, saturated, _) = duty_batch(py, self.0, voltage, speed)?;
+        Ok(PyTuple::new(py, [duty, saturated])?.into_any())
+    }
+    /// ``duty_cycle`` with the saturations counted: ``(duty, saturated, report)``,
+    /// where ``report`` is a ``SaturationReport`` giving how many requests were out
+    /// of reach and the row-major index of the first.
+    fn duty_cycles<'py>(
+        &self,
+        py: Python<'py>,
+        voltage: &Bound<'py, PyAny>,
+        speed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let (duty, saturated, report) = duty_batch(py, self.0, voltage, speed)?;
+        let report = Bound::new(py, PySaturationReport(report))?.into_any();
+        PyTuple::new(py, [duty, saturated, report])
     }
     /// As ``duty_cycle`` but raises ``SaturationError`` instead of saturating;
     /// returns the duty cycle (percent).
@@ -117,9 +220,11 @@ frozen_class!(PyPwmDriver {
         speed: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let d = self.0;
-        try_elementwise(py, [(voltage, "voltage"), (speed, "speed")], move |[e, w]| {
-            Ok([d.duty_cycle_strict(e, w)?])
-        })
+        try_elementwise(
+            py,
+            [(voltage, "voltage"), (speed, "speed")],
+            move |[e, w]| Ok([d.duty_cycle_strict(e, w)?]),
+        )
     }
 });
 
@@ -145,8 +250,13 @@ impl Fields for PyPwmMotor {
 frozen_class!(PyPwmMotor, dynamics(1, 1, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, motor, supply_voltage))]
-    fn new(motor: &Bound<'_, PyDcMotor>, #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64) -> PyResult<Self> {
-        Ok(Self(PwmMotor::new(motor.get().0, supply_voltage).map_err(CoreError)?))
+    fn new(
+        motor: &Bound<'_, PyDcMotor>,
+        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            PwmMotor::new(motor.get().0, supply_voltage).map_err(CoreError)?,
+        ))
     }
     /// The motor.
     #[getter]
@@ -159,7 +269,11 @@ frozen_class!(PyPwmMotor, dynamics(1, 1, step_with_exact) {
         PyPwmDriver(*self.0.driver())
     }
     /// Steady output speed (rad/s) at constant ``duty`` (percent).
-    fn steady_speed<'py>(&self, py: Python<'py>, duty: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn steady_speed<'py>(
+        &self,
+        py: Python<'py>,
+        duty: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.0;
         try_elementwise(py, [(duty, "duty")], move |[d]| Ok([m.steady_speed(d)?]))
     }
@@ -185,8 +299,13 @@ impl Fields for PySwitchedPwm {
 frozen_class!(PySwitchedPwm {
     #[new]
     #[pyo3(signature = (*, command_period, switching_period))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] command_period: f64, #[pyo3(from_py_with = crate::convert::real)] switching_period: f64) -> PyResult<Self> {
-        Ok(Self(SwitchedPwm::new(command_period, switching_period).map_err(CoreError)?))
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] command_period: f64,
+        #[pyo3(from_py_with = crate::convert::real)] switching_period: f64,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            SwitchedPwm::new(command_period, switching_period).map_err(CoreError)?,
+        ))
     }
     /// Command period T_1, s.
     #[getter]

@@ -534,7 +534,18 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 
 /// Batched open-loop rollout: see `diffdrive.rollout` in the stubs for the contract.
 #[pyfunction]
-#[pyo3(signature = (model, initial_state, control, dt, *, method = "rk4", final_only = false, out = None, steps = None, check_finite = false))]
+#[pyo3(signature = (
+    model,
+    initial_state,
+    control,
+    dt,
+    *,
+    method = "rk4",
+    final_only = false,
+    out = None,
+    steps = None,
+    check_finite = false,
+))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout<'py>(
     py: Python<'py>,
@@ -581,12 +592,24 @@ pub fn rollout<'py>(
 
 /// The classes `rollout` accepts, for its error message.
 const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor, \
-                                FirstOrderMotor, PwmMotor, MasterSlaveDrive, HandPointUnicycle, \
+                                FirstOrderMotor, CurrentDrivenMotor, PwmMotor, MasterSlaveDrive, HandPointUnicycle, \
                                 ConstrainedUnicycle, UavEmulator";
 
 /// Batched closed-loop rollout: see `diffdrive.rollout_closed_loop` in the stubs.
 #[pyfunction]
-#[pyo3(signature = (model, controller, initial_state, steps, dt, *, method = "rk4", final_only = false, out = None, check_finite = false, robots = None))]
+#[pyo3(signature = (
+    model,
+    controller,
+    initial_state,
+    steps,
+    dt,
+    *,
+    method = "rk4",
+    final_only = false,
+    out = None,
+    check_finite = false,
+    robots = None,
+))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout_closed_loop<'py>(
     py: Python<'py>,
@@ -675,6 +698,7 @@ macro_rules! for_each_model {
         $callback!(crate::dynamics::PyPwmCoupledDrive, 5, 2);
         $callback!(crate::motor::PyDcMotor, 1, 1);
         $callback!(crate::motor::PyFirstOrderMotor, 1, 1);
+        $callback!(crate::motor::PyCurrentDrivenMotor, 1, 1);
         $callback!(crate::pwm::PyPwmMotor, 1, 1);
         $callback!(crate::master_slave::PyMasterSlaveDrive, 2, 1);
         $callback!(crate::hand_point::PyHandPointUnicycle, 3, 2);
@@ -721,6 +745,16 @@ rollable_with_exact!(
     1,
     1,
     "FirstOrderMotor"
+);
+model_class!(
+    crate::motor::PyCurrentDrivenMotor,
+    diffdrive_core::motor::CurrentDrivenMotor
+);
+rollable_with_exact!(
+    diffdrive_core::motor::CurrentDrivenMotor,
+    1,
+    1,
+    "CurrentDrivenMotor"
 );
 model_class!(crate::pwm::PyPwmMotor, diffdrive_core::pwm::PwmMotor);
 rollable_with_exact!(diffdrive_core::pwm::PwmMotor, 1, 1, "PwmMotor");

@@ -60,18 +60,35 @@ frozen_class!(PySpeedMap {
     /// ``supply_voltage`` V_s.
     #[staticmethod]
     #[pyo3(signature = (*, input_gain, decay_rate, friction_rate, supply_voltage, samples = 201))]
-    fn from_gains(#[pyo3(from_py_with = crate::convert::real)] input_gain: f64, #[pyo3(from_py_with = crate::convert::real)] decay_rate: f64, #[pyo3(from_py_with = crate::convert::real)] friction_rate: f64, #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64, #[pyo3(from_py_with = crate::convert::samples)] samples: usize) -> PyResult<Self> {
+    fn from_gains(
+        #[pyo3(from_py_with = crate::convert::real)] input_gain: f64,
+        #[pyo3(from_py_with = crate::convert::real)] decay_rate: f64,
+        #[pyo3(from_py_with = crate::convert::real)] friction_rate: f64,
+        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::samples)] samples: usize,
+    ) -> PyResult<Self> {
         Ok(Self(
-            SpeedMap::from_gains(input_gain, decay_rate, friction_rate, supply_voltage, samples)
-                .map_err(CoreError)?,
+            SpeedMap::from_gains(
+                input_gain,
+                decay_rate,
+                friction_rate,
+                supply_voltage,
+                samples,
+            )
+            .map_err(CoreError)?,
         ))
     }
     /// ``from_gains`` with the constants of ``motor`` (which needs viscous friction).
     #[staticmethod]
     #[pyo3(signature = (motor, *, supply_voltage, samples = 201))]
-    fn from_motor_model(motor: &Bound<'_, PyDcMotor>, #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64, #[pyo3(from_py_with = crate::convert::samples)] samples: usize) -> PyResult<Self> {
+    fn from_motor_model(
+        motor: &Bound<'_, PyDcMotor>,
+        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::samples)] samples: usize,
+    ) -> PyResult<Self> {
         Ok(Self(
-            SpeedMap::from_motor_model(&motor.get().0, supply_voltage, samples).map_err(CoreError)?,
+            SpeedMap::from_motor_model(&motor.get().0, supply_voltage, samples)
+                .map_err(CoreError)?,
         ))
     }
     /// Sampled duty cycles, percent.
@@ -105,7 +122,11 @@ frozen_class!(PySpeedMap {
         flag_output(out, 1)
     }
     /// ``f⁻¹(speed)`` (percent), raising ``SaturationError`` outside the range.
-    fn duty_strict<'py>(&self, py: Python<'py>, speed: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn duty_strict<'py>(
+        &self,
+        py: Python<'py>,
+        speed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let map = &self.0;
         try_elementwise(py, [(speed, "speed")], |[w]| Ok([map.duty_strict(w)?]))
     }
@@ -150,27 +171,52 @@ frozen_class!(PyUavDrive {
     }
     /// ``omega_max = (1 - alpha) v_max / b`` (eq. (20)), rad/s, at ``speed_fraction``
     /// alpha.
-    fn max_turn_rate<'py>(&self, py: Python<'py>, speed_fraction: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn max_turn_rate<'py>(
+        &self,
+        py: Python<'py>,
+        speed_fraction: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let drive = &self.0;
-        elementwise(py, [(speed_fraction, "speed_fraction")], |[a]| [drive.max_turn_rate(a)])
+        elementwise(py, [(speed_fraction, "speed_fraction")], |[a]| {
+            [drive.max_turn_rate(a)]
+        })
     }
     /// Duty cycles ``(d_r, d_l, saturated)`` (percent) for ``linear_speed`` (m/s) and
     /// ``angular_speed`` (rad/s), eq. (17)–(18).
-    fn duty_cycles<'py>(&self, py: Python<'py>, linear_speed: &Bound<'py, PyAny>, angular_speed: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn duty_cycles<'py>(
+        &self,
+        py: Python<'py>,
+        linear_speed: &Bound<'py, PyAny>,
+        angular_speed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let drive = &self.0;
-        let out = elementwise(py, [(linear_speed, "linear_speed"), (angular_speed, "angular_speed")], |[v, w]| {
-            let d = drive.duty_cycles(v, w);
-            [d.right, d.left, if d.saturated { 1.0 } else { 0.0 }]
-        })?;
+        let out = elementwise(
+            py,
+            [
+                (linear_speed, "linear_speed"),
+                (angular_speed, "angular_speed"),
+            ],
+            |[v, w]| {
+                let d = drive.duty_cycles(v, w);
+                [d.right, d.left, if d.saturated { 1.0 } else { 0.0 }]
+            },
+        )?;
         flag_output(out, 2)
     }
     /// Body velocity ``(v, omega)`` (m/s, rad/s) at duty cycles ``right_duty``,
     /// ``left_duty`` (percent).
-    fn body_velocity<'py>(&self, py: Python<'py>, right_duty: &Bound<'py, PyAny>, left_duty: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn body_velocity<'py>(
+        &self,
+        py: Python<'py>,
+        right_duty: &Bound<'py, PyAny>,
+        left_duty: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let drive = &self.0;
-        elementwise(py, [(right_duty, "right_duty"), (left_duty, "left_duty")], |[r, l]| {
-            drive.body_velocity(r, l).into()
-        })
+        elementwise(
+            py,
+            [(right_duty, "right_duty"), (left_duty, "left_duty")],
+            |[r, l]| drive.body_velocity(r, l).into(),
+        )
     }
 });
 
@@ -194,8 +240,14 @@ impl Fields for PyConstrainedUnicycle {
 frozen_class!(PyConstrainedUnicycle, dynamics(3, 2, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, min_speed, max_speed, max_turn_rate))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] min_speed: f64, #[pyo3(from_py_with = crate::convert::real)] max_speed: f64, #[pyo3(from_py_with = crate::convert::real)] max_turn_rate: f64) -> PyResult<Self> {
-        Ok(Self(ConstrainedUnicycle::new(min_speed, max_speed, max_turn_rate).map_err(CoreError)?))
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] min_speed: f64,
+        #[pyo3(from_py_with = crate::convert::real)] max_speed: f64,
+        #[pyo3(from_py_with = crate::convert::real)] max_turn_rate: f64,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            ConstrainedUnicycle::new(min_speed, max_speed, max_turn_rate).map_err(CoreError)?,
+        ))
     }
     /// Minimum speed, m/s.
     #[getter]
@@ -213,7 +265,11 @@ frozen_class!(PyConstrainedUnicycle, dynamics(3, 2, step_with_exact) {
         self.0.max_turn_rate()
     }
     /// ``input`` ``(v, omega)`` clipped to the limits.
-    fn clip<'py>(&self, py: Python<'py>, input: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    fn clip<'py>(
+        &self,
+        py: Python<'py>,
+        input: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let u = self.0.clip(&Input::<2>::from(vector::<2>(input, "input")?));
         tuple(py, [u[0], u[1]])
     }
@@ -240,8 +296,13 @@ impl Fields for PyUavEmulator {
 frozen_class!(PyUavEmulator, dynamics(3, 1, step) {
     #[new]
     #[pyo3(signature = (*, drive, speed_fraction))]
-    fn new(drive: &Bound<'_, PyUavDrive>, #[pyo3(from_py_with = crate::convert::real)] speed_fraction: f64) -> PyResult<Self> {
-        Ok(Self(UavEmulator::new(drive.get().0.clone(), speed_fraction).map_err(CoreError)?))
+    fn new(
+        drive: &Bound<'_, PyUavDrive>,
+        #[pyo3(from_py_with = crate::convert::real)] speed_fraction: f64,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            UavEmulator::new(drive.get().0.clone(), speed_fraction).map_err(CoreError)?,
+        ))
     }
     /// The drive.
     #[getter]
@@ -272,7 +333,11 @@ frozen_class!(PyUavEmulator, dynamics(3, 1, step) {
     /// ``right_duty``, ``left_duty`` (percent), ``saturated``,
     /// ``commanded_turn_rate`` (rad/s), ``turn_rate_clipped``, ``linear_speed`` (m/s)
     /// and ``angular_speed`` (rad/s).
-    fn command<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::real)] turn_rate: f64) -> PyResult<Bound<'py, PyDict>> {
+    fn command<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::real)] turn_rate: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let c = self.0.command(turn_rate);
         let d = PyDict::new(py);
         d.set_item("right_duty", c.duties.right)?;
@@ -310,35 +375,44 @@ fn direction_name(d: OrbitDirection) -> &'static str {
 /// (1/s, > 0).
 #[pyclass(frozen, eq, module = "diffdrive", name = "OrbitGuidance")]
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PyOrbitGuidance {
-    law: OrbitGuidance,
-    // The core keeps these private; the binding keeps the values it was built from so
-    // that the object can be shown and pickled.
-    convergence_gain: f64,
-    heading_gain: f64,
-}
+pub struct PyOrbitGuidance(pub OrbitGuidance);
 
 impl Fields for PyOrbitGuidance {
     fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>> {
-        let c = self.law.center();
+        let law = &self.0;
         Ok(vec![
-            ("center", tuple(py, c)?.into_any()),
-            model::float(py, "radius", self.law.radius()),
+            ("center", tuple(py, law.center())?.into_any()),
+            model::float(py, "radius", law.radius()),
             (
                 "direction",
-                pyo3::types::PyString::new(py, direction_name(self.law.direction())).into_any(),
+                pyo3::types::PyString::new(py, direction_name(law.direction())).into_any(),
             ),
-            model::float(py, "speed", self.law.speed()),
-            model::float(py, "convergence_gain", self.convergence_gain),
-            model::float(py, "heading_gain", self.heading_gain),
+            model::float(py, "speed", law.speed()),
+            model::float(py, "convergence_gain", law.convergence_gain()),
+            model::float(py, "heading_gain", law.heading_gain()),
         ])
     }
 }
 
 frozen_class!(PyOrbitGuidance {
     #[new]
-    #[pyo3(signature = (*, center, radius, speed, convergence_gain, heading_gain, direction = "counterclockwise"))]
-    fn new(center: &Bound<'_, PyAny>, #[pyo3(from_py_with = crate::convert::real)] radius: f64, #[pyo3(from_py_with = crate::convert::real)] speed: f64, #[pyo3(from_py_with = crate::convert::real)] convergence_gain: f64, #[pyo3(from_py_with = crate::convert::real)] heading_gain: f64, direction: &str) -> PyResult<Self> {
+    #[pyo3(signature = (
+        *,
+        center,
+        radius,
+        speed,
+        convergence_gain,
+        heading_gain,
+        direction = "counterclockwise",
+    ))]
+    fn new(
+        center: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] radius: f64,
+        #[pyo3(from_py_with = crate::convert::real)] speed: f64,
+        #[pyo3(from_py_with = crate::convert::real)] convergence_gain: f64,
+        #[pyo3(from_py_with = crate::convert::real)] heading_gain: f64,
+        direction: &str,
+    ) -> PyResult<Self> {
         let law = OrbitGuidance::new(
             vector::<2>(center, "center")?,
             radius,
@@ -348,46 +422,55 @@ frozen_class!(PyOrbitGuidance {
             heading_gain,
         )
         .map_err(CoreError)?;
-        Ok(Self { law, convergence_gain, heading_gain })
+        Ok(Self(law))
     }
     /// Centre, m.
     #[getter]
     fn center<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        tuple(py, self.law.center())
+        tuple(py, self.0.center())
     }
     /// Radius, m.
     #[getter]
     fn radius(&self) -> f64 {
-        self.law.radius()
+        self.0.radius()
     }
     /// ``"counterclockwise"`` or ``"clockwise"``.
     #[getter]
     fn direction(&self) -> &'static str {
-        direction_name(self.law.direction())
+        direction_name(self.0.direction())
     }
     /// Flight speed assumed by the feedforward, m/s.
     #[getter]
     fn speed(&self) -> f64 {
-        self.law.speed()
+        self.0.speed()
     }
     /// Convergence gain k_o.
     #[getter]
     fn convergence_gain(&self) -> f64 {
-        self.convergence_gain
+        self.0.convergence_gain()
     }
     /// Heading gain k_psi, 1/s.
     #[getter]
     fn heading_gain(&self) -> f64 {
-        self.heading_gain
+        self.0.heading_gain()
     }
     /// Distance of ``state``'s position from the orbit ``|p - c| - R`` (m).
     fn distance_error(&self, state: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.law.distance_error(&State::<3>::from(vector::<3>(state, "state")?)))
+        Ok(self
+            .0
+            .distance_error(&State::<3>::from(vector::<3>(state, "state")?)))
     }
     /// The requested heading rate (rad/s) for robot ``robot`` at time ``t`` (s) in
     /// ``state`` ``(x, y, psi)``.
-    fn heading_rate(&self, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.law.heading_rate(robot, t, &State::<3>::from(vector::<3>(state, "state")?)))
+    fn heading_rate(
+        &self,
+        #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
+        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        state: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
+        Ok(self
+            .0
+            .heading_rate(robot, t, &State::<3>::from(vector::<3>(state, "state")?)))
     }
 });
 
@@ -400,7 +483,6 @@ frozen_class!(PyOrbitGuidance {
 pub struct PyGuidedUav {
     /// The controller the rollout runs.
     pub controller: GuidedUav<OrbitGuidance>,
-    law: PyOrbitGuidance,
 }
 
 impl Fields for PyGuidedUav {
@@ -411,7 +493,7 @@ impl Fields for PyGuidedUav {
                 "emulator",
                 PyUavEmulator(self.controller.emulator().clone()),
             )?,
-            model::object(py, "law", self.law)?,
+            model::object(py, "law", PyOrbitGuidance(*self.controller.law()))?,
         ])
     }
 }
@@ -420,8 +502,9 @@ frozen_class!(PyGuidedUav {
     #[new]
     #[pyo3(signature = (*, emulator, law))]
     fn new(emulator: &Bound<'_, PyUavEmulator>, law: &Bound<'_, PyOrbitGuidance>) -> Self {
-        let law = *law.get();
-        Self { controller: emulator.get().0.clone().with_command(law.law), law }
+        Self {
+            controller: emulator.get().0.clone().with_command(law.get().0),
+        }
     }
     /// The emulator.
     #[getter]
@@ -431,12 +514,20 @@ frozen_class!(PyGuidedUav {
     /// The guidance law.
     #[getter]
     fn law(&self) -> PyOrbitGuidance {
-        self.law
+        PyOrbitGuidance(*self.controller.law())
     }
     /// The unicycle input ``(v, omega)`` (m/s, rad/s) for robot ``robot`` at time
     /// ``t`` (s) in ``state``.
-    fn control<'py>(&self, py: Python<'py>, #[pyo3(from_py_with = crate::convert::robot)] robot: usize, #[pyo3(from_py_with = crate::convert::real)] t: f64, state: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
-        let u = self.controller.control(robot, t, &State::<3>::from(vector::<3>(state, "state")?));
+    fn control<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
+        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        state: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let u = self
+            .controller
+            .control(robot, t, &State::<3>::from(vector::<3>(state, "state")?));
         tuple(py, [u[0], u[1]])
     }
 });

@@ -58,8 +58,10 @@ def test_motor_step_response_is_the_closed_form_and_broadcasts() -> None:
     np.testing.assert_allclose(got, a * 2.0 + m.k1 / m.k2 * (1 - a) * e, rtol=1e-13, atol=1e-13)
     assert got.shape == (11, 3)
     assert isinstance(m.step_response(0.1, 6.0), float)
-    with pytest.raises(diffdrive.ParameterError, match="`t` = -1 must be >= 0"):
+    with pytest.raises(diffdrive.ParameterError, match="`time` = -1 must be >= 0"):
         m.step_response(-1.0, 6.0)
+    with pytest.raises(diffdrive.ParameterError, match="`time` = NaN"):
+        m.first_order().step_response(np.array([0.1, np.nan]), 6.0)
     a_dt, b_dt = m.zoh_coefficients(0.01)
     assert a_dt == pytest.approx(math.exp(-m.k2 * 0.01)) and b_dt == pytest.approx(m.k1 / m.k2 * (1 - a_dt))
     # The exact rollout is the ZOH recursion; RK4 agrees to its order.
@@ -95,6 +97,63 @@ def test_first_order_motor_matches_the_physical_one() -> None:
     assert (f.k1, f.k2) == (m.k1, m.k2)
     t = np.linspace(0, 0.3, 7)
     np.testing.assert_allclose(f.step_response(t, 5.0), m.step_response(t, 5.0), rtol=1e-15)
+
+
+def test_current_driven_motor_is_a_ramp_without_friction() -> None:
+    m = motor()
+    c = m.current_driven()
+    j = MOTOR["load_inertia"] + MOTOR["gear_ratio"] ** 2 * MOTOR["rotor_inertia"]
+    gain = MOTOR["gear_ratio"] * MOTOR["torque_constant"] / j  # k_g K_i / J
+    assert c == diffdrive.CurrentDrivenMotor(current_gain=c.current_gain)
+    assert c.current_gain == pytest.approx(gain, rel=1e-15) and c.friction_rate == 0.0
+    t = np.linspace(0.0, 2.0, 9)[:, None]
+    i = np.array([0.5, -0.2, 0.0])
+    got = c.step_response(t, i, initial_speed=3.0)
+    np.testing.assert_allclose(got, 3.0 + gain * i * t, rtol=1e-14, atol=1e-12)
+    assert got.shape == (9, 3) and isinstance(c.step_response(0.1, 0.5), float)
+    # An integrator is integrated exactly by RK4 and the closed-form step alike.
+    assert c.step((3.0,), (0.5,), 0.4)[0] == pytest.approx(3.0 + gain * 0.5 * 0.4, rel=1e-14)
+    assert c.step((3.0,), (0.5,), 0.4, method="exact")[0] == pytest.approx(3.0 + gain * 0.2, rel=1e-14)
+    assert c.rk4_stability_limit == math.inf and c.check_rk4_step(1e3) == 1e3
+    assert c.zoh_coefficients(0.01) == (1.0, pytest.approx(gain * 0.01, rel=1e-15))
+    u = np.full((1, 20, 1), 0.5)
+    exact = diffdrive.rollout(c, [3.0], u, 0.05, method="exact")[0, :, 0]
+    np.testing.assert_allclose(exact, 3.0 + gain * 0.5 * 0.05 * np.arange(21), rtol=1e-13)
+    with pytest.raises(diffdrive.ParameterError, match="`time` = -0.5 must be >= 0"):
+        c.step_response(-0.5, 1.0)
+
+
+def test_current_driven_motor_with_friction_is_the_exponential() -> None:
+    beta = 2e-4
+    m = motor(viscous_friction=beta)
+    j = m.total_inertia
+    c = m.current_driven()
+    assert c.friction_rate == pytest.approx(beta / j, rel=1e-15)
+    gain, rate, i, w0 = c.current_gain, c.friction_rate, 0.3, -1.0
+    t = np.linspace(0.0, 5.0 / rate, 11)
+    steady = gain * i / rate
+    np.testing.assert_allclose(
+        c.step_response(t, i, initial_speed=w0), steady + (w0 - steady) * np.exp(-rate * t), rtol=1e-13
+    )
+    # The current of Kirchhoff's law gives the voltage-driven derivative (eq. (8)).
+    e, w = 6.0, 12.0
+    assert c.derivative((w,), (m.current(e, w),))[0] == pytest.approx(m.derivative((w,), (e,))[0], rel=1e-12)
+    assert c.rk4_stability_limit == pytest.approx(2.785293563405282 / rate)
+    with pytest.raises(diffdrive.ParameterError, match="past the stability limit"):
+        c.check_rk4_step(2 * c.rk4_stability_limit)
+
+
+def test_current_driven_motor_parameters_are_validated() -> None:
+    with pytest.raises(diffdrive.ParameterError, match="`current_gain` = 0 must be > 0"):
+        diffdrive.CurrentDrivenMotor(current_gain=0.0)
+    with pytest.raises(diffdrive.ParameterError, match="`current_gain` = NaN"):
+        diffdrive.CurrentDrivenMotor(current_gain=math.nan)
+    with pytest.raises(diffdrive.ParameterError, match="`friction_rate` = -1 must be >= 0"):
+        diffdrive.CurrentDrivenMotor(current_gain=1.0, friction_rate=-1.0)
+    with pytest.raises(diffdrive.ParameterError, match="`friction_rate` = inf"):
+        diffdrive.CurrentDrivenMotor(current_gain=1.0, friction_rate=math.inf)
+    c = diffdrive.CurrentDrivenMotor(current_gain=400.0, friction_rate=2.0)
+    assert eval(repr(c), {"CurrentDrivenMotor": diffdrive.CurrentDrivenMotor}) == c
 
 
 def test_wheel_assembly_inertia() -> None:
@@ -136,6 +195,60 @@ def test_pwm_saturation_is_flagged_and_strict_raises() -> None:
     assert (lo, hi) == (-6.0, 6.0)
     with pytest.raises(diffdrive.ParameterError, match="`duty` = 150 must lie in"):
         driver.average_voltage(150.0, 0.0)
+
+
+def test_pwm_batch_counts_requests_beyond_the_achievable_range() -> None:
+    supply, k = 6.0, 0.2
+    driver = diffdrive.PwmDriver(supply_voltage=supply, back_emf_per_speed=k)
+    rng = np.random.default_rng(3)
+    # Voltages over ±2 V_s and speeds whose back-EMF reaches ±10 V (past the supply).
+    voltage = rng.uniform(-12.0, 12.0, (40, 25))
+    speed = rng.uniform(-50.0, 50.0, (1, 25))
+    # Out of reach, from f(d, omega) over d in [-100, 100]: outside
+    # [min(-V_s, e_emf), max(V_s, e_emf)].
+    e_emf = k * speed
+    beyond = (voltage > np.maximum(supply, e_emf)) | (voltage < np.minimum(-supply, e_emf))
+    assert 100 < beyond.sum() < beyond.size - 100
+    duty, saturated, report = driver.duty_cycles(voltage, speed)
+    assert duty.shape == saturated.shape == (40, 25) and saturated.dtype == np.bool_
+    np.testing.assert_array_equal(saturated, beyond)
+    assert report.saturated == int(beyond.sum())
+    assert report.first_saturated == int(np.flatnonzero(beyond)[0])
+    assert bool(report) and repr(report) == (
+        f"SaturationReport(saturated={report.saturated}, first_saturated={report.first_saturated})"
+    )
+    # The batch is the element-wise duty_cycle, and reachable requests are met exactly.
+    plain, flags = driver.duty_cycle(voltage, speed)
+    np.testing.assert_array_equal(plain, duty)
+    np.testing.assert_array_equal(flags, saturated)
+    reached = np.broadcast_to(driver.average_voltage(duty, speed), voltage.shape)
+    np.testing.assert_allclose(reached[~beyond], voltage[~beyond], rtol=0, atol=1e-12)
+
+
+def test_pwm_batch_report_for_scalars_and_no_saturation() -> None:
+    driver = diffdrive.PwmDriver(supply_voltage=6.0, back_emf_per_speed=0.2)
+    duty, saturated, report = driver.duty_cycles(7.0, 0.0)
+    assert (duty, saturated) == (100.0, True)
+    assert (report.saturated, report.first_saturated) == (1, 0)
+    _, flags, none = driver.duty_cycles([1.0, -2.0, 5.9], 0.0)
+    assert not flags.any() and not none
+    assert (none.saturated, none.first_saturated) == (0, None)
+    assert none == driver.duty_cycles(np.zeros(4), 1.0)[2] and hash(none) == hash(none)
+    _, _, third = driver.duty_cycles([1.0, 2.0, 7.0, -8.0], 0.0)
+    assert (third.saturated, third.first_saturated) == (2, 2)
+    with pytest.raises(diffdrive.ParameterError, match="`voltage` = NaN"):
+        driver.duty_cycles([1.0, np.nan], 0.0)
+    with pytest.raises(ValueError, match="cannot be broadcast"):
+        driver.duty_cycles(np.zeros(3), np.zeros(2))
+    with pytest.raises(TypeError, match="cannot create|No constructor"):
+        diffdrive.SaturationReport()  # type: ignore[call-arg]
+
+
+def test_orbit_guidance_shows_the_gains_it_was_built_from() -> None:
+    law = diffdrive.OrbitGuidance(center=(1.0, -2.0), radius=3.0, speed=0.4, convergence_gain=1.7,
+                                  heading_gain=2.3, direction="clockwise")
+    assert (law.convergence_gain, law.heading_gain) == (1.7, 2.3)
+    assert "convergence_gain=1.7, heading_gain=2.3" in repr(law)
 
 
 def test_switched_waveform_converges_to_the_averaged_model() -> None:

@@ -689,9 +689,13 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "WheelGeometry": _geometry,
     "DcMotor": _motor,
     "FirstOrderMotor": lambda: EXTENSION.FirstOrderMotor(k1=50.0, k2=20.0),
+    "CurrentDrivenMotor": lambda: EXTENSION.CurrentDrivenMotor(current_gain=400.0,
+                                                               friction_rate=2.0),
     "WheelAssembly": lambda: EXTENSION.WheelAssembly.illustrative_soccer(),
     "PwmDriver": lambda: EXTENSION.PwmDriver.for_motor(_motor(), supply_voltage=12.0),
     "PwmMotor": lambda: EXTENSION.PwmMotor(motor=_motor(), supply_voltage=12.0),
+    "SaturationReport": lambda: EXTENSION.PwmDriver.for_motor(
+        _motor(), supply_voltage=12.0).duty_cycles([1.0, 20.0], 0.0)[2],
     "SwitchedPwm": lambda: EXTENSION.SwitchedPwm(command_period=0.01, switching_period=0.001),
     "PwmCoupledDrive": lambda: EXTENSION.PwmCoupledDrive.from_motors(
         chassis=diffdrive.Chassis(mass=1.5, yaw_inertia=0.004, wheel_radius=0.03,
@@ -1197,12 +1201,14 @@ def test_huge_sample_count_does_not_abort() -> None:
         "try:\n"
         "    d.SpeedMap.from_gains(input_gain=1.0, decay_rate=1.0, friction_rate=1.0,\n"
         "                          supply_voltage=12.0, samples=10**12)\n"
-        "except (ValueError, MemoryError) as error:\n"
+        "except d.ParameterError as error:\n"
         "    print('refused:', error)\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0 and "refused" in done.stdout, done.stderr[-500:]
+    # The core's bound (uav::MAX_MODEL_SAMPLES), named, before anything is allocated.
+    assert "`samples` = 1000000000000 must lie in [2, 1000000]" in done.stdout
 
 
 def test_saturation_message_names_the_argument() -> None:

@@ -263,6 +263,7 @@ def _rollable_models() -> list[tuple[object, int, int]]:
             chassis=base.chassis, right_motor=motor, hub_and_wheel_inertia=1e-5, supply_voltage=6.0), 5, 2),
         (motor, 1, 1),
         (motor.first_order(), 1, 1),
+        (motor.current_driven(), 1, 1),
         (diffdrive.PwmMotor(motor=motor, supply_voltage=6.0), 1, 1),
         (diffdrive.MasterSlaveDrive.from_motor(diffdrive.MasterSlave(ratio=0.3, geometry=geometry), motor), 2, 1),
         (diffdrive.HandPointUnicycle(hand=diffdrive.HandPoint(offset=0.1)), 3, 2),

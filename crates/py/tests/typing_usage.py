@@ -58,6 +58,12 @@ def families() -> float:
     driver = diffdrive.PwmDriver.for_motor(motor, supply_voltage=6.0)
     duty, saturated = driver.duty_cycle(3.0, omega)
     duties, flags = driver.duty_cycle(np.array([3.0, 9.0]), 1.0)
+    counted, counted_flags, report = driver.duty_cycles(np.array([3.0, 9.0]), 1.0)
+    first: int | None = report.first_saturated
+    n_saturated: int = report.saturated
+    current_motor: diffdrive.CurrentDrivenMotor = motor.current_driven()
+    ramp: float = diffdrive.CurrentDrivenMotor(current_gain=400.0).step_response(0.1, 0.2)
+    ramps = current_motor.step_response(np.linspace(0.0, 1.0, 5), 0.2, initial_speed=1.0)
     battery = diffdrive.Battery(voltage=5.0, capacity_amp_hours=1.5)
     loss = diffdrive.RollingResistance(rolling_resistance=0.5, mass=2.0, gravity=9.8)
     hours: float = battery.life_hours(loss.power(0.3))
@@ -70,6 +76,8 @@ def families() -> float:
     return (
         omega + float(curve[-1]) + duty + float(saturated) + float(duties[0]) + float(flags.sum())
         + hours + float(ok) + float(response[-1]) + float(solution["state"][0]) + float(trajectory[0, -1, 0])
+        + float(counted[0]) + float(counted_flags.sum()) + (first or 0) + n_saturated + ramp
+        + float(ramps[-1])
     )
 
 

@@ -20,8 +20,10 @@ __all__ = [
     "PwmCoupledDrive",
     "DcMotor",
     "FirstOrderMotor",
+    "CurrentDrivenMotor",
     "WheelAssembly",
     "PwmDriver",
+    "SaturationReport",
     "PwmMotor",
     "SwitchedPwm",
     "RollingResistance",
@@ -275,6 +277,7 @@ class DcMotor:
     def zoh_coefficients(self, dt: float) -> tuple[float, float]: ...
     def check_rk4_step(self, dt: float) -> float: ...
     def first_order(self) -> FirstOrderMotor: ...
+    def current_driven(self) -> CurrentDrivenMotor: ...
     @overload
     def no_load_speed(self, voltage: float) -> float: ...
     @overload
@@ -306,10 +309,10 @@ class DcMotor:
     def back_emf(self, speed: ArrayLike) -> _FloatArray:
         """V"""
     @overload
-    def step_response(self, t: float, voltage: float, initial_speed: float | None = None) -> float: ...
+    def step_response(self, time: float, voltage: float, initial_speed: float | None = None) -> float: ...
     @overload
-    def step_response(self, t: ArrayLike, voltage: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
-        """rad/s at time t (s) after a voltage step."""
+    def step_response(self, time: ArrayLike, voltage: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
+        """rad/s at ``time`` (s, >= 0) after a voltage step; ParameterError naming `time` if negative."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
@@ -337,10 +340,39 @@ class FirstOrderMotor:
     def zoh_coefficients(self, dt: float) -> tuple[float, float]: ...
     def check_rk4_step(self, dt: float) -> float: ...
     @overload
-    def step_response(self, t: float, voltage: float, initial_speed: float | None = None) -> float: ...
+    def step_response(self, time: float, voltage: float, initial_speed: float | None = None) -> float: ...
     @overload
-    def step_response(self, t: ArrayLike, voltage: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
-        """rad/s at time t (s) after a voltage step."""
+    def step_response(self, time: ArrayLike, voltage: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
+        """rad/s at ``time`` (s, >= 0) after a voltage step; ParameterError naming `time` if negative."""
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
+@final
+class CurrentDrivenMotor:
+    """Current-driven motor domega/dt = current_gain i - friction_rate omega: state omega (rad/s), input i (A)."""
+
+    STATE_SIZE: Final[int]
+    INPUT_SIZE: Final[int]
+    def __new__(cls, *, current_gain: float, friction_rate: float = 0.0) -> CurrentDrivenMotor: ...
+    @property
+    def current_gain(self) -> float:
+        """k_g K_i / J, rad/s^2 per A"""
+    @property
+    def friction_rate(self) -> float:
+        """beta / J, 1/s"""
+    @property
+    def rk4_stability_limit(self) -> float:
+        """s; inf without friction"""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float]: ...
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float]: ...
+    def zoh_coefficients(self, dt: float) -> tuple[float, float]: ...
+    def check_rk4_step(self, dt: float) -> float: ...
+    @overload
+    def step_response(self, time: float, current: float, initial_speed: float | None = None) -> float: ...
+    @overload
+    def step_response(self, time: ArrayLike, current: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
+        """rad/s at ``time`` (s, >= 0) after a current step: omega0 + current_gain i t without friction."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
@@ -403,6 +435,11 @@ class PwmDriver:
     def duty_cycle(self, voltage: ArrayLike, speed: ArrayLike) -> tuple[_FloatArray, _BoolArray]:
         """(duty in percent, saturated)"""
     @overload
+    def duty_cycles(self, voltage: float, speed: float) -> tuple[float, bool, SaturationReport]: ...
+    @overload
+    def duty_cycles(self, voltage: ArrayLike, speed: ArrayLike) -> tuple[_FloatArray, _BoolArray, SaturationReport]:
+        """(duty in percent, saturated, report): duty_cycle plus the count of saturated requests and the row-major index of the first"""
+    @overload
     def duty_cycle_strict(self, voltage: float, speed: float) -> float: ...
     @overload
     def duty_cycle_strict(self, voltage: ArrayLike, speed: ArrayLike) -> _FloatArray:
@@ -410,6 +447,20 @@ class PwmDriver:
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
+@final
+class SaturationReport:
+    """How many requests of a PwmDriver.duty_cycles batch were out of reach and saturated; falsy when none."""
+
+    @property
+    def saturated(self) -> int:
+        """number of saturated requests"""
+    @property
+    def first_saturated(self) -> int | None:
+        """row-major (flat) index of the first saturated request, or None"""
+    def __bool__(self) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
 
 @final
 class PwmMotor:
@@ -834,6 +885,7 @@ _RolloutModel: TypeAlias = (
     | PwmCoupledDrive
     | DcMotor
     | FirstOrderMotor
+    | CurrentDrivenMotor
     | PwmMotor
     | MasterSlaveDrive
     | HandPointUnicycle
