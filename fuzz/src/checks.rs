@@ -17,7 +17,9 @@
 //!    this file documents. Functions documented to return ±∞ or NaN at an edge
 //!    (e.g. a steady speed with zero damping) are only called away from it.
 //! 4. **Agreement**: the batched rollout's fast SIMD path and its generic path give
-//!    the same result (same error variant, or states within `1e-9` relative).
+//!    the same result: the same error variant, or states within `1e-9` relative plus
+//!    what the conditioning explains (see `same_outcome`), for moderate inputs, stable
+//!    steps and — closed loop — a heading resolved by the step.
 
 use std::mem::discriminant;
 use std::sync::atomic::AtomicBool;
@@ -27,14 +29,19 @@ use diffdrive_core::battery::{
     Battery, RollingResistance, energy_of_power_profile, rolling_resistance_power,
 };
 use diffdrive_core::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
+use diffdrive_core::energy::{
+    battery_life, pwm_wheel_power, trajectory_energy, wheel_energy, wheel_power,
+};
 use diffdrive_core::hand_point::{
     CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandReference, HandTracker,
 };
+use diffdrive_core::identification::{calibrate_speed_map, fit_step_response, identify_motor};
 use diffdrive_core::integrate::{check_stable_step, rk4_step};
 use diffdrive_core::kinematics::{Unicycle, WheelGeometry, is_controllable};
 use diffdrive_core::master_slave::{MasterSlave, MasterSlaveDrive};
 use diffdrive_core::motor::{DcMotor, DcMotorParams, FirstOrderMotor, WheelAssembly};
 use diffdrive_core::pwm::{PwmDriver, PwmMotor, SwitchedPwm};
+use diffdrive_core::pwm_check::{check_pwm, compare_pwm, largest_switching_period};
 use diffdrive_core::rollout::{
     Batch, Controller, Controls, InitialStates, Output, rollout, rollout_closed_loop,
     rollout_closed_loop_generic, rollout_generic,
@@ -894,7 +901,7 @@ impl Shapes {
         let robots = bytes.upto(40);
         let steps = bytes.upto(48);
         let off = |bytes: &mut Bytes<'_>| {
-            if bytes.byte() % 8 == 0 {
+            if bytes.byte().is_multiple_of(8) {
                 bytes.upto(3)
             } else {
                 0
@@ -926,7 +933,8 @@ fn fill(bytes: &mut Bytes<'_>, len: usize) -> Vec<f64> {
 /// (−∞ vs NaN from ∞ − ∞, or one path tripping the finite check and not the other),
 /// which is not a defect. Errors of any other kind must match in every case.
 ///
-/// `perturbed` is the generic result from initial states moved by a few ulps: a
+/// `perturbed` is the generic result from initial states (and a closed loop's
+/// reference rate) moved by a few ulps: a
 /// discrete closed loop at a large step can be sensitive enough (measured: dt = 1 s,
 /// K = 1/s, 17 steps turn 1 ulp into 1e-8) that any two roundings differ by more
 /// than a fixed tolerance; 100 times the spread it shows is allowed on top.
@@ -956,10 +964,12 @@ fn same_outcome(
     // cos ψ) by δ, the generic path of the rounded sum: they differ by about
     // ulp(ψ) per evaluation, amplified by the distance travelled. So the tolerance
     // grows with the largest heading |ψ| (state 2 of a pose) times the output scale.
-    let nx = match what {
-        "coupled" => 5,
-        "motor" => 1,
-        _ => 3,
+    let nx = if what.starts_with("coupled") {
+        5
+    } else if what == "motor" {
+        1
+    } else {
+        3
     };
     let heading = if nx >= 3 {
         a.chunks(nx)
@@ -1078,22 +1088,22 @@ pub fn check_rollout(data: &[u8]) {
     // each, which overflows any `usize` output length: `Batch::output_len` panics
     // (u128 overflow in its error's byte count) when N and T are both near 2^64 —
     // reported to the lead; widen to the full range once fixed.
-    if bytes.byte() % 16 == 0 {
+    if bytes.byte().is_multiple_of(16) {
         let (n, t) = (bytes.any_usize() >> 4, bytes.any_usize() >> 4);
         if let Ok(batch) = seen(Batch::new(n, t, dt, output)) {
             let _ = seen(batch.output_len(5));
         }
         return;
     }
-    let cancel = AtomicBool::new(bytes.byte() % 16 == 0);
+    let cancel = AtomicBool::new(bytes.byte().is_multiple_of(16));
     let mut batch = match seen(Batch::new(shapes.robots, shapes.steps, dt, output)) {
         Ok(b) => b.with_finite_check(bytes.flag()),
         Err(_) => return,
     };
-    if bytes.byte() % 8 == 0 {
+    if bytes.byte().is_multiple_of(8) {
         batch = batch.with_cancel(&cancel);
     }
-    let euler = bytes.byte() % 4 == 0;
+    let euler = bytes.byte().is_multiple_of(4);
     let strict = bytes.moderate();
     match kind {
         0 => {
@@ -1107,7 +1117,17 @@ pub fn check_rollout(data: &[u8]) {
             if let Some(models) = models {
                 let strict = strict && bytes.moderate();
                 run_open::<_, 5, 2>(
-                    "coupled", &mut bytes, &shapes, &models, &batch, euler, strict,
+                    if kind == 2 {
+                        "coupled (rolling resistance)"
+                    } else {
+                        "coupled"
+                    },
+                    &mut bytes,
+                    &shapes,
+                    &models,
+                    &batch,
+                    euler,
+                    strict,
                 );
             }
         }
@@ -1182,7 +1202,7 @@ fn check_closed_loop(
     if uav {
         if let Some(guided) = guided(bytes, [cx, cy], radius, rate, gx, gy) {
             // The guidance's turn rate is clipped: bounded growth at any step.
-            closed.run("guided uav", &guided, strict && bytes.moderate());
+            closed.run("guided uav", &guided, &guided, strict && bytes.moderate());
         }
         return;
     }
@@ -1195,13 +1215,47 @@ fn check_closed_loop(
     let Ok(tracker) = HandTracker::new(h, Vector2::new(gx, gy), c) else {
         return;
     };
+    // A fast reference (Ω t of 1e5 rad and more) makes the loop sensitive to the
+    // rounding of its phase: measured, one ulp of Ω moved the state by 2e-2 where
+    // the two paths differed by 8e-3. The sensitivity rerun nudges Ω too.
+    let nudged_rate = rate * (1.0 + 4.0 * f64::EPSILON);
+    let nudged = CircleReference::new(Vector2::new(cx, cy), radius, nudged_rate, robots)
+        .and_then(|c| HandTracker::new(h, Vector2::new(gx, gy), c))
+        .unwrap_or(tracker);
     // The hand error decays at the gain: RK4 bounds it only within its bound.
     let bound = <Rk4 as FixedStep<Unicycle, 3, 2>>::STABILITY_BOUND;
     closed.run(
         "hand tracker",
         &tracker,
+        &nudged,
         strict && gx.max(gy) * batch.dt() <= bound,
     );
+}
+
+impl Closed<'_> {
+    /// The largest heading change over one step, rad, on the generic path.
+    fn max_turn_per_step<C: Controller<3, 2>>(&self, controller: &C) -> f64 {
+        let b = self.batch;
+        let Ok(batch) = Batch::new(b.robots(), b.steps(), b.dt(), Output::Trajectory) else {
+            return f64::INFINITY;
+        };
+        let Ok(mut out) = batch.zeroed_output(3) else {
+            return f64::INFINITY;
+        };
+        let init = InitialStates::new(self.initial, self.rows);
+        if rollout_closed_loop_generic(Rk4, self.models, controller, init, &batch, &mut out)
+            .is_err()
+        {
+            return f64::INFINITY;
+        }
+        out.chunks(3 * batch.rows_per_robot())
+            .flat_map(|robot| robot.chunks(3).zip(robot.chunks(3).skip(1)))
+            .map(|(x, y)| (y[2] - x[2]).abs())
+            .fold(
+                0.0,
+                |m, d| if d.is_nan() { f64::INFINITY } else { m.max(d) },
+            )
+    }
 }
 
 /// One closed-loop rollout of unicycles, fast router against generic path.
@@ -1214,7 +1268,15 @@ struct Closed<'a> {
 }
 
 impl Closed<'_> {
-    fn run<C: Controller<3, 2> + 'static>(&self, what: &str, controller: &C, strict: bool) {
+    /// `nudged` is `controller` with its parameters moved by a few ulps, for the
+    /// sensitivity rerun of [`same_outcome`].
+    fn run<C: Controller<3, 2> + 'static>(
+        &self,
+        what: &str,
+        controller: &C,
+        nudged_controller: &C,
+        strict: bool,
+    ) {
         let Ok(len) = seen(self.batch.output_len(3)) else {
             return;
         };
@@ -1228,14 +1290,21 @@ impl Closed<'_> {
         let generic = seen(rollout_closed_loop_generic(
             Rk4, models, controller, init, batch, &mut b,
         ));
-        if strict && fast.is_ok() {
+        // RK4 resolves the loop only while the heading turns by less than about a
+        // radian per step; past that (e.g. a hand offset of 2 mm chasing a point
+        // 190 km away: ψ̇ ≈ 1e8 rad/s) the discrete loop is chaotic and any two
+        // roundings part ways, so the paths are compared only within it.
+        let resolved = strict && fast.is_ok() && self.max_turn_per_step(controller) <= 1.0;
+        if resolved {
             let nudged = nudge(self.initial);
             let init = InitialStates::new(&nudged, self.rows);
-            if rollout_closed_loop_generic(Rk4, models, controller, init, batch, &mut c).is_err() {
+            if rollout_closed_loop_generic(Rk4, models, nudged_controller, init, batch, &mut c)
+                .is_err()
+            {
                 c.clone_from(&b);
             }
         }
-        same_outcome(what, strict, &fast, &generic, &a, &b, &c);
+        same_outcome(what, resolved, &fast, &generic, &a, &b, &c);
         if fast.is_ok() {
             no_nan(strict, what, &a);
         }
@@ -1264,4 +1333,107 @@ fn guided(
     )
     .ok()?;
     Some(emulator.with_command(orbit))
+}
+
+/// A time base: mostly increasing, sometimes arbitrary, `n` samples.
+fn times_from(bytes: &mut Bytes<'_>, n: usize) -> Vec<f64> {
+    let mut t = 0.0;
+    (0..n)
+        .map(|_| {
+            let step = bytes.f64();
+            t = if bytes.flag() { t + step.abs() } else { step };
+            t
+        })
+        .collect()
+}
+
+/// Identification, speed-map calibration, energy and PWM-check tools (issue 5).
+pub fn check_tools(data: &[u8]) {
+    let mut bytes = Bytes::new(data);
+    let n = bytes.upto(24);
+    let times = times_from(&mut bytes, n);
+    let volts: Vec<f64> = (0..n + bytes.upto(2)).map(|_| bytes.f64()).collect();
+    let speeds: Vec<f64> = (0..n + bytes.upto(2)).map(|_| bytes.f64()).collect();
+    let strict = bytes.moderate();
+    let bias = bytes.flag();
+    if let Ok(fit) = seen(identify_motor(&times, &volts, &speeds, bias)) {
+        no_nan(strict, "identify_motor", &[fit.k1.value, fit.k2.value]);
+        let _ = seen(fit.predict(&times, &volts));
+        let _ = seen(fit.friction_rate(bytes.f64()));
+    }
+    let step = bytes.f64();
+    if let Ok(fit) = seen(fit_step_response(&times, &speeds, step)) {
+        no_nan(strict, "fit_step_response", &[fit.k1.value, fit.k2.value]);
+    }
+    let tolerance = bytes.f64();
+    if let Ok(cal) = seen(calibrate_speed_map(&volts, &speeds, tolerance)) {
+        let _ = cal;
+    }
+
+    let (motor, _) = motor_from(&mut bytes);
+    let Ok(m) = motor else { return };
+    let [e, w, d, vs, r] = bytes.f64s::<5>();
+    let strict = bytes.moderate();
+    let p = wheel_power(&m, e, w);
+    no_nan(
+        strict,
+        "wheel_power",
+        &[p.current, p.electrical, p.copper_loss],
+    );
+    if let Ok(pwm) = PwmMotor::new(m, vs) {
+        if let Ok(p) = seen(pwm_wheel_power(&pwm, d, w)) {
+            no_nan(strict, "pwm_wheel_power", &[p.current, p.electrical]);
+        }
+        check_pwm_tools(&mut bytes, &pwm, w);
+    }
+    let speeds_n: Vec<f64> = speeds.iter().copied().take(n).collect();
+    let volts_n1: Vec<f64> = volts.iter().copied().take(n.saturating_sub(1)).collect();
+    if let Ok(energy) = seen(wheel_energy(&m, &times, &speeds_n, &volts_n1)) {
+        let _ = energy;
+    }
+    let [mu, mass, g] = bytes.f64s::<3>();
+    if let Ok(loss) = RollingResistance::new(mu, mass, g) {
+        let states: Vec<[f64; 5]> = (0..n)
+            .map(|i| [0.0, 0.0, 0.0, speeds[i % speeds.len().max(1)], w])
+            .collect();
+        let inputs: Vec<[f64; 2]> = (0..n.saturating_sub(1)).map(|_| [e, d]).collect();
+        if !speeds.is_empty()
+            && let Ok(t) = seen(trajectory_energy(
+                &m, &m, r, &loss, &times, &states, &inputs,
+            ))
+        {
+            no_nan(
+                bytes.moderate(),
+                "trajectory energy",
+                &[t.electrical(), t.drawn(), t.copper_loss()],
+            );
+            if let Ok(b) = Battery::new(vs, 1.5) {
+                let _ = seen(t.compare(&b));
+            }
+        }
+    }
+    let [energy, duration, capacity] = bytes.f64s::<3>();
+    if let Ok(b) = Battery::new(vs, capacity) {
+        let _ = seen(battery_life(&b, energy, duration));
+    }
+}
+
+fn check_pwm_tools(bytes: &mut Bytes<'_>, pwm: &PwmMotor, initial: f64) {
+    let [t1, t2, bound] = bytes.f64s::<3>();
+    let n = bytes.upto(4);
+    let duties: Vec<f64> = (0..n).map(|_| bytes.f64()).collect();
+    let strict = bytes.moderate();
+    if let Ok(s) = SwitchedPwm::new(t1, t2)
+        && s.pulses_per_command().saturating_mul(n.max(1)) <= 20_000
+    {
+        if let Ok(c) = seen(compare_pwm(pwm, &s, initial, &duties)) {
+            no_nan(strict, "compare_pwm", &c.switched);
+        }
+        let _ = seen(check_pwm(pwm, &s, initial, &duties));
+    }
+    // The search may try up to MAX_PULSES_PER_COMMAND pulses per command; its cost
+    // is the library's to bound (libFuzzer's -timeout flags it if not).
+    if bytes.flag() {
+        let _ = seen(largest_switching_period(pwm, t1, initial, &duties, bound));
+    }
 }

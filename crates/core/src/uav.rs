@@ -19,6 +19,9 @@ use crate::kinematics::{Unicycle, WheelGeometry};
 use crate::motor::DcMotor;
 use crate::rollout::Controller;
 
+/// Largest table [`SpeedMap::from_gains`] builds (10⁶ samples, 16 MB).
+pub const MAX_MODEL_SAMPLES: usize = 1_000_000;
+
 /// Largest duty-cycle magnitude, percent (notes §9 A3).
 pub const MAX_DUTY: f64 = 100.0;
 
@@ -88,7 +91,9 @@ impl SpeedMap {
     /// why the notes measure it (MODELS.md §8). Hence `friction_rate > 0` is required.
     ///
     /// # Errors
-    /// A typed [`Error`] naming the bad parameter; [`Error::Invalid`] for `samples < 2`.
+    /// A typed [`Error`] naming the bad parameter; [`Error::OutOfRange`] for `samples`
+    /// outside `[2, MAX_MODEL_SAMPLES]` (a larger table is refused rather than
+    /// attempted: it would only cost memory, the map being smooth).
     pub fn from_gains(
         input_gain: f64,
         decay_rate: f64,
@@ -100,11 +105,12 @@ impl SpeedMap {
         let k2 = check::non_negative("decay_rate", decay_rate)?;
         let friction = check::positive("friction_rate", friction_rate)?;
         let vs = check::positive("supply_voltage", supply_voltage)?;
-        if samples < 2 {
-            return Err(Error::Invalid {
+        if !(2..=MAX_MODEL_SAMPLES).contains(&samples) {
+            return Err(Error::OutOfRange {
                 name: "samples",
                 value: samples as f64,
-                rule: "at least 2 samples are needed".into(),
+                min: 2.0,
+                max: MAX_MODEL_SAMPLES as f64,
             });
         }
         let pairs: Vec<(f64, f64)> = (0..samples)
@@ -166,15 +172,15 @@ impl SpeedMap {
     /// Strict variant of [`duty`](Self::duty).
     ///
     /// # Errors
-    /// [`Error::Saturated`] (named `"wheel_speed"`) when `speed` lies outside the
+    /// [`Error::Saturated`] (named `"speed"`) when `speed` lies outside the
     /// map's range; [`Error::NotFinite`] for NaN or infinity.
     pub fn duty_strict(&self, speed: f64) -> Result<f64> {
-        check::finite("wheel_speed", speed)?;
+        check::finite("speed", speed)?;
         let d = self.duty(speed);
         if d.saturated {
             let (lo, hi) = self.speed_range();
             Err(Error::Saturated {
-                name: "wheel_speed",
+                name: "speed",
                 value: speed,
                 limit: if speed > hi { hi } else { lo },
             })
@@ -567,6 +573,15 @@ impl OrbitGuidance {
     pub fn speed(&self) -> f64 {
         self.speed
     }
+    /// Convergence gain `k_o` (dimensionless): how sharply the field turns toward
+    /// the circle.
+    pub fn convergence_gain(&self) -> f64 {
+        self.convergence_gain
+    }
+    /// Heading gain `k_ψ`, 1/s: the rate at which the heading error decays.
+    pub fn heading_gain(&self) -> f64 {
+        self.heading_gain
+    }
     /// Distance of `state`'s position from the orbit (m): `|p − c| − R`.
     pub fn distance_error(&self, state: &State<3>) -> f64 {
         (state[0] - self.center[0]).hypot(state[1] - self.center[1]) - self.radius
@@ -618,5 +633,31 @@ impl<H: HeadingCommand> Controller<3, 2> for GuidedUav<H> {
             .emulator
             .command(self.law.heading_rate(robot, t, state));
         Input::<2>::new(c.linear_speed, c.angular_speed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orbit_guidance_returns_the_parameters_it_was_built_from() {
+        let law =
+            OrbitGuidance::new([1.5, -2.0], 3.0, OrbitDirection::Clockwise, 0.4, 1.7, 2.3).unwrap();
+        assert_eq!(law.center(), [1.5, -2.0]);
+        assert_eq!((law.radius(), law.speed()), (3.0, 0.4));
+        assert_eq!(law.direction(), OrbitDirection::Clockwise);
+        assert_eq!((law.convergence_gain(), law.heading_gain()), (1.7, 2.3));
+        // Rebuilding from the getters gives the same law (what pickling relies on).
+        let rebuilt = OrbitGuidance::new(
+            law.center(),
+            law.radius(),
+            law.direction(),
+            law.speed(),
+            law.convergence_gain(),
+            law.heading_gain(),
+        )
+        .unwrap();
+        assert_eq!(rebuilt, law);
     }
 }

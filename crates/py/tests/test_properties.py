@@ -224,22 +224,12 @@ def vectors(n: int, elements: st.SearchStrategy[float]) -> st.SearchStrategy[Any
 # Outcomes
 # --------------------------------------------------------------------------------
 
-# pyo3's conversion of an out-of-range Python int raises OverflowError (an
-# ArithmeticError, not a ValueError). Tolerated here so that the properties can keep
-# running; pinned by the strict xfails in KNOWN DEVIATIONS below until fixed.
-PYO3_INT_OVERFLOW = re.compile(
-    r"int too large to convert to float|can't convert negative int to unsigned|"
-    r"int too big to convert|Python int too large"
+# pyo3's OverflowError (an ArithmeticError, not a ValueError) for a negative or huge
+# `robot` index of the per-robot methods; tolerated so that the properties keep
+# running, pinned by test_negative_robot_index_is_a_value_error.
+ROBOT_INDEX_OVERFLOW = re.compile(
+    r"(can't convert negative int to unsigned|int too big to convert) while processing 'robot'"
 )
-# NumPy's own message for a ragged nested sequence does not name the argument;
-# tolerated and pinned the same way.
-NUMPY_RAGGED = re.compile(r"setting an array element with a sequence|inhomogeneous")
-# rust-numpy's refusal of a C-contiguous but misaligned float64 array, which the
-# rollout binding passes through instead of converting; tolerated and pinned.
-MISALIGNED = re.compile(r"not contiguous or is misaligned")
-# rollout_closed_loop's message for a model the controller cannot drive says what it
-# expected but not which argument; tolerated and pinned.
-CONTROLLER_MODEL = re.compile(r"drives a \w+ \(or a list of them\), got")
 
 
 @dataclass
@@ -272,11 +262,7 @@ def run(call: Call) -> tuple[bool, Any]:
             pytest.fail(f"PanicException from {describe(call)}: {error}")
         documented = (ValueError, TypeError, *call.extra)
         text = message_of(error)
-        tolerated = (
-            isinstance(error, OverflowError) and PYO3_INT_OVERFLOW.search(text) is not None
-        ) or (isinstance(error, ValueError) and NUMPY_RAGGED.search(text) is not None)
-        if isinstance(error, TypeError) and MISALIGNED.search(text) and call.wild:
-            tolerated = True
+        tolerated = isinstance(error, OverflowError) and ROBOT_INDEX_OVERFLOW.search(text)
         if not isinstance(error, documented) and not tolerated:
             pytest.fail(f"undocumented {type(error).__name__} from {describe(call)}: {text}")
         return False, error
@@ -291,10 +277,6 @@ def describe(call: Call) -> str:
 
 def names_an_argument(error: BaseException, names: set[str]) -> bool:
     text = message_of(error)
-    if any(p.search(text) for p in (NUMPY_RAGGED, MISALIGNED, CONTROLLER_MODEL)):
-        return True
-    if isinstance(error, OverflowError) and PYO3_INT_OVERFLOW.search(text):
-        return True  # tolerated: every pattern above is pinned by a strict xfail below
     return any(re.search(rf"\b{re.escape(n)}\b", text) for n in names)
 
 
@@ -314,6 +296,8 @@ def check_model(model: Any) -> None:
     """A constructed model round-trips through pickle and repr and hashes stably."""
     if type(model).__name__ not in diffdrive.__all__:
         return  # not importable from `diffdrive`: test_every_extension_name_is_exported
+    if not constructible(type(model)):
+        return  # a result object (e.g. MotorFit): no constructor to round-trip through
     assert pickle.loads(pickle.dumps(model)) == model
     namespace = {name: getattr(diffdrive, name) for name in diffdrive.__all__}
     namespace.update(nan=math.nan, inf=math.inf)
@@ -344,10 +328,6 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
     whole simulation, may name that instead."""
     if isinstance(error, diffdrive.NonFiniteStateError):
         return {"robot"}
-    if isinstance(error, diffdrive.SaturationError):
-        # SpeedMap.duty_strict names the core's `wheel_speed`, not its own `speed`;
-        # tolerated and pinned by test_saturation_message_names_the_argument.
-        return {"wheel_speed"}
     return set()
 
 
@@ -709,9 +689,13 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "WheelGeometry": _geometry,
     "DcMotor": _motor,
     "FirstOrderMotor": lambda: EXTENSION.FirstOrderMotor(k1=50.0, k2=20.0),
+    "CurrentDrivenMotor": lambda: EXTENSION.CurrentDrivenMotor(current_gain=400.0,
+                                                               friction_rate=2.0),
     "WheelAssembly": lambda: EXTENSION.WheelAssembly.illustrative_soccer(),
     "PwmDriver": lambda: EXTENSION.PwmDriver.for_motor(_motor(), supply_voltage=12.0),
     "PwmMotor": lambda: EXTENSION.PwmMotor(motor=_motor(), supply_voltage=12.0),
+    "SaturationReport": lambda: EXTENSION.PwmDriver.for_motor(
+        _motor(), supply_voltage=12.0).duty_cycles([1.0, 20.0], 0.0)[2],
     "SwitchedPwm": lambda: EXTENSION.SwitchedPwm(command_period=0.01, switching_period=0.001),
     "PwmCoupledDrive": lambda: EXTENSION.PwmCoupledDrive.from_motors(
         chassis=diffdrive.Chassis(mass=1.5, yaw_inertia=0.004, wheel_radius=0.03,
@@ -737,7 +721,26 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "OrbitGuidance": _orbit,
     "GuidedUav": lambda: EXTENSION.GuidedUav(emulator=_emulator(), law=_orbit()),
     "DormandPrince": lambda: EXTENSION.DormandPrince(rtol=1e-6, atol=1e-9),
+    "MotorFit": lambda: _motor_fit(),
 }
+
+
+def _motor_fit() -> Any:
+    """A fit of a noiseless first-order step response (MotorFit has no constructor)."""
+    motor = EXTENSION.FirstOrderMotor(k1=50.0, k2=20.0)
+    times = np.linspace(0.0, 0.5, 51)
+    return EXTENSION.identify_motor(times, np.full_like(times, 6.0), motor.step_response(times, 6.0))
+
+
+def constructible(cls: type) -> bool:
+    """Result classes (e.g. MotorFit) have no public constructor."""
+    try:
+        cls()
+    except TypeError as error:
+        return "cannot create" not in str(error)
+    except Exception:  # noqa: BLE001 - a constructor that refused no arguments exists
+        return True
+    return True
 
 
 def example_instances() -> st.SearchStrategy[Any]:
@@ -758,12 +761,6 @@ plausible: st.SearchStrategy[Any] = st.one_of(
     st.none(),
     st.deferred(example_instances),
 )
-
-
-# Parameters for which a huge Python int makes the core allocate without a check and
-# abort the interpreter (pinned by test_huge_sample_count_does_not_abort); capped
-# here so that the rest of the suite can run.
-HUGE_INT_ABORTS = {"samples"}
 
 
 def signature_of(function: Any) -> inspect.Signature | None:
@@ -797,8 +794,6 @@ def signature_calls(draw: st.DrawFn, key: str) -> Call:
             continue
         mode = draw(st.sampled_from(["plausible", "plausible", "wild"]))
         value = draw(anything if mode == "wild" else plausible, label=parameter.name)
-        if parameter.name in HUGE_INT_ABORTS and isinstance(value, int) and value > 10**6:
-            value = 10**6  # see test_huge_sample_count_does_not_abort
         if parameter.kind is inspect.Parameter.KEYWORD_ONLY:
             kwargs[parameter.name] = value
         else:
@@ -815,7 +810,7 @@ def signature_keys() -> list[str]:
         obj = public_object(name)
         if name in CONSTANTS or name in JOINT or name in EXCEPTIONS or name == "__version__":
             continue
-        if name not in ENTRIES:
+        if name not in ENTRIES and (name not in PUBLIC_CLASSES or constructible(obj)):
             keys.append(name)
         if name in PUBLIC_CLASSES:
             keys += [f"{name}.{a}" for a in public_attributes(obj)
@@ -1025,8 +1020,7 @@ def expected_shape(b: Batch) -> tuple[int, ...]:
     return (b.robots, b.nx) if b.final_only else (b.robots, b.steps + 1, b.nx)
 
 
-# "unaligned" is left out: see test_rollout_converts_misaligned_arrays.
-@given(b=batches(), layout=st.sampled_from([x for x in LAYOUTS if x != "unaligned"]), dtype=st.sampled_from(["float64", "float32", ">f8"]))
+@given(b=batches(), layout=st.sampled_from(LAYOUTS), dtype=st.sampled_from(["float64", "float32", ">f8"]))
 def test_rollout_is_independent_of_dtype_and_memory_layout(
     b: Batch, layout: str, dtype: str
 ) -> None:
@@ -1093,8 +1087,7 @@ def test_rollout_with_broken_arguments(b: Batch, broken: list[str], data: st.Dat
     tracker=hand_trackers,
     robots=st.integers(1, 4),
     steps=st.integers(0, 10),
-    # A copy: misaligned arrays are pinned in test_rollout_converts_misaligned_arrays.
-    x0=vectors(3, moderate_signed).map(lambda v: np.array(v, dtype=np.float64)),
+    x0=vectors(3, moderate_signed).map(lambda v: np.asarray(v, dtype=np.float64)),
     method=METHODS,
     final_only=st.booleans(),
     broken=st.lists(
@@ -1145,25 +1138,26 @@ def test_to_statespace_any_arguments(a: Any, b: Any) -> None:
         # Documented: ImportError naming the optional dependency, whatever the input.
         assert not ok and isinstance(result, ImportError) and "control" in str(result)
         return
-    # The messages of NumPy's own conversions do not name the argument: pinned by
-    # test_to_statespace_names_an_unconvertible_argument; only the class is checked.
-    assert ok or isinstance(result, (ValueError, TypeError, OverflowError)), result
+    check_outcome(call)
 
 
 @pytest.mark.skipif(not HAS_CONTROL, reason="python-control not installed")
-@pytest.mark.xfail(strict=True, reason="bug: to_statespace converts with np.asarray(..., "
-                   "float64), whose errors do not name `a`/`b` (and complex input loses its "
-                   "imaginary part with only a warning)")
 def test_to_statespace_names_an_unconvertible_argument() -> None:
     with pytest.raises(TypeError, match="`b`"):
         diffdrive.to_statespace(np.eye(3), np.array([["x", "y"]] * 3))
 
 
 # --------------------------------------------------------------------------------
-# KNOWN DEVIATIONS from the contract, found by the properties above. Each is strict:
-# it starts passing (and so fails as XPASS) once fixed, and the tolerance above
-# should then be removed.
+# Deviations the properties above found, each pinned by its smallest input. The
+# strict xfails are still open (they fail as XPASS once fixed, and the tolerance they
+# name should then go); the others were fixed and stay as regression tests.
 # --------------------------------------------------------------------------------
+
+
+def test_negative_robot_index_is_a_value_error() -> None:
+    reference = diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=1.0, robots=2)
+    with pytest.raises(ValueError, match="robot"):
+        reference.phase(-1)
 
 
 def test_huge_int_parameter_is_a_parameter_error() -> None:
@@ -1200,9 +1194,6 @@ def test_rollout_converts_misaligned_arrays() -> None:
     np.testing.assert_array_equal(result, aligned)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: SpeedMap.from_gains(samples=10**12) aborts "
-                   "the interpreter ('memory allocation of 16000000000000 bytes failed'); "
-                   "the core should refuse a sample count it cannot allocate")
 def test_huge_sample_count_does_not_abort() -> None:
     code = (
         "import resource; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
@@ -1210,16 +1201,16 @@ def test_huge_sample_count_does_not_abort() -> None:
         "try:\n"
         "    d.SpeedMap.from_gains(input_gain=1.0, decay_rate=1.0, friction_rate=1.0,\n"
         "                          supply_voltage=12.0, samples=10**12)\n"
-        "except (ValueError, MemoryError) as error:\n"
+        "except d.ParameterError as error:\n"
         "    print('refused:', error)\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0 and "refused" in done.stdout, done.stderr[-500:]
+    # The core's bound (uav::MAX_MODEL_SAMPLES), named, before anything is allocated.
+    assert "`samples` = 1000000000000 must lie in [2, 1000000]" in done.stdout
 
 
-@pytest.mark.xfail(strict=True, reason="bug: SpeedMap.duty_strict's SaturationError names "
-                   "`wheel_speed` (the core's name), not its argument `speed`")
 def test_saturation_message_names_the_argument() -> None:
     speed_map = EXTENSION.SpeedMap.from_gains(
         input_gain=50.0, decay_rate=20.0, friction_rate=1.0, supply_voltage=12.0, samples=21
@@ -1228,9 +1219,6 @@ def test_saturation_message_names_the_argument() -> None:
         speed_map.duty_strict(1e6)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: a NumPy complex scalar for a float parameter "
-                   "is accepted with its imaginary part dropped (only a ComplexWarning); "
-                   "it should be a TypeError like Python's complex")
 def test_numpy_complex_scalar_parameter_is_refused() -> None:
     with pytest.raises(TypeError, match="offset"):
         diffdrive.HandPoint(offset=np.complex128(1 + 2j))
