@@ -16,7 +16,8 @@ robots, T = 1000 steps) in output modes A (full trajectory, (N, T+1, nx)) and B
 Before anything is timed, every implementation's result is compared with
 ``diffdrive``'s (max abs difference, must be <= 1e-12). Each timing is the whole
 call a user makes (output allocation included, input generation excluded), the best
-of ``--repeat`` calls after a warm-up call. Figures are million robot-steps per second
+of ``--repeat`` calls (more, up to 100, until ``--min-time`` seconds are spent)
+after a warm-up call. Figures are million robot-steps per second
 (N*T / time). ``--quick`` (N = 256, T = 100) is a smoke test of the script itself.
 
 Usage: python benches/python/bench_rollout.py [--quick] [--repeat K] [--only NAMES]
@@ -426,13 +427,17 @@ def numba_factory():
 # Driver
 
 
-def best_time(run: Callable[[], object], repeat: int) -> float:
-    best = math.inf
-    for _ in range(repeat):
+def best_time(run: Callable[[], object], repeat: int, min_time: float) -> tuple[float, int]:
+    """Best of at least `repeat` calls, more while the calls so far took under
+    `min_time` seconds (at most 100): on a shared machine the fast entries then also
+    get a chance at a quiet moment. Returns (seconds, calls)."""
+    best, spent, calls = math.inf, 0.0, 0
+    while calls < repeat or (spent < min_time and calls < 100):
         start = time.perf_counter()
         run()
-        best = min(best, time.perf_counter() - start)
-    return best
+        elapsed = time.perf_counter() - start
+        best, spent, calls = min(best, elapsed), spent + elapsed, calls + 1
+    return best, calls
 
 
 def machine() -> list[str]:
@@ -512,6 +517,12 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true", help="N = 256, T = 100 (smoke test)")
     parser.add_argument("--repeat", type=int, default=5, help="timed calls per entry (best of)")
     parser.add_argument(
+        "--min-time",
+        type=float,
+        default=1.0,
+        help="keep timing an entry (up to 100 calls) until its calls took this long (s)",
+    )
+    parser.add_argument(
         "--only",
         default="diffdrive,numpy,jax,numba",
         help="comma-separated implementations to run (diffdrive is always the reference)",
@@ -524,6 +535,8 @@ def main() -> int:
     )
     args = parser.parse_args()
     robots, steps = (256, 100) if args.quick else (4096, 1000)
+    if args.quick:
+        args.min_time = 0.0
     if args.memory:
         print(f"# Peak memory of diffdrive rollouts, N = {robots}, T = {steps}")
         for line in machine():
@@ -550,7 +563,10 @@ def main() -> int:
     print(f"# Batched RK4 rollouts, N = {robots} robots, T = {steps} steps, float64")
     for line in machine() + notes:
         print(f"# {line}")
-    print(f"# best of {args.repeat} after a warm-up; M robot-steps/s = N*T / time / 1e6")
+    print(
+        f"# best of >= {args.repeat} calls (more, up to 100, until {args.min_time:g} s spent) "
+        "after a warm-up; M robot-steps/s = N*T / time / 1e6"
+    )
     print()
 
     inputs = {"W1": w1_inputs, "W2": w2_inputs, "W3": w3_inputs}
@@ -582,7 +598,7 @@ def main() -> int:
                     failed = True
             del reference
             for name, call in calls.items():
-                seconds = best_time(call, args.repeat)
+                seconds, _ = best_time(call, args.repeat, args.min_time)
                 rates[(wname, mode, name)] = robots * steps / seconds / 1e6
             for name in calls:
                 rate = rates[(wname, mode, name)]

@@ -110,6 +110,8 @@ const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
 /// `|x| > limit`, or `x` is NaN.
+// The negated comparison is the point: it is true for NaN as well.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 #[inline(always)]
 fn beyond(x: f64, limit: f64) -> bool {
     !(x.abs() <= limit)
