@@ -67,8 +67,9 @@
 //!   [`simd_level`] names the one in use; the environment variable
 //!   `DIFFDRIVE_SIMD=avx2` or `=portable` lowers it (read once per process).
 //! - Memory: each thread keeps one tile of 32 steps of controls and states on its
-//!   stack; the measured peak of a W1 trajectory rollout (4096 × 1001 × 3) is the
-//!   96 096 KiB output plus under 100 KiB.
+//!   stack (about 14 KiB); the measured peak of a W1 trajectory rollout
+//!   (4096 × 1001 × 3, through Python) is the 96 096 KiB output plus 4 KiB, of W2's
+//!   the 160 160 KiB output plus 4 KiB.
 //!
 //! # Example
 //! ```
