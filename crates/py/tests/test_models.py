@@ -42,6 +42,8 @@ def all_models() -> list[Any]:
         motor,
         friction,
         motor.first_order(),
+        motor.current_driven(),
+        friction.current_driven(),
         diffdrive.WheelAssembly.illustrative_soccer(),
         diffdrive.PwmDriver.for_motor(motor, supply_voltage=6.0),
         diffdrive.PwmMotor(motor=motor, supply_voltage=6.0),
@@ -74,7 +76,7 @@ def test_every_public_class_is_covered() -> None:
         if isinstance(getattr(diffdrive, name), type) and not issubclass(getattr(diffdrive, name), Exception)
     }
     # Results of a computation, not models: no constructor, so no pickling either.
-    results = {"MotorFit"}
+    results = {"MotorFit", "SaturationReport"}
     assert classes - results == covered
 
 
