@@ -24,7 +24,7 @@ use diffdrive::motor::{
     CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor, TransferFunction, WheelAssembly,
     ZohCoefficients,
 };
-use diffdrive::pwm::{DutyCommand, PwmDriver, PwmMotor, SwitchedPwm};
+use diffdrive::pwm::{DutyCommand, PwmDriver, PwmMotor, SaturationReport, SwitchedPwm};
 use diffdrive::pwm_check::{PwmCheck, PwmComparison};
 use diffdrive::rollout::{Batch, Controller, Controls, InitialStates, Output};
 use diffdrive::uav::{
@@ -100,6 +100,7 @@ send_sync!(
     ZohCoefficients,
     // pwm
     DutyCommand,
+    SaturationReport,
     PwmDriver,
     PwmMotor,
     SwitchedPwm,

@@ -617,8 +617,16 @@ mod tests {
         // Voltages across ±2 V_s against speeds whose back-EMF runs past the supply
         // (e_emf up to ±10 V), so both the |e| > V_s and the coasting cases occur.
         let n = 997;
+        // The first seven requests are 0 V, always reachable, so the first saturated
+        // index is not trivially 0.
         let voltages: Vec<f64> = (0..n)
-            .map(|i| -12.0 + 24.0 * ((i * 37) % n) as f64 / (n - 1) as f64)
+            .map(|i| {
+                if i < 7 {
+                    0.0
+                } else {
+                    -12.0 + 24.0 * ((i * 37) % n) as f64 / (n - 1) as f64
+                }
+            })
             .collect();
         let speeds: Vec<f64> = (0..n)
             .map(|i| -50.0 + 100.0 * ((i * 11) % n) as f64 / (n - 1) as f64)
@@ -637,6 +645,7 @@ mod tests {
             .unwrap();
         assert_eq!(report.saturated, count);
         assert_eq!(report.first_saturated, expected.iter().position(|&b| b));
+        assert!(report.first_saturated.unwrap() >= 7);
         assert_eq!(flags, expected);
         let mut plain = vec![f64::NAN; n];
         assert_eq!(

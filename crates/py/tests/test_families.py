@@ -203,6 +203,7 @@ def test_pwm_batch_counts_requests_beyond_the_achievable_range() -> None:
     rng = np.random.default_rng(3)
     # Voltages over ±2 V_s and speeds whose back-EMF reaches ±10 V (past the supply).
     voltage = rng.uniform(-12.0, 12.0, (40, 25))
+    voltage[0, :5] = 0.0  # always reachable: the first saturation is not at index 0
     speed = rng.uniform(-50.0, 50.0, (1, 25))
     # Out of reach, from f(d, omega) over d in [-100, 100]: outside
     # [min(-V_s, e_emf), max(V_s, e_emf)].
@@ -213,7 +214,7 @@ def test_pwm_batch_counts_requests_beyond_the_achievable_range() -> None:
     assert duty.shape == saturated.shape == (40, 25) and saturated.dtype == np.bool_
     np.testing.assert_array_equal(saturated, beyond)
     assert report.saturated == int(beyond.sum())
-    assert report.first_saturated == int(np.flatnonzero(beyond)[0])
+    assert report.first_saturated == int(np.flatnonzero(beyond)[0]) >= 5
     assert bool(report) and repr(report) == (
         f"SaturationReport(saturated={report.saturated}, first_saturated={report.first_saturated})"
     )
