@@ -5,6 +5,7 @@
 //! converts the result. Every model and every rule lives in the core.
 
 mod adaptive;
+mod analysis;
 mod battery;
 mod convert;
 mod dynamics;
@@ -68,5 +69,6 @@ fn _diffdrive(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(battery::energy_of_power_profile, m)?)?;
     m.add_function(wrap_pyfunction!(rollout::rollout, m)?)?;
     m.add_function(wrap_pyfunction!(rollout::rollout_closed_loop, m)?)?;
+    analysis::register(m)?;
     Ok(())
 }

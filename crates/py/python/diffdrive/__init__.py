@@ -139,3 +139,58 @@ def to_statespace(
         else np.asarray(d, dtype=np.float64)
     )
     return control.ss(a_matrix, b_matrix, c_matrix, d_matrix)
+
+
+# Analysis tools (identification, speed-map calibration, energy, PWM check): the
+# bindings of crates/py/src/analysis.rs, re-exported at the top level.
+from ._diffdrive import (  # noqa: E402
+    BatteryLife,
+    battery_life,
+    calibrate_speed_map,
+    check_pwm,
+    compare_pwm,
+    DeadBand,
+    EnergyComparison,
+    Estimate,
+    fit_step_response,
+    identify_motor,
+    largest_switching_period,
+    MotorFit,
+    pwm_wheel_power,
+    PwmCheck,
+    PwmComparison,
+    SpeedCalibration,
+    SpeedSaturation,
+    trajectory_energy,
+    TrajectoryEnergy,
+    wheel_energy,
+    wheel_power,
+    WheelEnergy,
+    WheelPower,
+)
+
+__all__ += [
+    "BatteryLife",
+    "battery_life",
+    "calibrate_speed_map",
+    "check_pwm",
+    "compare_pwm",
+    "DeadBand",
+    "EnergyComparison",
+    "Estimate",
+    "fit_step_response",
+    "identify_motor",
+    "largest_switching_period",
+    "MotorFit",
+    "pwm_wheel_power",
+    "PwmCheck",
+    "PwmComparison",
+    "SpeedCalibration",
+    "SpeedSaturation",
+    "trajectory_energy",
+    "TrajectoryEnergy",
+    "wheel_energy",
+    "wheel_power",
+    "WheelEnergy",
+    "WheelPower",
+]

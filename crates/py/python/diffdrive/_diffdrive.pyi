@@ -881,3 +881,255 @@ def is_controllable(a: ArrayLike, b: ArrayLike, tolerance: float = 1e-9) -> bool
 
 def energy_of_power_profile(times: ArrayLike, powers: ArrayLike) -> float:
     """Energy (J) of powers (W) sampled at times (s): the trapezoid rule."""
+
+# --- Analysis tools (crates/py/src/analysis.rs): identification, energy, PWM check ---
+from typing import ClassVar
+
+__all__ += [
+    "Estimate",
+    "MotorFit",
+    "DeadBand",
+    "SpeedSaturation",
+    "SpeedCalibration",
+    "WheelPower",
+    "WheelEnergy",
+    "TrajectoryEnergy",
+    "BatteryLife",
+    "EnergyComparison",
+    "PwmComparison",
+    "PwmCheck",
+    "identify_motor",
+    "fit_step_response",
+    "calibrate_speed_map",
+    "wheel_power",
+    "pwm_wheel_power",
+    "wheel_energy",
+    "trajectory_energy",
+    "battery_life",
+    "compare_pwm",
+    "check_pwm",
+    "largest_switching_period",
+]
+
+@final
+class Estimate:
+    """A fitted parameter and its standard error (same units)."""
+
+    @property
+    def value(self) -> float: ...
+    @property
+    def standard_error(self) -> float: ...
+    def __float__(self) -> float: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class MotorFit:
+    """Identified omega' = -k2 omega + k1 e - bias (notes 2, eq. 8) with standard errors."""
+
+    @property
+    def k1(self) -> Estimate:
+        """rad/s^2 per V"""
+    @property
+    def k2(self) -> Estimate:
+        """1/s"""
+    @property
+    def initial_speed(self) -> Estimate:
+        """rad/s"""
+    @property
+    def bias(self) -> Estimate | None:
+        """rad/s^2"""
+    @property
+    def time_constant(self) -> Estimate:
+        """s"""
+    @property
+    def dc_gain(self) -> Estimate:
+        """rad/s per V"""
+    @property
+    def residual_rms(self) -> float: ...
+    @property
+    def samples(self) -> int: ...
+    @property
+    def parameters(self) -> int: ...
+    @property
+    def covariance(self) -> _FloatArray: ...
+    @property
+    def motor(self) -> FirstOrderMotor: ...
+    def predict(self, times: ArrayLike, voltages: ArrayLike) -> _FloatArray: ...
+    def friction_rate(self, back_emf_per_speed: float) -> Estimate: ...
+
+@final
+class DeadBand:
+    """Duties (percent) between which the wheel did not turn."""
+
+    @property
+    def lower_duty(self) -> float: ...
+    @property
+    def upper_duty(self) -> float: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class SpeedSaturation:
+    """From duty (percent) on the speed (rad/s) stops growing."""
+
+    @property
+    def duty(self) -> float: ...
+    @property
+    def speed(self) -> float: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class SpeedCalibration:
+    """A calibrated speed map f(d) with the dead band and saturations found."""
+
+    @property
+    def speed_map(self) -> SpeedMap: ...
+    @property
+    def duties(self) -> _FloatArray: ...
+    @property
+    def speeds(self) -> _FloatArray: ...
+    @property
+    def dead_band(self) -> DeadBand | None: ...
+    @property
+    def positive_saturation(self) -> SpeedSaturation | None: ...
+    @property
+    def negative_saturation(self) -> SpeedSaturation | None: ...
+
+@final
+class WheelPower:
+    """Electrical power of one motor: floats for scalar inputs, arrays otherwise."""
+
+    @property
+    def current(self) -> Any:
+        """A"""
+    @property
+    def electrical(self) -> Any:
+        """W"""
+    @property
+    def copper_loss(self) -> Any:
+        """W"""
+    @property
+    def back_emf(self) -> Any:
+        """W"""
+
+@final
+class WheelEnergy:
+    """Energies of one motor over a time series, J."""
+
+    @property
+    def electrical(self) -> float: ...
+    @property
+    def drawn(self) -> float: ...
+    @property
+    def copper_loss(self) -> float: ...
+    @property
+    def back_emf(self) -> float: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class BatteryLife:
+    """Battery life for a repeated mission: hours, missions, mean_power (W)."""
+
+    @property
+    def hours(self) -> float: ...
+    @property
+    def missions(self) -> float: ...
+    @property
+    def mean_power(self) -> float: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class EnergyComparison:
+    """Battery life by the notes' figure, the rolling-resistance work and the electrical draw."""
+
+    @property
+    def notes(self) -> BatteryLife: ...
+    @property
+    def rolling_resistance(self) -> BatteryLife: ...
+    @property
+    def electrical(self) -> BatteryLife: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class TrajectoryEnergy:
+    """Energies (J) of a robot over a trajectory, with the notes' estimate."""
+
+    @property
+    def duration(self) -> float: ...
+    @property
+    def distance(self) -> float: ...
+    @property
+    def right(self) -> WheelEnergy: ...
+    @property
+    def left(self) -> WheelEnergy: ...
+    @property
+    def rolling_resistance(self) -> float: ...
+    @property
+    def notes_estimate(self) -> float: ...
+    @property
+    def electrical(self) -> float: ...
+    @property
+    def drawn(self) -> float: ...
+    @property
+    def copper_loss(self) -> float: ...
+    @property
+    def mean_drawn_power(self) -> float: ...
+    def compare(self, battery: Battery) -> EnergyComparison: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+@final
+class PwmComparison:
+    """Switched and averaged PWM responses at every switching instant."""
+
+    @property
+    def times(self) -> _FloatArray: ...
+    @property
+    def switched(self) -> _FloatArray: ...
+    @property
+    def averaged(self) -> _FloatArray: ...
+
+@final
+class PwmCheck:
+    """Largest error and steady ripple (rad/s) of a switched PWM run."""
+
+    @property
+    def command_period(self) -> float: ...
+    @property
+    def switching_period(self) -> float: ...
+    @property
+    def max_error(self) -> float: ...
+    @property
+    def max_error_time(self) -> float: ...
+    @property
+    def steady_ripple(self) -> float: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+def identify_motor(times: ArrayLike, voltages: ArrayLike, speeds: ArrayLike, *, fit_bias: bool = False) -> MotorFit: ...
+def fit_step_response(times: ArrayLike, speeds: ArrayLike, *, step_voltage: float) -> MotorFit: ...
+def calibrate_speed_map(duties: ArrayLike, speeds: ArrayLike, *, speed_tolerance: float) -> SpeedCalibration: ...
+def wheel_power(motor: DcMotor, voltage: ArrayLike, speed: ArrayLike) -> WheelPower: ...
+def pwm_wheel_power(drive: PwmMotor, duty: ArrayLike, speed: ArrayLike) -> WheelPower: ...
+def wheel_energy(motor: DcMotor, times: ArrayLike, speeds: ArrayLike, voltages: ArrayLike) -> WheelEnergy: ...
+def trajectory_energy(
+    *,
+    right_motor: DcMotor,
+    left_motor: DcMotor,
+    wheel_radius: float,
+    loss: RollingResistance,
+    times: ArrayLike,
+    states: ArrayLike,
+    inputs: ArrayLike,
+) -> TrajectoryEnergy: ...
+def battery_life(battery: Battery, mission_energy: float, mission_duration: float) -> BatteryLife: ...
+def compare_pwm(drive: PwmMotor, waveform: SwitchedPwm, initial_speed: float, duties: ArrayLike) -> PwmComparison: ...
+def check_pwm(drive: PwmMotor, waveform: SwitchedPwm, initial_speed: float, duties: ArrayLike) -> PwmCheck: ...
+def largest_switching_period(
+    drive: PwmMotor, command_period: float, initial_speed: float, duties: ArrayLike, *, error_bound: float
+) -> PwmCheck: ...
