@@ -285,3 +285,11 @@ mod energy_example {
         main().unwrap();
     }
 }
+
+mod demo_example {
+    include!("../examples/demo.rs");
+    #[test]
+    fn example_runs() {
+        main().unwrap();
+    }
+}

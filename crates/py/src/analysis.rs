@@ -266,7 +266,10 @@ fn fit_step_response(
 ) -> PyResult<PyMotorFit> {
     let t = float_vec(times, "times")?;
     let w = float_vec(speeds, "speeds")?;
-    detached(py, || identification::fit_step_response(&t, &w, step_voltage)).map(PyMotorFit)
+    detached(py, || {
+        identification::fit_step_response(&t, &w, step_voltage)
+    })
+    .map(PyMotorFit)
 }
 
 /// A dead band found by ``calibrate_speed_map``: the measured duties (percent)
@@ -368,8 +371,14 @@ impl PySpeedCalibration {
             &[
                 ("duties", format!("<{} distinct>", c.duties.len())),
                 ("dead_band", repr_option(c.dead_band, band)),
-                ("positive_saturation", repr_option(c.positive_saturation, sat)),
-                ("negative_saturation", repr_option(c.negative_saturation, sat)),
+                (
+                    "positive_saturation",
+                    repr_option(c.positive_saturation, sat),
+                ),
+                (
+                    "negative_saturation",
+                    repr_option(c.negative_saturation, sat),
+                ),
             ],
         )
     }
@@ -473,11 +482,15 @@ fn wheel_power<'py>(
     speed: &Bound<'py, PyAny>,
 ) -> PyResult<PyWheelPower> {
     let m = motor.get().0;
-    let result = try_elementwise(py, [(voltage, "voltage"), (speed, "speed")], move |[e, w]| {
-        let e = diffdrive_core::error::check::finite("voltage", e)?;
-        let w = diffdrive_core::error::check::finite("speed", w)?;
-        Ok(power_row(energy::wheel_power(&m, e, w)))
-    })?;
+    let result = try_elementwise(
+        py,
+        [(voltage, "voltage"), (speed, "speed")],
+        move |[e, w]| {
+            let e = diffdrive_core::error::check::finite("voltage", e)?;
+            let w = diffdrive_core::error::check::finite("speed", w)?;
+            Ok(power_row(energy::wheel_power(&m, e, w)))
+        },
+    )?;
     PyWheelPower::from_elementwise(&result)
 }
 
@@ -825,7 +838,10 @@ fn compare_pwm(
 ) -> PyResult<PyPwmComparison> {
     let (d, w) = (drive.get().0, waveform.get().0);
     let duties = float_vec(duties, "duties")?;
-    detached(py, || pwm_check::compare_pwm(&d, &w, initial_speed, &duties)).map(PyPwmComparison)
+    detached(py, || {
+        pwm_check::compare_pwm(&d, &w, initial_speed, &duties)
+    })
+    .map(PyPwmComparison)
 }
 
 /// The largest error and the steady ripple of the switched waveform against the

@@ -193,9 +193,9 @@ def drive() -> dd.CoupledDrive:
     return dd.CoupledDrive(chassis=chassis, right=wheel, rolling_resistance=MU, gravity=G)
 
 
-def mission(initial: Array, control: Array, dt: float = 1e-3) -> tuple[Array, Array, dd.TrajectoryEnergy]:
+def mission(initial: Array, control: Array, dt: float = 1e-3) -> tuple[Array, Array, dd.analysis.TrajectoryEnergy]:
     states = stepped_rollout(drive(), initial, control, dt)
-    times = dt * np.arange(len(states))
+    times = dt * np.arange(len(states), dtype=np.float64)
     energy = dd.trajectory_energy(
         right_motor=MOTOR, left_motor=MOTOR, wheel_radius=RADIUS, loss=LOSS,
         times=times, states=states, inputs=control,
@@ -386,3 +386,14 @@ def test_compare_pwm_samples_both_responses() -> None:
         dd.check_pwm(drive_, waveform, 0.0, [])
     with pytest.raises(dd.ParameterError, match="error_bound"):
         dd.largest_switching_period(drive_, period, 0.0, duties, error_bound=0.0)
+
+
+def test_result_classes_live_in_the_analysis_module_and_are_read_only() -> None:
+    times, voltages, speeds, _ = simulate_log(4, samples=60)
+    fit = dd.identify_motor(times, voltages, speeds)
+    assert isinstance(fit, dd.analysis.MotorFit) and isinstance(fit.k1, dd.analysis.Estimate)
+    assert dd.analysis.identify_motor is dd.identify_motor
+    with pytest.raises(AttributeError):
+        fit.k1 = fit.k2  # type: ignore[misc]
+    with pytest.raises(TypeError):
+        dd.analysis.MotorFit()

@@ -142,55 +142,33 @@ def to_statespace(
 
 
 # Analysis tools (identification, speed-map calibration, energy, PWM check): the
-# bindings of crates/py/src/analysis.rs, re-exported at the top level.
+# functions at the top level; their result classes in `diffdrive.analysis`.
 from ._diffdrive import (  # noqa: E402
-    BatteryLife,
     battery_life,
     calibrate_speed_map,
     check_pwm,
     compare_pwm,
-    DeadBand,
-    EnergyComparison,
-    Estimate,
     fit_step_response,
     identify_motor,
     largest_switching_period,
-    MotorFit,
     pwm_wheel_power,
-    PwmCheck,
-    PwmComparison,
-    SpeedCalibration,
-    SpeedSaturation,
     trajectory_energy,
-    TrajectoryEnergy,
     wheel_energy,
     wheel_power,
-    WheelEnergy,
-    WheelPower,
 )
+from . import analysis  # noqa: E402
 
 __all__ += [
-    "BatteryLife",
+    "analysis",
     "battery_life",
     "calibrate_speed_map",
     "check_pwm",
     "compare_pwm",
-    "DeadBand",
-    "EnergyComparison",
-    "Estimate",
     "fit_step_response",
     "identify_motor",
     "largest_switching_period",
-    "MotorFit",
     "pwm_wheel_power",
-    "PwmCheck",
-    "PwmComparison",
-    "SpeedCalibration",
-    "SpeedSaturation",
     "trajectory_energy",
-    "TrajectoryEnergy",
     "wheel_energy",
     "wheel_power",
-    "WheelEnergy",
-    "WheelPower",
 ]

@@ -127,10 +127,9 @@ def stepped_rollout(model: dd.CoupledDrive, initial: Array, control: Array, dt: 
     whose drive has it, are stepped here instead.
     """
     states = np.empty((len(control) + 1, len(initial)))
-    states[0] = x = initial
+    states[0] = initial
     for k, u in enumerate(control):
-        x = model.step(x, u, dt)
-        states[k + 1] = x
+        states[k + 1] = model.step(states[k], u, dt)
     return states
 
 
@@ -366,9 +365,9 @@ def _energy(_rng: np.random.Generator, plot: _Plotter, values: dict[str, float])
     hold = drive.voltages_for(cruise, 0.0, 0.0)
     dt = 1e-3
 
-    def mission(initial: Array, control: Array) -> tuple[Array, Array, dd.TrajectoryEnergy]:
+    def mission(initial: Array, control: Array) -> tuple[Array, Array, dd.analysis.TrajectoryEnergy]:
         states = stepped_rollout(drive, initial, control, dt)
-        times = dt * np.arange(len(states))
+        times = dt * np.arange(len(states), dtype=np.float64)
         energy = dd.trajectory_energy(
             right_motor=motor, left_motor=motor, wheel_radius=WHEEL_RADIUS, loss=loss,
             times=times, states=states, inputs=control,
