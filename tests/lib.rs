@@ -3,6 +3,7 @@ mod adaptive;
 mod battery;
 mod dynamics;
 mod energy;
+mod fuzz_regressions;
 mod hand_point;
 mod identification;
 mod kinematics;

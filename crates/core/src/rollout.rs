@@ -29,8 +29,11 @@
 //!   steps (with `T = 0` the trajectory is the initial states alone).
 //! - Everything is validated before any work starts: shapes give
 //!   [`Error::Shape`] naming the buffer with the expected and the given shape, `dt`
-//!   goes through [`check::time_step`], an output too large to address gives
-//!   [`Error::TooLarge`]. No input can make a rollout panic.
+//!   goes through [`check::time_step`] and, for every model, through
+//!   [`check_stable_step`] (a step past the method's stability bound for the model's
+//!   [`fastest_rate`](Dynamics::fastest_rate) is an [`Error::StepTooLarge`]), an
+//!   output too large to address gives [`Error::TooLarge`]. No input can make a
+//!   rollout panic.
 //! - Work is split over robots with rayon in fixed chunks of [`ROBOTS_PER_TASK`]
 //!   robots. Each robot's arithmetic depends only on its own inputs, never on the
 //!   chunking or the thread count, so results are bit-identical whatever the pool.
@@ -47,10 +50,25 @@
 //! # Fast kernels
 //! [`rollout`] and [`rollout_closed_loop`] route `Unicycle` + [`Rk4`] (open loop, and
 //! closed loop under `HandTracker<CircleReference>`) and `CoupledDrive` + [`Rk4`] to
-//! structure-of-arrays SIMD kernels chosen at run time for the CPU (AVX-512, AVX2 or
-//! portable), which agree with the generic scalar path ([`rollout_generic`],
-//! [`rollout_closed_loop_generic`]) to 1e-12 on the benchmark workloads. Every other
-//! model, method or controller takes the generic path.
+//! structure-of-arrays SIMD kernels, blocks of 8 (AVX-512, AVX2) or 4 (portable)
+//! robots in lock-step, compiled for each instruction set and chosen at run time
+//! for the CPU (no `-C target-cpu` needed). Every other model, method or controller
+//! takes the generic scalar path ([`rollout_generic`], [`rollout_closed_loop_generic`]);
+//! the choice is made from the types alone, so callers (and the Python binding) get
+//! the fast path without asking.
+//!
+//! - Accuracy: the kernels agree with the generic path to 1e-12 (max abs difference,
+//!   tested on workloads W1–W3; measured about 5e-15). They round differently only
+//!   because they compute `sin`/`cos` by polynomials (≤ 2 ulp) and by the
+//!   angle-addition identities: within one RK4 step the stage headings are small
+//!   rotations of the step's heading, and a step's heading `sin, cos` are carried to
+//!   the next, recomputed from the stored heading every 32 steps to bound drift.
+//! - They use no fused multiply-add, so all instruction sets give the same bits.
+//!   [`simd_level`] names the one in use; the environment variable
+//!   `DIFFDRIVE_SIMD=avx2` or `=portable` lowers it (read once per process).
+//! - Memory: each thread keeps one tile of 32 steps of controls and states on its
+//!   stack; the measured peak of a W1 trajectory rollout (4096 × 1001 × 3) is the
+//!   96 096 KiB output plus under 100 KiB.
 //!
 //! # Example
 //! ```
@@ -73,13 +91,32 @@
 //! assert!((out[0] - 1.0).abs() < 1e-12 && (out[3] - 1.0).abs() < 1e-12);
 //! # Ok::<(), diffdrive_core::Error>(())
 //! ```
+//!
+//! Closed loop: the hand points of 8 robots track phase-shifted points of a unit
+//! circle (notes §8), the tracker running inside the rollout.
+//!
+//! ```
+//! use diffdrive_core::hand_point::{CircleReference, HandPoint, HandTracker};
+//! use diffdrive_core::kinematics::Unicycle;
+//! use diffdrive_core::rollout::{rollout_closed_loop, Batch, InitialStates, Output};
+//! use diffdrive_core::Rk4;
+//! use nalgebra::Vector2;
+//!
+//! let reference = CircleReference::new(Vector2::zeros(), 1.0, 0.5, 8)?;
+//! let tracker = HandTracker::new(HandPoint::new(0.1)?, Vector2::new(2.0, 2.0), reference)?;
+//! let batch = Batch::new(8, 1000, 0.01, Output::Trajectory)?;
+//! let mut out = batch.zeroed_output(3)?; // (8, 1001, 3)
+//! rollout_closed_loop(Rk4, &[Unicycle], &tracker, InitialStates::new(&[0.0; 3], 1), &batch, &mut out)?;
+//! assert_eq!(batch.output_shape(3), [8, 1001, 3]);
+//! # Ok::<(), diffdrive_core::Error>(())
+//! ```
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
 use crate::error::{Error, Result, check};
-use crate::integrate::{Dynamics, FixedStep, Input, Rk4, State};
+use crate::integrate::{Dynamics, FixedStep, Input, Rk4, State, check_stable_step};
 
 mod fast;
 mod simd;
@@ -440,6 +477,26 @@ fn validate<'a>(
     })
 }
 
+/// [`validate`] plus: every model must be stable at the batch's step under `method`.
+fn prepare<'a, M, S, const NX: usize, const NU: usize>(
+    method: S,
+    models: &[M],
+    batch: &Batch<'a>,
+    initial: InitialStates<'a>,
+    controls: Option<Controls<'a>>,
+    output: usize,
+) -> Result<Plan<'a>>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+{
+    let plan = validate(batch, NX, NU, models.len(), initial, controls, output)?;
+    models
+        .iter()
+        .try_for_each(|m| check_stable_step(method, m, plan.dt))?;
+    Ok(plan)
+}
+
 /// Run `task(first_robot, output_chunk)` over fixed chunks of [`ROBOTS_PER_TASK`]
 /// robots in parallel and return the error of the lowest-numbered chunk, if any
 /// (an interruption wins over other errors, so Ctrl-C always reads as such).
@@ -566,7 +623,7 @@ where
 ///
 /// # Errors
 /// [`Error::Shape`] for a buffer of the wrong size (naming it, expected vs given),
-/// [`Error::TooLarge`], [`Error::Interrupted`], [`Error::NonFiniteState`] as in the
+/// [`Error::StepTooLarge`] for a model that is unstable at `dt`, [`Error::TooLarge`], [`Error::Interrupted`], [`Error::NonFiniteState`] as in the
 /// [module policy](self#policy).
 pub fn rollout<M, S, const NX: usize, const NU: usize>(
     method: S,
@@ -580,15 +637,7 @@ where
     M: Dynamics<NX, NU> + 'static,
     S: FixedStep<M, NX, NU> + 'static,
 {
-    let plan = validate(
-        batch,
-        NX,
-        NU,
-        models.len(),
-        initial,
-        Some(controls),
-        output.len(),
-    )?;
+    let plan = prepare(method, models, batch, initial, Some(controls), output.len())?;
     if is::<S, Rk4>()
         && let Some(done) = fast::open_loop(models, &plan, output)
     {
@@ -615,15 +664,7 @@ where
     M: Dynamics<NX, NU>,
     S: FixedStep<M, NX, NU>,
 {
-    let plan = validate(
-        batch,
-        NX,
-        NU,
-        models.len(),
-        initial,
-        Some(controls),
-        output.len(),
-    )?;
+    let plan = prepare(method, models, batch, initial, Some(controls), output.len())?;
     generic(method, models, &OpenLoop, &plan, output)
 }
 
@@ -649,7 +690,7 @@ where
     S: FixedStep<M, NX, NU> + 'static,
     C: Controller<NX, NU> + 'static,
 {
-    let plan = validate(batch, NX, NU, models.len(), initial, None, output.len())?;
+    let plan = prepare(method, models, batch, initial, None, output.len())?;
     if is::<S, Rk4>()
         && let Some(done) = fast::closed_loop(models, controller, &plan, output)
     {
@@ -676,7 +717,7 @@ where
     S: FixedStep<M, NX, NU>,
     C: Controller<NX, NU>,
 {
-    let plan = validate(batch, NX, NU, models.len(), initial, None, output.len())?;
+    let plan = prepare(method, models, batch, initial, None, output.len())?;
     generic(method, models, &ClosedLoop(controller), &plan, output)
 }
 
