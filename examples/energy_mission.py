@@ -23,10 +23,7 @@ battery = dd.Battery(voltage=5.0, capacity_amp_hours=1.5)
 cruise = drive.voltages_for((0.0, 0.0, 0.0, 0.3 / radius, 0.3 / radius), 0.0, 0.0)
 inputs = np.concatenate([np.full((1000, 2), 5.0), np.tile(cruise, (6000, 1)), np.full((3000, 2), 1.0)])
 dt = 1e-3
-states = np.zeros((len(inputs) + 1, 5))
-for k, u in enumerate(inputs):
-    # The model's own step: it includes the rolling resistance.
-    states[k + 1] = drive.step(states[k], u, dt)
+states = dd.rollout(drive, np.zeros(5), inputs[None], dt)[0]
 times = dt * np.arange(len(states))
 
 energy = dd.trajectory_energy(

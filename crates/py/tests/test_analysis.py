@@ -14,7 +14,6 @@ import pytest
 from numpy.typing import NDArray
 
 import diffdrive as dd
-from diffdrive.demo import stepped_rollout
 
 Array = NDArray[np.float64]
 
@@ -194,7 +193,7 @@ def drive() -> dd.CoupledDrive:
 
 
 def mission(initial: Array, control: Array, dt: float = 1e-3) -> tuple[Array, Array, dd.analysis.TrajectoryEnergy]:
-    states = stepped_rollout(drive(), initial, control, dt)
+    states = dd.rollout(drive(), initial, control[None], dt)[0]
     times = dt * np.arange(len(states), dtype=np.float64)
     energy = dd.trajectory_energy(
         right_motor=MOTOR, left_motor=MOTOR, wheel_radius=RADIUS, loss=LOSS,
@@ -203,11 +202,17 @@ def mission(initial: Array, control: Array, dt: float = 1e-3) -> tuple[Array, Ar
     return times, states, energy
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the vectorised CoupledDrive RK4 kernel of rollout omits the rolling resistance",
-)
+def stepped_rollout(model: dd.CoupledDrive, initial: Array, control: Array, dt: float) -> Array:
+    """RK4 through the model's own ``step``, one step at a time: (T + 1, nx)."""
+    states = np.empty((len(control) + 1, len(initial)))
+    states[0] = initial
+    for k, u in enumerate(control):
+        states[k + 1] = model.step(states[k], u, dt)
+    return states
+
+
 def test_rollout_of_a_drive_with_rolling_resistance_matches_its_own_step() -> None:
+    # The energy tests below rely on rollout keeping the rolling resistance.
     state, hold = cruise()
     control = np.tile(hold, (200, 1))
     np.testing.assert_allclose(

@@ -58,7 +58,10 @@ def test_master_slave_radius_is_the_closed_form(result: demo.DemoResult) -> None
 
 def test_pwm_uav_and_energy_figures(result: demo.DemoResult) -> None:
     v = result.values
-    assert v["pwm_best_error"] <= v["pwm_bound"] < v["pwm_max_error"] or v["pwm_max_error"] <= v["pwm_bound"]
+    # T2 = T1/8 misses the bound; the searched T2 is shorter and meets it.
+    assert v["pwm_best_error"] <= v["pwm_bound"] < v["pwm_max_error"]
+    assert v["pwm_best_period"] < 0.02 / 8
+    assert 0.0 < v["pwm_ripple"] < v["pwm_max_error"]
     assert v["uav_speed"] / v["uav_radius"] < v["uav_max_turn_rate"]
     assert v["uav_final_distance_error"] < 1e-3 * v["uav_radius"]
     assert v["uav_max_duty"] <= 100.0

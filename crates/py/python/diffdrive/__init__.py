@@ -159,7 +159,6 @@ from ._diffdrive import (  # noqa: E402
 from . import analysis  # noqa: E402
 
 __all__ += [
-    "analysis",
     "battery_life",
     "calibrate_speed_map",
     "check_pwm",

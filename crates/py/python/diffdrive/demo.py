@@ -119,20 +119,6 @@ def _coupled_drive(rolling_resistance: float = 0.0, gravity: float = dd.STANDARD
     )
 
 
-def stepped_rollout(model: dd.CoupledDrive, initial: Array, control: Array, dt: float) -> Array:
-    """RK4 one step at a time: shape (T + 1, nx) for ``control`` of shape (T, nu).
-
-    ``diffdrive.rollout``'s vectorised ``CoupledDrive`` kernel leaves out the optional
-    rolling resistance (the model's own ``step`` includes it), so the energy missions,
-    whose drive has it, are stepped here instead.
-    """
-    states = np.empty((len(control) + 1, len(initial)))
-    states[0] = initial
-    for k, u in enumerate(control):
-        states[k + 1] = model.step(states[k], u, dt)
-    return states
-
-
 def _circle_fit(points: Array) -> tuple[float, float, float]:
     """Least-squares circle (Kåsa): centre (a, b) and radius of 2-D ``points``."""
     x, y = points[:, 0], points[:, 1]
@@ -366,7 +352,7 @@ def _energy(_rng: np.random.Generator, plot: _Plotter, values: dict[str, float])
     dt = 1e-3
 
     def mission(initial: Array, control: Array) -> tuple[Array, Array, dd.analysis.TrajectoryEnergy]:
-        states = stepped_rollout(drive, initial, control, dt)
+        states = dd.rollout(drive, initial, control[None], dt)[0]
         times = dt * np.arange(len(states), dtype=np.float64)
         energy = dd.trajectory_energy(
             right_motor=motor, left_motor=motor, wheel_radius=WHEEL_RADIUS, loss=loss,
