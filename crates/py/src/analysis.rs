@@ -100,7 +100,8 @@ fn rows<const COLS: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[
 // ---------------------------------------------------------------------------------
 
 /// A fitted parameter: ``value`` and its ``standard_error`` (same units), from
-/// ``σ² (JᵀJ)⁻¹`` at the least-squares optimum.
+/// ``σ² (JᵀJ)⁻¹`` at the least-squares optimum; unpacks as
+/// ``value, standard_error = estimate``.
 #[pyclass(frozen, eq, module = "diffdrive", name = "Estimate")]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyEstimate(pub Estimate);
@@ -125,6 +126,22 @@ impl PyEstimate {
     }
     fn __float__(&self) -> f64 {
         self.0.value
+    }
+    /// An estimate unpacks as the pair ``(value, standard_error)``.
+    fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyIterator>> {
+        pyo3::types::PyTuple::new(py, [self.0.value, self.0.standard_error])?.try_iter()
+    }
+    fn __len__(&self) -> usize {
+        2
+    }
+    fn __getitem__(&self, index: isize) -> PyResult<f64> {
+        match index {
+            0 | -2 => Ok(self.0.value),
+            1 | -1 => Ok(self.0.standard_error),
+            _ => Err(pyo3::exceptions::PyIndexError::new_err(format!(
+                "Estimate index {index} out of range: 0 is the value, 1 the standard error"
+            ))),
+        }
     }
 }
 
@@ -257,7 +274,7 @@ fn identify_motor(
 /// (V, non-zero) was applied from ``times[0]`` on (initial speed fitted). The result's
 /// ``time_constant`` and ``dc_gain`` are the step response's two figures.
 #[pyfunction]
-#[pyo3(signature = (times, speeds, *, step_voltage))]
+#[pyo3(signature = (times, speeds, step_voltage))]
 fn fit_step_response(
     py: Python<'_>,
     times: &Bound<'_, PyAny>,

@@ -106,6 +106,11 @@ def test_identification_reprs_name_the_fields() -> None:
     text = repr(fit)
     assert text.startswith("MotorFit(k1=Estimate(value=") and "samples=400" in text
     assert repr(fit.k2) == f"Estimate(value={fit.k2.value!r}, standard_error={fit.k2.standard_error!r})"
+    value, error = fit.k2
+    assert (value, error) == (fit.k2.value, fit.k2.standard_error) == (fit.k2[0], fit.k2[-1])
+    assert len(fit.k2) == 2
+    with pytest.raises(IndexError, match="out of range"):
+        fit.k2[2]
 
 
 def test_identification_errors() -> None:

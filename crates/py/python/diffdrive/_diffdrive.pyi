@@ -40,6 +40,10 @@ __all__ = [
     "OrbitGuidance",
     "GuidedUav",
     "DormandPrince",
+    "MotorFit",
+    "identify_motor",
+    "fit_step_response",
+    "calibrate_speed_map",
     "is_controllable",
     "energy_of_power_profile",
     "rollout",
@@ -883,11 +887,13 @@ def energy_of_power_profile(times: ArrayLike, powers: ArrayLike) -> float:
     """Energy (J) of powers (W) sampled at times (s): the trapezoid rule."""
 
 # --- Analysis tools (crates/py/src/analysis.rs): identification, energy, PWM check ---
+# (MotorFit, identify_motor, fit_step_response, calibrate_speed_map are listed in
+# __all__ above; analysis.rs registers last, so these are the runtime objects.)
+from collections.abc import Iterator
 from typing import ClassVar
 
 __all__ += [
     "Estimate",
-    "MotorFit",
     "DeadBand",
     "SpeedSaturation",
     "SpeedCalibration",
@@ -898,9 +904,6 @@ __all__ += [
     "EnergyComparison",
     "PwmComparison",
     "PwmCheck",
-    "identify_motor",
-    "fit_step_response",
-    "calibrate_speed_map",
     "wheel_power",
     "pwm_wheel_power",
     "wheel_energy",
@@ -920,6 +923,9 @@ class Estimate:
     @property
     def standard_error(self) -> float: ...
     def __float__(self) -> float: ...
+    def __iter__(self) -> Iterator[float]: ...
+    def __len__(self) -> int: ...
+    def __getitem__(self, index: int, /) -> float: ...
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
@@ -1112,7 +1118,7 @@ class PwmCheck:
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
 def identify_motor(times: ArrayLike, voltages: ArrayLike, speeds: ArrayLike, *, fit_bias: bool = False) -> MotorFit: ...
-def fit_step_response(times: ArrayLike, speeds: ArrayLike, *, step_voltage: float) -> MotorFit: ...
+def fit_step_response(times: ArrayLike, speeds: ArrayLike, step_voltage: float) -> MotorFit: ...
 def calibrate_speed_map(duties: ArrayLike, speeds: ArrayLike, *, speed_tolerance: float) -> SpeedCalibration: ...
 def wheel_power(motor: DcMotor, voltage: ArrayLike, speed: ArrayLike) -> WheelPower: ...
 def pwm_wheel_power(drive: PwmMotor, duty: ArrayLike, speed: ArrayLike) -> WheelPower: ...
