@@ -40,7 +40,7 @@ def test_calibrate_speed_map_finds_the_dead_band() -> None:
     duties = np.linspace(-100, 100, 41)
     speeds = np.where(np.abs(duties) <= 10, 0.0, np.sign(duties) * (np.abs(duties) - 10) * 0.3)
     result = diffdrive.calibrate_speed_map(duties, speeds, speed_tolerance=1e-6)
-    assert result["dead_band"] is not None
-    lower, upper = result["dead_band"]
+    assert result.dead_band is not None
+    lower, upper = result.dead_band.lower_duty, result.dead_band.upper_duty
     assert lower <= 0 <= upper
-    assert isinstance(result["speed_map"], diffdrive.SpeedMap)
+    assert isinstance(result.speed_map, diffdrive.SpeedMap)

@@ -74,7 +74,7 @@ def test_every_public_class_is_covered() -> None:
         if isinstance(getattr(diffdrive, name), type) and not issubclass(getattr(diffdrive, name), Exception)
     }
     # Results of a computation, not models: no constructor, so no pickling either.
-    results = {"MotorFit"}
+    results = {"MotorFit"} | set(diffdrive.analysis.__all__)
     assert classes - results == covered
 
 
