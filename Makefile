@@ -11,9 +11,16 @@ VENV_PYTHON := $(VENV)/bin/python
 WHEEL_DIR ?= dist
 PY_TESTS := crates/py/tests
 
-.PHONY: demo test rust-test py-test py-venv py-wheel lint doc bench
+DEMO_OUT ?= demo-output
 
-demo:
+.PHONY: demo demo-rust test rust-test py-test py-venv py-wheel lint doc bench
+
+# The main demo, from nothing: venv (dev group, with matplotlib), wheel, run.
+demo: py-wheel
+	$(VENV_PYTHON) -m diffdrive demo --out $(DEMO_OUT)
+
+# The Rust-only demo (motor, PWM, battery, tracking figures), no Python needed.
+demo-rust:
 	$(CARGO) run --release --example demo
 
 test: lint rust-test py-test

@@ -11,7 +11,6 @@ mod convert;
 mod dynamics;
 mod error;
 mod hand_point;
-mod identification;
 mod integrate;
 mod kinematics;
 mod master_slave;
@@ -66,10 +65,6 @@ fn _diffdrive(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<uav::PyOrbitGuidance>()?;
     m.add_class::<uav::PyGuidedUav>()?;
     m.add_class::<adaptive::PyDormandPrince>()?;
-    m.add_class::<identification::PyMotorFit>()?;
-    m.add_function(wrap_pyfunction!(identification::identify_motor, m)?)?;
-    m.add_function(wrap_pyfunction!(identification::fit_step_response, m)?)?;
-    m.add_function(wrap_pyfunction!(identification::calibrate_speed_map, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::is_controllable, m)?)?;
     m.add_function(wrap_pyfunction!(battery::energy_of_power_profile, m)?)?;
     m.add_function(wrap_pyfunction!(rollout::rollout, m)?)?;
