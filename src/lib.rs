@@ -1,7 +1,7 @@
-//! # diffdrive
-//!
-//! Physics and control models for differential-drive mobile robots. This crate
-//! re-exports [`diffdrive_core`]; see its documentation for the models, the notes'
-//! sections they implement and the errata.
+//! The `diffdrive` package re-exports [`diffdrive_core`]: see its documentation for
+//! the models, the notes' sections they implement and the [errata](crate::errata).
+//! The README follows; its Rust example is compiled and run as a doctest.
+#![doc = include_str!("../README.md")]
+
 #[doc(inline)]
 pub use diffdrive_core::*;

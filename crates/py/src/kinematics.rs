@@ -167,7 +167,7 @@ fn controllable<const N: usize, const M: usize>(
 pub fn is_controllable(
     a: &Bound<'_, PyAny>,
     b: &Bound<'_, PyAny>,
-    tolerance: f64,
+    #[pyo3(from_py_with = crate::convert::real)] tolerance: f64,
 ) -> PyResult<bool> {
     let shape_of = |obj: &Bound<'_, PyAny>, name: &str| -> PyResult<Vec<usize>> {
         Ok(float_array(obj, name, false)?.shape().to_vec())
