@@ -162,3 +162,53 @@ def to_statespace(
         np.zeros((c_matrix.shape[0], b_matrix.shape[1])) if d is None else _matrix(d, "d")
     )
     return control.ss(a_matrix, b_matrix, c_matrix, d_matrix)
+
+
+# Analysis tools (identification, speed-map calibration, energy, PWM check): the
+# functions and their (read-only) result classes at the top level, as MotorFit
+# (identify_motor, fit_step_response and calibrate_speed_map are imported above);
+# `diffdrive.analysis` gathers the whole toolset in one namespace.
+from ._diffdrive import (  # noqa: E402
+    BatteryLife,
+    DeadBand,
+    EnergyComparison,
+    Estimate,
+    PwmCheck,
+    PwmComparison,
+    SpeedCalibration,
+    SpeedSaturation,
+    TrajectoryEnergy,
+    WheelEnergy,
+    WheelPower,
+    battery_life,
+    check_pwm,
+    compare_pwm,
+    largest_switching_period,
+    pwm_wheel_power,
+    trajectory_energy,
+    wheel_energy,
+    wheel_power,
+)
+from . import analysis  # noqa: E402
+
+__all__ += [
+    "BatteryLife",
+    "DeadBand",
+    "EnergyComparison",
+    "Estimate",
+    "PwmCheck",
+    "PwmComparison",
+    "SpeedCalibration",
+    "SpeedSaturation",
+    "TrajectoryEnergy",
+    "WheelEnergy",
+    "WheelPower",
+    "battery_life",
+    "check_pwm",
+    "compare_pwm",
+    "largest_switching_period",
+    "pwm_wheel_power",
+    "trajectory_energy",
+    "wheel_energy",
+    "wheel_power",
+]
