@@ -705,3 +705,94 @@ fn large_turn_rates_take_the_wider_sin_cos_paths_and_still_agree() {
         }
     }
 }
+
+/// Duty cycles beyond ±100 % cannot be driven (notes §3): a PWM-driven model's
+/// open-loop rollout refuses them up front, naming the control row, rather than
+/// clamping them silently; ±100 exactly is fine.
+#[test]
+fn pwm_duty_controls_beyond_full_scale_are_reported_not_clamped() {
+    use diffdrive::dynamics::PwmCoupledDrive;
+    use diffdrive::motor::{DcMotor, DcMotorParams};
+    let motor = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
+    let chassis = Chassis::new(1.5, 0.004, 0.03, 0.06).unwrap();
+    let model = PwmCoupledDrive::from_motors(chassis, &motor, &motor, 2e-5, 6.0).unwrap();
+    let (n, t) = (3, 4);
+    let batch = Batch::new(n, t, 1e-3, Output::Final).unwrap();
+    let x0 = [0.0; 5];
+    let mut controls = vec![50.0; n * t * 2];
+    let mut out = vec![0.0; n * 5];
+    controls[0] = 100.0;
+    controls[1] = -100.0;
+    let ok = rollout(
+        Rk4,
+        &[model],
+        InitialStates::new(&x0, 1),
+        Controls::new(&controls, n, t),
+        &batch,
+        &mut out,
+    );
+    assert!(ok.is_ok(), "{ok:?}");
+    // Robot 2, step 1, left wheel at 120 %.
+    controls[(2 * t + 1) * 2 + 1] = 120.0;
+    let err = rollout(
+        Rk4,
+        &[model],
+        InitialStates::new(&x0, 1),
+        Controls::new(&controls, n, t),
+        &batch,
+        &mut out,
+    )
+    .unwrap_err();
+    let text = err.to_string();
+    assert!(
+        matches!(
+            err,
+            Error::Invalid {
+                name: "controls",
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    assert!(
+        text.contains("[2, 1]") && text.contains("left_duty"),
+        "{text}"
+    );
+}
+
+/// Sizes near `usize::MAX` are refused with the byte count, not an overflow panic
+/// (a fuzzer finding: the error's byte count itself overflowed `u128`).
+#[test]
+fn huge_batches_are_refused_without_overflow() {
+    let batch = Batch::new(usize::MAX, usize::MAX, 0.01, Output::Trajectory).unwrap();
+    match batch.output_len(5) {
+        Err(Error::TooLarge { bytes, .. }) => assert_eq!(bytes, u128::MAX),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// An output larger than the memory the OS reports available is refused before any
+/// allocation, with both sizes in the error.
+#[test]
+fn output_beyond_available_memory_is_refused_up_front() {
+    use diffdrive::rollout::{available_memory_bytes, check_output_fits};
+    let Some(available) = available_memory_bytes() else {
+        return; // not Linux: nothing to compare against
+    };
+    assert!(available > 0);
+    let values = usize::try_from(available / 8 + 1024).unwrap();
+    match check_output_fits(values) {
+        Err(Error::TooLarge { bytes, limit, .. }) => {
+            assert_eq!(bytes, values as u128 * 8);
+            assert!(limit <= u128::from(available) * 2);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(check_output_fits(1024).is_ok());
+    let (n, t) = (values / 3 / 4 + 1, 3);
+    let batch = Batch::new(n, t, 0.01, Output::Trajectory).unwrap();
+    assert!(matches!(
+        batch.zeroed_output(3),
+        Err(Error::TooLarge { name: "output", .. })
+    ));
+}

@@ -1084,12 +1084,10 @@ pub fn check_rollout(data: &[u8]) {
     } else {
         Output::Trajectory
     };
-    // Sizes that must be refused up front (no allocation): a huge batch. Below 2^60
-    // each, which overflows any `usize` output length: `Batch::output_len` panics
-    // (u128 overflow in its error's byte count) when N and T are both near 2^64 —
-    // reported to the lead; widen to the full range once fixed.
+    // Sizes that must be refused up front (no allocation): a huge batch, up to
+    // N = T = usize::MAX.
     if bytes.byte().is_multiple_of(16) {
-        let (n, t) = (bytes.any_usize() >> 4, bytes.any_usize() >> 4);
+        let (n, t) = (bytes.any_usize(), bytes.any_usize());
         if let Ok(batch) = seen(Batch::new(n, t, dt, output)) {
             let _ = seen(batch.output_len(5));
         }

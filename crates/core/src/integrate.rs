@@ -32,6 +32,18 @@ pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync {
     fn fastest_rate(&self) -> Option<f64> {
         None
     }
+
+    /// Check that `input` is one the model can be driven with (e.g. duty cycles within
+    /// `[−100, 100]` %, notes §3). Batched rollouts call it on every open-loop control
+    /// row before they start, so a request the actuator cannot meet is reported rather
+    /// than silently clamped. The default accepts every input.
+    ///
+    /// # Errors
+    /// A typed [`Error`](crate::Error) naming the input component and its rule.
+    fn check_input(&self, input: &Input<NU>) -> crate::Result<()> {
+        let _ = input;
+        Ok(())
+    }
 }
 
 /// A model whose zero-order-hold step has a closed form (e.g. the DC motor's

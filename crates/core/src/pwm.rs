@@ -388,6 +388,10 @@ impl Dynamics<1, 1> for PwmMotor {
         let (decay, forcing) = self.averaged_rates(input[0]);
         State::<1>::new(forcing - decay * state[0])
     }
+    /// The duty cycle must lie in `[−100, 100]` % (notes §3).
+    fn check_input(&self, input: &Input<1>) -> Result<()> {
+        check::in_range("duty", input[0], -100.0, 100.0).map(drop)
+    }
 }
 
 impl ExactStep<1, 1> for PwmMotor {

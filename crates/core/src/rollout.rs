@@ -256,7 +256,10 @@ impl<'a> Batch<'a> {
     pub fn output_len(&self, state_dim: usize) -> Result<usize> {
         let too_large = || Error::TooLarge {
             name: "output",
-            bytes: self.robots as u128 * self.rows_per_robot() as u128 * state_dim as u128 * 8,
+            bytes: (self.robots as u128)
+                .saturating_mul(self.rows_per_robot() as u128)
+                .saturating_mul(state_dim as u128)
+                .saturating_mul(8),
             limit: isize::MAX as u128,
         };
         let len = self
@@ -276,9 +279,12 @@ impl<'a> Batch<'a> {
     /// in parallel, by the rollout that fills them.
     ///
     /// # Errors
-    /// As [`output_len`](Self::output_len).
+    /// As [`output_len`](Self::output_len), and [`Error::TooLarge`] when the output
+    /// exceeds the memory available ([`check_output_fits`]).
     pub fn zeroed_output(&self, state_dim: usize) -> Result<OutputBuffer> {
-        Ok(OutputBuffer::zeroed(self.output_len(state_dim)?))
+        let len = self.output_len(state_dim)?;
+        check_output_fits(len)?;
+        Ok(OutputBuffer::zeroed(len))
     }
 }
 
@@ -499,7 +505,74 @@ where
     models
         .iter()
         .try_for_each(|m| check_stable_step(method, m, plan.dt))?;
+    if let Some(c) = controls {
+        check_control_rows(models, c, batch.robots)?;
+    }
     Ok(plan)
+}
+
+/// Every open-loop control row must be admissible for the model(s) that will read it
+/// ([`Dynamics::check_input`]); the error names the row as `controls[robot, step]`.
+/// For models that accept every input the loop has no effect and compiles away.
+fn check_control_rows<M, const NX: usize, const NU: usize>(
+    models: &[M],
+    controls: Controls<'_>,
+    robots: usize,
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+{
+    if controls.steps == 0 {
+        return Ok(());
+    }
+    for (row, values) in controls.values.chunks_exact(NU).enumerate() {
+        let (robot, step) = (row / controls.steps, row % controls.steps);
+        let input = Input::<NU>::from_column_slice(values);
+        // Shared models read every row; per-robot models read their own robot's rows,
+        // or every robot's model reads a shared row.
+        let readers = if models.len() == 1 {
+            0..1
+        } else if controls.rows == robots {
+            robot..robot + 1
+        } else {
+            0..models.len()
+        };
+        for m in &models[readers] {
+            m.check_input(&input).map_err(|e| Error::Invalid {
+                name: "controls",
+                value: values.iter().copied().fold(f64::NAN, f64::max),
+                rule: format!("row [{robot}, {step}] is not admissible: {e}"),
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Memory the OS reports as available for new allocations, in bytes (Linux:
+/// `MemAvailable` of `/proc/meminfo`); `None` where it cannot be read.
+pub fn available_memory_bytes() -> Option<u64> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = meminfo.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024)
+}
+
+/// Refuse up front an output of `values` `f64`s that would not fit in the memory the OS
+/// reports available ([`available_memory_bytes`]): better a clear error giving the
+/// size than a process killed half-way through the rollout.
+///
+/// # Errors
+/// [`Error::TooLarge`] naming `output`, with the bytes needed and the bytes available.
+pub fn check_output_fits(values: usize) -> Result<()> {
+    let bytes = values as u128 * 8;
+    match available_memory_bytes() {
+        Some(available) if bytes > u128::from(available) => Err(Error::TooLarge {
+            name: "output",
+            bytes,
+            limit: u128::from(available),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// Run `task(first_robot, output_chunk)` over fixed chunks of [`ROBOTS_PER_TASK`]

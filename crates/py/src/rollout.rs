@@ -285,11 +285,14 @@ fn output_array<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     // Sizes the core refuses (overflow, beyond isize::MAX bytes) are refused before
     // NumPy is asked for the memory.
-    batch.output_len(nx).map_err(CoreError)?;
+    let len = batch.output_len(nx).map_err(CoreError)?;
     let shape = batch.output_shape(nx);
     match out {
         Some(out) => checked_out(out, &shape),
-        None => zeros(py, &shape),
+        None => {
+            diffdrive_core::rollout::check_output_fits(len).map_err(CoreError)?;
+            zeros(py, &shape)
+        }
     }
 }
 
