@@ -53,6 +53,11 @@ py-test: py-wheel
 	$(VENV_PYTHON) -m pytest $(PY_TESTS)
 	$(VENV_PYTHON) -m mypy crates/py/python/diffdrive $(PY_TESTS)/typing_usage.py
 	$(VENV_PYTHON) -m mypy.stubtest diffdrive._diffdrive
+	# Smoke run of the Python benchmark: it fails only if the implementations disagree.
+	$(VENV_PYTHON) benches/python/bench_rollout.py --quick --only diffdrive,numpy
 
-bench:
+# Criterion (Rust) and the side-by-side Python table (diffdrive vs NumPy, JAX, Numba).
+bench: py-wheel
 	$(CARGO) bench
+	$(VENV_PYTHON) -m pip install --quiet jax numba || echo "jax/numba not installed: the Python benchmark skips them"
+	$(VENV_PYTHON) benches/python/bench_rollout.py
