@@ -230,6 +230,11 @@ def vectors(n: int, elements: st.SearchStrategy[float]) -> st.SearchStrategy[Any
 ROBOT_INDEX_OVERFLOW = re.compile(
     r"(can't convert negative int to unsigned|int too big to convert) while processing 'robot'"
 )
+# The same OverflowError for a Python int past float range given to a plain float
+# argument of the analysis functions (the models' constructors turn it into inf and a
+# ParameterError); tolerated when it names the argument, pinned by
+# test_huge_int_analysis_argument_is_a_parameter_error.
+FLOAT_ARGUMENT_OVERFLOW = re.compile(r"int too large to convert to float while processing '\w+'")
 
 
 @dataclass
@@ -262,7 +267,9 @@ def run(call: Call) -> tuple[bool, Any]:
             pytest.fail(f"PanicException from {describe(call)}: {error}")
         documented = (ValueError, TypeError, *call.extra)
         text = message_of(error)
-        tolerated = isinstance(error, OverflowError) and ROBOT_INDEX_OVERFLOW.search(text)
+        tolerated = isinstance(error, OverflowError) and (
+            ROBOT_INDEX_OVERFLOW.search(text) or FLOAT_ARGUMENT_OVERFLOW.search(text)
+        )
         if not isinstance(error, documented) and not tolerated:
             pytest.fail(f"undocumented {type(error).__name__} from {describe(call)}: {text}")
         return False, error
@@ -289,7 +296,27 @@ def all_finite(value: Any) -> bool:
         return bool(np.all(np.isfinite(value)))
     if isinstance(value, tuple):
         return all(all_finite(v) for v in value)
+    if is_result(value):
+        # A result object's every field (nested results, arrays) must be finite too.
+        return all(all_finite(v) for v in result_fields(value).values())
     return True  # a model object: checked by `check_model`
+
+
+def is_result(value: Any) -> bool:
+    """An instance of a public class without a constructor (MotorFit, WheelEnergy...)."""
+    cls = type(value)
+    return getattr(cls, "__module__", "") == "diffdrive" and not constructible(cls)
+
+
+def result_fields(value: Any) -> dict[str, Any]:
+    """The values of a result object's read-only properties (None where optional)."""
+    cls = type(value)
+    return {
+        name: getattr(value, name)
+        for name in public_attributes(cls)
+        if inspect.isdatadescriptor(getattr(cls, name))
+        and getattr(value, name) is not None
+    }
 
 
 def check_model(model: Any) -> None:
@@ -328,6 +355,20 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
     whole simulation, may name that instead."""
     if isinstance(error, diffdrive.NonFiniteStateError):
         return {"robot"}
+    name = getattr(call.function, "__name__", "")
+    if name == "battery_life" and call.wild & {"mission_energy", "mission_duration"}:
+        # Pinned by test_battery_life_of_extreme_mission.
+        return {"power_watts"}
+    if name == "fit_step_response" and "step_voltage" in call.wild:
+        # Pinned by test_step_response_error_names_step_voltage.
+        return {"voltages"}
+    if call.wild & {"duties", "speeds"} and isinstance(error, ValueError):
+        # A bad sample is named `duty`/`speed`: pinned by
+        # test_calibration_error_names_the_argument and test_pwm_check_error_names_duties.
+        return {sample for sample, arg in SAMPLE_NAMES.items() if arg in call.wild}
+    if name == "largest_switching_period" and isinstance(error, MemoryError):
+        # Pinned by test_unreachable_error_bound_is_a_parameter_error.
+        return {"response"}
     return set()
 
 
@@ -345,6 +386,9 @@ class Param:
     valid: st.SearchStrategy[Any]
     moderate: st.SearchStrategy[Any]
     keyword: bool = True
+    # Values drawn from `anything` for this argument (all of them unless a pinned
+    # deviation makes some too slow to draw repeatedly).
+    wild: st.SearchStrategy[Any] | None = None
 
 
 def chassis_params() -> list[Param]:
@@ -561,6 +605,479 @@ def public_attributes(cls: type) -> list[str]:
     )
 
 
+# --------------------------------------------------------------------------------
+# Analysis tools (identification, energy, PWM check) and their result classes
+# --------------------------------------------------------------------------------
+#
+# The element-wise and scalar functions draw each argument on its own (ENTRIES); the
+# ones over logged series need lengths that agree, so ANALYSIS_CALLS draws the whole
+# argument set at once, from a simulated exact first-order response or a monotone
+# speed map, and then replaces up to two arguments by anything.
+
+ANALYSIS = diffdrive._diffdrive
+# The result classes (no constructor; made by the analysis functions).
+PUBLIC_RESULT_NAMES = {
+    n for n in diffdrive.analysis.__all__ if isinstance(getattr(ANALYSIS, n), type)
+}
+
+dc_motors = st.just(ANALYSIS.DcMotor.illustrative_soccer()) | st.builds(
+    lambda r, k, g, j: ANALYSIS.DcMotor(
+        resistance=r, torque_constant=k, speed_constant=k, gear_ratio=g, rotor_inertia=j,
+        load_inertia=0.0,
+    ),
+    st.floats(0.1, 10.0), st.floats(1e-3, 0.1), st.floats(1.0, 100.0), st.floats(1e-7, 1e-4),
+)
+pwm_motors = st.builds(
+    lambda m, v: ANALYSIS.PwmMotor(motor=m, supply_voltage=v), dc_motors, st.floats(1.0, 48.0)
+)
+# Whole pulses per command, at most 50 (the check samples every switching instant).
+switched_pwms = st.builds(
+    lambda t1, n: ANALYSIS.SwitchedPwm(command_period=t1, switching_period=t1 / n),
+    st.floats(1e-3, 0.1), st.integers(1, 50),
+)
+batteries = st.builds(
+    lambda v, c: ANALYSIS.Battery(voltage=v, capacity_amp_hours=c),
+    st.floats(1.0, 48.0), st.floats(0.1, 20.0),
+)
+rolling_losses = st.builds(
+    lambda mu, m: ANALYSIS.RollingResistance(rolling_resistance=mu, mass=m),
+    st.floats(1e-3, 0.5), st.floats(0.1, 100.0),
+)
+
+
+def bounded_elementwise(name: str, low: float, high: float, valid: Any = None) -> Param:
+    """An element-wise argument whose values the function validates (finite, a range):
+    floats or arrays of broadcastable shapes, all elements inside the rule."""
+    inside = st.floats(low, high)
+    arrays = real_arrays(
+        shape=ELEMENTWISE_SHAPES, elements=inside,
+        dtypes=[np.dtype("float64"), np.dtype("float32"), np.dtype(">f8")],
+    )
+    wide = valid if valid is not None else inside
+    wide_arrays = real_arrays(
+        shape=ELEMENTWISE_SHAPES, elements=wide, dtypes=[np.dtype("float64"), np.dtype(">f8")]
+    )
+    return positional(name, wide | wide_arrays, inside | arrays)
+
+
+def as_sequence(draw: st.DrawFn, values: np.ndarray) -> Any:
+    """The same float64 values as a list, a tuple or an array in any layout."""
+    kind = draw(st.sampled_from(["list", "tuple", "array"]))
+    if kind == "list":
+        return values.tolist()
+    if kind == "tuple":
+        return tuple(values.tolist())
+    return with_layout(values, draw(st.sampled_from(LAYOUTS)))
+
+
+def sample_times(draw: st.DrawFn, n: int, step: float, moderate_: bool) -> np.ndarray:
+    """Strictly increasing times, spacing within a factor 3 of `step`, any origin."""
+    origin = draw(st.floats(-10.0, 10.0) if moderate_ else st.floats(-1e4, 1e4))
+    steps = step * draw(hnp.arrays(np.float64, n - 1, elements=st.floats(0.5, 1.5)))
+    return origin + np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def first_order_log(
+    draw: st.DrawFn, moderate_: bool, *, constant_voltage: float | None = None,
+    bias: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(times, voltages, speeds) of the exact zero-order-hold response of
+    omega' = -k2 omega + k1 e - bias (notes §2, eq. (8)): an identifiable record (the
+    record spans 0.3 to 18 time constants, the samples 0.025 to 0.45 of one)."""
+    k1, k2 = draw(st.floats(1.0, 1e3)), draw(st.floats(1.0, 100.0))
+    n = draw(st.integers(12, 40))
+    times = sample_times(draw, n, draw(st.floats(0.05, 0.3)) / k2, moderate_)
+    if constant_voltage is None:
+        voltages = draw(hnp.arrays(np.float64, n, elements=st.floats(-12.0, 12.0)))
+        # Never all zero (k1) and never constant (a bias would trade off against k1).
+        voltages[0] = draw(st.floats(1.0, 12.0))
+        voltages[1] = voltages[0] - draw(st.floats(1.0, 12.0))
+    else:
+        voltages = np.full(n, constant_voltage)
+    steady = k1 * voltages[0] / k2
+    speeds = np.empty(n)
+    speeds[0] = steady * draw(st.floats(-1.0, 0.5))  # away from the first steady state
+    decay = np.exp(-k2 * np.diff(times))
+    for k in range(n - 1):
+        target = (k1 * voltages[k] - bias) / k2
+        speeds[k + 1] = target + (speeds[k] - target) * decay[k]
+    return times, voltages, speeds
+
+
+def monotone_speed_map(
+    draw: st.DrawFn, *, dead_band: bool = False, saturation: bool = False
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(duties, speeds, speed_tolerance) of a speed map increasing in steps larger than
+    twice the tolerance, optionally with a dead band and a positive plateau; duties
+    shuffled and partly repeated (same speed)."""
+    m = draw(st.integers(4 if dead_band or saturation else 2, 12))
+    duties = np.sort(draw(hnp.arrays(np.float64, m, elements=st.floats(-100.0, 100.0),
+                                     unique=True)))
+    speeds = np.cumsum(draw(hnp.arrays(np.float64, m, elements=st.floats(0.5, 20.0))))
+    speeds -= speeds[m // 2]
+    tolerance = draw(st.floats(1e-4, 0.2))
+    if dead_band:
+        i = draw(st.integers(1, m - 3))
+        speeds -= speeds[i]
+        speeds[i + 1] = 0.0
+    if saturation and speeds[-2] > tolerance:
+        speeds[-1] = speeds[-2]
+    repeats = draw(st.lists(st.integers(0, m - 1), max_size=4))
+    duties = np.concatenate([duties, duties[repeats]])
+    speeds = np.concatenate([speeds, speeds[repeats]])
+    order = np.asarray(draw(st.permutations(range(len(duties)))), dtype=int)
+    return duties[order], speeds[order], tolerance
+
+
+def energy_series(
+    draw: st.DrawFn, moderate_: bool, columns: int, *, moving: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(times, states (n, columns) or speeds (n,), inputs (n - 1, 2) or voltages)."""
+    n = draw(st.integers(2, 30))
+    times = sample_times(draw, n, draw(st.floats(1e-3, 0.1)), moderate_)
+    scale = 500.0 if moderate_ else 1e100
+    shape = (n,) if columns == 1 else (n, columns)
+    states = draw(hnp.arrays(np.float64, shape, elements=st.floats(-scale, scale)))
+    if moving:  # both wheels turning forward: the robot rolls a positive distance
+        states[:, 3:] = draw(hnp.arrays(np.float64, (n, 2), elements=st.floats(1.0, 100.0)))
+    in_shape = (n - 1,) if columns == 1 else (n - 1, 2)
+    inputs = draw(hnp.arrays(np.float64, in_shape, elements=st.floats(-24.0, 24.0)))
+    return times, states, inputs
+
+
+Args = list[tuple[str, Any, bool]]  # (name, value, keyword)
+
+
+def _identify(draw: st.DrawFn, moderate_: bool) -> tuple[Callable[..., Any], Args]:
+    fit_bias = draw(st.booleans())
+    bias = draw(st.floats(-50.0, 50.0)) if fit_bias else 0.0
+    t, e, w = first_order_log(draw, moderate_, bias=bias)
+    args = [("times", as_sequence(draw, t), False), ("voltages", as_sequence(draw, e), False),
+            ("speeds", as_sequence(draw, w), False)]
+    if fit_bias or draw(st.booleans()):
+        args.append(("fit_bias", fit_bias, True))
+    return ANALYSIS.identify_motor, args
+
+
+def _step_response(draw: st.DrawFn, moderate_: bool) -> tuple[Callable[..., Any], Args]:
+    step = draw(st.floats(0.5, 12.0)) * draw(st.sampled_from([1.0, -1.0]))
+    t, _, w = first_order_log(draw, moderate_, constant_voltage=step)
+    return ANALYSIS.fit_step_response, [
+        ("times", as_sequence(draw, t), False), ("speeds", as_sequence(draw, w), False),
+        ("step_voltage", step, False),
+    ]
+
+
+def _calibrate(draw: st.DrawFn, moderate_: bool) -> tuple[Callable[..., Any], Args]:
+    d, w, tolerance = monotone_speed_map(draw, dead_band=draw(st.booleans()),
+                                         saturation=draw(st.booleans()))
+    return ANALYSIS.calibrate_speed_map, [
+        ("duties", as_sequence(draw, d), False), ("speeds", as_sequence(draw, w), False),
+        ("speed_tolerance", tolerance, True),
+    ]
+
+
+def _wheel_energy(draw: st.DrawFn, moderate_: bool) -> tuple[Callable[..., Any], Args]:
+    t, w, e = energy_series(draw, moderate_, 1)
+    return ANALYSIS.wheel_energy, [
+        ("motor", draw(dc_motors), False), ("times", as_sequence(draw, t), False),
+        ("speeds", as_sequence(draw, w), False), ("voltages", as_sequence(draw, e), False),
+    ]
+
+
+def _table(draw: st.DrawFn, values: np.ndarray) -> Any:
+    """A 2-D float table as nested lists or an array of any real float dtype/layout."""
+    if draw(st.booleans()):
+        return values.tolist()
+    dtype = draw(st.sampled_from(["float64", ">f8"]))
+    return with_layout(values.astype(dtype), draw(st.sampled_from(LAYOUTS)))
+
+
+def _trajectory_energy(
+    draw: st.DrawFn, moderate_: bool, *, moving: bool = False
+) -> tuple[Callable[..., Any], Args]:
+    t, x, u = energy_series(draw, moderate_, 5, moving=moving)
+    radius = draw(st.floats(1e-3, 0.5) if moderate_ else positive)
+    return ANALYSIS.trajectory_energy, [
+        ("right_motor", draw(dc_motors), True), ("left_motor", draw(dc_motors), True),
+        ("wheel_radius", radius, True), ("loss", draw(rolling_losses), True),
+        ("times", as_sequence(draw, t), True), ("states", _table(draw, x), True),
+        ("inputs", _table(draw, u), True),
+    ]
+
+
+def _predict(draw: st.DrawFn, moderate_: bool) -> tuple[Callable[..., Any], Args]:
+    fit = draw(motor_fits)
+    n = draw(st.integers(1, 30))
+    t = sample_times(draw, n, draw(st.floats(1e-3, 0.1)), moderate_)
+    e = draw(hnp.arrays(np.float64, n, elements=st.floats(-24.0, 24.0)))
+    return fit.predict, [("times", as_sequence(draw, t), False),
+                         ("voltages", as_sequence(draw, e), False)]
+
+
+ANALYSIS_CALLS: dict[str, Callable[[st.DrawFn, bool], tuple[Callable[..., Any], Args]]] = {
+    "identify_motor": _identify,
+    "fit_step_response": _step_response,
+    "calibrate_speed_map": _calibrate,
+    "wheel_energy": _wheel_energy,
+    "trajectory_energy": _trajectory_energy,
+    "MotorFit.predict": _predict,
+}
+
+
+def drawn_result(builder: Callable[..., tuple[Callable[..., Any], Args]], **kw: Any) -> Any:
+    """A strategy for the result of a moderate call of `builder`'s function."""
+
+    @st.composite
+    def results(draw: st.DrawFn) -> Any:
+        function, args = builder(draw, True, **kw)
+        return function(*[v for _, v, k in args if not k], **{n: v for n, v, k in args if k})
+
+    return results()
+
+
+def _calibrated(draw: st.DrawFn, moderate_: bool, **kw: Any) -> tuple[Callable[..., Any], Args]:
+    d, w, tolerance = monotone_speed_map(draw, **kw)
+    return ANALYSIS.calibrate_speed_map, [("duties", d, False), ("speeds", w, False),
+                                          ("speed_tolerance", tolerance, True)]
+
+
+motor_fits = drawn_result(_identify)
+calibrations = drawn_result(_calibrated, dead_band=True, saturation=True)
+# Moving, with some energy drawn and some rolling resistance: `compare` has three
+# non-zero figures to divide by.
+trajectory_energies = drawn_result(_trajectory_energy, moving=True).filter(
+    lambda e: e.mean_drawn_power > 1e-3 and e.notes_estimate > 0
+)
+pwm_duties = st.lists(st.floats(-100.0, 100.0), min_size=1, max_size=5)
+
+INSTANCES.update(
+    {
+        "MotorFit": motor_fits,
+        "Estimate": motor_fits.map(lambda f: f.k1) | motor_fits.map(lambda f: f.time_constant),
+        "SpeedCalibration": calibrations,
+        "DeadBand": calibrations.filter(lambda c: c.dead_band is not None).map(
+            lambda c: c.dead_band),
+        "SpeedSaturation": calibrations.filter(
+            lambda c: c.positive_saturation is not None).map(lambda c: c.positive_saturation),
+        "WheelPower": st.builds(
+            ANALYSIS.wheel_power, dc_motors, st.floats(-24.0, 24.0), st.floats(-500.0, 500.0)
+        ) | st.builds(
+            ANALYSIS.pwm_wheel_power, pwm_motors, st.floats(-100.0, 100.0),
+            hnp.arrays(np.float64, 3, elements=st.floats(-500.0, 500.0)),
+        ),
+        "WheelEnergy": drawn_result(_wheel_energy),
+        "TrajectoryEnergy": trajectory_energies,
+        "EnergyComparison": st.builds(lambda e, b: e.compare(b), trajectory_energies, batteries),
+        "BatteryLife": st.builds(ANALYSIS.battery_life, batteries, st.floats(1.0, 1e6),
+                                 st.floats(1.0, 1e5)),
+        "PwmComparison": st.builds(ANALYSIS.compare_pwm, pwm_motors, switched_pwms,
+                                   st.floats(-500.0, 500.0), pwm_duties),
+        "PwmCheck": st.builds(ANALYSIS.check_pwm, pwm_motors, switched_pwms,
+                              st.floats(-500.0, 500.0), pwm_duties),
+    }
+)
+
+duties_param = positional(
+    "duties",
+    pwm_duties | hnp.arrays(np.float64, st.integers(1, 5), elements=st.floats(-100.0, 100.0)),
+    pwm_duties,
+)
+pwm_check_params = [
+    positional("drive", pwm_motors, pwm_motors),
+    positional("waveform", switched_pwms, switched_pwms),
+    positional("initial_speed", finite, st.floats(-500.0, 500.0)),
+    duties_param,
+]
+def _not_a_finite_number(value: Any) -> bool:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        return True
+    try:
+        return not math.isfinite(float(value))
+    except (OverflowError, TypeError, ValueError):
+        return True
+
+
+def _short(value: Any) -> bool:
+    """At most 5 elements (an array's size, a sequence's length)."""
+    if isinstance(value, np.ndarray):
+        return value.size <= 5
+    return not hasattr(value, "__len__") or len(value) <= 5
+
+
+not_a_number = anything.filter(_not_a_finite_number)
+# Mean powers beyond float range are pinned by test_battery_life_of_extreme_mission.
+mission = st.floats(1e-100, 1e100)
+
+ENTRIES.update(
+    [
+        ("wheel_power", Entry([
+            positional("motor", dc_motors, dc_motors),
+            bounded_elementwise("voltage", -1e3, 1e3, finite),
+            bounded_elementwise("speed", -1e3, 1e3, finite),
+        ])),
+        ("pwm_wheel_power", Entry([
+            positional("drive", pwm_motors, pwm_motors),
+            bounded_elementwise("duty", -100.0, 100.0),
+            bounded_elementwise("speed", -1e3, 1e3, finite),
+        ])),
+        ("battery_life", Entry([
+            positional("battery", batteries, batteries),
+            positional("mission_energy", mission, moderate(1.0, 1e6)),
+            positional("mission_duration", mission, moderate(1.0, 1e5)),
+        ])),
+        ("compare_pwm", Entry(pwm_check_params)),
+        ("check_pwm", Entry(pwm_check_params)),
+        # An unreachable bound (a tiny one, or a huge initial speed) takes seconds to
+        # minutes of doubling (pinned by test_unreachable_error_bound_is_a_parameter_error),
+        # so wild numbers other than NaN/inf and wild long duty arrays are left out here.
+        ("largest_switching_period", Entry([
+            positional("drive", pwm_motors, pwm_motors),
+            Param("command_period", st.floats(1e-3, 0.1), st.floats(1e-3, 0.1), False,
+                  not_a_number),
+            Param("initial_speed", st.floats(-500.0, 500.0), st.floats(-500.0, 500.0), False,
+                  not_a_number),
+            Param("duties", duties_param.valid, duties_param.moderate, False,
+                  anything.filter(_short)),
+            # Bounds the doubling search can meet (10^7 pulses per command at most).
+            Param("error_bound", st.floats(1e-2, 1e3), st.floats(1e-2, 1e3), wild=not_a_number),
+        ], extra=(MemoryError,))),
+        method("MotorFit", "friction_rate",
+               positional("back_emf_per_speed", positive, moderate(1e-4, 1.0))),
+        method("TrajectoryEnergy", "compare", positional("battery", batteries, batteries)),
+        *[
+            prop(name, attribute)
+            for name in INSTANCES
+            if name in PUBLIC_RESULT_NAMES
+            for attribute in public_attributes(getattr(ANALYSIS, name))
+            if inspect.isdatadescriptor(getattr(getattr(ANALYSIS, name), attribute))
+        ],
+    ]
+)
+JOINT |= {k for k in ANALYSIS_CALLS if "." not in k}
+
+# `calibrate_speed_map` names a bad sample `duty`/`speed`, not the arguments
+# `duties`/`speeds`; tolerated here, pinned by test_calibration_error_names_the_argument.
+SAMPLE_NAMES = {"duty": "duties", "speed": "speeds"}
+
+
+@st.composite
+def analysis_calls(draw: st.DrawFn, key: str) -> Call:
+    mode = draw(st.sampled_from(["moderate", "valid"]))
+    function, args = ANALYSIS_CALLS[key](draw, mode == "moderate")
+    names = [n for n, _, _ in args]
+    broken = draw(st.lists(st.sampled_from(names), max_size=2, unique=True))
+    values = {n: (draw(anything, label=n) if n in broken else v) for n, v, _ in args}
+    positional_ = tuple(values[n] for n, _, k in args if not k)
+    keywords = {n: values[n] for n, _, k in args if k}
+    return Call(function, positional_, keywords, wild=set(broken),
+                moderate=mode == "moderate", extra=(MemoryError,) if broken else ())
+
+
+@pytest.mark.parametrize("key", sorted(ANALYSIS_CALLS))
+@given(data=st.data())
+def test_analysis_series_give_a_result_or_a_documented_error(
+    key: str, data: st.DataObject
+) -> None:
+    call = data.draw(analysis_calls(key))
+    ok, value = run(call)
+    if not ok:
+        assert call.wild, (
+            f"valid arguments refused: {describe(call)}: {type(value).__name__}: "
+            f"{message_of(value)}"
+        )
+        text = message_of(value)
+        named = call.wild | extra_names(value, call)
+        assert names_an_argument(value, named), (
+            f"{type(value).__name__} does not name any of {sorted(call.wild)}: "
+            f"{text!r} from {describe(call)}"
+        )
+        return
+    if call.moderate and not call.wild:
+        assert all_finite(value), f"non-finite result {value!r} from {describe(call)}"
+
+
+# --------------------------------------------------------------------------------
+# Result classes: what they promise (frozen, a repr, eq where declared)
+# --------------------------------------------------------------------------------
+
+
+def declares_eq(cls: type) -> bool:
+    return cls.__eq__ is not object.__eq__
+
+
+@pytest.mark.parametrize("name", sorted(PUBLIC_RESULT_NAMES))
+@settings(max_examples=max(5, settings.default.max_examples // 4))
+@given(data=st.data())
+def test_result_objects_are_frozen_with_an_informative_repr(
+    name: str, data: st.DataObject
+) -> None:
+    value = data.draw(INSTANCES[name])
+    cls = type(value)
+    assert cls.__name__ == name and not constructible(cls)
+    text = repr(value)
+    assert text.startswith(f"{name}(") and text.endswith(")") and text == repr(value)
+    fields = result_fields(value)
+    assert fields, f"{name} has no readable fields"
+    for field_name in fields:
+        with pytest.raises(AttributeError):
+            setattr(value, field_name, 0.0)
+    # Scalar fields are shown at full precision, so the repr tells two results apart
+    # (EnergyComparison shows hours to 4 decimals; PwmComparison/SpeedCalibration
+    # summarise their arrays).
+    summarised = {"EnergyComparison", "PwmComparison", "SpeedCalibration", "WheelPower"}
+    if name not in summarised:
+        for field_name, field_value in fields.items():
+            shown = re.search(rf"\b{field_name}=([^,()]+)[,)]", text)
+            if isinstance(field_value, float) and shown:
+                assert float(shown.group(1)) == field_value or (
+                    math.isnan(field_value) and shown.group(1) == "NaN"), (field_name, text)
+    if declares_eq(cls):
+        assert value == value and not (value != value)
+        assert cls.__hash__ is None  # eq without hash: unhashable, like a mutable value
+    try:
+        restored = pickle.loads(pickle.dumps(value))
+    except TypeError as error:
+        # Not picklable (no result class is, at present): a clean TypeError, pinned by
+        # test_result_classes_do_not_pickle.
+        assert "pickle" in str(error)
+    else:
+        assert type(restored) is cls
+        if declares_eq(cls):
+            assert restored == value
+
+
+@given(fit=motor_fits)
+def test_estimate_unpacks_as_value_and_standard_error(fit: Any) -> None:
+    for estimate in (fit.k1, fit.k2, fit.initial_speed, fit.time_constant, fit.dc_gain):
+        value, standard_error = estimate
+        assert (value, standard_error) == (estimate.value, estimate.standard_error)
+        assert float(estimate) == estimate.value and len(estimate) == 2
+        assert estimate[0] == estimate[-2] == value and estimate[1] == estimate[-1]
+        with pytest.raises(IndexError, match="Estimate index"):
+            estimate[2]
+    assert fit.k1 == fit.k1 and fit.k1 != fit.k2  # a fresh Estimate per access
+
+
+@given(data=st.data(), key=st.sampled_from(["identify_motor", "calibrate_speed_map",
+                                             "wheel_energy", "trajectory_energy"]))
+def test_equal_inputs_give_equal_results(data: st.DataObject, key: str) -> None:
+    """Deterministic: the same call twice gives equal results (eq where declared, the
+    repr and every field otherwise)."""
+    function, args = ANALYSIS_CALLS[key](data.draw, True)
+    pos = [v for _, v, k in args if not k]
+    kw = {n: v for n, v, k in args if k}
+    first, second = function(*pos, **kw), function(*pos, **kw)
+    assert repr(first) == repr(second)
+    if declares_eq(type(first)):
+        assert first == second
+    for (n, a), b in zip(result_fields(first).items(), result_fields(second).values()):
+        if isinstance(a, np.ndarray):
+            np.testing.assert_array_equal(a, b, err_msg=n)
+        elif isinstance(a, float):
+            assert a == b, n
+
+
 def test_every_public_name_has_a_strategy() -> None:
     """A public name, or a public method of a public class, that no strategy reaches
     fails this test: functions need a hand-written entry or a published signature,
@@ -596,7 +1113,7 @@ def test_every_public_name_has_a_strategy() -> None:
 def entry_calls(draw: st.DrawFn, key: str) -> Call:
     entry = ENTRIES[key]
     if entry.instance is None:
-        function = getattr(diffdrive, key)
+        function = public_object(key)
     else:
         instance = draw(INSTANCES[entry.instance])
         function = getattr(type(instance), entry.attribute)
@@ -610,7 +1127,7 @@ def entry_calls(draw: st.DrawFn, key: str) -> Call:
     for param in entry.params:
         mode = draw(st.sampled_from(["moderate", "valid", "wild"]))
         if mode == "wild":
-            value = draw(anything)
+            value = draw(anything if param.wild is None else param.wild)
             wild.add(param.name)
         else:
             value = draw(param.moderate if mode == "moderate" else param.valid)
@@ -1216,6 +1733,81 @@ def test_saturation_message_names_the_argument() -> None:
 def test_numpy_complex_scalar_parameter_is_refused() -> None:
     with pytest.raises(TypeError, match="offset"):
         diffdrive.HandPoint(offset=np.complex128(1 + 2j))
+
+
+@pytest.mark.xfail(strict=True, reason="core names a bad sample `duty`/`speed`, not the "
+                   "arguments `duties`/`speeds` (tolerated by SAMPLE_NAMES)")
+def test_calibration_error_names_the_argument() -> None:
+    with pytest.raises(ValueError, match="`duties`"):
+        ANALYSIS.calibrate_speed_map([0.0, 10.0, 200.0], [0.0, 1.0, 2.0], speed_tolerance=0.1)
+
+
+@pytest.mark.xfail(strict=True, reason="pwm.rs names a bad duty `duty`, not the argument "
+                   "`duties` (tolerated by extra_names)")
+def test_pwm_check_error_names_duties() -> None:
+    drive = ANALYSIS.PwmMotor(motor=ANALYSIS.DcMotor.illustrative_soccer(), supply_voltage=12.0)
+    waveform = ANALYSIS.SwitchedPwm(command_period=0.01, switching_period=0.001)
+    with pytest.raises(ValueError, match="`duties`"):
+        ANALYSIS.compare_pwm(drive, waveform, 0.0, [101.0])
+
+
+@pytest.mark.xfail(strict=True, reason="fit_step_response passes identify_motor's error "
+                   "naming `voltages`, an argument it does not have (tolerated by extra_names)")
+def test_step_response_error_names_step_voltage() -> None:
+    times = np.linspace(0.0, 2.75, 12)
+    speeds = -(1.0 - np.exp(-times))  # a response to a negative step
+    with pytest.raises(ValueError, match="`step_voltage`"):
+        ANALYSIS.fit_step_response(times, speeds, 1.0)
+
+
+@pytest.mark.xfail(strict=True, reason="mean power energy/duration overflows or underflows "
+                   "and the refusal names the internal `power_watts` (ranges narrowed to "
+                   "`mission` above)")
+@pytest.mark.parametrize("energy, duration", [(1e308, 1e-10), (1e-300, 1e300)])
+def test_battery_life_of_extreme_mission(energy: float, duration: float) -> None:
+    battery = ANALYSIS.Battery(voltage=12.0, capacity_amp_hours=2.0)
+    try:
+        life = ANALYSIS.battery_life(battery, energy, duration)
+    except ValueError as error:
+        assert re.search(r"`mission_(energy|duration)`", str(error)), str(error)
+    else:
+        assert life.mean_power > 0 and not math.isnan(life.hours)
+
+
+@pytest.mark.xfail(strict=True, reason="an unreachable bound with several duties ends in "
+                   "MemoryError naming the internal `response` after seconds of doubling, "
+                   "not the documented ParameterError naming `error_bound` (tolerated by "
+                   "extra_names)")
+def test_unreachable_error_bound_is_a_parameter_error() -> None:
+    drive = ANALYSIS.PwmMotor(motor=ANALYSIS.DcMotor.illustrative_soccer(), supply_voltage=12.0)
+    with pytest.raises(ValueError, match="`error_bound`"):
+        ANALYSIS.largest_switching_period(drive, 0.01, 0.0, [50.0] * 5, error_bound=1e-96)
+
+
+@pytest.mark.xfail(strict=True, raises=OverflowError, reason="plain f64 arguments of the "
+                   "analysis bindings raise pyo3's OverflowError for ints past float range "
+                   "(tolerated by FLOAT_ARGUMENT_OVERFLOW)")
+@pytest.mark.parametrize("call", ["fit_step_response", "battery_life", "calibrate_speed_map"])
+def test_huge_int_analysis_argument_is_a_parameter_error(call: str) -> None:
+    times = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    with pytest.raises(ValueError):
+        if call == "fit_step_response":
+            ANALYSIS.fit_step_response(times, times, 10**400)
+        elif call == "battery_life":
+            battery = ANALYSIS.Battery(voltage=12.0, capacity_amp_hours=2.0)
+            ANALYSIS.battery_life(battery, 10**400, 1.0)
+        else:
+            ANALYSIS.calibrate_speed_map(times, times, speed_tolerance=10**400)
+
+
+def test_result_classes_do_not_pickle() -> None:
+    """Unlike the models, no result class pickles yet (none defines __reduce__): a clean
+    TypeError. When one starts to, the frozen/repr property checks the round trip and
+    this pin should go for that class."""
+    fit = EXAMPLES["MotorFit"]()
+    for value in (fit, fit.k1):
+        with pytest.raises(TypeError, match="cannot pickle"):
+            pickle.dumps(value)
 
 
 def iter_layouts() -> Iterator[str]:
