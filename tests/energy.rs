@@ -293,3 +293,21 @@ mod demo_example {
         main().unwrap();
     }
 }
+
+/// Extreme but valid missions: the mean power `E/T` overflows, but the battery life,
+/// `(battery energy / E)·T`, is still the right finite number (it once went through
+/// `life_hours(E/T)`, which refused the infinite power).
+#[test]
+fn battery_life_of_extreme_missions_does_not_go_through_the_mean_power() {
+    let battery = Battery::new(12.0, 2.0).unwrap();
+    let joules = battery.energy_joules();
+    for (energy, duration) in [(1e300, 1e-9), (100.0, 60.0)] {
+        let life = battery_life(&battery, energy, duration).unwrap();
+        let expected = joules / energy * duration / 3600.0;
+        assert!(
+            (life.hours - expected).abs() <= 1e-12 * expected,
+            "{life:?}"
+        );
+        assert_eq!(life.missions, joules / energy);
+    }
+}

@@ -419,3 +419,22 @@ fn fuzz_findings_extreme_logs_are_errors_not_panics() {
     );
     assert!(r.is_err(), "{r:?}");
 }
+
+/// A step response the fit cannot explain with a positive gain is reported against
+/// `step_voltage`, the argument the caller gave, not the internal voltage column.
+#[test]
+fn step_response_errors_name_step_voltage() {
+    let times: Vec<f64> = (0..12).map(|k| 0.25 * k as f64).collect();
+    let speeds: Vec<f64> = times.iter().map(|t| -(1.0 - (-t).exp())).collect();
+    let err = fit_step_response(&times, &speeds, 1.0).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::Invalid {
+                name: "step_voltage",
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+}

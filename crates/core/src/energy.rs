@@ -343,10 +343,13 @@ pub fn battery_life(
 ) -> Result<BatteryLife> {
     let energy = check::positive("mission_energy", mission_energy)?;
     let duration = check::positive("mission_duration", mission_duration)?;
-    let mean_power = energy / duration;
+    // Missions first, then hours from them: `V·Ah / (E/T)` written as
+    // `(battery energy / E) · T` neither overflows nor underflows the mean power
+    // for extreme but valid (E, T), which `life_hours(E/T)` refused.
+    let missions = battery.energy_joules() / energy;
     Ok(BatteryLife {
-        hours: battery.life_hours(mean_power)?,
-        missions: battery.energy_joules() / energy,
-        mean_power,
+        hours: missions * (duration / 3600.0),
+        missions,
+        mean_power: energy / duration,
     })
 }

@@ -249,7 +249,20 @@ pub fn identify_motor(
 /// finite or zero; otherwise as [`identify_motor`].
 pub fn fit_step_response(times: &[f64], speeds: &[f64], step_voltage: f64) -> Result<MotorFit> {
     let e = check::non_zero("step_voltage", step_voltage)?;
-    identify_motor(times, &vec![e; times.len()], speeds, false)
+    // The constant voltage column is this function's own: an error about it is an
+    // error about `step_voltage`.
+    identify_motor(times, &vec![e; times.len()], speeds, false).map_err(|err| match err {
+        Error::Invalid {
+            name: "voltages",
+            value,
+            rule,
+        } => Error::Invalid {
+            name: "step_voltage",
+            value,
+            rule,
+        },
+        other => other,
+    })
 }
 
 fn validate_log(times: &[f64], voltages: &[f64], speeds: &[f64], p: usize) -> Result<()> {

@@ -279,7 +279,7 @@ fn fit_step_response(
     py: Python<'_>,
     times: &Bound<'_, PyAny>,
     speeds: &Bound<'_, PyAny>,
-    step_voltage: f64,
+    #[pyo3(from_py_with = crate::convert::real)] step_voltage: f64,
 ) -> PyResult<PyMotorFit> {
     let t = float_vec(times, "times")?;
     let w = float_vec(speeds, "speeds")?;
@@ -412,7 +412,7 @@ fn calibrate_speed_map(
     py: Python<'_>,
     duties: &Bound<'_, PyAny>,
     speeds: &Bound<'_, PyAny>,
-    speed_tolerance: f64,
+    #[pyo3(from_py_with = crate::convert::real)] speed_tolerance: f64,
 ) -> PyResult<PySpeedCalibration> {
     let d = float_vec(duties, "duties")?;
     let w = float_vec(speeds, "speeds")?;
@@ -739,7 +739,7 @@ fn trajectory_energy(
     py: Python<'_>,
     right_motor: &Bound<'_, PyDcMotor>,
     left_motor: &Bound<'_, PyDcMotor>,
-    wheel_radius: f64,
+    #[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64,
     loss: &Bound<'_, PyRollingResistance>,
     times: &Bound<'_, PyAny>,
     states: &Bound<'_, PyAny>,
@@ -760,8 +760,8 @@ fn trajectory_energy(
 #[pyfunction]
 fn battery_life(
     battery: &Bound<'_, PyBattery>,
-    mission_energy: f64,
-    mission_duration: f64,
+    #[pyo3(from_py_with = crate::convert::real)] mission_energy: f64,
+    #[pyo3(from_py_with = crate::convert::real)] mission_duration: f64,
 ) -> PyResult<PyBatteryLife> {
     Ok(PyBatteryLife(
         energy::battery_life(&battery.get().0, mission_energy, mission_duration)
@@ -850,7 +850,7 @@ fn compare_pwm(
     py: Python<'_>,
     drive: &Bound<'_, PyPwmMotor>,
     waveform: &Bound<'_, PySwitchedPwm>,
-    initial_speed: f64,
+    #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
     duties: &Bound<'_, PyAny>,
 ) -> PyResult<PyPwmComparison> {
     let (d, w) = (drive.get().0, waveform.get().0);
@@ -868,7 +868,7 @@ fn check_pwm(
     py: Python<'_>,
     drive: &Bound<'_, PyPwmMotor>,
     waveform: &Bound<'_, PySwitchedPwm>,
-    initial_speed: f64,
+    #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
     duties: &Bound<'_, PyAny>,
 ) -> PyResult<PyPwmCheck> {
     let (d, w) = (drive.get().0, waveform.get().0);
@@ -883,10 +883,10 @@ fn check_pwm(
 fn largest_switching_period(
     py: Python<'_>,
     drive: &Bound<'_, PyPwmMotor>,
-    command_period: f64,
-    initial_speed: f64,
+    #[pyo3(from_py_with = crate::convert::real)] command_period: f64,
+    #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
     duties: &Bound<'_, PyAny>,
-    error_bound: f64,
+    #[pyo3(from_py_with = crate::convert::real)] error_bound: f64,
 ) -> PyResult<PyPwmCheck> {
     let d = drive.get().0;
     let duties = float_vec(duties, "duties")?;

@@ -234,7 +234,6 @@ ROBOT_INDEX_OVERFLOW = re.compile(
 # argument of the analysis functions (the models' constructors turn it into inf and a
 # ParameterError); tolerated when it names the argument, pinned by
 # test_huge_int_analysis_argument_is_a_parameter_error.
-FLOAT_ARGUMENT_OVERFLOW = re.compile(r"int too large to convert to float while processing '\w+'")
 
 
 @dataclass
@@ -267,9 +266,7 @@ def run(call: Call) -> tuple[bool, Any]:
             pytest.fail(f"PanicException from {describe(call)}: {error}")
         documented = (ValueError, TypeError, *call.extra)
         text = message_of(error)
-        tolerated = isinstance(error, OverflowError) and (
-            ROBOT_INDEX_OVERFLOW.search(text) or FLOAT_ARGUMENT_OVERFLOW.search(text)
-        )
+        tolerated = isinstance(error, OverflowError) and ROBOT_INDEX_OVERFLOW.search(text)
         if not isinstance(error, documented) and not tolerated:
             pytest.fail(f"undocumented {type(error).__name__} from {describe(call)}: {text}")
         return False, error
@@ -356,12 +353,6 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
     if isinstance(error, diffdrive.NonFiniteStateError):
         return {"robot"}
     name = getattr(call.function, "__name__", "")
-    if name == "battery_life" and call.wild & {"mission_energy", "mission_duration"}:
-        # Pinned by test_battery_life_of_extreme_mission.
-        return {"power_watts"}
-    if name == "fit_step_response" and "step_voltage" in call.wild:
-        # Pinned by test_step_response_error_names_step_voltage.
-        return {"voltages"}
     if call.wild & {"duties", "speeds"} and isinstance(error, ValueError):
         # A bad sample is named `duty`/`speed`: pinned by
         # test_calibration_error_names_the_argument and test_pwm_check_error_names_duties.
@@ -906,8 +897,7 @@ def _short(value: Any) -> bool:
 
 
 not_a_number = anything.filter(_not_a_finite_number)
-# Mean powers beyond float range are pinned by test_battery_life_of_extreme_mission.
-mission = st.floats(1e-100, 1e100)
+mission = st.floats(1e-300, 1e300)
 
 ENTRIES.update(
     [
@@ -1757,8 +1747,6 @@ def test_pwm_check_error_names_duties() -> None:
         ANALYSIS.compare_pwm(drive, waveform, 0.0, [101.0])
 
 
-@pytest.mark.xfail(strict=True, reason="fit_step_response passes identify_motor's error "
-                   "naming `voltages`, an argument it does not have (tolerated by extra_names)")
 def test_step_response_error_names_step_voltage() -> None:
     times = np.linspace(0.0, 2.75, 12)
     speeds = -(1.0 - np.exp(-times))  # a response to a negative step
@@ -1766,9 +1754,6 @@ def test_step_response_error_names_step_voltage() -> None:
         ANALYSIS.fit_step_response(times, speeds, 1.0)
 
 
-@pytest.mark.xfail(strict=True, reason="mean power energy/duration overflows or underflows "
-                   "and the refusal names the internal `power_watts` (ranges narrowed to "
-                   "`mission` above)")
 @pytest.mark.parametrize("energy, duration", [(1e308, 1e-10), (1e-300, 1e300)])
 def test_battery_life_of_extreme_mission(energy: float, duration: float) -> None:
     battery = ANALYSIS.Battery(voltage=12.0, capacity_amp_hours=2.0)
@@ -1777,7 +1762,9 @@ def test_battery_life_of_extreme_mission(energy: float, duration: float) -> None
     except ValueError as error:
         assert re.search(r"`mission_(energy|duration)`", str(error)), str(error)
     else:
-        assert life.mean_power > 0 and not math.isnan(life.hours)
+        # (1e-300, 1e300): the mean power underflows to 0 and the life overflows to inf,
+        # the honest limits; never NaN, never a refusal of valid arguments.
+        assert life.mean_power >= 0 and life.hours > 0 and not math.isnan(life.hours)
 
 
 @pytest.mark.xfail(strict=True, reason="an unreachable bound with several duties ends in "
@@ -1790,9 +1777,6 @@ def test_unreachable_error_bound_is_a_parameter_error() -> None:
         ANALYSIS.largest_switching_period(drive, 0.01, 0.0, [50.0] * 5, error_bound=1e-96)
 
 
-@pytest.mark.xfail(strict=True, raises=OverflowError, reason="plain f64 arguments of the "
-                   "analysis bindings raise pyo3's OverflowError for ints past float range "
-                   "(tolerated by FLOAT_ARGUMENT_OVERFLOW)")
 @pytest.mark.parametrize("call", ["fit_step_response", "battery_life", "calibrate_speed_map"])
 def test_huge_int_analysis_argument_is_a_parameter_error(call: str) -> None:
     times = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
