@@ -104,3 +104,29 @@ mod pwm_check_example {
         main().unwrap();
     }
 }
+
+/// A bound no switching period can meet is reported against `error_bound` once the
+/// search's pulse budget is spent, instead of doubling towards 10⁷ pulses per command
+/// for every duty (a fuzzer timeout: seconds per call).
+#[test]
+fn an_unreachable_bound_is_reported_within_the_search_budget() {
+    use diffdrive::pwm_check::MAX_SEARCH_PULSES;
+    let drive = drive(0.0);
+    let duties = [50.0; 5];
+    match largest_switching_period(&drive, 0.01, 0.0, &duties, 1e-96) {
+        Err(Error::Invalid {
+            name: "error_bound",
+            rule,
+            ..
+        }) => {
+            let pulses: usize = rule
+                .split("up to ")
+                .nth(1)
+                .and_then(|r| r.split(' ').next())
+                .and_then(|n| n.parse().ok())
+                .expect("the rule names the pulses tried");
+            assert!(pulses * duties.len() <= MAX_SEARCH_PULSES, "{rule}");
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -111,6 +111,11 @@ pub fn check_pwm(
     })
 }
 
+/// Most switching periods (pulses per command × commands) one trial of
+/// [`largest_switching_period`] may simulate: 2²² keeps the whole search under about a
+/// second.
+pub const MAX_SEARCH_PULSES: usize = 1 << 22;
+
 /// The largest switching period `T_2 = T_1/n` (whole `n ≥ 1`) for which
 /// [`check_pwm`]'s `max_error` stays within `error_bound` (rad/s, > 0), with its
 /// check. `n` is doubled until the bound holds, then bisected between the last
@@ -119,7 +124,8 @@ pub fn check_pwm(
 ///
 /// # Errors
 /// [`Error::NotPositive`] naming `error_bound`; [`Error::Invalid`] naming
-/// `error_bound` when even [`MAX_PULSES_PER_COMMAND`] pulses per command miss it;
+/// `error_bound` when even [`MAX_PULSES_PER_COMMAND`] pulses per command, or
+/// [`MAX_SEARCH_PULSES`] pulses in all, miss it;
 /// otherwise as [`compare_pwm`] and [`SwitchedPwm::new`].
 pub fn largest_switching_period(
     drive: &PwmMotor,
@@ -140,13 +146,18 @@ pub fn largest_switching_period(
     while result.max_error > bound {
         failing = passing;
         passing = passing.saturating_mul(2);
-        if passing > MAX_PULSES_PER_COMMAND {
+        // Every trial simulates `pulses × duties` switching periods; past the budget a
+        // bound the search has not met is reported rather than ground at for seconds.
+        let work = passing.saturating_mul(duties.len().max(1));
+        if passing > MAX_PULSES_PER_COMMAND || work > MAX_SEARCH_PULSES {
             return Err(Error::Invalid {
                 name: "error_bound",
                 value: bound,
                 rule: format!(
-                    "cannot be met with up to {MAX_PULSES_PER_COMMAND} switching periods per \
-                     command (error {} rad/s at {failing})",
+                    "cannot be met with up to {} switching periods per command for {} \
+                     commands (error {} rad/s at {failing})",
+                    failing,
+                    duties.len(),
                     result.max_error
                 ),
             });

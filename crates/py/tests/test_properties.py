@@ -1767,10 +1767,6 @@ def test_battery_life_of_extreme_mission(energy: float, duration: float) -> None
         assert life.mean_power >= 0 and life.hours > 0 and not math.isnan(life.hours)
 
 
-@pytest.mark.xfail(strict=True, reason="an unreachable bound with several duties ends in "
-                   "MemoryError naming the internal `response` after seconds of doubling, "
-                   "not the documented ParameterError naming `error_bound` (tolerated by "
-                   "extra_names)")
 def test_unreachable_error_bound_is_a_parameter_error() -> None:
     drive = ANALYSIS.PwmMotor(motor=ANALYSIS.DcMotor.illustrative_soccer(), supply_voltage=12.0)
     with pytest.raises(ValueError, match="`error_bound`"):
