@@ -353,6 +353,10 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
     if isinstance(error, diffdrive.NonFiniteStateError):
         return {"robot"}
     name = getattr(call.function, "__name__", "")
+    if name == "identify_motor" and "fit_bias" in call.wild:
+        # Data with a bias fitted without one (or the reverse) may simply not fit: the
+        # refusal is then about the data, and names them.
+        return {"speeds", "voltages", "times"}
     if call.wild & {"duties", "speeds"} and isinstance(error, ValueError):
         # A bad sample is named `duty`/`speed`: pinned by
         # test_calibration_error_names_the_argument and test_pwm_check_error_names_duties.
