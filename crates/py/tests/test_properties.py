@@ -38,10 +38,13 @@ from hypothesis import strategies as st
 
 import diffdrive
 
+# CI is reproducible (derandomize) and has no per-example deadline on a shared
+# machine (the faulthandler watchdog below still catches hangs); `dev` explores.
 settings.register_profile(
     "ci",
     max_examples=40,
-    deadline=2000,
+    deadline=None,
+    derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
     print_blob=True,
 )
