@@ -939,8 +939,6 @@ def energy_of_power_profile(times: ArrayLike, powers: ArrayLike) -> float:
     """Energy (J) of powers (W) sampled at times (s): the trapezoid rule."""
 
 # --- Analysis tools (crates/py/src/analysis.rs): identification, energy, PWM check ---
-# (MotorFit, identify_motor, fit_step_response, calibrate_speed_map are listed in
-# __all__ above; analysis.rs registers last, so these are the runtime objects.)
 from collections.abc import Iterator
 from typing import ClassVar
 
