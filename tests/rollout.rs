@@ -749,8 +749,9 @@ fn pwm_duty_controls_beyond_full_scale_are_reported_not_clamped() {
             err,
             Error::Invalid {
                 name: "controls",
+                value,
                 ..
-            }
+            } if value == 120.0
         ),
         "{err:?}"
     );

@@ -540,7 +540,15 @@ where
         for m in &models[readers] {
             m.check_input(&input).map_err(|e| Error::Invalid {
                 name: "controls",
-                value: values.iter().copied().fold(f64::NAN, f64::max),
+                value: match e {
+                    Error::NotFinite { value, .. }
+                    | Error::NotPositive { value, .. }
+                    | Error::Negative { value, .. }
+                    | Error::OutOfRange { value, .. }
+                    | Error::Invalid { value, .. }
+                    | Error::Saturated { value, .. } => value,
+                    _ => f64::NAN,
+                },
                 rule: format!("row [{robot}, {step}] is not admissible: {e}"),
             })?;
         }
