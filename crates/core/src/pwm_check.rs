@@ -111,10 +111,10 @@ pub fn check_pwm(
     })
 }
 
-/// Most switching periods (pulses per command × commands) one trial of
-/// [`largest_switching_period`] may simulate: 2²² keeps the whole search under about a
-/// second.
-pub const MAX_SEARCH_PULSES: usize = 1 << 22;
+/// Most switching periods (pulses per command × commands, summed over its trials)
+/// [`largest_switching_period`] may simulate: 2²⁰ keeps a search that cannot succeed
+/// to about half a second.
+pub const MAX_SEARCH_PULSES: usize = 1 << 20;
 
 /// The largest switching period `T_2 = T_1/n` (whole `n ≥ 1`) for which
 /// [`check_pwm`]'s `max_error` stays within `error_bound` (rad/s, > 0), with its
@@ -143,12 +143,14 @@ pub fn largest_switching_period(
     let mut passing = 1usize;
     let mut result = run(passing)?;
     let mut failing = 0usize;
+    let commands = duties.len().max(1);
+    let mut work = commands;
     while result.max_error > bound {
         failing = passing;
         passing = passing.saturating_mul(2);
-        // Every trial simulates `pulses × duties` switching periods; past the budget a
-        // bound the search has not met is reported rather than ground at for seconds.
-        let work = passing.saturating_mul(duties.len().max(1));
+        // Every trial simulates `pulses × duties` switching periods; once the budget
+        // is spent a bound the search has not met is reported rather than ground at.
+        work = work.saturating_add(passing.saturating_mul(commands));
         if passing > MAX_PULSES_PER_COMMAND || work > MAX_SEARCH_PULSES {
             return Err(Error::Invalid {
                 name: "error_bound",
