@@ -227,16 +227,6 @@ def vectors(n: int, elements: st.SearchStrategy[float]) -> st.SearchStrategy[Any
 # Outcomes
 # --------------------------------------------------------------------------------
 
-# pyo3's OverflowError (an ArithmeticError, not a ValueError) for a negative or huge
-# `robot` index of the per-robot methods; tolerated so that the properties keep
-# running, pinned by test_negative_robot_index_is_a_value_error.
-ROBOT_INDEX_OVERFLOW = re.compile(
-    r"(can't convert negative int to unsigned|int too big to convert) while processing 'robot'"
-)
-# The same OverflowError for a Python int past float range given to a plain float
-# argument of the analysis functions (the models' constructors turn it into inf and a
-# ParameterError); tolerated when it names the argument, pinned by
-# test_huge_int_analysis_argument_is_a_parameter_error.
 
 
 @dataclass
@@ -269,8 +259,7 @@ def run(call: Call) -> tuple[bool, Any]:
             pytest.fail(f"PanicException from {describe(call)}: {error}")
         documented = (ValueError, TypeError, *call.extra)
         text = message_of(error)
-        tolerated = isinstance(error, OverflowError) and ROBOT_INDEX_OVERFLOW.search(text)
-        if not isinstance(error, documented) and not tolerated:
+        if not isinstance(error, documented):
             pytest.fail(f"undocumented {type(error).__name__} from {describe(call)}: {text}")
         return False, error
     finally:
@@ -356,6 +345,10 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
     if isinstance(error, diffdrive.NonFiniteStateError):
         return {"robot"}
     name = getattr(call.function, "__name__", "")
+    if name == "largest_switching_period" and call.wild:
+        # A wild duty, period or initial speed can make any bound unreachable within
+        # the search's pulse budget: the refusal names `error_bound`.
+        return {"error_bound"}
     if name == "identify_motor" and "fit_bias" in call.wild:
         # Data with a bias fitted without one (or the reverse) may simply not fit: the
         # refusal is then about the data, and names them.
@@ -364,9 +357,6 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
         # A bad sample is named `duty`/`speed`: pinned by
         # test_calibration_error_names_the_argument and test_pwm_check_error_names_duties.
         return {sample for sample, arg in SAMPLE_NAMES.items() if arg in call.wild}
-    if name == "largest_switching_period" and isinstance(error, MemoryError):
-        # Pinned by test_unreachable_error_bound_is_a_parameter_error.
-        return {"response"}
     return set()
 
 
@@ -887,23 +877,6 @@ pwm_check_params = [
     positional("initial_speed", finite, st.floats(-500.0, 500.0)),
     duties_param,
 ]
-def _not_a_finite_number(value: Any) -> bool:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
-        return True
-    try:
-        return not math.isfinite(float(value))
-    except (OverflowError, TypeError, ValueError):
-        return True
-
-
-def _short(value: Any) -> bool:
-    """At most 5 elements (an array's size, a sequence's length)."""
-    if isinstance(value, np.ndarray):
-        return value.size <= 5
-    return not hasattr(value, "__len__") or len(value) <= 5
-
-
-not_a_number = anything.filter(_not_a_finite_number)
 mission = st.floats(1e-300, 1e300)
 
 ENTRIES.update(
@@ -925,19 +898,13 @@ ENTRIES.update(
         ])),
         ("compare_pwm", Entry(pwm_check_params)),
         ("check_pwm", Entry(pwm_check_params)),
-        # An unreachable bound (a tiny one, or a huge initial speed) takes seconds to
-        # minutes of doubling (pinned by test_unreachable_error_bound_is_a_parameter_error),
-        # so wild numbers other than NaN/inf and wild long duty arrays are left out here.
         ("largest_switching_period", Entry([
             positional("drive", pwm_motors, pwm_motors),
-            Param("command_period", st.floats(1e-3, 0.1), st.floats(1e-3, 0.1), False,
-                  not_a_number),
-            Param("initial_speed", st.floats(-500.0, 500.0), st.floats(-500.0, 500.0), False,
-                  not_a_number),
-            Param("duties", duties_param.valid, duties_param.moderate, False,
-                  anything.filter(_short)),
-            # Bounds the doubling search can meet (10^7 pulses per command at most).
-            Param("error_bound", st.floats(1e-2, 1e3), st.floats(1e-2, 1e3), wild=not_a_number),
+            positional("command_period", st.floats(1e-3, 0.1), st.floats(1e-3, 0.1)),
+            positional("initial_speed", st.floats(-500.0, 500.0), st.floats(-500.0, 500.0)),
+            Param("duties", duties_param.valid, duties_param.moderate, False),
+            # Bounds the search can meet within its pulse budget.
+            Param("error_bound", st.floats(1e-2, 1e3), st.floats(1e-2, 1e3)),
         ], extra=(MemoryError,))),
         method("MotorFit", "friction_rate",
                positional("back_emf_per_speed", positive, moderate(1e-4, 1.0))),
