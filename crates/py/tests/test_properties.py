@@ -347,8 +347,9 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
     name = getattr(call.function, "__name__", "")
     if name == "largest_switching_period" and call.wild:
         # A wild duty, period or initial speed can make any bound unreachable within
-        # the search's pulse budget: the refusal names `error_bound`.
-        return {"error_bound"}
+        # the search's pulse budget: the refusal names `error_bound` (or, for a bad
+        # duty, the sample name `duty`, as pinned by test_pwm_check_error_names_duties).
+        return {"error_bound"} | {s for s, arg in SAMPLE_NAMES.items() if arg in call.wild}
     if name == "identify_motor" and "fit_bias" in call.wild:
         # Data with a bias fitted without one (or the reverse) may simply not fit: the
         # refusal is then about the data, and names them.
