@@ -17,7 +17,7 @@ use diffdrive::hand_point::{CircleReference, HandPoint, HandTracker};
 use diffdrive::kinematics::Unicycle;
 use diffdrive::rollout::{
     Batch, Controls, InitialStates, Output, rollout, rollout_closed_loop,
-    rollout_closed_loop_generic, rollout_generic,
+    rollout_closed_loop_scalar, rollout_scalar,
 };
 use diffdrive::{Dynamics, Rk4};
 use nalgebra::Vector2;
@@ -140,7 +140,7 @@ fn open_loop<M, const NX: usize>(
         group.bench_function(BenchmarkId::new("generic", robots), |b| {
             b.iter(|| {
                 let mut out = batch.zeroed_output(NX).expect("size");
-                rollout_generic(
+                rollout_scalar(
                     Rk4,
                     std::slice::from_ref(&model),
                     initial,
@@ -191,7 +191,7 @@ fn w3_bench(c: &mut Criterion) {
         group.bench_function(BenchmarkId::new("generic", robots), |b| {
             b.iter(|| {
                 let mut out = batch.zeroed_output(3).expect("size");
-                rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, initial, &batch, &mut out)
+                rollout_closed_loop_scalar(Rk4, &[Unicycle], &tracker, initial, &batch, &mut out)
                     .expect("rollout");
                 out
             })

@@ -3,6 +3,7 @@
 
 use diffdrive::adaptive::DormandPrince;
 use diffdrive::kinematics::Unicycle;
+use diffdrive::lanes::{Gather, Real, SinCos};
 use diffdrive::motor::{DcMotor, DcMotorParams};
 use diffdrive::{Dynamics, Error, ExactStep, Input, State};
 
@@ -180,16 +181,24 @@ fn running_out_of_steps_or_below_min_step_fails_with_a_reason() {
 /// `ẋ = x²` from x0 = 1 blows up at t = 1.
 struct BlowUp;
 impl Dynamics<1, 1> for BlowUp {
-    fn derivative(&self, x: &State<1>, _: &Input<1>) -> State<1> {
-        State::<1>::new(x[0] * x[0])
+    type Params<'a, R: Real> = ();
+    fn params<'a, R: Real>(_: &Gather<'a, Self>) {}
+    fn eval<R: Real>(_: &(), x: &[R; 1], _: &[R; 1], _: &SinCos<R>) -> [R; 1] {
+        [x[0] * x[0]]
     }
 }
 
 /// A model that returns NaN once the state passes 1.
 struct NanBeyondOne;
 impl Dynamics<1, 1> for NanBeyondOne {
-    fn derivative(&self, x: &State<1>, _: &Input<1>) -> State<1> {
-        State::<1>::new(if x[0] > 1.0 { f64::NAN } else { 1.0 })
+    type Params<'a, R: Real> = ();
+    fn params<'a, R: Real>(_: &Gather<'a, Self>) {}
+    fn eval<R: Real>(_: &(), x: &[R; 1], _: &[R; 1], _: &SinCos<R>) -> [R; 1] {
+        [R::select(
+            x[0].gt(R::splat(1.0)),
+            R::splat(f64::NAN),
+            R::splat(1.0),
+        )]
     }
 }
 

@@ -6,6 +6,7 @@ use diffdrive::energy::{
     battery_life, pwm_wheel_power, trajectory_energy, wheel_energy, wheel_power,
 };
 use diffdrive::integrate::rk4_step;
+use diffdrive::lanes::{Gather, Real, SinCos, per_lane};
 use diffdrive::motor::{DcMotor, DcMotorParams, WheelAssembly};
 use diffdrive::pwm::PwmMotor;
 use diffdrive::{Dynamics, Error, ExactStep, Input, State};
@@ -81,8 +82,23 @@ fn five(x: &State<6>) -> [f64; 5] {
     [x[0], x[1], x[2], x[3], x[4]]
 }
 
+/// Scalar code, evaluated lane by lane ([`per_lane`]) so the model still rolls out.
 impl Dynamics<6, 2> for LoadedRobot {
-    fn derivative(&self, x: &State<6>, u: &Input<2>) -> State<6> {
+    type Params<'a, R: Real> = Gather<'a, LoadedRobot>;
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> Gather<'a, LoadedRobot> {
+        *g
+    }
+    fn eval<R: Real>(g: &Gather<'_, Self>, x: &[R; 6], u: &[R; 2], _: &SinCos<R>) -> [R; 6] {
+        per_lane(|l| {
+            let xl = State::<6>::from_fn(|j, _| x[j].lane(l));
+            let ul = Input::<2>::new(u[0].lane(l), u[1].lane(l));
+            g.model(l).scalar_derivative(&xl, &ul).into()
+        })
+    }
+}
+
+impl LoadedRobot {
+    fn scalar_derivative(&self, x: &State<6>, u: &Input<2>) -> State<6> {
         let base = self
             .drive
             .derivative(&State::<5>::from_column_slice(&five(x)), u);

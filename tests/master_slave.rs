@@ -3,6 +3,7 @@
 use diffdrive::dynamics::{Chassis, CoupledDrive, WheelDrive};
 use diffdrive::integrate::integrate_fixed;
 use diffdrive::kinematics::WheelGeometry;
+use diffdrive::lanes::{Gather, Real, SinCos};
 use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
 use diffdrive::{Dynamics, Error, Exact, FixedStep, Input, Rk4, State};
 use nalgebra::{DMatrix, DVector};
@@ -22,14 +23,21 @@ struct WithArcLength {
     ratio: f64,
 }
 
+/// Written once for `f64` and lanes, composed from `CoupledDrive`'s own definition.
 impl Dynamics<6, 1> for WithArcLength {
-    fn derivative(&self, x: &State<6>, u: &Input<1>) -> State<6> {
-        let inner = State::<5>::new(x[0], x[1], x[2], x[3], x[4]);
-        let d = self
-            .drive
-            .derivative(&inner, &Input::<2>::new(u[0], self.ratio * u[0]));
-        let v = 0.5 * R * (x[3] + x[4]);
-        State::<6>::new(d[0], d[1], d[2], d[3], d[4], v)
+    type Params<'a, R: Real> = (<CoupledDrive as Dynamics<5, 2>>::Params<'a, R>, R);
+    const HEADING: Option<usize> = Some(2);
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> Self::Params<'a, R> {
+        (
+            CoupledDrive::params(&g.map(|m| &m.drive)),
+            g.get(|m| m.ratio),
+        )
+    }
+    fn eval<R: Real>(p: &Self::Params<'_, R>, x: &[R; 6], u: &[R; 1], h: &SinCos<R>) -> [R; 6] {
+        let inner = [x[0], x[1], x[2], x[3], x[4]];
+        let d = CoupledDrive::eval(&p.0, &inner, &[u[0], p.1 * u[0]], h);
+        let v = (x[3] + x[4]) * (0.5 * R);
+        [d[0], d[1], d[2], d[3], d[4], v]
     }
 }
 

@@ -12,7 +12,7 @@ use diffdrive::kinematics::Unicycle;
 use diffdrive::motor::FirstOrderMotor;
 use diffdrive::rollout::{
     Batch, CANCEL_CHECK_STEPS, Controller, Controls, InitialStates, Output, rollout,
-    rollout_closed_loop, rollout_closed_loop_generic, rollout_generic,
+    rollout_closed_loop, rollout_closed_loop_scalar, rollout_scalar,
 };
 use diffdrive::{Error, Exact, ExactStep, Input, Rk4, State};
 use nalgebra::Vector2;
@@ -92,7 +92,7 @@ where
     if fast {
         rollout(Rk4, models, x0, u, batch, &mut out).unwrap();
     } else {
-        rollout_generic(Rk4, models, x0, u, batch, &mut out).unwrap();
+        rollout_scalar(Rk4, models, x0, u, batch, &mut out).unwrap();
     }
     out.into_vec()
 }
@@ -142,7 +142,7 @@ fn w3_fast_kernel_matches_generic_closed_loop_to_1e_12() {
         let mut slow = batch.zeroed_output(3).unwrap();
         let init = InitialStates::new(&x0, 1);
         rollout_closed_loop(Rk4, &[Unicycle], &tracker, init, &batch, &mut fast).unwrap();
-        rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, init, &batch, &mut slow).unwrap();
+        rollout_closed_loop_scalar(Rk4, &[Unicycle], &tracker, init, &batch, &mut slow).unwrap();
         let d = max_abs_diff(&fast, &slow);
         assert!(d <= 1e-12, "W3 {mode:?}: max |fast - generic| = {d:e}");
         // Polynomial vs libm sin/cos round differently: d > 0 shows the kernel ran.
@@ -167,7 +167,7 @@ fn generic_paths_equal_hand_written_scalar_loops_bit_for_bit() {
     );
     let tracker = w3_tracker(n);
     let mut closed = batch.zeroed_output(3).unwrap();
-    rollout_closed_loop_generic(
+    rollout_closed_loop_scalar(
         Rk4,
         &[Unicycle],
         &tracker,
@@ -354,7 +354,7 @@ fn results_do_not_depend_on_the_thread_count() {
             if fast {
                 rollout_closed_loop(Rk4, &[Unicycle], &tracker, init, &b, &mut c).unwrap();
             } else {
-                rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, init, &b, &mut c).unwrap();
+                rollout_closed_loop_scalar(Rk4, &[Unicycle], &tracker, init, &b, &mut c).unwrap();
             }
             outs.push(c.into_vec());
         }
@@ -537,7 +537,7 @@ fn a_raised_cancel_flag_interrupts_every_path() {
         Err(Error::Interrupted)
     );
     assert_eq!(
-        rollout_generic(Rk4, &[Unicycle], i, c, &b, &mut out),
+        rollout_scalar(Rk4, &[Unicycle], i, c, &b, &mut out),
         Err(Error::Interrupted)
     );
     let tr = w3_tracker(n);
@@ -577,10 +577,7 @@ fn finite_check_reports_the_first_non_finite_robot_and_step() {
     u2[(13 * t + 40) * 2] = f64::INFINITY;
     u2[(14 * t + 10) * 2] = f64::NAN;
     u2[(30 * t + 10) * 2] = f64::NAN;
-    let expected = Err(Error::NonFiniteState {
-        robot: 13,
-        step: 40,
-    });
+    let expected = Some((13, 40));
     for mode in MODES {
         let b = Batch::new(n, t, 0.01, mode)
             .unwrap()
@@ -588,23 +585,23 @@ fn finite_check_reports_the_first_non_finite_robot_and_step() {
         let mut out = b.zeroed_output(3).unwrap();
         let (i, c) = (InitialStates::new(&x0, n), Controls::new(&u, n, t));
         assert_eq!(
-            rollout(Rk4, &[Unicycle], i, c, &b, &mut out),
+            diverged(rollout(Rk4, &[Unicycle], i, c, &b, &mut out)),
             expected,
-            "fast W1"
+            "lanes W1"
         );
         assert_eq!(
-            rollout_generic(Rk4, &[Unicycle], i, c, &b, &mut out),
+            diverged(rollout_scalar(Rk4, &[Unicycle], i, c, &b, &mut out)),
             expected
         );
         let mut out = b.zeroed_output(5).unwrap();
         let (i, c) = (InitialStates::new(&x2, n), Controls::new(&u2, n, t));
         assert_eq!(
-            rollout(Rk4, &[w2_model()], i, c, &b, &mut out),
+            diverged(rollout(Rk4, &[w2_model()], i, c, &b, &mut out)),
             expected,
-            "fast W2"
+            "lanes W2"
         );
         assert_eq!(
-            rollout_generic(Rk4, &[w2_model()], i, c, &b, &mut out),
+            diverged(rollout_scalar(Rk4, &[w2_model()], i, c, &b, &mut out)),
             expected
         );
         // Without the check the NaN simply propagates.
@@ -628,7 +625,21 @@ fn finite_check_reports_the_first_non_finite_robot_and_step() {
         &b,
         &mut out,
     );
-    assert_eq!(r, Err(Error::NonFiniteState { robot: 7, step: 0 }));
+    assert_eq!(diverged(r), Some((7, 0)));
+}
+
+/// `(robot, step)` of a divergence error, `None` for success; panics on other errors.
+fn diverged(r: diffdrive::Result<()>) -> Option<(usize, usize)> {
+    match r {
+        Ok(()) => None,
+        Err(Error::NonFiniteState {
+            robot, step, cause, ..
+        }) => {
+            assert!(cause.contains("likely causes"), "{cause}");
+            Some((robot, step))
+        }
+        Err(e) => panic!("unexpected error {e}"),
+    }
 }
 
 /// The phases of W3 are `2π n / N`: after 20 s (forty time constants of K = 2) every

@@ -12,23 +12,28 @@ use std::path::Path;
 
 use diffdrive::adaptive::{DormandPrince, Solution};
 use diffdrive::battery::{Battery, RollingResistance};
-use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
+use diffdrive::dynamics::{
+    Chassis, CoupledDrive, CoupledParams, PwmCoupledDrive, PwmCoupledParams, WheelDrive,
+};
 use diffdrive::energy::{BatteryLife, EnergyComparison, TrajectoryEnergy, WheelEnergy, WheelPower};
 use diffdrive::hand_point::{
-    CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandReference, HandTracker,
+    CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandTracker,
 };
 use diffdrive::identification::{DeadBand, Estimate, MotorFit, SpeedCalibration, SpeedSaturation};
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
-use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
+use diffdrive::lanes::{Gather, LaneMask, Lanes, SinCos};
+use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive, MasterSlaveParams};
 use diffdrive::motor::{
     CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor, TransferFunction, WheelAssembly,
     ZohCoefficients,
 };
-use diffdrive::pwm::{DutyCommand, PwmDriver, PwmMotor, SaturationReport, SwitchedPwm};
+use diffdrive::pwm::{
+    DutyCommand, PwmDriver, PwmMotor, PwmMotorParams, SaturationReport, SwitchedPwm,
+};
 use diffdrive::pwm_check::{PwmCheck, PwmComparison};
-use diffdrive::rollout::{Batch, Controller, Controls, InitialStates, Output};
+use diffdrive::rollout::{Batch, Controls, InitialStates, Output};
 use diffdrive::uav::{
-    ConstrainedUnicycle, DutyRequest, EmulatedCommand, GuidedUav, HeadingCommand, OrbitDirection,
+    ConstrainedUnicycle, DutyRequest, EmulatedCommand, GuidedUav, LimitParams, OrbitDirection,
     OrbitGuidance, SpeedMap, UavDrive, UavEmulator, WheelDuties,
 };
 use diffdrive::{Error, Euler, Exact, Rk4};
@@ -56,7 +61,10 @@ send_sync!(
     // dynamics
     Chassis,
     CoupledDrive,
+    CoupledParams<f64>,
+    CoupledParams<Lanes<8>>,
     PwmCoupledDrive,
+    PwmCoupledParams<Lanes<8>>,
     WheelDrive,
     // energy
     BatteryLife,
@@ -73,7 +81,6 @@ send_sync!(
     HandPointUnicycle,
     HandTracker<CircleReference>,
     HandTracker<FigureEightReference>,
-    dyn HandReference,
     // identification
     DeadBand,
     Estimate,
@@ -84,12 +91,18 @@ send_sync!(
     Euler,
     Exact,
     Rk4,
+    // lanes
+    Gather<'static, Unicycle>,
+    Lanes<8>,
+    LaneMask<8>,
+    SinCos<f64>,
     // kinematics
     Unicycle,
     WheelGeometry,
     // master_slave
     MasterSlave,
     MasterSlaveDrive,
+    MasterSlaveParams<Lanes<8>>,
     // motor
     CurrentDrivenMotor,
     DcMotor,
@@ -103,6 +116,7 @@ send_sync!(
     SaturationReport,
     PwmDriver,
     PwmMotor,
+    PwmMotorParams<Lanes<8>>,
     SwitchedPwm,
     // pwm_check
     PwmCheck,
@@ -113,14 +127,12 @@ send_sync!(
     Controls<'static>,
     InitialStates<'static>,
     Output,
-    dyn Controller<3, 2>,
-    dyn Controller<5, 2>,
     // uav
     ConstrainedUnicycle,
     DutyRequest,
     EmulatedCommand,
     GuidedUav<OrbitGuidance>,
-    dyn HeadingCommand,
+    LimitParams<Lanes<8>>,
     OrbitDirection,
     OrbitGuidance,
     SpeedMap,
@@ -154,10 +166,19 @@ fn declared_public_types(source: &str) -> Vec<String> {
         .collect()
 }
 
-/// Traits whose objects are not types a user would share: the integrator traits are
-/// generic over a model (`FixedStep<M, ..>`) or are the model itself (`Dynamics`,
-/// `ExactStep`); each implementing type is listed instead.
-const NOT_OBJECT_TYPES: &[&str] = &["Dynamics", "ExactStep", "FixedStep"];
+/// Traits that have no object type: the model, method, controller and reference
+/// traits are generic over the number type (`Real`, whose lane type is listed) and
+/// have generic associated types, so they are not dyn compatible; each implementing
+/// type is listed instead, and each trait has `Send + Sync` as a supertrait.
+const NOT_OBJECT_TYPES: &[&str] = &[
+    "Dynamics",
+    "ExactStep",
+    "FixedStep",
+    "Controller",
+    "HandReference",
+    "HeadingCommand",
+    "Real",
+];
 
 #[test]
 fn every_public_type_is_listed() {

@@ -44,7 +44,7 @@ use diffdrive_core::pwm::{PwmDriver, PwmMotor, SwitchedPwm};
 use diffdrive_core::pwm_check::{check_pwm, compare_pwm, largest_switching_period};
 use diffdrive_core::rollout::{
     Batch, Controller, Controls, InitialStates, Output, rollout, rollout_closed_loop,
-    rollout_closed_loop_generic, rollout_generic,
+    rollout_closed_loop_scalar, rollout_scalar,
 };
 use diffdrive_core::uav::{
     ConstrainedUnicycle, HeadingCommand, OrbitDirection, OrbitGuidance, SpeedMap, UavDrive,
@@ -1037,12 +1037,12 @@ fn run_open<M, const NX: usize, const NU: usize>(
     let (fast, generic) = if euler {
         (
             seen(rollout(Euler, models, init, ctrl, batch, &mut a)),
-            seen(rollout_generic(Euler, models, init, ctrl, batch, &mut b)),
+            seen(rollout_scalar(Euler, models, init, ctrl, batch, &mut b)),
         )
     } else {
         (
             seen(rollout(Rk4, models, init, ctrl, batch, &mut a)),
-            seen(rollout_generic(Rk4, models, init, ctrl, batch, &mut b)),
+            seen(rollout_scalar(Rk4, models, init, ctrl, batch, &mut b)),
         )
     };
     let method_stable = models.iter().all(|m| {
@@ -1058,9 +1058,9 @@ fn run_open<M, const NX: usize, const NU: usize>(
         let nudged = nudge(&initial);
         let init = InitialStates::new(&nudged, shapes.initial_rows);
         let again = if euler {
-            rollout_generic(Euler, models, init, ctrl, batch, &mut c)
+            rollout_scalar(Euler, models, init, ctrl, batch, &mut c)
         } else {
-            rollout_generic(Rk4, models, init, ctrl, batch, &mut c)
+            rollout_scalar(Rk4, models, init, ctrl, batch, &mut c)
         };
         if again.is_err() {
             c.clone_from(&b);
@@ -1241,8 +1241,7 @@ impl Closed<'_> {
             return f64::INFINITY;
         };
         let init = InitialStates::new(self.initial, self.rows);
-        if rollout_closed_loop_generic(Rk4, self.models, controller, init, &batch, &mut out)
-            .is_err()
+        if rollout_closed_loop_scalar(Rk4, self.models, controller, init, &batch, &mut out).is_err()
         {
             return f64::INFINITY;
         }
@@ -1285,7 +1284,7 @@ impl Closed<'_> {
         let fast = seen(rollout_closed_loop(
             Rk4, models, controller, init, batch, &mut a,
         ));
-        let generic = seen(rollout_closed_loop_generic(
+        let generic = seen(rollout_closed_loop_scalar(
             Rk4, models, controller, init, batch, &mut b,
         ));
         // RK4 resolves the loop only while the heading turns by less than about a
@@ -1296,7 +1295,7 @@ impl Closed<'_> {
         if resolved {
             let nudged = nudge(self.initial);
             let init = InitialStates::new(&nudged, self.rows);
-            if rollout_closed_loop_generic(Rk4, models, nudged_controller, init, batch, &mut c)
+            if rollout_closed_loop_scalar(Rk4, models, nudged_controller, init, batch, &mut c)
                 .is_err()
             {
                 c.clone_from(&b);

@@ -36,6 +36,7 @@ use crate::battery::STANDARD_GRAVITY;
 use crate::error::{Result, check};
 use crate::integrate::{Dynamics, Input, State};
 use crate::kinematics::WheelGeometry;
+use crate::lanes::{Gather, Real, SinCos};
 use crate::motor::DcMotor;
 use crate::pwm::{DutyCommand, PwmDriver};
 
@@ -214,9 +215,8 @@ impl WheelDrive {
 /// still; a fixed-step integrator sets it creeping and the sign flips each step,
 /// chattering about `v = 0` with an amplitude of order `μ g dt` (m/s). The default,
 /// `μ = 0`, is the notes' lossless chassis, and its derivative is computed with
-/// exactly the arithmetic of the lossless model (the fast rollout kernels rely on
-/// that; [`has_rolling_resistance`](Self::has_rolling_resistance) tells them when to
-/// fall back to the generic path).
+/// exactly the arithmetic of the lossless model (the loss term is `0 · sgn(v) = 0`,
+/// subtracted exactly).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoupledDrive {
     chassis: Chassis,
@@ -228,18 +228,6 @@ pub struct CoupledDrive {
     gravity: f64,
     /// `r μ M g / 2`, N·m: the resisting torque on each wheel coordinate while moving.
     rolling_torque: f64,
-}
-
-/// `sgn(x)` with `sgn(0) = 0` (`f64::signum` gives `±1` at `±0`).
-#[inline]
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
 }
 
 impl CoupledDrive {
@@ -305,9 +293,7 @@ impl CoupledDrive {
         self.gravity
     }
     /// Whether the rolling-resistance term is active (`μ > 0`). When it is not, the
-    /// derivative is bit-identical to the lossless model's, so a specialised kernel of
-    /// the lossless model may stand in for this one; when it is, such a kernel must
-    /// fall back to [`Dynamics::derivative`].
+    /// derivative is bit-identical to the lossless model's.
     #[inline]
     pub fn has_rolling_resistance(&self) -> bool {
         self.rolling_resistance != 0.0
@@ -317,7 +303,10 @@ impl CoupledDrive {
     #[inline]
     pub fn rolling_resistance_force(&self, state: &State<5>) -> f64 {
         if self.has_rolling_resistance() {
-            -self.rolling_resistance * self.chassis.mass * self.gravity * sign(state[3] + state[4])
+            -self.rolling_resistance
+                * self.chassis.mass
+                * self.gravity
+                * Real::sign(state[3] + state[4])
         } else {
             0.0
         }
@@ -328,7 +317,7 @@ impl CoupledDrive {
     #[inline]
     pub fn rolling_resistance_torque(&self, state: &State<5>) -> f64 {
         if self.has_rolling_resistance() {
-            self.rolling_torque * sign(state[3] + state[4])
+            self.rolling_torque * Real::sign(state[3] + state[4])
         } else {
             0.0
         }
@@ -375,11 +364,8 @@ impl CoupledDrive {
     /// `ω = r(ω_r − ω_l)/(2b)` (eq. (13)–(14)).
     #[inline]
     pub fn body_velocity(&self, state: &State<5>) -> (f64, f64) {
-        let r = self.chassis.wheel_radius;
-        (
-            0.5 * r * (state[3] + state[4]),
-            0.5 * r * (state[3] - state[4]) / self.chassis.half_track,
-        )
+        let p = Self::params::<f64>(&Gather::one(self));
+        body_velocity(&p, state[3], state[4])
     }
     /// Wheel accelerations `(ω̇_r, ω̇_l)` (rad/s²) at `state` under voltages `input`
     /// `(e_r, e_l)` (V): the mass matrix solved against the drive torques.
@@ -387,20 +373,9 @@ impl CoupledDrive {
     /// [`rolling_resistance_torque`](Self::rolling_resistance_torque).
     #[inline]
     pub fn wheel_accelerations(&self, state: &State<5>, input: &Input<2>) -> (f64, f64) {
-        let mut tr = self.right.torque(input[0], state[3]);
-        let mut tl = self.left.torque(input[1], state[4]);
-        // Skipped at μ = 0 so the lossless arithmetic (and the SIMD kernels that
-        // reproduce it) stays bit for bit the same.
-        if self.has_rolling_resistance() {
-            let loss = self.rolling_resistance_torque(state);
-            tr -= loss;
-            tl -= loss;
-        }
-        let m = &self.mass_matrix_inverse;
-        (
-            m[(0, 0)] * tr + m[(0, 1)] * tl,
-            m[(1, 0)] * tr + m[(1, 1)] * tl,
-        )
+        let p = Self::params::<f64>(&Gather::one(self));
+        let [ar, al] = wheel_accelerations(&p, state[3], state[4], [input[0], input[1]]);
+        (ar, al)
     }
     /// Body accelerations `(v̇, ω̇)` (m/s², rad/s²) at `state` under voltages `input`
     /// (V): eq. (13)–(14) applied to [`wheel_accelerations`](Self::wheel_accelerations).
@@ -489,13 +464,77 @@ impl CoupledDrive {
     }
 }
 
+/// Per-lane constants of [`CoupledDrive`]'s derivative.
+#[derive(Debug, Clone, Copy)]
+pub struct CoupledParams<R> {
+    /// `r/2` (m): `v = r/2 (ω_r + ω_l)`.
+    half_radius: R,
+    /// `r/(2b)`: `ω = r/(2b) (ω_r − ω_l)`.
+    yaw_gain: R,
+    /// `a_w`, N·m/V, right then left.
+    gain: [R; 2],
+    /// `c_w`, N·m·s/rad, right then left.
+    damping: [R; 2],
+    /// `r μ M g / 2`, N·m (0 without rolling resistance).
+    rolling_torque: R,
+    /// The inverse mass matrix, row-major, 1/(kg·m²).
+    inverse: [R; 4],
+}
+
+/// `(v, ω)` (m/s, rad/s) at wheel speeds `(ω_r, ω_l)` (eq. (13)–(14)).
+#[inline(always)]
+fn body_velocity<R: Real>(p: &CoupledParams<R>, right: R, left: R) -> (R, R) {
+    (p.half_radius * (right + left), p.yaw_gain * (right - left))
+}
+
+/// `(ω̇_r, ω̇_l)` (rad/s²) at wheel speeds `(ω_r, ω_l)` under voltages `e` (V): the
+/// mass matrix solved against the drive torques less the rolling resistance's.
+#[inline(always)]
+fn wheel_accelerations<R: Real>(p: &CoupledParams<R>, right: R, left: R, e: [R; 2]) -> [R; 2] {
+    let loss = p.rolling_torque * (right + left).sign();
+    let tr = p.gain[0] * e[0] - p.damping[0] * right - loss;
+    let tl = p.gain[1] * e[1] - p.damping[1] * left - loss;
+    let m = &p.inverse;
+    [m[0] * tr + m[1] * tl, m[2] * tr + m[3] * tl]
+}
+
+/// The coupled derivative at voltages `e` (V).
+#[inline(always)]
+fn coupled_eval<R: Real>(
+    p: &CoupledParams<R>,
+    x: &[R; 5],
+    e: [R; 2],
+    heading: &SinCos<R>,
+) -> [R; 5] {
+    let (v, w) = body_velocity(p, x[3], x[4]);
+    let [ar, al] = wheel_accelerations(p, x[3], x[4], e);
+    [v * heading.cos, v * heading.sin, w, ar, al]
+}
+
 impl Dynamics<5, 2> for CoupledDrive {
-    #[inline]
-    fn derivative(&self, state: &State<5>, input: &Input<2>) -> State<5> {
-        let (v, w) = self.body_velocity(state);
-        let (s, c) = state[2].sin_cos();
-        let (ar, al) = self.wheel_accelerations(state, input);
-        State::<5>::new(v * c, v * s, w, ar, al)
+    type Params<'a, R: Real> = CoupledParams<R>;
+    const HEADING: Option<usize> = Some(2);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> CoupledParams<R> {
+        CoupledParams {
+            half_radius: g.get(|m| 0.5 * m.chassis.wheel_radius),
+            yaw_gain: g.get(|m| 0.5 * m.chassis.wheel_radius / m.chassis.half_track),
+            gain: [
+                g.get(|m| m.right.voltage_gain),
+                g.get(|m| m.left.voltage_gain),
+            ],
+            damping: [g.get(|m| m.right.damping), g.get(|m| m.left.damping)],
+            rolling_torque: g.get(|m| m.rolling_torque),
+            inverse: [(0, 0), (0, 1), (1, 0), (1, 1)]
+                .map(|ij| g.get(|m| m.mass_matrix_inverse[ij])),
+        }
+    }
+    /// `(v cos ψ, v sin ψ, ω, ω̇_r, ω̇_l)` with the wheel accelerations of
+    /// [`wheel_accelerations`](CoupledDrive::wheel_accelerations).
+    #[inline(always)]
+    fn eval<R: Real>(p: &CoupledParams<R>, x: &[R; 5], u: &[R; 2], heading: &SinCos<R>) -> [R; 5] {
+        coupled_eval(p, x, *u, heading)
     }
     /// [`fastest_wheel_rate`](CoupledDrive::fastest_wheel_rate): the pose states add
     /// zero eigenvalues only.
@@ -566,15 +605,9 @@ impl PwmCoupledDrive {
     /// not finite.
     #[inline]
     pub fn voltages(&self, state: &State<5>, input: &Input<2>) -> Input<2> {
-        let average = |driver: &PwmDriver, duty: f64, speed: f64| {
-            driver
-                .average_voltage(duty.clamp(-100.0, 100.0), speed)
-                .unwrap_or(f64::NAN)
-        };
-        Input::<2>::new(
-            average(&self.right, input[0], state[3]),
-            average(&self.left, input[1], state[4]),
-        )
+        let p = Self::params::<f64>(&Gather::one(self));
+        let e = pwm_voltages(&p, state[3], state[4], [input[0], input[1]]);
+        Input::<2>::new(e[0], e[1])
     }
     /// Inverse dynamics in duty cycles: the commands that give `(v̇, ω̇)` (m/s²,
     /// rad/s²) at `state` — [`CoupledDrive::voltages_for`] followed by each driver's
@@ -600,10 +633,55 @@ impl PwmCoupledDrive {
     }
 }
 
+/// Per-lane constants of [`PwmCoupledDrive`]: the drive's, and each driver's
+/// supply `V_s` (V) and back-EMF constant `K_s k_g` (V·s/rad), right then left.
+#[derive(Debug, Clone, Copy)]
+pub struct PwmCoupledParams<R> {
+    drive: CoupledParams<R>,
+    supply: [R; 2],
+    back_emf_per_speed: [R; 2],
+}
+
+/// The averaged terminal voltages `f(d_w, ω_w) = V_s d/100 + K_s k_g ω (1 − |d|/100)`
+/// (V) at wheel speeds `(ω_r, ω_l)` for duties `d` (percent, clamped to ±100).
+#[inline(always)]
+fn pwm_voltages<R: Real>(p: &PwmCoupledParams<R>, right: R, left: R, d: [R; 2]) -> [R; 2] {
+    let speeds = [right, left];
+    std::array::from_fn(|w| {
+        let duty = d[w].clamp(-100.0, 100.0);
+        let e_emf = p.back_emf_per_speed[w] * speeds[w];
+        p.supply[w] * duty / 100.0 + e_emf * (R::splat(1.0) - duty.abs() / 100.0)
+    })
+}
+
 impl Dynamics<5, 2> for PwmCoupledDrive {
-    #[inline]
-    fn derivative(&self, state: &State<5>, input: &Input<2>) -> State<5> {
-        self.drive.derivative(state, &self.voltages(state, input))
+    type Params<'a, R: Real> = PwmCoupledParams<R>;
+    const HEADING: Option<usize> = Some(2);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> PwmCoupledParams<R> {
+        PwmCoupledParams {
+            drive: CoupledDrive::params(&g.map(|m| &m.drive)),
+            supply: [
+                g.get(|m| m.right.supply_voltage()),
+                g.get(|m| m.left.supply_voltage()),
+            ],
+            back_emf_per_speed: [
+                g.get(|m| m.right.back_emf_per_speed()),
+                g.get(|m| m.left.back_emf_per_speed()),
+            ],
+        }
+    }
+    /// The coupled derivative at the averaged voltages
+    /// [`voltages`](PwmCoupledDrive::voltages).
+    #[inline(always)]
+    fn eval<R: Real>(
+        p: &PwmCoupledParams<R>,
+        x: &[R; 5],
+        u: &[R; 2],
+        heading: &SinCos<R>,
+    ) -> [R; 5] {
+        coupled_eval(&p.drive, x, pwm_voltages(p, x[3], x[4], *u), heading)
     }
     /// The drive's [`fastest_wheel_rate`](CoupledDrive::fastest_wheel_rate), the rate at
     /// `|d| = 100`. Through `f(d, ω)` each wheel's effective damping is

@@ -109,13 +109,22 @@ pub enum Error {
         /// Which model constant sets the limit.
         reason: String,
     },
-    /// A simulation produced NaN or infinity.
-    #[error("state became non-finite for robot {robot} at step {step}")]
+    /// A simulation diverged: a state became NaN, infinite or larger than the
+    /// rollout's state limit.
+    #[error(
+        "the state of robot {robot} diverged at step {step}: component {component} = {value} ({cause})"
+    )]
     NonFiniteState {
         /// Robot index (0-based).
         robot: usize,
-        /// Step index (0-based) at whose end the state was first non-finite.
+        /// Step index (0-based) at whose end the state first left the admissible range.
         step: usize,
+        /// The first offending state component (0-based).
+        component: usize,
+        /// Its value (NaN, infinite, or beyond the limit).
+        value: f64,
+        /// The likely cause, worked out from the rollout's settings.
+        cause: String,
     },
     /// The adaptive integrator could not meet its tolerance.
     #[error("adaptive integration failed at t = {t} s: {reason}")]

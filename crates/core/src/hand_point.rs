@@ -19,9 +19,8 @@ use std::f64::consts::TAU;
 use nalgebra::{Matrix2, Vector2};
 
 use crate::error::{Result, check};
-use crate::integrate::{Dynamics, Input, State};
-use crate::kinematics::Unicycle;
-use crate::rollout::Controller;
+use crate::integrate::{Controller, Dynamics, Input, State};
+use crate::lanes::{Gather, Real, SinCos};
 
 /// The hand point at offset `L` ahead of the axle midpoint (notes §8, Fig. 10).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,17 +83,39 @@ impl HandPoint {
     /// wanted hand velocity `u` (m/s).
     #[inline]
     pub fn unicycle_input(&self, heading: f64, hand_velocity: &Vector2<f64>) -> Input<2> {
-        let (s, c) = heading.sin_cos();
-        let (u1, u2) = (hand_velocity[0], hand_velocity[1]);
-        Input::<2>::new(c * u1 + s * u2, (c * u2 - s * u1) / self.offset)
+        let (v, w) = unicycle_input(
+            self.offset,
+            &SinCos::of(heading),
+            [hand_velocity[0], hand_velocity[1]],
+        );
+        Input::<2>::new(v, w)
     }
 }
 
-/// A reference path for the hand point of each robot in a batch.
+/// `(v, ω) = T(ψ)⁻¹ u = (cos ψ u1 + sin ψ u2, (cos ψ u2 − sin ψ u1)/L)` (m/s, rad/s)
+/// for hand offset `L` (m), heading `(sin ψ, cos ψ)` and hand velocity `u` (m/s).
+#[inline(always)]
+fn unicycle_input<R: Real>(offset: R, heading: &SinCos<R>, u: [R; 2]) -> (R, R) {
+    let (s, c) = (heading.sin, heading.cos);
+    (c * u[0] + s * u[1], (c * u[1] - s * u[0]) / offset)
+}
+
+/// A reference path for the hand point of each robot in a batch, written once for
+/// every number type ([`Real`]) like a model.
 pub trait HandReference: Send + Sync {
+    /// Per-robot data, one value per lane (e.g. each robot's phase).
+    type Params<R: Real>: Copy;
+    /// The per-robot data of the robots `robots` (lane `l` holds `robots[l]`).
+    fn params<R: Real>(&self, robots: &[usize]) -> Self::Params<R>;
+    /// Wanted hand position `z_d` (m) and velocity `ż_d` (m/s) of every lane at time
+    /// `t` (s).
+    fn eval<R: Real>(&self, params: &Self::Params<R>, t: f64) -> ([R; 2], [R; 2]);
     /// Wanted hand position `z_d` (m) and velocity `ż_d` (m/s) of robot `robot` at
     /// time `t` (s).
-    fn reference(&self, robot: usize, t: f64) -> (Vector2<f64>, Vector2<f64>);
+    fn reference(&self, robot: usize, t: f64) -> (Vector2<f64>, Vector2<f64>) {
+        let (z, z_dot) = self.eval(&self.params::<f64>(&[robot]), t);
+        (Vector2::from(z), Vector2::from(z_dot))
+    }
 }
 
 /// A circle of `radius` (m) about `center` travelled at `angular_rate` (rad/s), robot
@@ -158,13 +179,21 @@ impl CircleReference {
 }
 
 impl HandReference for CircleReference {
-    #[inline]
-    fn reference(&self, robot: usize, t: f64) -> (Vector2<f64>, Vector2<f64>) {
-        let (s, c) = (self.angular_rate * t + self.phase(robot)).sin_cos();
+    /// The phase `φ_n` of each lane's robot, rad.
+    type Params<R: Real> = R;
+
+    #[inline(always)]
+    fn params<R: Real>(&self, robots: &[usize]) -> R {
+        R::from_fn(|l| self.phase(robots[l]))
+    }
+    #[inline(always)]
+    fn eval<R: Real>(&self, phase: &R, t: f64) -> ([R; 2], [R; 2]) {
+        let (s, c) = (*phase + self.angular_rate * t).sin_cos();
         let r = self.radius;
+        let speed = -r * self.angular_rate;
         (
-            self.center + Vector2::new(r * c, r * s),
-            Vector2::new(-r * self.angular_rate * s, r * self.angular_rate * c),
+            [c * r + self.center[0], s * r + self.center[1]],
+            [s * speed, c * (r * self.angular_rate)],
         )
     }
 }
@@ -241,15 +270,23 @@ impl FigureEightReference {
 }
 
 impl HandReference for FigureEightReference {
-    #[inline]
-    fn reference(&self, robot: usize, t: f64) -> (Vector2<f64>, Vector2<f64>) {
-        let theta = self.angular_rate * t + self.phase(robot);
-        let (s1, c1) = theta.sin_cos();
-        let (s2, c2) = (2.0 * theta).sin_cos();
+    /// The phase `φ_n` of each lane's robot, rad.
+    type Params<R: Real> = R;
+
+    #[inline(always)]
+    fn params<R: Real>(&self, robots: &[usize]) -> R {
+        R::from_fn(|l| self.phase(robots[l]))
+    }
+    /// `sin 2θ, cos 2θ` by the double-angle identities from `sin θ, cos θ`.
+    #[inline(always)]
+    fn eval<R: Real>(&self, phase: &R, t: f64) -> ([R; 2], [R; 2]) {
+        let (s1, c1) = (*phase + self.angular_rate * t).sin_cos();
+        let s2 = s1 * c1 * 2.0;
+        let c2 = (c1 - s1) * (c1 + s1);
         let (a, h, w) = (self.half_width, self.half_height, self.angular_rate);
         (
-            self.center + Vector2::new(a * s1, h * s2),
-            Vector2::new(a * w * c1, 2.0 * h * w * c2),
+            [s1 * a + self.center[0], s2 * h + self.center[1]],
+            [c1 * (a * w), c2 * (2.0 * h * w)],
         )
     }
 }
@@ -275,9 +312,19 @@ impl HandPointUnicycle {
 }
 
 impl Dynamics<3, 2> for HandPointUnicycle {
-    #[inline]
-    fn derivative(&self, state: &State<3>, input: &Input<2>) -> State<3> {
-        Unicycle.derivative(state, &self.hand.unicycle_input(state[2], input))
+    /// The hand offset `L` of each lane, m.
+    type Params<'a, R: Real> = R;
+    const HEADING: Option<usize> = Some(2);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> R {
+        g.get(|m| m.hand.offset)
+    }
+    /// The unicycle driven by `(v, ω) = T(ψ)⁻¹ u`.
+    #[inline(always)]
+    fn eval<R: Real>(offset: &R, _: &[R; 3], u: &[R; 2], heading: &SinCos<R>) -> [R; 3] {
+        let (v, w) = unicycle_input(*offset, heading, *u);
+        [v * heading.cos, v * heading.sin, w]
     }
 }
 
@@ -318,12 +365,32 @@ impl<R: HandReference> HandTracker<R> {
     }
 }
 
-impl<R: HandReference> Controller<3, 2> for HandTracker<R> {
-    #[inline]
-    fn control(&self, robot: usize, t: f64, state: &State<3>) -> Input<2> {
-        let (zd, zd_dot) = self.reference.reference(robot, t);
-        let z = self.hand.position(state);
-        let u = zd_dot + self.gain.component_mul(&(zd - z));
-        self.hand.unicycle_input(state[2], &u)
+impl<Ref: HandReference> Controller<3, 2> for HandTracker<Ref> {
+    type Params<'a, R: Real>
+        = Ref::Params<R>
+    where
+        Self: 'a;
+    const HEADING: Option<usize> = Some(2);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(&'a self, robots: &[usize]) -> Ref::Params<R> {
+        self.reference.params(robots)
+    }
+    /// `u = ż_d + K (z_d − z)`, `(v, ω) = T(ψ)⁻¹ u`.
+    #[inline(always)]
+    fn eval<R: Real>(&self, p: &Ref::Params<R>, t: f64, x: &[R; 3], heading: &SinCos<R>) -> [R; 2] {
+        let (zd, zd_dot) = self.reference.eval(p, t);
+        let l = self.hand.offset;
+        let z = [x[0] + heading.cos * l, x[1] + heading.sin * l];
+        let u = [
+            zd_dot[0] + (zd[0] - z[0]) * self.gain[0],
+            zd_dot[1] + (zd[1] - z[1]) * self.gain[1],
+        ];
+        let (v, w) = unicycle_input(R::splat(l), heading, u);
+        [v, w]
+    }
+    /// The larger per-axis gain `K` (1/s): the hand error decays as `exp(−K t)`.
+    fn closed_loop_rate(&self) -> Option<f64> {
+        Some(self.gain[0].max(self.gain[1]))
     }
 }

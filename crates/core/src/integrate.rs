@@ -1,28 +1,97 @@
-//! Time integration of the models (MODELS.md §9).
+//! Time integration of the models (notes §9 "integration"; the [models](crate::models)
+//! page), and the traits every model and controller implements.
 //!
 //! Every model is a time-invariant ODE `ẋ = f(x, u)` with the input `u` held constant
-//! over each step (zero-order hold). State and input sizes are part of the type
-//! ([`SVector<f64, NX>`](nalgebra::SVector)), so a step allocates nothing.
+//! over each step (zero-order hold). A model's right-hand side is written **once**,
+//! generic over the number type ([`Real`]): [`Dynamics::eval`] runs on `f64` for one
+//! robot (single steps, [`Dynamics::derivative`]) and on [`Lanes<L>`](crate::lanes::Lanes)
+//! for `L` robots in lock-step inside batched rollouts ([`crate::rollout`]), which
+//! therefore need no model-specific code.
 //!
 //! Fixed-step methods implement [`FixedStep`]: [`Euler`] (order 1), [`Rk4`] (classic
 //! fourth-order Runge–Kutta, the default everywhere) and [`Exact`] for models with a
-//! closed-form zero-order-hold solution ([`ExactStep`]). The adaptive embedded
-//! Dormand–Prince 5(4) method lives in [`crate::adaptive`].
+//! closed-form zero-order-hold solution ([`ExactStep`]). They too are generic over
+//! [`Real`]. The adaptive embedded Dormand–Prince 5(4) method lives in
+//! [`crate::adaptive`].
+//!
+//! # Headings
+//! A model whose state holds a heading `ψ` (rad) says where with
+//! [`Dynamics::HEADING`]. The integrators then carry `(sin ψ, cos ψ)` across RK4's
+//! stages and from step to step (on lanes by small rotations, the angle-addition
+//! identities; on `f64` by fresh evaluation) and hand it to [`Dynamics::eval`], so a
+//! model pays for one `sin_cos` of its heading every few dozen steps instead of four
+//! per step. Any model with a heading can opt in; nothing else changes.
+//!
+//! # A model of your own
+//! ```
+//! use diffdrive_core::integrate::{Dynamics, Rk4, FixedStep, State, Input};
+//! use diffdrive_core::lanes::{Gather, Real, SinCos};
+//!
+//! /// A cart on a spring: state (position m, speed m/s), input force N.
+//! struct Cart { stiffness: f64, mass: f64 }
+//!
+//! impl Dynamics<2, 1> for Cart {
+//!     type Params<'a, R: Real> = (R, R);
+//!     fn params<'a, R: Real>(g: &Gather<'a, Self>) -> (R, R) {
+//!         (g.get(|m| m.stiffness / m.mass), g.get(|m| 1.0 / m.mass))
+//!     }
+//!     #[inline(always)]
+//!     fn eval<R: Real>(p: &(R, R), x: &[R; 2], u: &[R; 1], _: &SinCos<R>) -> [R; 2] {
+//!         [x[1], u[0] * p.1 - x[0] * p.0]
+//!     }
+//! }
+//!
+//! let cart = Cart { stiffness: 4.0, mass: 1.0 };
+//! let x = Rk4.step(&cart, &State::<2>::new(1.0, 0.0), &Input::<1>::new(0.0), 0.01);
+//! assert!((x[0] - (2.0f64 * 0.01).cos()).abs() < 1e-10);
+//! ```
+//! The same `Cart` rolls out batched at SIMD speed through
+//! [`rollout`](crate::rollout::rollout), with shared or per-robot parameters.
+//! (`examples/user_model.rs` is a complete, benchmarked example.)
 
 use nalgebra::SVector;
+
+pub use crate::lanes::{Gather, Real, SinCos};
 
 /// A state vector of `N` components (SI units of the model in question).
 pub type State<const N: usize> = SVector<f64, N>;
 /// An input vector of `N` components, held constant over a step.
 pub type Input<const N: usize> = SVector<f64, N>;
 
-/// A continuous-time model `ẋ = f(x, u)` with `NX` states and `NU` inputs.
+/// A continuous-time model `ẋ = f(x, u)` with `NX` states and `NU` inputs, written
+/// once for every number type ([`Real`]).
 ///
-/// Implementations are pure functions of `(state, input)`: no hidden state, so one
-/// model can be shared by many threads and many robots.
-pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync {
-    /// The time derivative `ẋ = f(x, u)` (state units per second).
-    fn derivative(&self, state: &State<NX>, input: &Input<NU>) -> State<NX>;
+/// A model is plain data (its parameters); [`params`](Self::params) puts the
+/// parameters of the robots of one block into lanes, and [`eval`](Self::eval) is a
+/// pure function of those parameters, the state and the input: no hidden state, so
+/// one model can be shared by many threads and many robots.
+pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync + Sized {
+    /// The parameters [`eval`](Self::eval) reads, one value per lane (e.g. `R` for
+    /// one constant, a struct of `R` for several). It may borrow from the models
+    /// (lifetime `'a`) when a parameter is a table.
+    type Params<'a, R: Real>: Copy
+    where
+        Self: 'a;
+
+    /// Index of the heading `ψ` (rad) in the state, if the model has one: the
+    /// integrators then pass `(sin ψ, cos ψ)` to [`eval`](Self::eval) (see the
+    /// [module docs](self#headings)). `None` (the default): `eval` receives NaN there
+    /// and must not use it.
+    const HEADING: Option<usize> = None;
+
+    /// The parameters of each lane's model (`models.model(l)`), gathered into lanes.
+    fn params<'a, R: Real>(models: &Gather<'a, Self>) -> Self::Params<'a, R>;
+
+    /// The time derivative `ẋ = f(x, u)` (state units per second) of every lane.
+    /// `heading` is `(sin, cos)` of `x[HEADING]` when [`HEADING`](Self::HEADING) is
+    /// set. Mark it `#[inline(always)]`: the rollout engine compiles it into its
+    /// SIMD loops.
+    fn eval<R: Real>(
+        params: &Self::Params<'_, R>,
+        state: &[R; NX],
+        input: &[R; NU],
+        heading: &SinCos<R>,
+    ) -> [R; NX];
 
     /// The largest decay rate `λ` (1/s) of the model's linear(ised) dynamics, if the
     /// model has a fixed one (e.g. `k2` for the DC motor, notes eq. (8)). Fixed-step
@@ -35,7 +104,7 @@ pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync {
 
     /// Check that `input` is one the model can be driven with (e.g. duty cycles within
     /// `[−100, 100]` %, notes §3). Batched rollouts call it on every open-loop control
-    /// row before they start, so a request the actuator cannot meet is reported rather
+    /// row as they read it, so a request the actuator cannot meet is reported rather
     /// than silently clamped. The default accepts every input.
     ///
     /// # Errors
@@ -44,28 +113,154 @@ pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync {
         let _ = input;
         Ok(())
     }
+
+    /// The time derivative `ẋ = f(x, u)` of one robot ([`eval`](Self::eval) on `f64`).
+    #[inline]
+    fn derivative(&self, state: &State<NX>, input: &Input<NU>) -> State<NX> {
+        let p = Self::params::<f64>(&Gather::one(self));
+        let x: [f64; NX] = (*state).into();
+        let u: [f64; NU] = (*input).into();
+        State::<NX>::from(Self::eval(&p, &x, &u, &heading_of::<Self, f64, NX, NU>(&x)))
+    }
+}
+
+/// `(sin, cos)` of the model's heading in `x`, or NaN for a model without one.
+#[inline(always)]
+pub fn heading_of<M, R, const NX: usize, const NU: usize>(x: &[R; NX]) -> SinCos<R>
+where
+    M: Dynamics<NX, NU>,
+    R: Real,
+{
+    match M::HEADING {
+        Some(i) => SinCos::of(x[i]),
+        None => SinCos::none(),
+    }
 }
 
 /// A model whose zero-order-hold step has a closed form (e.g. the DC motor's
-/// `ω[k+1] = a ω[k] + (k1/k2)(1 − a) e[k]`, or the unicycle's circular arc).
+/// `ω[k+1] = a ω[k] + (k1/k2)(1 − a) e[k]`, or the unicycle's circular arc), written
+/// once for every number type like [`Dynamics::eval`].
 pub trait ExactStep<const NX: usize, const NU: usize>: Dynamics<NX, NU> {
-    /// The exact state after `dt` seconds with `input` held constant.
-    fn exact_step(&self, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX>;
+    /// Per-lane constants of the step that depend on the parameters and `dt` only
+    /// (e.g. `a = exp(−k2 dt)`), computed once per block of robots.
+    type Coefficients<R: Real>: Copy;
+
+    /// The step's constants for step `dt` (s).
+    fn exact_coefficients<R: Real>(params: &Self::Params<'_, R>, dt: f64) -> Self::Coefficients<R>;
+
+    /// The exact state after `dt` seconds with `input` held constant, for every lane.
+    fn exact<R: Real>(
+        params: &Self::Params<'_, R>,
+        coefficients: &Self::Coefficients<R>,
+        state: &[R; NX],
+        input: &[R; NU],
+        heading: &SinCos<R>,
+        dt: f64,
+    ) -> [R; NX];
+
+    /// The exact state of one robot after `dt` seconds with `input` held constant.
+    fn exact_step(&self, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX> {
+        Exact.step(self, state, input, dt)
+    }
 }
 
-/// A fixed-step one-step method for models of type `M`.
+/// A state-feedback law evaluated once per step inside a closed-loop rollout,
+/// written once for every number type like [`Dynamics::eval`].
+///
+/// It is a pure function of the robot (through per-robot
+/// [`Params`](Self::Params), e.g. a reference's phase), the time at the start of the
+/// step `t = k·dt` (s) and the state at that time; the returned input is held over
+/// the step (zero-order hold). Being pure, it gives the same results whatever the
+/// thread count.
+pub trait Controller<const NX: usize, const NU: usize>: Send + Sync {
+    /// Per-robot data of the law, one value per lane (`()` when there is none).
+    type Params<'a, R: Real>: Copy
+    where
+        Self: 'a;
+
+    /// Index of the heading `ψ` (rad) the law reads from the state, if any: it then
+    /// receives `(sin ψ, cos ψ)` in [`eval`](Self::eval).
+    const HEADING: Option<usize> = None;
+
+    /// The per-robot data for the robots `robots` of one block (lane `l` holds robot
+    /// `robots[l]`).
+    fn params<'a, R: Real>(&'a self, robots: &[usize]) -> Self::Params<'a, R>;
+
+    /// The input of every lane for the step that starts at time `t` (s).
+    fn eval<R: Real>(
+        &self,
+        params: &Self::Params<'_, R>,
+        t: f64,
+        state: &[R; NX],
+        heading: &SinCos<R>,
+    ) -> [R; NU];
+
+    /// The fastest rate (1/s) at which the law makes the loop respond, if it has one
+    /// (e.g. the tracking gain `K` of a hand-point tracker: the error decays as
+    /// `exp(−K t)`). Closed-loop rollouts check `rate·dt` against the method's
+    /// stability bound, as open loop does with [`Dynamics::fastest_rate`].
+    fn closed_loop_rate(&self) -> Option<f64> {
+        None
+    }
+
+    /// The input of robot `robot` for the step that starts at time `t` (s) in
+    /// `state` ([`eval`](Self::eval) on `f64`).
+    fn control(&self, robot: usize, t: f64, state: &State<NX>) -> Input<NU> {
+        let p = self.params::<f64>(&[robot]);
+        let x: [f64; NX] = (*state).into();
+        let heading = match Self::HEADING {
+            Some(i) => SinCos::of(x[i]),
+            None => SinCos::none(),
+        };
+        Input::<NU>::from(self.eval(&p, t, &x, &heading))
+    }
+}
+
+/// A fixed-step one-step method for models of type `M`, generic over [`Real`].
 ///
 /// `dt` is taken as given (callers validate it once, e.g. with
 /// [`check::time_step`](crate::error::check::time_step)), so a step never fails.
-pub trait FixedStep<M: ?Sized, const NX: usize, const NU: usize>: Copy + Send + Sync {
+pub trait FixedStep<M, const NX: usize, const NU: usize>: Copy + Send + Sync
+where
+    M: Dynamics<NX, NU>,
+{
     /// Short name used in messages (`"euler"`, `"rk4"`, `"exact"`).
     const NAME: &'static str;
     /// The method's stability bound on the negative real axis: a linear decay
     /// `ẋ = −λx` is integrated stably for `0 < λ·dt ≤ STABILITY_BOUND`
     /// (2 for Euler, ≈ 2.785 for RK4, unbounded for the exact step).
     const STABILITY_BOUND: f64;
-    /// Advance `state` by `dt` seconds with `input` held constant.
-    fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX>;
+
+    /// Per-lane constants of the method for the model and `dt` (the exact step's
+    /// `exp(−λ dt)`; nothing for Euler and RK4), computed once per block.
+    type Coefficients<R: Real>: Copy;
+
+    /// The constants for step `dt` (s).
+    fn coefficients<R: Real>(params: &M::Params<'_, R>, dt: f64) -> Self::Coefficients<R>;
+
+    /// Advance every lane of `state` by `dt` seconds with `input` held constant.
+    /// `heading` is `(sin, cos)` of the heading at the start (when
+    /// [`M::HEADING`](Dynamics::HEADING) is set) and is updated to the new heading's.
+    fn advance<R: Real>(
+        params: &M::Params<'_, R>,
+        coefficients: &Self::Coefficients<R>,
+        state: &mut [R; NX],
+        heading: &mut SinCos<R>,
+        input: &[R; NU],
+        dt: f64,
+    );
+
+    /// Advance one robot's `state` by `dt` seconds with `input` held constant.
+    #[inline]
+    fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX> {
+        let p = M::params::<f64>(&Gather::one(model));
+        let c = Self::coefficients(&p, dt);
+        let mut x: [f64; NX] = (*state).into();
+        let u: [f64; NU] = (*input).into();
+        let mut heading = heading_of::<M, f64, NX, NU>(&x);
+        Self::advance(&p, &c, &mut x, &mut heading, &u, dt);
+        State::<NX>::from(x)
+    }
 }
 
 /// The largest `h = λ dt` for which classic RK4 is stable on `ẋ = −λ x`, `λ > 0`:
@@ -86,47 +281,122 @@ pub struct Rk4;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Exact;
 
+/// `x + k·h`, component-wise.
+#[inline(always)]
+fn axpy<R: Real, const NX: usize>(x: &[R; NX], k: &[R; NX], h: f64) -> [R; NX] {
+    std::array::from_fn(|j| x[j] + k[j] * h)
+}
+
+/// `(sin, cos)` of the heading of `to`, from those of `from` (see [`Real::turn_to`]).
+#[inline(always)]
+fn turn<M, R, const NX: usize, const NU: usize>(
+    to: &[R; NX],
+    from: &[R; NX],
+    heading: &SinCos<R>,
+) -> SinCos<R>
+where
+    M: Dynamics<NX, NU>,
+    R: Real,
+{
+    match M::HEADING {
+        Some(i) => R::turn_to(to[i], from[i], *heading),
+        None => *heading,
+    }
+}
+
 impl<M, const NX: usize, const NU: usize> FixedStep<M, NX, NU> for Euler
 where
-    M: Dynamics<NX, NU> + ?Sized,
+    M: Dynamics<NX, NU>,
 {
     const NAME: &'static str = "euler";
     const STABILITY_BOUND: f64 = 2.0;
-    #[inline]
-    fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX> {
-        state + model.derivative(state, input) * dt
+    type Coefficients<R: Real> = ();
+
+    #[inline(always)]
+    fn coefficients<R: Real>(_: &M::Params<'_, R>, _: f64) {}
+
+    #[inline(always)]
+    fn advance<R: Real>(
+        params: &M::Params<'_, R>,
+        _: &(),
+        state: &mut [R; NX],
+        heading: &mut SinCos<R>,
+        input: &[R; NU],
+        dt: f64,
+    ) {
+        let x0 = *state;
+        let k1 = M::eval(params, &x0, input, heading);
+        *state = axpy(&x0, &k1, dt);
+        *heading = turn::<M, R, NX, NU>(state, &x0, heading);
     }
 }
 
 impl<M, const NX: usize, const NU: usize> FixedStep<M, NX, NU> for Rk4
 where
-    M: Dynamics<NX, NU> + ?Sized,
+    M: Dynamics<NX, NU>,
 {
     const NAME: &'static str = "rk4";
     const STABILITY_BOUND: f64 = RK4_STABILITY_BOUND;
-    #[inline]
-    fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX> {
-        rk4_step(model, state, input, dt)
+    type Coefficients<R: Real> = ();
+
+    #[inline(always)]
+    fn coefficients<R: Real>(_: &M::Params<'_, R>, _: f64) {}
+
+    /// The stages are combined in a fixed order, `x + dt/6 (k1 + 2 (k2 + k3) + k4)`,
+    /// the same on every number type.
+    #[inline(always)]
+    fn advance<R: Real>(
+        params: &M::Params<'_, R>,
+        _: &(),
+        state: &mut [R; NX],
+        heading: &mut SinCos<R>,
+        input: &[R; NU],
+        dt: f64,
+    ) {
+        let (half, sixth) = (0.5 * dt, dt / 6.0);
+        let x0 = *state;
+        let k1 = M::eval(params, &x0, input, heading);
+        let x2 = axpy(&x0, &k1, half);
+        let k2 = M::eval(params, &x2, input, &turn::<M, R, NX, NU>(&x2, &x0, heading));
+        let x3 = axpy(&x0, &k2, half);
+        let k3 = M::eval(params, &x3, input, &turn::<M, R, NX, NU>(&x3, &x0, heading));
+        let x4 = axpy(&x0, &k3, dt);
+        let k4 = M::eval(params, &x4, input, &turn::<M, R, NX, NU>(&x4, &x0, heading));
+        *state = std::array::from_fn(|j| x0[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth);
+        *heading = turn::<M, R, NX, NU>(state, &x0, heading);
     }
 }
 
 impl<M, const NX: usize, const NU: usize> FixedStep<M, NX, NU> for Exact
 where
-    M: ExactStep<NX, NU> + ?Sized,
+    M: ExactStep<NX, NU>,
 {
     const NAME: &'static str = "exact";
     const STABILITY_BOUND: f64 = f64::INFINITY;
-    #[inline]
-    fn step(&self, model: &M, state: &State<NX>, input: &Input<NU>, dt: f64) -> State<NX> {
-        model.exact_step(state, input, dt)
+    type Coefficients<R: Real> = M::Coefficients<R>;
+
+    #[inline(always)]
+    fn coefficients<R: Real>(params: &M::Params<'_, R>, dt: f64) -> M::Coefficients<R> {
+        M::exact_coefficients(params, dt)
+    }
+
+    #[inline(always)]
+    fn advance<R: Real>(
+        params: &M::Params<'_, R>,
+        coefficients: &M::Coefficients<R>,
+        state: &mut [R; NX],
+        heading: &mut SinCos<R>,
+        input: &[R; NU],
+        dt: f64,
+    ) {
+        let x0 = *state;
+        *state = M::exact(params, coefficients, &x0, input, heading, dt);
+        *heading = turn::<M, R, NX, NU>(state, &x0, heading);
     }
 }
 
-/// One classic RK4 step of `model` from `state` over `dt` seconds, input held.
-///
-/// The stage combination is written out in a fixed order,
-/// `x + dt/6 (k1 + 2 k2 + 2 k3 + k4)`, which the fast rollout kernels reproduce
-/// bit for bit where they can.
+/// One classic RK4 step of `model` from `state` over `dt` seconds, input held
+/// ([`Rk4`]'s [`step`](FixedStep::step)).
 #[inline]
 pub fn rk4_step<M, const NX: usize, const NU: usize>(
     model: &M,
@@ -135,14 +405,30 @@ pub fn rk4_step<M, const NX: usize, const NU: usize>(
     dt: f64,
 ) -> State<NX>
 where
-    M: Dynamics<NX, NU> + ?Sized,
+    M: Dynamics<NX, NU>,
 {
-    let half = 0.5 * dt;
-    let k1 = model.derivative(state, input);
-    let k2 = model.derivative(&(state + k1 * half), input);
-    let k3 = model.derivative(&(state + k2 * half), input);
-    let k4 = model.derivative(&(state + k3 * dt), input);
-    state + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0)
+    Rk4.step(model, state, input, dt)
+}
+
+/// The zero-order-hold coefficients `(a, b)` of `ẋ = −λ x + g u` over a step `dt`
+/// (s), lane by lane: `a = exp(−λ dt)`, `b = g (1 − a)/λ` (`g dt` at `λ = 0`), with
+/// `exp_m1` keeping full precision for small `λ dt`. `λ ≥ 0` (1/s).
+#[inline(always)]
+pub fn zoh_first_order<R: Real>(decay_rate: R, input_gain: R, dt: f64) -> (R, R) {
+    let pair = |l: usize| {
+        let (rate, gain) = (decay_rate.lane(l), input_gain.lane(l));
+        let z = -rate * dt;
+        let a = z.exp();
+        let b = if z == 0.0 {
+            gain * dt
+        } else if z.abs() < 1.0 {
+            gain * dt * (z.exp_m1() / z)
+        } else {
+            gain * (1.0 - a) / rate
+        };
+        (a, b)
+    };
+    (R::from_fn(|l| pair(l).0), R::from_fn(|l| pair(l).1))
 }
 
 /// Check that `dt` is a valid step (finite, > 0) and within the stability bound of
@@ -159,23 +445,80 @@ pub fn check_stable_step<S, M, const NX: usize, const NU: usize>(
 ) -> crate::Result<()>
 where
     S: FixedStep<M, NX, NU>,
-    M: Dynamics<NX, NU> + ?Sized,
+    M: Dynamics<NX, NU>,
 {
     crate::error::check::time_step(dt)?;
     if let Some(rate) = model.fastest_rate() {
-        let limit = S::STABILITY_BOUND / rate;
-        if dt > limit {
+        check_rate::<S, M, NX, NU>(rate, dt, "fastest decay rate")?;
+    }
+    Ok(())
+}
+
+/// Check a closed loop's step: the model's own rate as [`check_stable_step`], and the
+/// controller's [`closed_loop_rate`](Controller::closed_loop_rate) against the
+/// method's bound (for the exact step too: the controller's input is held over the
+/// step, so `rate·dt` must stay within the bound of the explicit scheme the sampled
+/// loop then is, taken as Euler's 2 for any method — a sampled proportional loop
+/// `e[k+1] = (1 − K dt) e[k]` diverges for `K dt > 2`).
+///
+/// # Errors
+/// As [`check_stable_step`], naming the controller's rate in the reason.
+pub fn check_stable_closed_loop<S, M, C, const NX: usize, const NU: usize>(
+    method: S,
+    model: &M,
+    controller: &C,
+    dt: f64,
+) -> crate::Result<()>
+where
+    S: FixedStep<M, NX, NU>,
+    M: Dynamics<NX, NU>,
+    C: Controller<NX, NU>,
+{
+    check_stable_step(method, model, dt)?;
+    if let Some(rate) = controller.closed_loop_rate() {
+        let bound = if S::STABILITY_BOUND.is_finite() {
+            S::STABILITY_BOUND
+        } else {
+            2.0
+        };
+        let limit = bound / rate;
+        if !(dt <= limit) {
             return Err(crate::Error::StepTooLarge {
                 dt,
                 limit,
                 method: S::NAME,
                 reason: format!(
-                    "fastest decay rate {rate} 1/s; {} needs rate·dt <= {}",
-                    S::NAME,
-                    S::STABILITY_BOUND
+                    "the controller's closed-loop rate is {rate} 1/s (e.g. its gain); the \
+                     sampled loop needs rate·dt <= {bound}"
                 ),
             });
         }
+    }
+    Ok(())
+}
+
+fn check_rate<S, M, const NX: usize, const NU: usize>(
+    rate: f64,
+    dt: f64,
+    what: &str,
+) -> crate::Result<()>
+where
+    S: FixedStep<M, NX, NU>,
+    M: Dynamics<NX, NU>,
+{
+    let limit = S::STABILITY_BOUND / rate;
+    // Negated so that a NaN rate (never produced by a validated model) refuses too.
+    if !(dt <= limit) {
+        return Err(crate::Error::StepTooLarge {
+            dt,
+            limit,
+            method: S::NAME,
+            reason: format!(
+                "{what} {rate} 1/s; {} needs rate·dt <= {}",
+                S::NAME,
+                S::STABILITY_BOUND
+            ),
+        });
     }
     Ok(())
 }
@@ -193,7 +536,7 @@ pub fn integrate_fixed<S, M, const NX: usize, const NU: usize>(
 ) -> State<NX>
 where
     S: FixedStep<M, NX, NU>,
-    M: ?Sized,
+    M: Dynamics<NX, NU>,
 {
     let mut x = *state;
     for _ in 0..steps {
@@ -209,15 +552,21 @@ mod tests {
     /// ẋ = −x + u: exact solution known.
     struct Decay;
     impl Dynamics<1, 1> for Decay {
-        fn derivative(&self, x: &State<1>, u: &Input<1>) -> State<1> {
-            State::<1>::new(u[0] - x[0])
+        type Params<'a, R: Real> = ();
+        fn params<'a, R: Real>(_: &Gather<'a, Self>) {}
+        fn eval<R: Real>(_: &(), x: &[R; 1], u: &[R; 1], _: &SinCos<R>) -> [R; 1] {
+            [u[0] - x[0]]
         }
     }
 
     struct Stiff(f64);
     impl Dynamics<1, 1> for Stiff {
-        fn derivative(&self, x: &State<1>, u: &Input<1>) -> State<1> {
-            State::<1>::new(self.0 * (u[0] - x[0]))
+        type Params<'a, R: Real> = R;
+        fn params<'a, R: Real>(g: &Gather<'a, Self>) -> R {
+            g.get(|m| m.0)
+        }
+        fn eval<R: Real>(k: &R, x: &[R; 1], u: &[R; 1], _: &SinCos<R>) -> [R; 1] {
+            [*k * (u[0] - x[0])]
         }
         fn fastest_rate(&self) -> Option<f64> {
             Some(self.0)
@@ -225,8 +574,12 @@ mod tests {
     }
 
     impl ExactStep<1, 1> for Stiff {
-        fn exact_step(&self, x: &State<1>, u: &Input<1>, dt: f64) -> State<1> {
-            State::<1>::new(u[0] + (x[0] - u[0]) * (-self.0 * dt).exp())
+        type Coefficients<R: Real> = R;
+        fn exact_coefficients<R: Real>(k: &R, dt: f64) -> R {
+            (*k * -dt).exp()
+        }
+        fn exact<R: Real>(_: &R, a: &R, x: &[R; 1], u: &[R; 1], _: &SinCos<R>, _: f64) -> [R; 1] {
+            [u[0] + (x[0] - u[0]) * *a]
         }
     }
 
@@ -269,5 +622,23 @@ mod tests {
         let p_eul = (err(&eul, 100) / err(&eul, 200)).log2();
         assert!((p_rk4 - 4.0).abs() < 0.15, "rk4 order {p_rk4}");
         assert!((p_eul - 1.0).abs() < 0.05, "euler order {p_eul}");
+    }
+
+    #[test]
+    fn exact_step_is_the_closed_form() {
+        let m = Stiff(3.0);
+        let x = Exact.step(&m, &State::<1>::new(2.0), &Input::<1>::new(0.5), 0.2);
+        assert!((x[0] - (0.5 + 1.5 * (-0.6f64).exp())).abs() < 1e-15);
+    }
+
+    #[test]
+    fn zoh_coefficients_cover_zero_small_and_large_rates() {
+        let (a, b) = zoh_first_order(0.0, 2.0, 0.1);
+        assert_eq!((a, b), (1.0, 2.0 * 0.1));
+        let (a, b) = zoh_first_order(1e-12, 1.0, 1.0);
+        assert!((a - (1.0 - 1e-12)).abs() < 1e-20 && (b - (1.0 - 0.5e-12)).abs() < 1e-20);
+        let (a, b) = zoh_first_order(50.0, 4.0, 0.1);
+        assert!((a - (-5.0f64).exp()).abs() < 1e-18);
+        assert!((b - 4.0 * (1.0 - (-5.0f64).exp()) / 50.0).abs() < 1e-16);
     }
 }

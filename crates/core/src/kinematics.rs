@@ -10,6 +10,7 @@ use nalgebra::{DMatrix, Matrix3, Matrix3x2, SMatrix};
 
 use crate::error::{Result, check};
 use crate::integrate::{Dynamics, ExactStep, Input, State};
+use crate::lanes::{Gather, Real, SinCos};
 
 /// Unicycle kinematics (notes eq. (10)–(12)): state `(x, y, ψ)` (m, m, rad), input
 /// `(v, ω)` (m/s, rad/s). It has no parameters.
@@ -54,32 +55,49 @@ impl Unicycle {
 }
 
 impl Dynamics<3, 2> for Unicycle {
-    #[inline]
-    fn derivative(&self, state: &State<3>, input: &Input<2>) -> State<3> {
-        let (s, c) = state[2].sin_cos();
-        State::<3>::new(input[0] * c, input[0] * s, input[1])
+    type Params<'a, R: Real> = ();
+    const HEADING: Option<usize> = Some(2);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(_: &Gather<'a, Self>) {}
+
+    /// `(v cos ψ, v sin ψ, ω)` (notes eq. (10)–(12)).
+    #[inline(always)]
+    fn eval<R: Real>(_: &(), _: &[R; 3], u: &[R; 2], heading: &SinCos<R>) -> [R; 3] {
+        [u[0] * heading.cos, u[0] * heading.sin, u[1]]
     }
 }
 
 impl ExactStep<3, 2> for Unicycle {
+    type Coefficients<R: Real> = ();
+
+    #[inline(always)]
+    fn exact_coefficients<R: Real>(_: &(), _: f64) {}
+
     /// The exact constant-input motion: a circular arc of radius `v/ω`, or a straight
-    /// line when `ω = 0` (MODELS.md §5). For small `|ω dt|` a series keeps full
-    /// precision where `sin(ω dt)/ω` would cancel.
-    fn exact_step(&self, state: &State<3>, input: &Input<2>, dt: f64) -> State<3> {
-        let (v, w) = (input[0], input[1]);
-        let psi = state[2];
+    /// line when `ω = 0` (notes §6; the [models](crate::models) page). In chord form,
+    /// displacement `= v dt · sinc(ω dt/2) · (cos, sin)(ψ + ω dt/2)`; for small
+    /// `|ω dt|` a series keeps full precision where `sin(ω dt/2)/(ω dt/2)` would
+    /// cancel.
+    #[inline(always)]
+    fn exact<R: Real>(
+        _: &(),
+        _: &(),
+        x: &[R; 3],
+        u: &[R; 2],
+        heading: &SinCos<R>,
+        dt: f64,
+    ) -> [R; 3] {
+        let (v, w) = (u[0], u[1]);
+        let psi = x[2];
         let h = w * dt;
-        // Chord form: displacement = v dt · sinc(h/2) · (cos, sin)(ψ + h/2).
-        let half = 0.5 * h;
-        let sinc = if half.abs() < 1e-4 {
-            let h2 = half * half;
-            1.0 - h2 / 6.0 * (1.0 - h2 / 20.0)
-        } else {
-            half.sin() / half
-        };
+        let half = h * 0.5;
+        let h2 = half * half;
+        let series = R::splat(1.0) - h2 / 6.0 * (R::splat(1.0) - h2 / 20.0);
+        let sinc = R::select(half.abs().lt(R::splat(1e-4)), series, half.sin() / half);
         let chord = v * dt * sinc;
-        let (s, c) = (psi + half).sin_cos();
-        State::<3>::new(state[0] + chord * c, state[1] + chord * s, psi + h)
+        let mid = R::turn_to(psi + half, psi, *heading);
+        [x[0] + chord * mid.cos, x[1] + chord * mid.sin, psi + h]
     }
 }
 

@@ -15,6 +15,7 @@
 //! | §8 feedback linearisation of the hand point | [`hand_point`] |
 //! | §9 UAV emulation | [`uav`] |
 //! | integrators | [`integrate`], [`adaptive`] |
+//! | one model body for one robot and for SIMD lanes | [`lanes`] |
 //! | batched rollouts | [`rollout`] |
 #![warn(missing_docs)]
 
@@ -27,6 +28,7 @@ pub mod hand_point;
 pub mod identification;
 pub mod integrate;
 pub mod kinematics;
+pub mod lanes;
 pub mod master_slave;
 pub mod motor;
 pub mod pwm;
@@ -38,4 +40,5 @@ pub mod uav;
 pub mod errata {}
 
 pub use error::{Error, Result};
-pub use integrate::{Dynamics, Euler, Exact, ExactStep, FixedStep, Input, Rk4, State};
+pub use integrate::{Controller, Dynamics, Euler, Exact, ExactStep, FixedStep, Input, Rk4, State};
+pub use lanes::{Gather, Lanes, Real, SinCos};

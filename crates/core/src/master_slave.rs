@@ -45,6 +45,7 @@ use nalgebra::{Matrix2, Vector2};
 use crate::error::{Result, check};
 use crate::integrate::{Dynamics, ExactStep, Input, State};
 use crate::kinematics::{Unicycle, WheelGeometry};
+use crate::lanes::{Gather, Real, SinCos};
 use crate::motor::DcMotor;
 
 /// The master-slave wheel configuration `e_l = α e_r` (notes §7, MODELS.md §6).
@@ -214,13 +215,30 @@ impl MasterSlaveDrive {
     }
 }
 
+/// Per-lane constants of [`MasterSlaveDrive`]: `r (1 + α)/2` (m/rad), `k1`
+/// (rad/(s²·V)) and `k2` (1/s).
+#[derive(Debug, Clone, Copy)]
+pub struct MasterSlaveParams<R> {
+    arc_gain: R,
+    input_gain: R,
+    decay_rate: R,
+}
+
 impl Dynamics<2, 1> for MasterSlaveDrive {
-    #[inline]
-    fn derivative(&self, state: &State<2>, input: &Input<1>) -> State<2> {
-        State::<2>::new(
-            self.configuration.arc_gain() * state[1],
-            self.input_gain * input[0] - self.decay_rate * state[1],
-        )
+    type Params<'a, R: Real> = MasterSlaveParams<R>;
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> MasterSlaveParams<R> {
+        MasterSlaveParams {
+            arc_gain: g.get(|m| m.configuration.arc_gain()),
+            input_gain: g.get(|m| m.input_gain),
+            decay_rate: g.get(|m| m.decay_rate),
+        }
+    }
+    /// `(ṡ, ω̇_r) = (r (1 + α)/2 · ω_r, −k2 ω_r + k1 e_r)`.
+    #[inline(always)]
+    fn eval<R: Real>(p: &MasterSlaveParams<R>, x: &[R; 2], u: &[R; 1], _: &SinCos<R>) -> [R; 2] {
+        [p.arc_gain * x[1], p.input_gain * u[0] - p.decay_rate * x[1]]
     }
     /// `k2` (1/s): the eigenvalues of `A` are `0` and `−k2`.
     fn fastest_rate(&self) -> Option<f64> {
@@ -229,16 +247,30 @@ impl Dynamics<2, 1> for MasterSlaveDrive {
 }
 
 impl ExactStep<2, 1> for MasterSlaveDrive {
+    /// `1 − a = −expm1(−k2 dt)` of each lane.
+    type Coefficients<R: Real> = R;
+
+    #[inline(always)]
+    fn exact_coefficients<R: Real>(p: &MasterSlaveParams<R>, dt: f64) -> R {
+        -(p.decay_rate * -dt).exp_m1()
+    }
     /// Zero-order-hold solution: with `a = exp(−k2 dt)`, `ω∞ = (k1/k2) e_r`,
     /// `ω_r ← ω∞ + (ω_r − ω∞) a` and `s ← s + (r(1+α)/2)(ω∞ dt + (ω_r − ω∞)(1 − a)/k2)`.
-    fn exact_step(&self, state: &State<2>, input: &Input<1>, dt: f64) -> State<2> {
-        let k2 = self.decay_rate;
-        let steady = self.input_gain / k2 * input[0];
-        let one_minus_a = -(-k2 * dt).exp_m1();
-        let transient = state[1] - steady;
-        State::<2>::new(
-            state[0] + self.configuration.arc_gain() * (steady * dt + transient * one_minus_a / k2),
-            steady + transient * (1.0 - one_minus_a),
-        )
+    #[inline(always)]
+    fn exact<R: Real>(
+        p: &MasterSlaveParams<R>,
+        one_minus_a: &R,
+        x: &[R; 2],
+        u: &[R; 1],
+        _: &SinCos<R>,
+        dt: f64,
+    ) -> [R; 2] {
+        let k2 = p.decay_rate;
+        let steady = p.input_gain / k2 * u[0];
+        let transient = x[1] - steady;
+        [
+            x[0] + p.arc_gain * (steady * dt + transient * *one_minus_a / k2),
+            steady + transient * (R::splat(1.0) - *one_minus_a),
+        ]
     }
 }

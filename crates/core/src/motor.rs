@@ -23,8 +23,9 @@
 
 use crate::error::{Error, Result, check};
 use crate::integrate::{
-    Dynamics, ExactStep, Input, RK4_STABILITY_BOUND, Rk4, State, check_stable_step,
+    Dynamics, ExactStep, RK4_STABILITY_BOUND, Rk4, check_stable_step, zoh_first_order,
 };
+use crate::lanes::{Gather, Real, SinCos};
 
 /// Physical constants of a DC motor with gear head and load (notes §2, Fig. 1).
 ///
@@ -321,10 +322,17 @@ impl DcMotor {
 }
 
 impl Dynamics<1, 1> for DcMotor {
+    /// `(k1, k2 + β/J)` of each lane.
+    type Params<'a, R: Real> = (R, R);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> (R, R) {
+        (g.get(|m| m.first_order.k1), g.get(|m| m.first_order.k2))
+    }
     /// `ω̇ = −(k2 + β/J) ω + k1 e` (eq. (8)), rad/s².
-    #[inline]
-    fn derivative(&self, state: &State<1>, input: &Input<1>) -> State<1> {
-        self.first_order.derivative(state, input)
+    #[inline(always)]
+    fn eval<R: Real>(p: &(R, R), x: &[R; 1], u: &[R; 1], _: &SinCos<R>) -> [R; 1] {
+        first_order_eval(p, x, u)
     }
     /// `k2 + β/J`, 1/s.
     fn fastest_rate(&self) -> Option<f64> {
@@ -333,10 +341,28 @@ impl Dynamics<1, 1> for DcMotor {
 }
 
 impl ExactStep<1, 1> for DcMotor {
-    #[inline]
-    fn exact_step(&self, state: &State<1>, input: &Input<1>, dt: f64) -> State<1> {
-        self.first_order.exact_step(state, input, dt)
+    type Coefficients<R: Real> = (R, R);
+    #[inline(always)]
+    fn exact_coefficients<R: Real>(p: &(R, R), dt: f64) -> (R, R) {
+        zoh_first_order(p.1, p.0, dt)
     }
+    #[inline(always)]
+    fn exact<R: Real>(
+        _: &(R, R),
+        c: &(R, R),
+        x: &[R; 1],
+        u: &[R; 1],
+        _: &SinCos<R>,
+        _: f64,
+    ) -> [R; 1] {
+        [c.0 * x[0] + c.1 * u[0]]
+    }
+}
+
+/// `ω̇ = −k2 ω + k1 e` with `p = (k1, k2)`.
+#[inline(always)]
+fn first_order_eval<R: Real>(p: &(R, R), x: &[R; 1], u: &[R; 1]) -> [R; 1] {
+    [p.0 * u[0] - p.1 * x[0]]
 }
 
 /// A motor given by its identified constants (notes §2, eq. (8)):
@@ -431,10 +457,17 @@ impl FirstOrderMotor {
 }
 
 impl Dynamics<1, 1> for FirstOrderMotor {
+    /// `(k1, k2)` of each lane.
+    type Params<'a, R: Real> = (R, R);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> (R, R) {
+        (g.get(|m| m.k1), g.get(|m| m.k2))
+    }
     /// `ω̇ = −k2 ω + k1 e` (eq. (8)), rad/s².
-    #[inline]
-    fn derivative(&self, state: &State<1>, input: &Input<1>) -> State<1> {
-        State::<1>::new(self.k1 * input[0] - self.k2 * state[0])
+    #[inline(always)]
+    fn eval<R: Real>(p: &(R, R), x: &[R; 1], u: &[R; 1], _: &SinCos<R>) -> [R; 1] {
+        first_order_eval(p, x, u)
     }
     /// `k2`, 1/s.
     fn fastest_rate(&self) -> Option<f64> {
@@ -443,10 +476,21 @@ impl Dynamics<1, 1> for FirstOrderMotor {
 }
 
 impl ExactStep<1, 1> for FirstOrderMotor {
-    #[inline]
-    fn exact_step(&self, state: &State<1>, input: &Input<1>, dt: f64) -> State<1> {
-        let zoh = ZohCoefficients::first_order(self.k2, self.k1, dt);
-        State::<1>::new(zoh.step(state[0], input[0]))
+    type Coefficients<R: Real> = (R, R);
+    #[inline(always)]
+    fn exact_coefficients<R: Real>(p: &(R, R), dt: f64) -> (R, R) {
+        zoh_first_order(p.1, p.0, dt)
+    }
+    #[inline(always)]
+    fn exact<R: Real>(
+        _: &(R, R),
+        c: &(R, R),
+        x: &[R; 1],
+        u: &[R; 1],
+        _: &SinCos<R>,
+        _: f64,
+    ) -> [R; 1] {
+        [c.0 * x[0] + c.1 * u[0]]
     }
 }
 
@@ -526,10 +570,17 @@ impl CurrentDrivenMotor {
 }
 
 impl Dynamics<1, 1> for CurrentDrivenMotor {
+    /// `(k_g K_i / J, β/J)` of each lane.
+    type Params<'a, R: Real> = (R, R);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> (R, R) {
+        (g.get(|m| m.current_gain), g.get(|m| m.friction_rate))
+    }
     /// `ω̇ = (k_g K_i / J) i − (β/J) ω`, rad/s².
-    #[inline]
-    fn derivative(&self, state: &State<1>, input: &Input<1>) -> State<1> {
-        State::<1>::new(self.current_gain * input[0] - self.friction_rate * state[0])
+    #[inline(always)]
+    fn eval<R: Real>(p: &(R, R), x: &[R; 1], u: &[R; 1], _: &SinCos<R>) -> [R; 1] {
+        first_order_eval(p, x, u)
     }
     /// `β/J`, 1/s (`None` without friction: a pure integrator has no decay rate).
     fn fastest_rate(&self) -> Option<f64> {
@@ -538,10 +589,21 @@ impl Dynamics<1, 1> for CurrentDrivenMotor {
 }
 
 impl ExactStep<1, 1> for CurrentDrivenMotor {
-    #[inline]
-    fn exact_step(&self, state: &State<1>, input: &Input<1>, dt: f64) -> State<1> {
-        let zoh = ZohCoefficients::first_order(self.friction_rate, self.current_gain, dt);
-        State::<1>::new(zoh.step(state[0], input[0]))
+    type Coefficients<R: Real> = (R, R);
+    #[inline(always)]
+    fn exact_coefficients<R: Real>(p: &(R, R), dt: f64) -> (R, R) {
+        zoh_first_order(p.1, p.0, dt)
+    }
+    #[inline(always)]
+    fn exact<R: Real>(
+        _: &(R, R),
+        c: &(R, R),
+        x: &[R; 1],
+        u: &[R; 1],
+        _: &SinCos<R>,
+        _: f64,
+    ) -> [R; 1] {
+        [c.0 * x[0] + c.1 * u[0]]
     }
 }
 
@@ -575,15 +637,7 @@ impl ZohCoefficients {
     /// `(1 − a)/λ = T (e^z − 1)/z` with `z = −λT` is evaluated with `exp_m1`, so a
     /// tiny `λT` keeps full precision and `λ = 0` gives the integrator `b = g T`.
     pub(crate) fn first_order(decay_rate: f64, input_gain: f64, dt: f64) -> Self {
-        let z = -decay_rate * dt;
-        let a = z.exp();
-        let b = if z == 0.0 {
-            input_gain * dt
-        } else if z.abs() < 1.0 {
-            input_gain * dt * (z.exp_m1() / z)
-        } else {
-            input_gain * (1.0 - a) / decay_rate
-        };
+        let (a, b) = zoh_first_order(decay_rate, input_gain, dt);
         Self { a, b }
     }
 

@@ -33,7 +33,8 @@
 //! own question: does the switched signal make the motor respond "in the same way"?).
 
 use crate::error::{Error, Result, check};
-use crate::integrate::{Dynamics, ExactStep, Input, State};
+use crate::integrate::{Dynamics, ExactStep, Input, State, zoh_first_order};
+use crate::lanes::{Gather, Real, SinCos};
 use crate::motor::{DcMotor, ZohCoefficients};
 
 /// Largest number of switching periods per command period [`SwitchedPwm`] accepts,
@@ -353,17 +354,6 @@ impl PwmMotor {
         &self.driver
     }
 
-    /// Decay rate `k2 |d|/100 + β/J` (1/s) and forcing `k1 V_s d/100` (rad/s²) of the
-    /// averaged model at duty `d`, clamped to `[−100, 100]` as the driver would.
-    fn averaged_rates(&self, duty: f64) -> (f64, f64) {
-        let fraction = duty.clamp(-100.0, 100.0) / 100.0;
-        let m = &self.motor;
-        (
-            m.k2() * fraction.abs() + m.friction_rate(),
-            m.k1() * self.driver.supply_voltage * fraction,
-        )
-    }
-
     /// The steady output-shaft speed at a constant `duty` (percent), rad/s:
     /// `k1 V_s (d/100) / (k2 |d|/100 + β/J)` (MODELS.md §8's model-based `f(d)`).
     ///
@@ -376,17 +366,52 @@ impl PwmMotor {
     /// [`Error::OutOfRange`] or [`Error::NotFinite`] naming `duty`.
     pub fn steady_speed(&self, duty: f64) -> Result<f64> {
         let duty = check::in_range("duty", duty, -100.0, 100.0)?;
-        let (decay, forcing) = self.averaged_rates(duty);
+        let p = Self::params::<f64>(&Gather::one(self));
+        let (decay, forcing) = averaged_rates(&p, duty);
         Ok(if forcing == 0.0 { 0.0 } else { forcing / decay })
     }
 }
 
+/// Per-lane constants of [`PwmMotor`]: `k2` and `β/J` (1/s), `k1 V_s` (rad/s²).
+#[derive(Debug, Clone, Copy)]
+pub struct PwmMotorParams<R> {
+    k2: R,
+    friction_rate: R,
+    forcing_gain: R,
+}
+
+/// Decay rate `k2 |d|/100 + β/J` (1/s) and forcing `k1 V_s d/100` (rad/s²) of the
+/// averaged model at duty `d` (percent), clamped to `[−100, 100]` as the driver would.
+#[inline(always)]
+fn averaged_rates<R: Real>(p: &PwmMotorParams<R>, duty: R) -> (R, R) {
+    let fraction = duty.clamp(-100.0, 100.0) / 100.0;
+    (
+        p.k2 * fraction.abs() + p.friction_rate,
+        p.forcing_gain * fraction,
+    )
+}
+
 impl Dynamics<1, 1> for PwmMotor {
+    type Params<'a, R: Real> = PwmMotorParams<R>;
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> PwmMotorParams<R> {
+        PwmMotorParams {
+            k2: g.get(|m| m.motor.k2()),
+            friction_rate: g.get(|m| m.motor.friction_rate()),
+            forcing_gain: g.get(|m| m.motor.k1() * m.driver.supply_voltage),
+        }
+    }
     /// `ω̇ = −k2 ω + k1 f(d, ω) − (β/J) ω`, rad/s², with `d` clamped to `[−100, 100]`.
-    #[inline]
-    fn derivative(&self, state: &State<1>, input: &Input<1>) -> State<1> {
-        let (decay, forcing) = self.averaged_rates(input[0]);
-        State::<1>::new(forcing - decay * state[0])
+    #[inline(always)]
+    fn eval<R: Real>(p: &PwmMotorParams<R>, x: &[R; 1], u: &[R; 1], _: &SinCos<R>) -> [R; 1] {
+        let (decay, forcing) = averaged_rates(p, u[0]);
+        [forcing - decay * x[0]]
+    }
+    /// `k2 + β/J` (1/s), the decay rate at full duty `|d| = 100`, the largest the
+    /// averaged model reaches (it grows with `|d|`), so the worst case for a step.
+    fn fastest_rate(&self) -> Option<f64> {
+        Some(self.motor.decay_rate())
     }
     /// The duty cycle must lie in `[−100, 100]` % (notes §3).
     fn check_input(&self, input: &Input<1>) -> Result<()> {
@@ -395,11 +420,23 @@ impl Dynamics<1, 1> for PwmMotor {
 }
 
 impl ExactStep<1, 1> for PwmMotor {
-    #[inline]
-    fn exact_step(&self, state: &State<1>, input: &Input<1>, dt: f64) -> State<1> {
-        let (decay, forcing) = self.averaged_rates(input[0]);
-        let zoh = ZohCoefficients::first_order(decay, 1.0, dt);
-        State::<1>::new(zoh.step(state[0], forcing))
+    type Coefficients<R: Real> = ();
+    #[inline(always)]
+    fn exact_coefficients<R: Real>(_: &PwmMotorParams<R>, _: f64) {}
+    /// The averaged model is linear in `ω` at a held duty: its zero-order-hold
+    /// solution, with coefficients that depend on the duty of the step.
+    #[inline(always)]
+    fn exact<R: Real>(
+        p: &PwmMotorParams<R>,
+        _: &(),
+        x: &[R; 1],
+        u: &[R; 1],
+        _: &SinCos<R>,
+        dt: f64,
+    ) -> [R; 1] {
+        let (decay, forcing) = averaged_rates(p, u[0]);
+        let (a, b) = zoh_first_order(decay, R::splat(1.0), dt);
+        [a * x[0] + b * forcing]
     }
 }
 

@@ -1,5 +1,5 @@
-//! Batched rollouts of many robots, open and closed loop (MODELS.md §9; benchmark
-//! workloads in `BENCHMARKS.md`).
+//! Batched rollouts of many robots, open and closed loop (notes §9 "integration";
+//! the benchmark workloads are on the [benchmarks](crate::benchmarks) page).
 //!
 //! A rollout advances `N` robots ("the batch") by `T` fixed steps of `dt` seconds with
 //! a [`FixedStep`] method, the input held over each step (zero-order hold). Everything
@@ -27,13 +27,15 @@
 //! # Policy
 //! - `N ≥ 1` robots (an empty batch is an [`Error::Invalid`] on `robots`); `T ≥ 0`
 //!   steps (with `T = 0` the trajectory is the initial states alone).
-//! - Everything is validated before any work starts: shapes give
-//!   [`Error::Shape`] naming the buffer with the expected and the given shape, `dt`
-//!   goes through [`check::time_step`] and, for every model, through
+//! - Everything but the controls' values is validated before any work starts: shapes
+//!   give [`Error::Shape`] naming the buffer with the expected and the given shape,
+//!   `dt` goes through [`check::time_step`] and, for every model, through
 //!   [`check_stable_step`] (a step past the method's stability bound for the model's
-//!   [`fastest_rate`](Dynamics::fastest_rate) is an [`Error::StepTooLarge`]), an
-//!   output too large to address gives [`Error::TooLarge`]. No input can make a
-//!   rollout panic.
+//!   [`fastest_rate`](Dynamics::fastest_rate) is an [`Error::StepTooLarge`]); a
+//!   closed loop also checks the controller's
+//!   [`closed_loop_rate`](Controller::closed_loop_rate)
+//!   ([`check_stable_closed_loop`]); an output too large to address gives
+//!   [`Error::TooLarge`]. No input can make a rollout panic.
 //! - Work is split over robots with rayon in fixed chunks of [`ROBOTS_PER_TASK`]
 //!   robots. Each robot's arithmetic depends only on its own inputs, never on the
 //!   chunking or the thread count, so results are bit-identical whatever the pool.
@@ -41,35 +43,55 @@
 //!   small constant per thread. The output is written by the threads that compute
 //!   it, so fresh memory (e.g. from [`Batch::zeroed_output`], on huge pages where
 //!   the OS offers them, or `numpy.zeros`) is first touched in parallel.
+//! - A divergence check, on by default ([`Batch::with_finite_check`]), returns
+//!   [`Error::NonFiniteState`] for the lowest-numbered robot whose state became NaN,
+//!   infinite or larger in magnitude than [`Batch::with_state_limit`] (default
+//!   [`DEFAULT_STATE_LIMIT`] = 1e10, MuJoCo's threshold), at the first such step and
+//!   component, with the likely cause. It looks at the states every 32 steps and
+//!   replays that tile to find the step, so it costs under 1 %.
 //! - Optional: a cancellation flag ([`Batch::with_cancel`]) checked every
-//!   [`CANCEL_CHECK_STEPS`] steps returns [`Error::Interrupted`]; a finite check
-//!   ([`Batch::with_finite_check`]) returns [`Error::NonFiniteState`] for the
-//!   lowest-numbered robot whose state turned NaN or infinite, at the first such
-//!   step. On any error the output's contents are unspecified.
+//!   [`CANCEL_CHECK_STEPS`] steps returns [`Error::Interrupted`].
+//! - Errors found before the first step (shapes, `dt`, stability, memory) leave the
+//!   output untouched; after an error found during the run ([`Error::Interrupted`],
+//!   [`Error::NonFiniteState`], an inadmissible control) the output's contents are
+//!   unspecified.
 //!
-//! # Fast kernels
-//! [`rollout`] and [`rollout_closed_loop`] route `Unicycle` + [`Rk4`] (open loop, and
-//! closed loop under `HandTracker<CircleReference>`) and `CoupledDrive` + [`Rk4`] to
-//! structure-of-arrays SIMD kernels, blocks of 8 robots in lock-step (16 for the
-//! tracker on AVX-512), compiled for AVX-512, AVX2 and the build's baseline (SSE2 on
-//! x86-64) and chosen at run time for the CPU (no `-C target-cpu` needed). Every other model, method or controller
-//! takes the generic scalar path ([`rollout_generic`], [`rollout_closed_loop_generic`]);
-//! the choice is made from the types alone, so callers (and the Python binding) get
-//! the fast path without asking.
+//! # One engine for every model
+//! The engine knows no model: it runs any [`Dynamics`] with any [`FixedStep`]
+//! method ([`Euler`](crate::Euler), [`Rk4`], [`Exact`](crate::Exact)), open loop or
+//! under any [`Controller`], on blocks of robots in lock-step, each robot one lane of
+//! a [`Lanes<8>`](crate::lanes::Lanes) (see [`crate::lanes`]). A model written against
+//! [`Real`](crate::lanes::Real) — the library's or a user's — gets the SIMD path
+//! without any code of its own here; per-robot parameters are gathered into lanes once
+//! per block.
 //!
-//! - Accuracy: the kernels agree with the generic path to 1e-12 (max abs difference,
-//!   tested on workloads W1–W3; measured about 5e-15). They round differently only
-//!   because they compute `sin`/`cos` by polynomials (≤ 2 ulp) and by the
-//!   angle-addition identities: within one RK4 step the stage headings are small
-//!   rotations of the step's heading, and a step's heading `sin, cos` are carried to
-//!   the next, recomputed from the stored heading every 32 steps to bound drift.
-//! - They use no fused multiply-add, so all instruction sets give the same bits.
-//!   [`simd_level`] names the one in use; the environment variable
-//!   `DIFFDRIVE_SIMD=avx2` or `=portable` lowers it (read once per process).
+//! - The block loop is compiled for AVX-512, AVX2 and the build's baseline (SSE2 on
+//!   x86-64) and chosen at run time for the CPU (no `-C target-cpu` needed);
+//!   [`simd_level`] names the one in use, and the environment variable
+//!   `DIFFDRIVE_SIMD=avx2` or `=portable` lowers it (read once per process; an
+//!   unknown value is reported on standard error and ignored).
+//! - Accuracy: the lane path agrees with the scalar path ([`rollout_scalar`],
+//!   [`rollout_closed_loop_scalar`]: one robot at a time in `f64`, the textbook
+//!   evaluation) to 1e-12 on every model, tested. They round differently only where
+//!   lanes compute `sin`/`cos` by polynomials (≤ 2 ulp) and carry a heading's
+//!   `sin, cos` by small rotations across RK4 stages and steps (recomputed from the
+//!   stored heading every 32 steps to bound drift).
+//! - The lanes use no fused multiply-add, so every instruction set, and every thread
+//!   count and chunking, gives the same bits.
 //! - Memory: each thread keeps one tile of 32 steps of controls and states on its
-//!   stack (about 14 KiB); the measured peak of a W1 trajectory rollout
-//!   (4096 × 1001 × 3, through Python) is the 96 096 KiB output plus 4 KiB, of W2's
-//!   the 160 160 KiB output plus 4 KiB.
+//!   stack (under 24 KiB); the measured peak of a W1 trajectory rollout
+//!   (4096 × 1001 × 3, through Python) is the 96 096 KiB output plus a few KiB.
+//!
+//! # Inputs read while the rollout runs
+//! The engine reads each tile of controls when it reaches it and checks every row
+//! it reads with the model's [`check_input`](Dynamics::check_input): a control that
+//! is inadmissible when it is read is always refused, with
+//! [`Error::Invalid`] naming `controls[robot, step]`, whenever it was written.
+//! Buffers shared with other threads (NumPy arrays another Python thread may write
+//! while the GIL is released) are read through relaxed atomic loads
+//! ([`Controls::shared`], [`InitialStates::shared`]), never as a Rust slice, so a
+//! concurrent writer is not undefined behaviour; which value of a concurrently
+//! written element a rollout sees is unspecified.
 //!
 //! # Example
 //! ```
@@ -112,29 +134,32 @@
 //! # Ok::<(), diffdrive_core::Error>(())
 //! ```
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::marker::PhantomData;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use rayon::prelude::*;
 
 use crate::error::{Error, Result, check};
-use crate::integrate::{Dynamics, FixedStep, Input, Rk4, State, check_stable_step};
+use crate::integrate::{Dynamics, FixedStep, check_stable_closed_loop, check_stable_step};
+use crate::lanes::{Lanes, Real};
 
 mod buffer;
-mod fast;
-mod simd;
+mod dispatch;
+mod engine;
 
+pub use crate::integrate::Controller;
 pub use buffer::OutputBuffer;
 
-/// A state-feedback law evaluated once per step inside a closed-loop rollout.
-///
-/// It is a pure function of the robot index (for per-robot references), the time at
-/// the start of the step `t = k·dt` (s) and the state at that time; the returned input
-/// is held over the step (zero-order hold). Being pure, it gives the same results
-/// whatever the thread count.
-pub trait Controller<const NX: usize, const NU: usize>: Send + Sync {
-    /// The input to hold over the step that starts at time `t` for robot `robot`.
-    fn control(&self, robot: usize, t: f64, state: &State<NX>) -> Input<NU>;
-}
+use engine::{Inputs, Job, NoController};
+
+/// Robots per block of the SIMD path: one AVX-512 register, two AVX2 or four SSE2
+/// registers per quantity (measured on the unicycle and coupled-drive workloads, 8
+/// lanes beat 4 on every instruction set).
+const LANES: usize = 8;
+
+/// The default [`Batch::with_state_limit`]: a state component beyond `1e10` in
+/// magnitude (in its SI unit) is taken as divergence, as MuJoCo does.
+pub const DEFAULT_STATE_LIMIT: f64 = 1e10;
 
 /// Robots per rayon task. Fixed (not derived from the thread count) and a multiple of
 /// every SIMD lane count, so no robot's arithmetic depends on the pool.
@@ -165,12 +190,14 @@ pub struct Batch<'a> {
     dt: f64,
     output: Output,
     finite_check: bool,
+    state_limit: f64,
     cancel: Option<&'a AtomicBool>,
 }
 
 impl<'a> Batch<'a> {
     /// A batch of `robots` `N ≥ 1` robots advanced by `steps` `T ≥ 0` steps of `dt`
-    /// seconds (finite, > 0), writing `output`. No cancellation, no finite check.
+    /// seconds (finite, > 0), writing `output`. No cancellation; the divergence
+    /// check on, at [`DEFAULT_STATE_LIMIT`].
     ///
     /// # Errors
     /// [`Error::Invalid`] naming `robots` for `N = 0`; [`Error::NotFinite`] or
@@ -188,17 +215,44 @@ impl<'a> Batch<'a> {
             steps,
             dt: check::time_step(dt)?,
             output,
-            finite_check: false,
+            finite_check: true,
+            state_limit: DEFAULT_STATE_LIMIT,
             cancel: None,
         })
     }
 
-    /// Check after every step that each state is finite, stopping with
-    /// [`Error::NonFiniteState`] at the first NaN or infinity (lowest robot index,
-    /// then first step). Costs a few percent; off by default.
+    /// Whether to check that every state stays finite and within the
+    /// [state limit](Self::with_state_limit), stopping with
+    /// [`Error::NonFiniteState`] at the first violation (lowest robot index, then
+    /// first step, then first component). On by default; it looks at the states once
+    /// every 32 steps (and replays those 32 steps to find the step), costing under
+    /// 1 %. Off, a diverging robot's output fills with NaN or infinities silently.
     pub fn with_finite_check(mut self, enabled: bool) -> Self {
         self.finite_check = enabled;
         self
+    }
+
+    /// The magnitude (in each state component's SI unit, > 0, may be `+∞`) beyond
+    /// which the divergence check reports a state, as for NaN and infinity; default
+    /// [`DEFAULT_STATE_LIMIT`].
+    ///
+    /// # Errors
+    /// [`Error::NotPositive`] (or [`Error::NotFinite`] for NaN) naming `state_limit`.
+    pub fn with_state_limit(mut self, limit: f64) -> Result<Self> {
+        if limit.is_nan() {
+            return Err(Error::NotFinite {
+                name: "state_limit",
+                value: limit,
+            });
+        }
+        if limit <= 0.0 {
+            return Err(Error::NotPositive {
+                name: "state_limit",
+                value: limit,
+            });
+        }
+        self.state_limit = limit;
+        Ok(self)
     }
 
     /// Stop with [`Error::Interrupted`] soon after `flag` becomes `true` (it is read
@@ -225,9 +279,13 @@ impl<'a> Batch<'a> {
     pub fn output(&self) -> Output {
         self.output
     }
-    /// Whether the finite check is on.
+    /// Whether the divergence check is on.
     pub fn finite_check(&self) -> bool {
         self.finite_check
+    }
+    /// The divergence check's state limit.
+    pub fn state_limit(&self) -> f64 {
+        self.state_limit
     }
 
     /// Rows of output per robot: `T + 1` for [`Output::Trajectory`], 1 for
@@ -288,22 +346,123 @@ impl<'a> Batch<'a> {
     }
 }
 
-/// Initial states as a flat row-major `(rows, NX)` slice, `rows` = `N` (one state per
-/// robot) or 1 (shared by every robot). Units are the model's state units.
+/// A read-only view of `f64` values: a Rust slice, or memory that other threads may
+/// write concurrently (read through relaxed atomic loads).
+#[derive(Clone, Copy)]
+pub(crate) struct Values<'a> {
+    ptr: *const f64,
+    len: usize,
+    shared: bool,
+    _borrow: PhantomData<&'a [f64]>,
+}
+
+// SAFETY: a `Values` is a read-only view like `&[f64]` (plain) or `&[AtomicU64]`
+// (shared), both of which are `Send` and `Sync`; it never writes.
+unsafe impl Send for Values<'_> {}
+// SAFETY: as above.
+unsafe impl Sync for Values<'_> {}
+
+impl std::fmt::Debug for Values<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Values")
+            .field("len", &self.len)
+            .field("shared", &self.shared)
+            .finish()
+    }
+}
+
+impl<'a> Values<'a> {
+    fn slice(values: &'a [f64]) -> Self {
+        Self {
+            ptr: values.as_ptr(),
+            len: values.len(),
+            shared: false,
+            _borrow: PhantomData,
+        }
+    }
+
+    /// # Safety
+    /// As [`Controls::shared`].
+    unsafe fn shared(ptr: *const f64, len: usize) -> Self {
+        Self {
+            ptr,
+            len,
+            shared: true,
+            _borrow: PhantomData,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Copy `rows.len()` rows of `N` values starting at value `at`.
+    ///
+    /// # Panics
+    /// If the rows reach beyond the values (the rollout's shape checks rule it out).
+    #[inline(always)]
+    fn copy_rows<const N: usize>(&self, at: usize, rows: &mut [[f64; N]]) {
+        let out = rows.as_flattened_mut();
+        let n = out.len();
+        assert!(
+            at <= self.len && n <= self.len - at,
+            "read of {n} values at {at} beyond {}",
+            self.len
+        );
+        if self.shared {
+            for (i, v) in out.iter_mut().enumerate() {
+                // SAFETY: `at + i < len`, and `shared`'s contract makes
+                // `ptr .. ptr + len` valid, 8-byte aligned memory for the borrow,
+                // written by others (if at all) only through aligned 8-byte stores,
+                // so an atomic load of each element is sound.
+                let bits =
+                    unsafe { (*self.ptr.add(at + i).cast::<AtomicU64>()).load(Ordering::Relaxed) };
+                *v = f64::from_bits(bits);
+            }
+        } else {
+            // SAFETY: `ptr .. ptr + len` is the slice `slice` was built from, alive and
+            // unmodified for the borrow `'a`; `at + n <= len`.
+            out.copy_from_slice(unsafe { std::slice::from_raw_parts(self.ptr.add(at), n) });
+        }
+    }
+}
+
+/// Initial states as a flat row-major `(rows, NX)` buffer, `rows` = `N` (one state
+/// per robot) or 1 (shared by every robot). Units are the model's state units.
 #[derive(Debug, Clone, Copy)]
 pub struct InitialStates<'a> {
-    values: &'a [f64],
+    values: Values<'a>,
     rows: usize,
 }
 
 impl<'a> InitialStates<'a> {
     /// `values` of shape `(rows, NX)`, checked against the batch at the rollout call.
     pub fn new(values: &'a [f64], rows: usize) -> Self {
-        Self { values, rows }
+        Self {
+            values: Values::slice(values),
+            rows,
+        }
     }
-    /// The flat values.
-    pub fn values(&self) -> &'a [f64] {
-        self.values
+    /// `len` values at `ptr` of shape `(rows, NX)` that other threads may write while
+    /// the rollout reads them (e.g. a NumPy array while the GIL is released): they are
+    /// read through relaxed atomic loads, never as a slice.
+    ///
+    /// # Safety
+    /// As [`Controls::shared`].
+    pub unsafe fn shared(ptr: *const f64, len: usize, rows: usize) -> Self {
+        Self {
+            // SAFETY: the caller's contract is `Values::shared`'s.
+            values: unsafe { Values::shared(ptr, len) },
+            rows,
+        }
+    }
+    /// Number of values.
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+    /// Whether there are no values.
+    pub fn is_empty(&self) -> bool {
+        self.values.len() == 0
     }
     /// Leading dimension, `N` or 1.
     pub fn rows(&self) -> usize {
@@ -311,12 +470,12 @@ impl<'a> InitialStates<'a> {
     }
 }
 
-/// Open-loop controls as a flat row-major `(rows, steps, NU)` slice: `rows` = `N` or 1
-/// (broadcast over robots), `steps` = `T` or 1 (held for every step). Units are the
+/// Open-loop controls as a flat row-major `(rows, steps, NU)` buffer: `rows` = `N` or
+/// 1 (broadcast over robots), `steps` = `T` or 1 (held for every step). Units are the
 /// model's input units; input `(n, k)` is held over `[k·dt, (k+1)·dt)`.
 #[derive(Debug, Clone, Copy)]
 pub struct Controls<'a> {
-    values: &'a [f64],
+    values: Values<'a>,
     rows: usize,
     steps: usize,
 }
@@ -326,14 +485,36 @@ impl<'a> Controls<'a> {
     /// rollout call.
     pub fn new(values: &'a [f64], rows: usize, steps: usize) -> Self {
         Self {
-            values,
+            values: Values::slice(values),
             rows,
             steps,
         }
     }
-    /// The flat values.
-    pub fn values(&self) -> &'a [f64] {
-        self.values
+    /// `len` values at `ptr` of shape `(rows, steps, NU)` that other threads may write
+    /// while the rollout reads them (e.g. a NumPy array while the GIL is released):
+    /// each tile is read through relaxed atomic loads when the engine reaches it and
+    /// checked admissible then (see the [module docs](self#inputs-read-while-the-rollout-runs)).
+    ///
+    /// # Safety
+    /// For the lifetime `'a`: `ptr` is non-null, 8-byte aligned and valid for reads of
+    /// `len` consecutive `f64` (one allocation that is not freed); any concurrent
+    /// writer writes whole, aligned 8-byte values (as NumPy does for float64); no
+    /// Rust reference to the memory is used mutably meanwhile.
+    pub unsafe fn shared(ptr: *const f64, len: usize, rows: usize, steps: usize) -> Self {
+        Self {
+            // SAFETY: the caller's contract is `Values::shared`'s.
+            values: unsafe { Values::shared(ptr, len) },
+            rows,
+            steps,
+        }
+    }
+    /// Number of values.
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+    /// Whether there are no values.
+    pub fn is_empty(&self) -> bool {
+        self.values.len() == 0
     }
     /// Leading dimension, `N` or 1.
     pub fn rows(&self) -> usize {
@@ -352,10 +533,11 @@ pub(crate) struct Plan<'a> {
     pub dt: f64,
     pub trajectory: bool,
     pub finite_check: bool,
+    pub state_limit: f64,
     pub cancel: Option<&'a AtomicBool>,
-    pub initial: &'a [f64],
+    pub initial: Values<'a>,
     pub initial_shared: bool,
-    pub controls: &'a [f64],
+    pub controls: Values<'a>,
     pub controls_shared_robots: bool,
     pub controls_shared_steps: bool,
     /// Values per control row (`T` or 1 steps times `NU`).
@@ -376,13 +558,12 @@ impl Plan<'_> {
     pub fn cancelled(&self) -> bool {
         self.cancel.is_some_and(|f| f.load(Ordering::Relaxed))
     }
-    /// Initial state of robot `n` (first `nx` values from the returned slice).
+    /// Offset of robot `n`'s initial state in the initial values.
     #[inline]
-    pub fn initial_of(&self, n: usize, nx: usize) -> &[f64] {
-        let row = if self.initial_shared { 0 } else { n };
-        &self.initial[row * nx..(row + 1) * nx]
+    pub fn initial_offset(&self, n: usize, nx: usize) -> usize {
+        if self.initial_shared { 0 } else { n * nx }
     }
-    /// Offset of control `(n, k)` in the controls slice.
+    /// Offset of control `(n, k)` in the control values.
     #[inline]
     pub fn control_offset(&self, n: usize, k: usize, nu: usize) -> usize {
         let row = if self.controls_shared_robots { 0 } else { n };
@@ -432,7 +613,7 @@ fn validate<'a>(
         ));
     }
     let (controls_values, shared_robots, shared_steps, control_row) = match controls {
-        None => (&[][..], true, true, 0),
+        None => (Values::slice(&[]), true, true, 0),
         Some(c) => {
             if (c.rows != 1 && c.rows != n) || (c.steps != 1 && c.steps != t) {
                 return Err(shape_error(
@@ -478,6 +659,7 @@ fn validate<'a>(
         dt: batch.dt,
         trajectory: batch.output == Output::Trajectory,
         finite_check: batch.finite_check,
+        state_limit: batch.state_limit,
         cancel: batch.cancel,
         initial: initial.values,
         initial_shared: initial.rows == 1,
@@ -486,74 +668,6 @@ fn validate<'a>(
         controls_shared_steps: shared_steps,
         control_row,
     })
-}
-
-/// [`validate`] plus: every model must be stable at the batch's step under `method`.
-fn prepare<'a, M, S, const NX: usize, const NU: usize>(
-    method: S,
-    models: &[M],
-    batch: &Batch<'a>,
-    initial: InitialStates<'a>,
-    controls: Option<Controls<'a>>,
-    output: usize,
-) -> Result<Plan<'a>>
-where
-    M: Dynamics<NX, NU>,
-    S: FixedStep<M, NX, NU>,
-{
-    let plan = validate(batch, NX, NU, models.len(), initial, controls, output)?;
-    models
-        .iter()
-        .try_for_each(|m| check_stable_step(method, m, plan.dt))?;
-    if let Some(c) = controls {
-        check_control_rows(models, c, batch.robots)?;
-    }
-    Ok(plan)
-}
-
-/// Every open-loop control row must be admissible for the model(s) that will read it
-/// ([`Dynamics::check_input`]); the error names the row as `controls[robot, step]`.
-/// For models that accept every input the loop has no effect and compiles away.
-fn check_control_rows<M, const NX: usize, const NU: usize>(
-    models: &[M],
-    controls: Controls<'_>,
-    robots: usize,
-) -> Result<()>
-where
-    M: Dynamics<NX, NU>,
-{
-    if controls.steps == 0 {
-        return Ok(());
-    }
-    for (row, values) in controls.values.chunks_exact(NU).enumerate() {
-        let (robot, step) = (row / controls.steps, row % controls.steps);
-        let input = Input::<NU>::from_column_slice(values);
-        // Shared models read every row; per-robot models read their own robot's rows,
-        // or every robot's model reads a shared row.
-        let readers = if models.len() == 1 {
-            0..1
-        } else if controls.rows == robots {
-            robot..robot + 1
-        } else {
-            0..models.len()
-        };
-        for m in &models[readers] {
-            m.check_input(&input).map_err(|e| Error::Invalid {
-                name: "controls",
-                value: match e {
-                    Error::NotFinite { value, .. }
-                    | Error::NotPositive { value, .. }
-                    | Error::Negative { value, .. }
-                    | Error::OutOfRange { value, .. }
-                    | Error::Invalid { value, .. }
-                    | Error::Saturated { value, .. } => value,
-                    _ => f64::NAN,
-                },
-                rule: format!("row [{robot}, {step}] is not admissible: {e}"),
-            })?;
-        }
-    }
-    Ok(())
 }
 
 /// Memory the OS reports as available for new allocations, in bytes (Linux:
@@ -626,90 +740,123 @@ where
     first.map_or(Ok(()), |(_, e)| Err(e))
 }
 
-/// Where a generic rollout takes the input of robot `n` at step `k`.
-trait InputSource<const NX: usize, const NU: usize>: Sync {
-    fn input(&self, plan: &Plan<'_>, robot: usize, step: usize, state: &State<NX>) -> Input<NU>;
-}
-
-struct OpenLoop;
-
-impl<const NX: usize, const NU: usize> InputSource<NX, NU> for OpenLoop {
-    #[inline]
-    fn input(&self, plan: &Plan<'_>, robot: usize, step: usize, _: &State<NX>) -> Input<NU> {
-        let at = plan.control_offset(robot, step, NU);
-        Input::<NU>::from_column_slice(&plan.controls[at..at + NU])
+/// The error for control `(robot, step)` refused by the model's
+/// [`check_input`](Dynamics::check_input): `controls[n, k]` in the controls' own
+/// coordinates (0 along a broadcast axis).
+pub(crate) fn inadmissible(plan: &Plan<'_>, robot: usize, step: usize, e: Error) -> Error {
+    let n = if plan.controls_shared_robots {
+        0
+    } else {
+        robot
+    };
+    let k = if plan.controls_shared_steps { 0 } else { step };
+    Error::Invalid {
+        name: "controls",
+        value: match e {
+            Error::NotFinite { value, .. }
+            | Error::NotPositive { value, .. }
+            | Error::Negative { value, .. }
+            | Error::OutOfRange { value, .. }
+            | Error::Invalid { value, .. }
+            | Error::Saturated { value, .. } => value,
+            _ => f64::NAN,
+        },
+        rule: format!("row [{n}, {k}] is not admissible: {e}"),
     }
 }
 
-struct ClosedLoop<'c, C>(&'c C);
-
-impl<C, const NX: usize, const NU: usize> InputSource<NX, NU> for ClosedLoop<'_, C>
-where
-    C: Controller<NX, NU>,
-{
-    #[inline]
-    fn input(&self, plan: &Plan<'_>, robot: usize, step: usize, state: &State<NX>) -> Input<NU> {
-        self.0.control(robot, step as f64 * plan.dt, state)
-    }
-}
-
-/// The generic scalar path: one robot at a time, `method.step` per step.
-fn generic<M, S, I, const NX: usize, const NU: usize>(
-    method: S,
-    models: &[M],
-    source: &I,
+/// The likely cause of a divergence, for [`Error::NonFiniteState`].
+fn divergence_cause(
     plan: &Plan<'_>,
-    output: &mut [f64],
-) -> Result<()>
+    method: &str,
+    model_rate: Option<f64>,
+    controller_rate: Option<f64>,
+) -> String {
+    let mut cause = format!(
+        "NaN, infinite or beyond the state limit {:e}; likely causes: ",
+        plan.state_limit
+    );
+    if let Some(rate) = controller_rate {
+        cause += &format!(
+            "the closed loop is too fast for dt = {} s with {method} (controller rate              {rate} 1/s, rate·dt = {:.3}), or ",
+            plan.dt,
+            rate * plan.dt
+        );
+    }
+    match model_rate {
+        Some(rate) => {
+            cause += &format!(
+                "dt = {} s too large for the model (fastest rate {rate} 1/s, rate·dt =                  {:.3}) at the states reached, or ",
+                plan.dt,
+                rate * plan.dt
+            )
+        }
+        None => cause += &format!("dt = {} s too large for the dynamics, or ", plan.dt),
+    }
+    cause + "an extreme input, initial state or parameter"
+}
+
+/// Fill in the cause of a divergence reported by the engine.
+fn with_cause(result: Result<()>, cause: impl FnOnce() -> String) -> Result<()> {
+    match result {
+        Err(Error::NonFiniteState {
+            robot,
+            step,
+            component,
+            value,
+            ..
+        }) => Err(Error::NonFiniteState {
+            robot,
+            step,
+            component,
+            value,
+            cause: cause(),
+        }),
+        other => other,
+    }
+}
+
+/// The largest [`fastest_rate`](Dynamics::fastest_rate) among `models`.
+fn fastest_model_rate<M: Dynamics<NX, NU>, const NX: usize, const NU: usize>(
+    models: &[M],
+) -> Option<f64> {
+    models
+        .iter()
+        .filter_map(Dynamics::fastest_rate)
+        .reduce(f64::max)
+}
+
+/// Shapes, `dt`, memory, and every model stable at `dt` under `S`.
+fn prepare<'a, M, S, const NX: usize, const NU: usize>(
+    models: &[M],
+    batch: &Batch<'a>,
+    initial: InitialStates<'a>,
+    controls: Option<Controls<'a>>,
+    output: usize,
+) -> Result<Plan<'a>>
 where
     M: Dynamics<NX, NU>,
-    S: FixedStep<M, NX, NU>,
-    I: InputSource<NX, NU>,
+    S: FixedStep<M, NX, NU> + Default,
 {
-    let stride = plan.out_stride(NX);
-    for_each_chunk(plan, NX, output, |first, chunk| {
-        for (i, out) in chunk.chunks_exact_mut(stride).enumerate() {
-            let n = first + i;
-            let model = &models[if models.len() == 1 { 0 } else { n }];
-            let mut x = State::<NX>::from_column_slice(plan.initial_of(n, NX));
-            if plan.trajectory {
-                out[..NX].copy_from_slice(x.as_slice());
-            }
-            for k in 0..plan.steps {
-                if k.is_multiple_of(CANCEL_CHECK_STEPS) && k > 0 && plan.cancelled() {
-                    return Err(Error::Interrupted);
-                }
-                let u = source.input(plan, n, k, &x);
-                x = method.step(model, &x, &u, plan.dt);
-                if plan.finite_check && !x.iter().all(|v| v.is_finite()) {
-                    return Err(Error::NonFiniteState { robot: n, step: k });
-                }
-                if plan.trajectory {
-                    out[(k + 1) * NX..(k + 2) * NX].copy_from_slice(x.as_slice());
-                }
-            }
-            if !plan.trajectory {
-                out.copy_from_slice(x.as_slice());
-            }
-        }
-        Ok(())
-    })
+    let plan = validate(batch, NX, NU, models.len(), initial, controls, output)?;
+    models
+        .iter()
+        .try_for_each(|m| check_stable_step(S::default(), m, plan.dt))?;
+    Ok(plan)
 }
 
-/// Open-loop rollout of `N` robots with `method`, routed to a SIMD kernel when one
-/// exists for `(M, S)` (see the [module docs](self#fast-kernels)) and to
-/// [`rollout_generic`] otherwise.
+/// Open-loop rollout of `N` robots with `method`, on the SIMD path for every model
+/// and method (see the [module docs](self#one-engine-for-every-model)).
 ///
 /// - `models`: `[M; N]` (one per robot, e.g. Monte Carlo over constants) or `[M; 1]`.
 /// - `initial`: `(N | 1, NX)` states; `controls`: `(N | 1, T | 1, NU)` inputs.
 /// - `output`: `(N, T + 1, NX)` or `(N, NX)` per [`Batch::output`], overwritten.
 ///
-/// The `'static` bounds let the router recognise the model type; a model that
-/// borrows data can use [`rollout_generic`].
-///
 /// # Errors
 /// [`Error::Shape`] for a buffer of the wrong size (naming it, expected vs given),
-/// [`Error::StepTooLarge`] for a model that is unstable at `dt`, [`Error::TooLarge`], [`Error::Interrupted`], [`Error::NonFiniteState`] as in the
+/// [`Error::StepTooLarge`] for a model that is unstable at `dt`, [`Error::TooLarge`],
+/// [`Error::Invalid`] naming `controls[n, k]` for an inadmissible control,
+/// [`Error::Interrupted`], [`Error::NonFiniteState`] as in the
 /// [module policy](self#policy).
 pub fn rollout<M, S, const NX: usize, const NU: usize>(
     method: S,
@@ -720,25 +867,19 @@ pub fn rollout<M, S, const NX: usize, const NU: usize>(
     output: &mut [f64],
 ) -> Result<()>
 where
-    M: Dynamics<NX, NU> + 'static,
-    S: FixedStep<M, NX, NU> + 'static,
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU> + Default,
 {
-    let plan = prepare(method, models, batch, initial, Some(controls), output.len())?;
-    if is::<S, Rk4>()
-        && let Some(done) = fast::open_loop(models, &plan, output)
-    {
-        return done;
-    }
-    generic(method, models, &OpenLoop, &plan, output)
+    open_loop::<M, S, Lanes<LANES>, NX, NU>(method, models, initial, controls, batch, output)
 }
 
-/// Open-loop rollout on the generic scalar path, for any model (no `'static` bound);
-/// arguments, layout and errors as [`rollout`]. The reference the fast kernels are
-/// tested against.
+/// Open-loop rollout on the scalar path: one robot at a time in `f64`, every
+/// function the standard library's (the textbook evaluation the SIMD path is tested
+/// against). Arguments, layout and errors as [`rollout`].
 ///
 /// # Errors
 /// As [`rollout`].
-pub fn rollout_generic<M, S, const NX: usize, const NU: usize>(
+pub fn rollout_scalar<M, S, const NX: usize, const NU: usize>(
     method: S,
     models: &[M],
     initial: InitialStates<'_>,
@@ -748,21 +889,48 @@ pub fn rollout_generic<M, S, const NX: usize, const NU: usize>(
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
-    S: FixedStep<M, NX, NU>,
+    S: FixedStep<M, NX, NU> + Default,
 {
-    let plan = prepare(method, models, batch, initial, Some(controls), output.len())?;
-    generic(method, models, &OpenLoop, &plan, output)
+    open_loop::<M, S, f64, NX, NU>(method, models, initial, controls, batch, output)
+}
+
+fn open_loop<M, S, R, const NX: usize, const NU: usize>(
+    _method: S,
+    models: &[M],
+    initial: InitialStates<'_>,
+    controls: Controls<'_>,
+    batch: &Batch<'_>,
+    output: &mut [f64],
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU> + Default,
+    R: Real,
+{
+    let plan = prepare::<M, S, NX, NU>(models, batch, initial, Some(controls), output.len())?;
+    let job: Job<'_, M, S, NoController> = Job {
+        models,
+        inputs: Inputs::Open,
+        plan: &plan,
+        method: PhantomData,
+    };
+    let result =
+        engine::run::<M, S, NoController, R, NX, NU>(&job, output, dispatch::Level::detect());
+    with_cause(result, || {
+        divergence_cause(&plan, S::NAME, fastest_model_rate(models), None)
+    })
 }
 
 /// Closed-loop rollout: at the start of step `k` (time `t = k·dt`, s) robot `n`'s
-/// input is `controller.control(n, t, x_k)`, held over the step. Routed to a SIMD
-/// kernel for `Unicycle` + [`Rk4`] under `HandTracker<CircleReference>` (workload
-/// W3), to [`rollout_closed_loop_generic`] otherwise.
+/// input is `controller`'s law at its state `x_k`, held over the step; on the SIMD
+/// path for every model, method and controller.
 ///
 /// `models` `[M; N | 1]`, `initial` `(N | 1, NX)`, `output` as in [`rollout`].
 ///
 /// # Errors
-/// As [`rollout`].
+/// As [`rollout`]; [`Error::StepTooLarge`] also when the controller's
+/// [`closed_loop_rate`](Controller::closed_loop_rate) makes the sampled loop unstable
+/// at `dt` ([`check_stable_closed_loop`]).
 pub fn rollout_closed_loop<M, S, C, const NX: usize, const NU: usize>(
     method: S,
     models: &[M],
@@ -772,25 +940,19 @@ pub fn rollout_closed_loop<M, S, C, const NX: usize, const NU: usize>(
     output: &mut [f64],
 ) -> Result<()>
 where
-    M: Dynamics<NX, NU> + 'static,
-    S: FixedStep<M, NX, NU> + 'static,
-    C: Controller<NX, NU> + 'static,
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU> + Default,
+    C: Controller<NX, NU>,
 {
-    let plan = prepare(method, models, batch, initial, None, output.len())?;
-    if is::<S, Rk4>()
-        && let Some(done) = fast::closed_loop(models, controller, &plan, output)
-    {
-        return done;
-    }
-    generic(method, models, &ClosedLoop(controller), &plan, output)
+    closed_loop::<M, S, C, Lanes<LANES>, NX, NU>(method, models, controller, initial, batch, output)
 }
 
-/// Closed-loop rollout on the generic scalar path, for any model and controller;
-/// arguments, layout and errors as [`rollout_closed_loop`].
+/// Closed-loop rollout on the scalar path (as [`rollout_scalar`]); arguments, layout
+/// and errors as [`rollout_closed_loop`].
 ///
 /// # Errors
-/// As [`rollout`].
-pub fn rollout_closed_loop_generic<M, S, C, const NX: usize, const NU: usize>(
+/// As [`rollout_closed_loop`].
+pub fn rollout_closed_loop_scalar<M, S, C, const NX: usize, const NU: usize>(
     method: S,
     models: &[M],
     controller: &C,
@@ -800,20 +962,160 @@ pub fn rollout_closed_loop_generic<M, S, C, const NX: usize, const NU: usize>(
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
-    S: FixedStep<M, NX, NU>,
+    S: FixedStep<M, NX, NU> + Default,
     C: Controller<NX, NU>,
 {
-    let plan = prepare(method, models, batch, initial, None, output.len())?;
-    generic(method, models, &ClosedLoop(controller), &plan, output)
+    closed_loop::<M, S, C, f64, NX, NU>(method, models, controller, initial, batch, output)
 }
 
-/// The SIMD instruction set the fast kernels use on this CPU: `"avx512f"`, `"avx2"`
-/// or `"portable"` (detected once at run time; no build flags needed).
+fn closed_loop<M, S, C, R, const NX: usize, const NU: usize>(
+    method: S,
+    models: &[M],
+    controller: &C,
+    initial: InitialStates<'_>,
+    batch: &Batch<'_>,
+    output: &mut [f64],
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU> + Default,
+    C: Controller<NX, NU>,
+    R: Real,
+{
+    let plan = prepare::<M, S, NX, NU>(models, batch, initial, None, output.len())?;
+    models
+        .iter()
+        .try_for_each(|m| check_stable_closed_loop(method, m, controller, plan.dt))?;
+    let job = Job {
+        models,
+        inputs: Inputs::Closed(controller),
+        plan: &plan,
+        method: PhantomData::<S>,
+    };
+    let result = engine::run::<M, S, C, R, NX, NU>(&job, output, dispatch::Level::detect());
+    with_cause(result, || {
+        divergence_cause(
+            &plan,
+            S::NAME,
+            fastest_model_rate(models),
+            controller.closed_loop_rate(),
+        )
+    })
+}
+
+/// The SIMD instruction set the rollout engine uses on this CPU: `"avx512f"`,
+/// `"avx2"` or `"portable"` (detected once at run time; no build flags needed).
 pub fn simd_level() -> &'static str {
-    simd::Level::detect().name()
+    dispatch::Level::detect().name()
 }
 
-#[inline]
-fn is<A: 'static, B: 'static>() -> bool {
-    std::any::TypeId::of::<A>() == std::any::TypeId::of::<B>()
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Rk4;
+    use crate::dynamics::{Chassis, CoupledDrive, WheelDrive};
+    use crate::hand_point::{CircleReference, HandPoint, HandTracker};
+    use crate::kinematics::Unicycle;
+
+    /// Every instruction set and lane width computes the same bits (the lanes use no
+    /// fused multiply-add), here open and closed loop with a remainder block.
+    #[test]
+    fn every_instruction_set_and_width_gives_the_same_bits() {
+        let (n, t) = (13, 70);
+        let x0: Vec<f64> = (0..5 * n).map(|i| 0.01 * i as f64).collect();
+        let u: Vec<f64> = (0..2 * n * t)
+            .map(|i| 3.0 + (0.37 * i as f64).sin())
+            .collect();
+        let batch = Batch::new(n, t, 0.01, Output::Trajectory).unwrap();
+        let drive = CoupledDrive::new(
+            Chassis::new(1.5, 0.004, 0.03, 0.06).unwrap(),
+            WheelDrive::new(2e-5, 0.3, 0.02).unwrap(),
+            WheelDrive::new(3e-5, 0.25, 0.03).unwrap(),
+        )
+        .with_rolling_resistance(0.01, 9.81)
+        .unwrap();
+        let tracker = HandTracker::new(
+            HandPoint::new(0.1).unwrap(),
+            nalgebra::Vector2::new(2.0, 1.5),
+            CircleReference::new(nalgebra::Vector2::zeros(), 1.0, 0.5, n).unwrap(),
+        )
+        .unwrap();
+        fn go<
+            R: Real,
+            const NX: usize,
+            const NU: usize,
+            M: Dynamics<NX, NU>,
+            C: Controller<NX, NU>,
+        >(
+            models: &[M],
+            inputs: Inputs<'_, C>,
+            plan: &Plan<'_>,
+            level: dispatch::Level,
+            len: usize,
+        ) -> Vec<f64> {
+            let mut out = vec![0.0; len];
+            let job = Job {
+                models,
+                inputs,
+                plan,
+                method: PhantomData::<Rk4>,
+            };
+            engine::run::<M, Rk4, C, R, NX, NU>(&job, &mut out, level).unwrap();
+            out
+        }
+        let mut results = Vec::new();
+        for level in dispatch::Level::available() {
+            let p5 = validate(
+                &batch,
+                5,
+                2,
+                1,
+                InitialStates::new(&x0, n),
+                Some(Controls::new(&u, n, t)),
+                batch.output_len(5).unwrap(),
+            )
+            .unwrap();
+            let p3 = validate(
+                &batch,
+                3,
+                2,
+                1,
+                InitialStates::new(&x0[..3 * n], n),
+                None,
+                batch.output_len(3).unwrap(),
+            )
+            .unwrap();
+            let len5 = batch.output_len(5).unwrap();
+            let len3 = batch.output_len(3).unwrap();
+            let coupled8 =
+                go::<Lanes<8>, 5, 2, _, NoController>(&[drive], Inputs::Open, &p5, level, len5);
+            let coupled16 =
+                go::<Lanes<16>, 5, 2, _, NoController>(&[drive], Inputs::Open, &p5, level, len5);
+            let tracked8 =
+                go::<Lanes<8>, 3, 2, _, _>(&[Unicycle], Inputs::Closed(&tracker), &p3, level, len3);
+            let tracked16 = go::<Lanes<16>, 3, 2, _, _>(
+                &[Unicycle],
+                Inputs::Closed(&tracker),
+                &p3,
+                level,
+                len3,
+            );
+            assert!(
+                coupled8 == coupled16,
+                "{level:?}: 16 lanes differ from 8 (coupled)"
+            );
+            assert!(
+                tracked8 == tracked16,
+                "{level:?}: 16 lanes differ from 8 (tracker)"
+            );
+            results.push((level, coupled8, tracked8));
+        }
+        for (level, c, h) in &results[1..] {
+            assert!(
+                c == &results[0].1 && h == &results[0].2,
+                "{level:?} differs from {:?}",
+                results[0].0
+            );
+        }
+    }
 }

@@ -14,10 +14,10 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::error::{Error, Result, check};
-use crate::integrate::{Dynamics, ExactStep, Input, State};
+use crate::integrate::{Controller, Dynamics, ExactStep, Input, State};
 use crate::kinematics::{Unicycle, WheelGeometry};
+use crate::lanes::{Gather, MAX_LANES, Real, SinCos};
 use crate::motor::DcMotor;
-use crate::rollout::Controller;
 
 /// Largest table [`SpeedMap::from_gains`] builds (10⁶ samples, 16 MB).
 pub const MAX_MODEL_SAMPLES: usize = 1_000_000;
@@ -375,17 +375,64 @@ impl ConstrainedUnicycle {
     }
 }
 
+/// Per-lane limits of [`ConstrainedUnicycle`]: `v_min`, `v_max` (m/s), `ω_max`
+/// (rad/s).
+#[derive(Debug, Clone, Copy)]
+pub struct LimitParams<R> {
+    min_speed: R,
+    max_speed: R,
+    max_turn_rate: R,
+}
+
+/// `x` limited to `[lo, hi]` lane-wise, NaN kept (as `f64::clamp`).
+#[inline(always)]
+fn clamp_between<R: Real>(x: R, lo: R, hi: R) -> R {
+    R::select(x.lt(lo), lo, R::select(x.gt(hi), hi, x))
+}
+
+/// The clipped input `(clamp(v, v_min, v_max), clamp(ω, −ω_max, ω_max))`.
+#[inline(always)]
+fn clip<R: Real>(p: &LimitParams<R>, u: &[R; 2]) -> [R; 2] {
+    [
+        clamp_between(u[0], p.min_speed, p.max_speed),
+        clamp_between(u[1], -p.max_turn_rate, p.max_turn_rate),
+    ]
+}
+
 impl Dynamics<3, 2> for ConstrainedUnicycle {
-    #[inline]
-    fn derivative(&self, state: &State<3>, input: &Input<2>) -> State<3> {
-        Unicycle.derivative(state, &self.clip(input))
+    type Params<'a, R: Real> = LimitParams<R>;
+    const HEADING: Option<usize> = Some(2);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> LimitParams<R> {
+        LimitParams {
+            min_speed: g.get(|m| m.min_speed),
+            max_speed: g.get(|m| m.max_speed),
+            max_turn_rate: g.get(|m| m.max_turn_rate),
+        }
+    }
+    /// The unicycle at the [`clip`](ConstrainedUnicycle::clip)ped input.
+    #[inline(always)]
+    fn eval<R: Real>(p: &LimitParams<R>, x: &[R; 3], u: &[R; 2], heading: &SinCos<R>) -> [R; 3] {
+        Unicycle::eval(&(), x, &clip(p, u), heading)
     }
 }
 
 impl ExactStep<3, 2> for ConstrainedUnicycle {
+    type Coefficients<R: Real> = ();
+    #[inline(always)]
+    fn exact_coefficients<R: Real>(_: &LimitParams<R>, _: f64) {}
     /// The unicycle's exact arc at the clipped input.
-    fn exact_step(&self, state: &State<3>, input: &Input<2>, dt: f64) -> State<3> {
-        Unicycle.exact_step(state, &self.clip(input), dt)
+    #[inline(always)]
+    fn exact<R: Real>(
+        p: &LimitParams<R>,
+        _: &(),
+        x: &[R; 3],
+        u: &[R; 2],
+        heading: &SinCos<R>,
+        dt: f64,
+    ) -> [R; 3] {
+        Unicycle::exact(&(), &(), x, &clip(p, u), heading, dt)
     }
 }
 
@@ -482,18 +529,67 @@ impl UavEmulator {
     }
 }
 
+/// The body velocity `(v, ω)` (m/s, rad/s) each lane's emulator produces for the
+/// heading-rate requests `turn_rate` (rad/s), by [`UavEmulator::command`] lane by
+/// lane (the speed map is a table: no lane form).
+#[inline(always)]
+fn emulated_velocity<'a, R: Real>(
+    emulator: impl Fn(usize) -> &'a UavEmulator,
+    turn_rate: R,
+) -> (R, R) {
+    let mut angular = [0.0; MAX_LANES];
+    let linear = R::from_fn(|l| {
+        let c = emulator(l).command(turn_rate.lane(l));
+        angular[l] = c.angular_speed;
+        c.linear_speed
+    });
+    (linear, R::from_fn(|l| angular[l]))
+}
+
 impl Dynamics<3, 1> for UavEmulator {
-    fn derivative(&self, state: &State<3>, input: &Input<1>) -> State<3> {
-        let c = self.command(input[0]);
-        Unicycle.derivative(state, &Input::<2>::new(c.linear_speed, c.angular_speed))
+    /// The emulators of the lanes (a speed map is a table, used lane by lane).
+    type Params<'a, R: Real> = Gather<'a, UavEmulator>;
+    const HEADING: Option<usize> = Some(2);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> Gather<'a, UavEmulator> {
+        *g
+    }
+    /// The unicycle at the `(v, ω)` the emulated duty cycles produce.
+    #[inline(always)]
+    fn eval<R: Real>(
+        g: &Gather<'_, UavEmulator>,
+        x: &[R; 3],
+        u: &[R; 1],
+        heading: &SinCos<R>,
+    ) -> [R; 3] {
+        let (v, w) = emulated_velocity(|l| g.model(l), u[0]);
+        Unicycle::eval(&(), x, &[v, w], heading)
     }
 }
 
-/// A heading-rate law for a UAV: the wanted `ω` (rad/s) of robot `robot` at time `t`
-/// (s) and pose `state` (m, m, rad). Pure, like [`Controller`].
+/// A heading-rate law for a UAV: the wanted `ω` (rad/s) of each robot at time `t`
+/// (s) and pose `(x, y, ψ)` (m, m, rad), written once for every number type like a
+/// [`Controller`]. Pure.
 pub trait HeadingCommand: Send + Sync {
-    /// The requested heading rate, rad/s (clipped later by the emulator).
-    fn heading_rate(&self, robot: usize, t: f64, state: &State<3>) -> f64;
+    /// Per-robot data, one value per lane (`()` when there is none).
+    type Params<R: Real>: Copy;
+    /// The per-robot data of the robots `robots` (lane `l` holds `robots[l]`).
+    fn params<R: Real>(&self, robots: &[usize]) -> Self::Params<R>;
+    /// The requested heading rate of every lane, rad/s (clipped later by the
+    /// emulator); `heading` is `(sin ψ, cos ψ)`.
+    fn eval<R: Real>(
+        &self,
+        params: &Self::Params<R>,
+        t: f64,
+        state: &[R; 3],
+        heading: &SinCos<R>,
+    ) -> R;
+    /// The requested heading rate of robot `robot`, rad/s.
+    fn heading_rate(&self, robot: usize, t: f64, state: &State<3>) -> f64 {
+        let x: [f64; 3] = (*state).into();
+        self.eval(&self.params::<f64>(&[robot]), t, &x, &SinCos::of(x[2]))
+    }
 }
 
 /// Direction of travel around an orbit.
@@ -589,21 +685,27 @@ impl OrbitGuidance {
 }
 
 impl HeadingCommand for OrbitGuidance {
-    fn heading_rate(&self, _robot: usize, _t: f64, state: &State<3>) -> f64 {
-        let (dx, dy) = (state[0] - self.center[0], state[1] - self.center[1]);
+    type Params<R: Real> = ();
+
+    #[inline(always)]
+    fn params<R: Real>(&self, _: &[usize]) {}
+
+    #[inline(always)]
+    fn eval<R: Real>(&self, _: &(), _: f64, x: &[R; 3], _: &SinCos<R>) -> R {
+        let (dx, dy) = (x[0] - self.center[0], x[1] - self.center[1]);
         let bearing = dy.atan2(dx);
-        let distance = dx.hypot(dy).max(1e-9 * self.radius);
+        let distance = dx.hypot(dy).max(R::splat(1e-9 * self.radius));
         let lambda = match self.direction {
             OrbitDirection::CounterClockwise => 1.0,
             OrbitDirection::Clockwise => -1.0,
         };
         let (k, v, r) = (self.convergence_gain, self.speed, self.radius);
-        let q = k * (distance - r) / r;
-        let course = bearing + lambda * (FRAC_PI_2 + q.atan());
-        let (s, c) = (state[2] - bearing).sin_cos();
-        let feedforward = v / distance * s + lambda * k * v / r * c / (1.0 + q * q);
-        let error = (course - state[2] + PI).rem_euclid(2.0 * PI) - PI;
-        feedforward + self.heading_gain * error
+        let q = (distance - r) * k / r;
+        let course = bearing + (q.atan() + FRAC_PI_2) * lambda;
+        let (s, c) = (x[2] - bearing).sin_cos();
+        let feedforward = R::splat(v) / distance * s + c * (lambda * k * v / r) / (q * q + 1.0);
+        let error = (course - x[2] + PI).map(|e| e.rem_euclid(2.0 * PI)) - PI;
+        feedforward + error * self.heading_gain
     }
 }
 
@@ -628,11 +730,21 @@ impl<H: HeadingCommand> GuidedUav<H> {
 }
 
 impl<H: HeadingCommand> Controller<3, 2> for GuidedUav<H> {
-    fn control(&self, robot: usize, t: f64, state: &State<3>) -> Input<2> {
-        let c = self
-            .emulator
-            .command(self.law.heading_rate(robot, t, state));
-        Input::<2>::new(c.linear_speed, c.angular_speed)
+    type Params<'a, R: Real>
+        = H::Params<R>
+    where
+        Self: 'a;
+    const HEADING: Option<usize> = Some(2);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(&'a self, robots: &[usize]) -> H::Params<R> {
+        self.law.params(robots)
+    }
+    /// The `(v, ω)` of [`UavEmulator::command`] for the law's request.
+    #[inline(always)]
+    fn eval<R: Real>(&self, p: &H::Params<R>, t: f64, x: &[R; 3], heading: &SinCos<R>) -> [R; 2] {
+        let (v, w) = emulated_velocity(|_| &self.emulator, self.law.eval(p, t, x, heading));
+        [v, w]
     }
 }
 

@@ -1,0 +1,901 @@
+//! One body of model code for one robot and for a block of robots: the [`Real`]
+//! number trait, implemented by `f64` (one robot) and by [`Lanes<L>`] (`L` robots in
+//! lock-step, each lane one robot), and the [`Gather`] that puts per-robot
+//! parameters into lanes.
+//!
+//! Every model's dynamics ([`Dynamics::eval`](crate::Dynamics::eval)), every
+//! integrator and every controller is written once against [`Real`]. The same source
+//! then runs on a scalar `f64` (single steps, `derivative`, the Python `step`) and on
+//! an `L`-lane block inside batched rollouts, where LLVM turns each lane loop into
+//! SIMD instructions of the instruction set the rollout engine selected at run time.
+//! This is the style of simba's `SimdRealField` (one generic body for `f64` and
+//! `f64x4`/`f64x8`, in which rapier's SIMD solver is written); the lane type here is
+//! the project's own so that it can guarantee what simba does not promise:
+//!
+//! - **Bit-identical across instruction sets.** Lane arithmetic uses only `+ − × ÷`,
+//!   `sqrt`, comparisons and bit operations, never a fused multiply-add, so AVX-512,
+//!   AVX2 and SSE2 builds of a rollout give the same bits, and so do lane widths 8
+//!   and 16.
+//! - **Transcendentals with a stated accuracy.** [`Real::sin_cos`] on lanes is
+//!   fdlibm's kernel with Cody–Waite reduction (≤ 2 ulp against glibc, tested);
+//!   functions without a vector form here ([`Real::exp`], [`Real::atan2`], …) are
+//!   evaluated lane by lane with the C library, so they are exact to libm and still
+//!   identical across instruction sets.
+//!
+//! On `f64` every function is the standard library's, so the scalar path is the
+//! textbook evaluation and the lane path agrees with it to rounding (the rollout
+//! tests bound the difference by 1e-12 on every model).
+//!
+//! # Writing model code against `Real`
+//! Arithmetic between two `R` and between an `R` and an `f64` on the right works as
+//! usual (`x * 2.0 + p`); a literal on the left needs [`Real::splat`]. Branches become
+//! lane selects: `R::select(x.gt(R::splat(0.0)), a, b)` rather than `if`. Anything
+//! with no lane form can be written per lane with [`Real::map`] / [`Real::zip_map`]
+//! (correct, but scalar speed for that expression).
+//!
+//! ```
+//! use diffdrive_core::lanes::{Lanes, Real};
+//!
+//! // A damped pendulum's derivative, written once.
+//! fn pendulum<R: Real>(gain: R, damping: R, angle: R, rate: R) -> [R; 2] {
+//!     [rate, -gain * angle.sin() - damping * rate]
+//! }
+//! let one = pendulum(9.81, 0.1, 0.3, 0.0);
+//! let eight = pendulum(Lanes::<8>::splat(9.81), Lanes::splat(0.1), Lanes::splat(0.3), Lanes::splat(0.0));
+//! assert!((eight[1].lane(5) - one[1]).abs() < 1e-15);
+//! ```
+
+// Lane loops index several same-length arrays at once; that is the shape LLVM
+// vectorises, which iterator chains over zipped arrays obscure.
+#![allow(clippy::needless_range_loop)]
+// The constants below are fdlibm's, with the digits fdlibm publishes.
+#![allow(clippy::excessive_precision)]
+
+use std::fmt::Debug;
+use std::ops::{
+    Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
+};
+
+/// A real number type the models are written in: `f64` (one robot) or [`Lanes<L>`]
+/// (`L` robots, lane-wise). See the [module docs](self).
+///
+/// All operations are lane-wise. Units are those of the quantity the value holds.
+pub trait Real:
+    Copy
+    + Send
+    + Sync
+    + Debug
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+    + DivAssign
+{
+    /// Lane-wise truth values, from comparisons; consumed by [`select`](Real::select).
+    type Mask: Copy
+        + BitAnd<Output = Self::Mask>
+        + BitOr<Output = Self::Mask>
+        + Not<Output = Self::Mask>;
+    /// Number of lanes (1 for `f64`).
+    const LANES: usize;
+
+    /// Every lane `v`.
+    fn splat(v: f64) -> Self;
+    /// Lane `l` is `f(l)`.
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+    /// The value of lane `l` (`l < LANES`).
+    fn lane(self, l: usize) -> f64;
+    /// Set lane `l` (`l < LANES`) to `v`.
+    fn set_lane(&mut self, l: usize, v: f64);
+    /// `f` applied to each lane (scalar speed; for functions with no lane form).
+    fn map(self, f: impl Fn(f64) -> f64) -> Self;
+    /// `f` applied to each pair of lanes.
+    fn zip_map(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self;
+
+    /// `(sin x, cos x)`, x in rad. Lanes: ≤ 2 ulp for every `x` (fdlibm kernel).
+    fn sin_cos(self) -> (Self, Self);
+    /// `sin x`.
+    #[inline(always)]
+    fn sin(self) -> Self {
+        self.sin_cos().0
+    }
+    /// `cos x`.
+    #[inline(always)]
+    fn cos(self) -> Self {
+        self.sin_cos().1
+    }
+    /// `(sin, cos)` of the angle `to`, given `(sin, cos)` of a nearby angle `from`.
+    /// On `f64` it is `to.sin_cos()`; on lanes it rotates `from_trig` by the small
+    /// angle `to − from` (a short series and the angle-addition identities), which
+    /// is how the integrators carry a heading's sine and cosine across stages and
+    /// steps without a full `sin_cos` each time.
+    fn turn_to(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self>;
+
+    /// `|x|`.
+    fn abs(self) -> Self;
+    /// `√x` (correctly rounded on every instruction set).
+    fn sqrt(self) -> Self;
+    /// `eˣ` (the C library's, lane by lane).
+    #[inline(always)]
+    fn exp(self) -> Self {
+        self.map(f64::exp)
+    }
+    /// `eˣ − 1`, accurate near 0 (the C library's, lane by lane).
+    #[inline(always)]
+    fn exp_m1(self) -> Self {
+        self.map(f64::exp_m1)
+    }
+    /// `atan x` in rad (the C library's, lane by lane).
+    #[inline(always)]
+    fn atan(self) -> Self {
+        self.map(f64::atan)
+    }
+    /// `atan2(self, x)` in rad, `(−π, π]` (the C library's, lane by lane).
+    #[inline(always)]
+    fn atan2(self, x: Self) -> Self {
+        self.zip_map(x, f64::atan2)
+    }
+    /// `√(x² + y²)` without overflow (the C library's, lane by lane).
+    #[inline(always)]
+    fn hypot(self, other: Self) -> Self {
+        self.zip_map(other, f64::hypot)
+    }
+    /// The smaller of the two (the other when one is NaN, as `f64::min`).
+    fn min(self, other: Self) -> Self;
+    /// The larger of the two (the other when one is NaN, as `f64::max`).
+    fn max(self, other: Self) -> Self;
+    /// `x` limited to `[lo, hi]`; NaN stays NaN (as `f64::clamp`).
+    #[inline(always)]
+    fn clamp(self, lo: f64, hi: f64) -> Self {
+        let (lo, hi) = (Self::splat(lo), Self::splat(hi));
+        Self::select(self.lt(lo), lo, Self::select(self.gt(hi), hi, self))
+    }
+    /// `+1`, `−1` or `0` by the sign of `x` (0 for ±0 and NaN).
+    #[inline(always)]
+    fn sign(self) -> Self {
+        let zero = Self::splat(0.0);
+        Self::select(
+            self.gt(zero),
+            Self::splat(1.0),
+            Self::select(self.lt(zero), Self::splat(-1.0), zero),
+        )
+    }
+
+    /// `self < other`, lane-wise.
+    fn lt(self, other: Self) -> Self::Mask;
+    /// `self > other`, lane-wise.
+    fn gt(self, other: Self) -> Self::Mask;
+    /// `self <= other`, lane-wise.
+    fn le(self, other: Self) -> Self::Mask;
+    /// `self >= other`, lane-wise.
+    fn ge(self, other: Self) -> Self::Mask;
+    /// Lanes that are neither NaN nor infinite.
+    fn is_finite(self) -> Self::Mask;
+    /// `if mask { a } else { b }`, lane-wise.
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+}
+
+/// The sine and cosine of one angle (e.g. a robot's heading ψ), carried together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SinCos<R> {
+    /// `sin ψ`.
+    pub sin: R,
+    /// `cos ψ`.
+    pub cos: R,
+}
+
+impl<R: Real> SinCos<R> {
+    /// `(sin, cos)` of `angle` (rad).
+    #[inline(always)]
+    pub fn of(angle: R) -> Self {
+        let (sin, cos) = angle.sin_cos();
+        Self { sin, cos }
+    }
+    /// NaN in every lane: what a model without a heading receives.
+    #[inline(always)]
+    pub fn none() -> Self {
+        Self {
+            sin: R::splat(f64::NAN),
+            cos: R::splat(f64::NAN),
+        }
+    }
+}
+
+impl Real for f64 {
+    type Mask = bool;
+    const LANES: usize = 1;
+
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        f(0)
+    }
+    #[inline(always)]
+    fn lane(self, _: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, _: usize, v: f64) {
+        *self = v;
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        f(self)
+    }
+    #[inline(always)]
+    fn zip_map(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        f(self, other)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
+    }
+    #[inline(always)]
+    fn turn_to(to: Self, _: Self, _: SinCos<Self>) -> SinCos<Self> {
+        SinCos::of(to)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        f64::min(self, other)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        f64::max(self, other)
+    }
+    #[inline(always)]
+    fn clamp(self, lo: f64, hi: f64) -> Self {
+        f64::clamp(self, lo, hi)
+    }
+    #[inline(always)]
+    fn lt(self, other: Self) -> bool {
+        self < other
+    }
+    #[inline(always)]
+    fn gt(self, other: Self) -> bool {
+        self > other
+    }
+    #[inline(always)]
+    fn le(self, other: Self) -> bool {
+        self <= other
+    }
+    #[inline(always)]
+    fn ge(self, other: Self) -> bool {
+        self >= other
+    }
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
+    #[inline(always)]
+    fn select(mask: bool, a: Self, b: Self) -> Self {
+        if mask { a } else { b }
+    }
+}
+
+/// `L` values of `f64`, one per robot of a block, operated on lane-wise.
+///
+/// `#[repr(transparent)]` over `[f64; L]`; every operation is a loop over the lanes
+/// that LLVM vectorises for the instruction set of the function it is inlined into.
+#[derive(Clone, Copy, PartialEq)]
+#[repr(transparent)]
+pub struct Lanes<const L: usize>(pub [f64; L]);
+
+impl<const L: usize> Debug for Lanes<L> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.0.iter()).finish()
+    }
+}
+
+impl<const L: usize> Default for Lanes<L> {
+    fn default() -> Self {
+        Self([0.0; L])
+    }
+}
+
+/// Lane-wise truth values of a [`Lanes<L>`] comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(transparent)]
+pub struct LaneMask<const L: usize>(pub [bool; L]);
+
+impl<const L: usize> LaneMask<L> {
+    /// Whether any lane is set.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        let mut any = false;
+        for l in 0..L {
+            any |= self.0[l];
+        }
+        any
+    }
+}
+
+macro_rules! mask_op {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl<const L: usize> $trait for LaneMask<L> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, other: Self) -> Self {
+                let mut m = [false; L];
+                for l in 0..L {
+                    m[l] = self.0[l] $op other.0[l];
+                }
+                Self(m)
+            }
+        }
+    };
+}
+mask_op!(BitAnd, bitand, &);
+mask_op!(BitOr, bitor, |);
+
+impl<const L: usize> Not for LaneMask<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        Self(self.0.map(|b| !b))
+    }
+}
+
+macro_rules! lane_op {
+    ($trait:ident, $method:ident, $assign:ident, $assign_method:ident, $op:tt) => {
+        impl<const L: usize> $trait for Lanes<L> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, other: Self) -> Self {
+                let mut r = [0.0; L];
+                for l in 0..L {
+                    r[l] = self.0[l] $op other.0[l];
+                }
+                Self(r)
+            }
+        }
+        impl<const L: usize> $trait<f64> for Lanes<L> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, other: f64) -> Self {
+                let mut r = [0.0; L];
+                for l in 0..L {
+                    r[l] = self.0[l] $op other;
+                }
+                Self(r)
+            }
+        }
+        impl<const L: usize> $trait<Lanes<L>> for f64 {
+            type Output = Lanes<L>;
+            #[inline(always)]
+            fn $method(self, other: Lanes<L>) -> Lanes<L> {
+                let mut r = [0.0; L];
+                for l in 0..L {
+                    r[l] = self $op other.0[l];
+                }
+                Lanes(r)
+            }
+        }
+        impl<const L: usize> $assign for Lanes<L> {
+            #[inline(always)]
+            fn $assign_method(&mut self, other: Self) {
+                for l in 0..L {
+                    self.0[l] = self.0[l] $op other.0[l];
+                }
+            }
+        }
+    };
+}
+lane_op!(Add, add, AddAssign, add_assign, +);
+lane_op!(Sub, sub, SubAssign, sub_assign, -);
+lane_op!(Mul, mul, MulAssign, mul_assign, *);
+lane_op!(Div, div, DivAssign, div_assign, /);
+
+impl<const L: usize> Neg for Lanes<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Self(self.0.map(|v| -v))
+    }
+}
+
+macro_rules! lane_cmp {
+    ($method:ident, $op:tt) => {
+        #[inline(always)]
+        fn $method(self, other: Self) -> LaneMask<L> {
+            let mut m = [false; L];
+            for l in 0..L {
+                m[l] = self.0[l] $op other.0[l];
+            }
+            LaneMask(m)
+        }
+    };
+}
+
+impl<const L: usize> Real for Lanes<L> {
+    type Mask = LaneMask<L>;
+    const LANES: usize = L;
+
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        Self([v; L])
+    }
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+        Self(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn lane(self, l: usize) -> f64 {
+        self.0[l]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, l: usize, v: f64) {
+        self.0[l] = v;
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        Self(self.0.map(f))
+    }
+    #[inline(always)]
+    fn zip_map(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        Self(std::array::from_fn(|l| f(self.0[l], other.0[l])))
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = sin_cos(&self.0);
+        (Self(s), Self(c))
+    }
+    #[inline(always)]
+    fn turn_to(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
+        let delta = to - from;
+        let (sd, cd) = sin_cos_small(&delta.0);
+        let mut s = [0.0; L];
+        let mut c = [0.0; L];
+        for l in 0..L {
+            let (fs, fc) = (from_trig.sin.0[l], from_trig.cos.0[l]);
+            s[l] = fs * cd[l] + fc * sd[l];
+            c[l] = fc * cd[l] - fs * sd[l];
+        }
+        SinCos {
+            sin: Self(s),
+            cos: Self(c),
+        }
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Self(self.0.map(f64::abs))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Self(self.0.map(f64::sqrt))
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        Self(std::array::from_fn(|l| f64::min(self.0[l], other.0[l])))
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        Self(std::array::from_fn(|l| f64::max(self.0[l], other.0[l])))
+    }
+    lane_cmp!(lt, <);
+    lane_cmp!(gt, >);
+    lane_cmp!(le, <=);
+    lane_cmp!(ge, >=);
+    #[inline(always)]
+    fn is_finite(self) -> LaneMask<L> {
+        LaneMask(self.0.map(f64::is_finite))
+    }
+    #[inline(always)]
+    fn select(mask: LaneMask<L>, a: Self, b: Self) -> Self {
+        let mut r = [0.0; L];
+        for l in 0..L {
+            r[l] = if mask.0[l] { a.0[l] } else { b.0[l] };
+        }
+        Self(r)
+    }
+}
+
+/// The most lanes a [`Gather`] (and so a rollout block) holds.
+pub const MAX_LANES: usize = 16;
+
+/// Which robot (and which model) each lane of a block holds: what a model's
+/// [`Dynamics::params`](crate::Dynamics::params) reads its per-lane parameters from.
+///
+/// Lane `l` holds robot [`robot(l)`](Self::robot) with model
+/// [`model(l)`](Self::model). A model built from other models gathers their
+/// parameters through [`map`](Self::map) (e.g. a PWM drive reads its inner coupled
+/// drive's parameters with `CoupledDrive::params(&g.map(|m| m.drive()))`).
+#[derive(Debug)]
+pub struct Gather<'a, M> {
+    models: [Option<&'a M>; MAX_LANES],
+    robots: [usize; MAX_LANES],
+    lanes: usize,
+    shared: bool,
+}
+
+impl<M> Clone for Gather<'_, M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for Gather<'_, M> {}
+
+impl<'a, M> Gather<'a, M> {
+    /// Lanes holding robots `robots` (at most [`MAX_LANES`]), whose models are
+    /// `models[robot]` when `models` has one per robot, or `models[0]` for all when
+    /// it has one.
+    ///
+    /// # Panics
+    /// If `models` is empty, `robots` has more than [`MAX_LANES`] entries, or a robot
+    /// index is beyond `models` (with more than one model).
+    pub fn new(models: &'a [M], robots: &[usize]) -> Self {
+        assert!(!models.is_empty(), "Gather needs at least one model");
+        assert!(robots.len() <= MAX_LANES, "at most {MAX_LANES} lanes");
+        let shared = models.len() == 1;
+        let mut g = Self {
+            models: [None; MAX_LANES],
+            robots: [0; MAX_LANES],
+            lanes: robots.len(),
+            shared,
+        };
+        for (l, &n) in robots.iter().enumerate() {
+            g.models[l] = Some(if shared { &models[0] } else { &models[n] });
+            g.robots[l] = n;
+        }
+        g
+    }
+    /// One model in one lane (robot 0): the scalar path.
+    pub fn one(model: &'a M) -> Self {
+        Self::new(std::slice::from_ref(model), &[0])
+    }
+    /// The same lanes with each model replaced by a part of it.
+    pub fn map<N>(&self, part: impl Fn(&'a M) -> &'a N) -> Gather<'a, N> {
+        Gather {
+            models: self.models.map(|m| m.map(&part)),
+            robots: self.robots,
+            lanes: self.lanes,
+            shared: self.shared,
+        }
+    }
+    /// Number of lanes.
+    #[inline(always)]
+    pub fn lanes(&self) -> usize {
+        self.lanes
+    }
+    /// The robot in lane `l`.
+    #[inline(always)]
+    pub fn robot(&self, l: usize) -> usize {
+        self.robots[..self.lanes][l]
+    }
+    /// The model of lane `l`.
+    ///
+    /// # Panics
+    /// If `l` is not below [`lanes`](Self::lanes).
+    #[inline(always)]
+    pub fn model(&self, l: usize) -> &'a M {
+        self.models[..self.lanes][l].expect("every live lane has a model")
+    }
+    /// Whether every lane reads one shared model.
+    #[inline(always)]
+    pub fn shared(&self) -> bool {
+        self.shared
+    }
+    /// A parameter `f(model)` of each lane's model, as lanes of `R`.
+    ///
+    /// # Panics
+    /// If `R::LANES` differs from [`lanes`](Self::lanes).
+    #[inline(always)]
+    pub fn get<R: Real>(&self, f: impl Fn(&M) -> f64) -> R {
+        assert_eq!(R::LANES, self.lanes, "lane count mismatch");
+        R::from_fn(|l| f(self.model(l)))
+    }
+    /// A per-robot quantity `f(robot index)` of each lane (e.g. a reference phase).
+    ///
+    /// # Panics
+    /// If `R::LANES` differs from [`lanes`](Self::lanes).
+    #[inline(always)]
+    pub fn by_robot<R: Real>(&self, f: impl Fn(usize) -> f64) -> R {
+        assert_eq!(R::LANES, self.lanes, "lane count mismatch");
+        R::from_fn(|l| f(self.robot(l)))
+    }
+}
+
+/// `f(l)` for each lane `l`, transposed into `N` values of `R`: the escape hatch for
+/// scalar code (a table lookup, a library call) inside a model written against
+/// [`Real`]. Correct on every number type, at scalar speed.
+///
+/// ```
+/// use diffdrive_core::lanes::{per_lane, Lanes, Real};
+/// let x = Lanes::<4>([0.0, 1.0, 2.0, 3.0]);
+/// let [square, cube]: [Lanes<4>; 2] = per_lane(|l| {
+///     let v = x.lane(l);
+///     [v * v, v * v * v]
+/// });
+/// assert_eq!((square.lane(3), cube.lane(2)), (9.0, 8.0));
+/// ```
+#[inline(always)]
+pub fn per_lane<R: Real, const N: usize>(mut f: impl FnMut(usize) -> [f64; N]) -> [R; N] {
+    let mut out = [R::splat(0.0); N];
+    for l in 0..R::LANES {
+        let v = f(l);
+        for j in 0..N {
+            out[j].set_lane(l, v[j]);
+        }
+    }
+    out
+}
+
+/// `[f64; L]` lane blocks for the math below.
+type V<const L: usize> = [f64; L];
+
+/// `π/4`: the range of the sin/cos kernels.
+const FRAC_PI_4: f64 = std::f64::consts::FRAC_PI_4;
+/// Largest `|x|` reduced in vector code: `2^19 π/2`, so that `n·PIO2_1` and
+/// `n·PIO2_2` are exact products (33-bit constants times a ≤ 20-bit `n`).
+const MAX_REDUCED: f64 = 823_549.655_631_898_3;
+/// `1.5·2^52`: adding it rounds to the nearest integer and leaves that integer in
+/// the low mantissa bits.
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
+// π/2 split as in fdlibm's `__ieee754_rem_pio2`: 33 + 33 bits, then the tail.
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
+const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
+// fdlibm's minimax coefficients for sin and cos on [−π/4, π/4] (< 1 ulp).
+const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+/// `|x| > limit`, or `x` is NaN.
+// The negated comparison is the point: it is true for NaN as well.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+#[inline(always)]
+fn beyond(x: f64, limit: f64) -> bool {
+    !(x.abs() <= limit)
+}
+
+/// `(sin x, cos x)` for `|x| ≤ π/4` (fdlibm's `__kernel_sin`/`__kernel_cos` with no
+/// tail), < 1 ulp.
+#[inline(always)]
+fn kernel(x: f64) -> (f64, f64) {
+    let z = x * x;
+    let w = z * z;
+    let rs = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let sin = x + z * x * (S1 + z * rs);
+    let rc = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    let cos = one_minus + (((1.0 - one_minus) - hz) + z * rc);
+    (sin, cos)
+}
+
+/// `(sin x, cos x)` lane-wise for any `x`, within 2 ulp of the correctly rounded
+/// values: Cody–Waite reduction by π/2 (two rounds, as fdlibm) for
+/// `|x| ≤ 2^19 π/2` in vector code, the C library for larger, NaN or infinite lanes.
+/// (Arguments within ~1e-18 of a multiple of π/2, which only large `|x|` can be,
+/// lose relative accuracy, keeping an absolute error below 1e-30.)
+#[inline(always)]
+fn sin_cos<const L: usize>(x: &V<L>) -> (V<L>, V<L>) {
+    let mut sin = [0.0; L];
+    let mut cos = [0.0; L];
+    let mut outside = false;
+    for l in 0..L {
+        let xl = x[l];
+        outside |= beyond(xl, MAX_REDUCED);
+        let shifted = xl * std::f64::consts::FRAC_2_PI + ROUNDER;
+        let quadrant = shifted.to_bits();
+        let n = shifted - ROUNDER;
+        let r1 = xl - n * PIO2_1;
+        let w = n * PIO2_2;
+        let r = r1 - w;
+        let tail = n * PIO2_2T - ((r1 - r) - w);
+        let (s, c) = kernel(r - tail);
+        let (s, c) = if quadrant & 1 == 0 { (s, c) } else { (c, s) };
+        sin[l] = f64::from_bits(s.to_bits() ^ ((quadrant & 2) << 62));
+        cos[l] = f64::from_bits(c.to_bits() ^ ((quadrant.wrapping_add(1) & 2) << 62));
+    }
+    if outside {
+        for l in 0..L {
+            if beyond(x[l], MAX_REDUCED) {
+                (sin[l], cos[l]) = x[l].sin_cos();
+            }
+        }
+    }
+    (sin, cos)
+}
+
+/// Largest `|x|` for [`taylor`]: the first omitted terms, `x⁹/9!` and `x¹⁰/10!`,
+/// are below 2^-60 relative there.
+const TAYLOR_LIMIT: f64 = 1.0 / 32.0;
+
+/// `(sin x, cos x)` for `|x| ≤ 1/32` by their Taylor series to `x⁷` and `x⁸`
+/// (< 1 ulp): the per-stage heading increments of the integrators are this small.
+#[inline(always)]
+fn taylor(x: f64) -> (f64, f64) {
+    let z = x * x;
+    let sin = x + x * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0)));
+    let cos = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0))));
+    (sin, cos)
+}
+
+/// `(sin x, cos x)` lane-wise, fastest for `|x| ≤ 1/32` (a short series), then for
+/// `|x| ≤ π/4` (the kernel alone, no reduction); lanes beyond take [`sin_cos`], so
+/// any `x` is handled.
+#[inline(always)]
+fn sin_cos_small<const L: usize>(x: &V<L>) -> (V<L>, V<L>) {
+    let mut sin = [0.0; L];
+    let mut cos = [0.0; L];
+    let mut outside = false;
+    for l in 0..L {
+        outside |= beyond(x[l], TAYLOR_LIMIT);
+        (sin[l], cos[l]) = taylor(x[l]);
+    }
+    if outside {
+        let mut far = false;
+        for l in 0..L {
+            far |= beyond(x[l], FRAC_PI_4);
+            if beyond(x[l], TAYLOR_LIMIT) {
+                (sin[l], cos[l]) = kernel(x[l]);
+            }
+        }
+        if far {
+            let (s, c) = sin_cos(x);
+            for l in 0..L {
+                if beyond(x[l], FRAC_PI_4) {
+                    sin[l] = s[l];
+                    cos[l] = c[l];
+                }
+            }
+        }
+    }
+    (sin, cos)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        if a == b {
+            return 0.0;
+        }
+        (a - b).abs() / (f64::EPSILON * b.abs().max(f64::MIN_POSITIVE))
+    }
+
+    /// Against the C library (glibc: < 1 ulp) over the reduced range, moderate
+    /// arguments, near multiples of π/2, and the scalar fallback's domain.
+    #[test]
+    fn sin_cos_is_within_2_ulp_of_libm_over_the_full_range() {
+        let mut xs = Vec::new();
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let scales = [
+            1e-300,
+            1e-8,
+            1e-3,
+            1.0 / 32.0,
+            0.1,
+            1.0,
+            3.0,
+            100.0,
+            1e4,
+            8e5,
+            1e7,
+            1e300,
+        ];
+        let per_scale = if cfg!(miri) { 16 } else { 4000 };
+        for scale in scales {
+            for _ in 0..per_scale {
+                xs.push(scale * (2.0 * uniform() - 1.0));
+            }
+        }
+        let near_range = if cfg!(miri) { 8 } else { 2000 };
+        for k in -near_range..near_range {
+            let near = k as f64 * std::f64::consts::FRAC_PI_2;
+            xs.extend([near, near + 1e-9, near.next_up(), near.next_down()]);
+        }
+        xs.extend([0.0, -0.0, FRAC_PI_4, -FRAC_PI_4, MAX_REDUCED, -MAX_REDUCED]);
+        let mut worst = 0.0f64;
+        let mut worst_small = 0.0f64;
+        for chunk in xs.chunks_exact(8) {
+            let x: V<8> = chunk.try_into().unwrap();
+            let (s, c) = sin_cos(&x);
+            let (ss, cs) = sin_cos_small(&x);
+            for l in 0..8 {
+                let (se, ce) = x[l].sin_cos();
+                worst = worst.max(ulps(s[l], se)).max(ulps(c[l], ce));
+                worst_small = worst_small.max(ulps(ss[l], se)).max(ulps(cs[l], ce));
+                if x[l].abs() > FRAC_PI_4 {
+                    assert_eq!((s[l], c[l]), (ss[l], cs[l]), "small path at {}", x[l]);
+                }
+            }
+        }
+        assert!(worst <= 2.0, "worst error {worst} ulp");
+        assert!(
+            worst_small <= 2.0,
+            "worst error of the small-angle path {worst_small} ulp"
+        );
+        let (s, c) = sin_cos(&[f64::NAN, f64::INFINITY, -f64::INFINITY, 0.5]);
+        assert!(s[..3].iter().chain(&c[..3]).all(|v| v.is_nan()));
+        assert_eq!((s[3], c[3]), kernel(0.5));
+    }
+
+    #[test]
+    fn turning_adds_angles() {
+        // Sums exactly representable, so the reference has no rounding of its own.
+        let a = Lanes([0.5, -2.0, 5.0, 100.0]);
+        let d = Lanes([0.015625, -0.25, 0.75, 1.0 / 131_072.0]);
+        let trig = SinCos::of(a);
+        let turned = Lanes::turn_to(a + d, a, trig);
+        for l in 0..4 {
+            let (se, ce) = (a.0[l] + d.0[l]).sin_cos();
+            assert!((turned.sin.0[l] - se).abs() < 4e-16 && (turned.cos.0[l] - ce).abs() < 4e-16);
+        }
+        // On f64 the turn is a fresh evaluation.
+        let one = f64::turn_to(0.7, 0.6, SinCos::of(0.6));
+        assert_eq!((one.sin, one.cos), 0.7f64.sin_cos());
+    }
+
+    #[test]
+    fn selects_compare_and_clamp_lane_wise() {
+        let x = Lanes([-2.0, -0.0, 0.5, 3.0, f64::NAN, 1.0, -1.0, 7.0]);
+        let c = x.clamp(-1.0, 1.0);
+        let expected = [-1.0, -0.0, 0.5, 1.0, f64::NAN, 1.0, -1.0, 1.0];
+        for l in 0..8 {
+            let e: f64 = expected[l];
+            assert!(c.0[l] == e || (c.0[l].is_nan() && e.is_nan()), "lane {l}");
+            assert_eq!(
+                x.0[l].clamp(-1.0, 1.0).to_bits(),
+                c.0[l].to_bits(),
+                "lane {l} vs f64"
+            );
+            assert_eq!(x.sign().0[l], Real::sign(x.0[l]), "sign of lane {l}");
+        }
+        let m = x.gt(Lanes::splat(0.0)) & !x.is_finite();
+        assert!(!m.any());
+        assert_eq!(Lanes::select(x.ge(Lanes::splat(1.0)), x, -x).0[3], 3.0);
+    }
+
+    #[test]
+    fn gather_reads_shared_and_per_robot_parameters() {
+        let shared = [2.5];
+        let per_robot = [1.0, 2.0, 3.0, 4.0];
+        let robots = [3, 1, 0, 2];
+        let s: Lanes<4> = Gather::new(&shared, &robots).get(|m| *m);
+        let p: Lanes<4> = Gather::new(&per_robot, &robots).get(|m| *m);
+        let n: Lanes<4> = Gather::new(&per_robot, &robots).by_robot(|n| n as f64);
+        let pairs = [(1.0, 10.0), (2.0, 20.0)];
+        let second: Lanes<2> = Gather::new(&pairs, &[1, 0]).map(|p| &p.1).get(|v| *v);
+        assert_eq!(second.0, [20.0, 10.0]);
+        assert_eq!(s.0, [2.5; 4]);
+        assert_eq!(p.0, [4.0, 2.0, 1.0, 3.0]);
+        assert_eq!(n.0, [3.0, 1.0, 0.0, 2.0]);
+    }
+}

@@ -1,0 +1,394 @@
+//! The block driver: every model, method and controller, in lanes.
+//!
+//! A chunk of robots is cut into blocks of `R::LANES` lanes (the last one padded with
+//! copies of a live robot, never written out). Each block gathers its robots'
+//! parameters into lanes once ([`Dynamics::params`], [`FixedStep::coefficients`],
+//! [`Controller::params`]) and runs the time loop in tiles of [`TILE`] steps: the
+//! tile's controls are read (and checked admissible, [`Dynamics::check_input`]) into
+//! structure-of-arrays form on the stack, the method advances all lanes, and (mode A)
+//! the tile's states are written back into the robots' rows of the output. Nothing is
+//! allocated; the stack holds one tile per thread.
+//!
+//! The driver is generic over the number type: with [`Lanes<L>`](crate::lanes::Lanes)
+//! it is the SIMD path, compiled once per instruction set ([`Level`]) and chosen at
+//! run time; with `f64` (one lane) it is the scalar reference path.
+
+use std::marker::PhantomData;
+
+use super::dispatch::Level;
+use super::{CANCEL_CHECK_STEPS, Plan, for_each_chunk};
+use crate::error::{Error, Result};
+use crate::integrate::{Controller, Dynamics, FixedStep, Input, heading_of};
+use crate::lanes::{Gather, MAX_LANES, Real, SinCos};
+
+/// Steps per tile of the block driver; also the granularity of the finite check.
+pub(super) const TILE: usize = 32;
+
+/// Steps between exact recomputations of a carried heading's sine and cosine:
+/// rounding drift is bounded by this many small rotations.
+pub(super) const RESYNC_STEPS: usize = 32;
+
+/// Where a block's inputs come from.
+pub(super) enum Inputs<'c, C> {
+    /// The plan's open-loop controls.
+    Open,
+    /// A state-feedback law evaluated at the start of every step.
+    Closed(&'c C),
+}
+
+/// A controller that is never called: the type of [`Inputs::Open`].
+pub(super) struct NoController;
+
+impl<const NX: usize, const NU: usize> Controller<NX, NU> for NoController {
+    type Params<'a, R: Real> = ();
+    fn params<'a, R: Real>(&'a self, _: &[usize]) {}
+    fn eval<R: Real>(&self, _: &(), _: f64, _: &[R; NX], _: &SinCos<R>) -> [R; NU] {
+        [R::splat(f64::NAN); NU]
+    }
+}
+
+/// One rollout's work: models, method (a type), input source and plan.
+pub(super) struct Job<'j, M, S, C> {
+    pub models: &'j [M],
+    pub inputs: Inputs<'j, C>,
+    pub plan: &'j Plan<'j>,
+    pub method: PhantomData<S>,
+}
+
+/// Run `job` over the whole batch in blocks of `R::LANES` robots, in parallel over
+/// chunks, with the block loop compiled for `level`.
+pub(super) fn run<M, S, C, R, const NX: usize, const NU: usize>(
+    job: &Job<'_, M, S, C>,
+    output: &mut [f64],
+    level: Level,
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU>,
+    R: Real,
+{
+    for_each_chunk(job.plan, NX, output, |first, chunk| {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if level.is_avx512() {
+                // SAFETY: a `Level` is only made by run-time detection, and
+                // `is_avx512` holds only after `Level::best` found every feature
+                // `chunk_avx512` is compiled with (AVX512F, AVX512DQ, AVX2, FMA; the
+                // test `target_features_match_the_detected_ones` keeps the lists equal).
+                return unsafe { chunk_avx512::<M, S, C, R, NX, NU>(job, first, chunk) };
+            }
+            if level.is_avx2() {
+                // SAFETY: as above, for AVX2 and FMA.
+                return unsafe { chunk_avx2::<M, S, C, R, NX, NU>(job, first, chunk) };
+            }
+        }
+        let _ = level;
+        drive::<M, S, C, R, NX, NU>(job, first, chunk)
+    })
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx2,fma")]
+fn chunk_avx512<M, S, C, R, const NX: usize, const NU: usize>(
+    job: &Job<'_, M, S, C>,
+    first: usize,
+    chunk: &mut [f64],
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU>,
+    R: Real,
+{
+    drive::<M, S, C, R, NX, NU>(job, first, chunk)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn chunk_avx2<M, S, C, R, const NX: usize, const NU: usize>(
+    job: &Job<'_, M, S, C>,
+    first: usize,
+    chunk: &mut [f64],
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU>,
+    R: Real,
+{
+    drive::<M, S, C, R, NX, NU>(job, first, chunk)
+}
+
+/// The first step at which a lane's state left the admissible range, with the
+/// offending component and its value.
+#[derive(Clone, Copy)]
+struct Failure {
+    step: usize,
+    component: usize,
+    value: f64,
+}
+
+/// Whether `v` is NaN, infinite or beyond `limit` in magnitude.
+// The negated comparison is the point: it is true for NaN as well.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+#[inline(always)]
+fn out_of_range(v: f64, limit: f64) -> bool {
+    !(v.abs() <= limit)
+}
+
+/// The first component of lane `l` of `x` that is out of range.
+#[inline(always)]
+fn bad_component<R: Real, const NX: usize>(x: &[R; NX], l: usize, limit: f64) -> Option<usize> {
+    (0..NX).find(|&j| out_of_range(x[j].lane(l), limit))
+}
+
+/// One step of every lane: the input (held or from the controller), then the method.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
+    job: &Job<'_, M, S, C>,
+    params: &M::Params<'p, R>,
+    coefficients: &S::Coefficients<R>,
+    control: Option<&C::Params<'p, R>>,
+    k: usize,
+    x: &mut [R; NX],
+    heading: &mut SinCos<R>,
+    held: &[R; NU],
+) where
+    M: Dynamics<NX, NU> + 'p,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU> + 'p,
+    R: Real,
+{
+    if let Some(i) = M::HEADING
+        && k.is_multiple_of(RESYNC_STEPS)
+        && k > 0
+    {
+        *heading = SinCos::of(x[i]);
+    }
+    let dt = job.plan.dt;
+    let u = match (&job.inputs, control) {
+        (Inputs::Closed(c), Some(cp)) => {
+            let law_heading = if C::HEADING == M::HEADING {
+                *heading
+            } else {
+                match C::HEADING {
+                    Some(i) => SinCos::of(x[i]),
+                    None => SinCos::none(),
+                }
+            };
+            c.eval(cp, k as f64 * dt, x, &law_heading)
+        }
+        _ => *held,
+    };
+    S::advance(params, coefficients, x, heading, &u, dt);
+}
+
+/// Read the controls of steps `k0 .. k0 + tile` of every lane into `u_tile`, each row
+/// checked admissible for its lane's model.
+#[inline(always)]
+fn load_controls<M, R, const NX: usize, const NU: usize>(
+    plan: &Plan<'_>,
+    gather: &Gather<'_, M>,
+    k0: usize,
+    tile: usize,
+    u_tile: &mut [[R; NU]; TILE],
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    R: Real,
+{
+    let rows = if plan.controls_shared_steps { 1 } else { tile };
+    let mut buffer = [[0.0; NU]; TILE];
+    for l in 0..R::LANES {
+        let robot = gather.robot(l);
+        let at = plan.control_offset(robot, k0, NU);
+        plan.controls.copy_rows(at, &mut buffer[..rows]);
+        for (kk, row) in buffer[..rows].iter().enumerate() {
+            let input = Input::<NU>::from(*row);
+            if let Err(e) = gather.model(l).check_input(&input) {
+                return Err(super::inadmissible(plan, robot, k0 + kk, e));
+            }
+        }
+        for kk in 0..tile {
+            let row = &buffer[if rows == 1 { 0 } else { kk }];
+            for j in 0..NU {
+                u_tile[kk][j].set_lane(l, row[j]);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The block driver over robots `first ..` whose output rows are `chunk`.
+#[inline(always)]
+fn drive<M, S, C, R, const NX: usize, const NU: usize>(
+    job: &Job<'_, M, S, C>,
+    first: usize,
+    chunk: &mut [f64],
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU>,
+    R: Real,
+{
+    let plan = job.plan;
+    let lanes = R::LANES;
+    assert!(
+        lanes <= MAX_LANES,
+        "a block holds at most {MAX_LANES} lanes"
+    );
+    let stride = plan.out_stride(NX);
+    let count = chunk.len() / stride;
+    let zero = R::splat(0.0);
+    let mut u_tile = [[zero; NU]; TILE];
+    let mut x_tile = [[zero; NX]; TILE];
+    for block_start in (0..count).step_by(lanes) {
+        let live = lanes.min(count - block_start);
+        let mut robot_list = [0usize; MAX_LANES];
+        for (l, robot) in robot_list[..lanes].iter_mut().enumerate() {
+            *robot = first + block_start + l.min(live - 1);
+        }
+        let robots = &robot_list[..lanes];
+        let mut x = [zero; NX];
+        for (l, &robot) in robots.iter().enumerate() {
+            let mut x0 = [[0.0; NX]];
+            plan.initial
+                .copy_rows(plan.initial_offset(robot, NX), &mut x0);
+            for j in 0..NX {
+                x[j].set_lane(l, x0[0][j]);
+            }
+        }
+        if plan.trajectory {
+            for l in 0..live {
+                let row = &mut chunk[(block_start + l) * stride..][..NX];
+                for j in 0..NX {
+                    row[j] = x[j].lane(l);
+                }
+            }
+        }
+        let gather = Gather::new(job.models, robots);
+        let params = M::params::<R>(&gather);
+        let coefficients = S::coefficients(&params, plan.dt);
+        let control = match &job.inputs {
+            Inputs::Closed(c) => Some(c.params::<R>(robots)),
+            Inputs::Open => None,
+        };
+        let mut heading = heading_of::<M, R, NX, NU>(&x);
+        let mut failed: [Option<Failure>; MAX_LANES] = [None; MAX_LANES];
+        for k0 in (0..plan.steps).step_by(TILE) {
+            if k0.is_multiple_of(CANCEL_CHECK_STEPS) && k0 > 0 && plan.cancelled() {
+                return Err(Error::Interrupted);
+            }
+            let tile = TILE.min(plan.steps - k0);
+            if matches!(job.inputs, Inputs::Open) {
+                load_controls::<M, R, NX, NU>(plan, &gather, k0, tile, &mut u_tile)?;
+            }
+            let (x_start, heading_start) = (x, heading);
+            for kk in 0..tile {
+                step::<M, S, C, R, NX, NU>(
+                    job,
+                    &params,
+                    &coefficients,
+                    control.as_ref(),
+                    k0 + kk,
+                    &mut x,
+                    &mut heading,
+                    &u_tile[kk],
+                );
+                if plan.trajectory {
+                    x_tile[kk] = x;
+                }
+            }
+            if plan.finite_check {
+                let fresh = (0..live).any(|l| {
+                    failed[l].is_none() && bad_component(&x, l, plan.state_limit).is_some()
+                });
+                if fresh {
+                    // Replay the tile from its start, step by step, to find the first
+                    // bad step of each newly failed lane: the arithmetic is the same,
+                    // so are the bits.
+                    let (mut xr, mut hr) = (x_start, heading_start);
+                    for kk in 0..tile {
+                        step::<M, S, C, R, NX, NU>(
+                            job,
+                            &params,
+                            &coefficients,
+                            control.as_ref(),
+                            k0 + kk,
+                            &mut xr,
+                            &mut hr,
+                            &u_tile[kk],
+                        );
+                        for l in 0..live {
+                            if failed[l].is_none()
+                                && let Some(j) = bad_component(&xr, l, plan.state_limit)
+                            {
+                                failed[l] = Some(Failure {
+                                    step: k0 + kk,
+                                    component: j,
+                                    value: xr[j].lane(l),
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+            if plan.trajectory {
+                for l in 0..live {
+                    let base = (block_start + l) * stride + (k0 + 1) * NX;
+                    let rows = &mut chunk[base..base + tile * NX];
+                    for (kk, row) in rows.chunks_exact_mut(NX).enumerate() {
+                        for j in 0..NX {
+                            row[j] = x_tile[kk][j].lane(l);
+                        }
+                    }
+                }
+            }
+        }
+        // Lanes hold robots in increasing order and earlier blocks had no failure, so
+        // the lowest failed lane is the chunk's lowest failed robot.
+        if let Some((l, f)) = (0..live).find_map(|l| failed[l].map(|f| (l, f))) {
+            return Err(Error::NonFiniteState {
+                robot: robots[l],
+                step: f.step,
+                component: f.component,
+                value: f.value,
+                cause: String::new(),
+            });
+        }
+        if !plan.trajectory {
+            let row = &mut chunk[block_start * stride..];
+            for l in 0..live {
+                for j in 0..NX {
+                    row[l * NX + j] = x[j].lane(l);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::dispatch::{AVX2_FEATURES, AVX512_FEATURES};
+
+    /// The `#[target_feature]` lists above are the ones `Level::best` checks: a
+    /// feature compiled in but not detected would be undefined behaviour on a CPU
+    /// without it.
+    #[test]
+    fn target_features_match_the_detected_ones() {
+        let source = include_str!("engine.rs");
+        let compiled: Vec<&str> = source
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("#[target_feature(enable = \""))
+            .map(|l| l.trim_end_matches("\")]"))
+            .collect();
+        assert_eq!(
+            compiled,
+            [AVX512_FEATURES.join(","), AVX2_FEATURES.join(",")]
+        );
+    }
+}
