@@ -1,26 +1,36 @@
-//! Criterion benchmarks of batched rollouts on the workloads of BENCHMARKS.md: W1
-//! (unicycle), W2 (coupled motor + chassis), W3 (closed-loop hand-point tracking),
-//! each in mode A (full trajectory, `(N, T+1, nx)`) and B (final states, `(N, nx)`),
-//! N = 4096 robots, T = 1000 steps, RK4, float64.
+//! Criterion benchmarks of batched rollouts: every model, method and controller of the
+//! library (and a user's own model) through the one lane engine, each in mode A (full
+//! trajectory, `(N, T+1, nx)`) and B (final states, `(N, nx)`), N = 4096 robots,
+//! T = 1000 steps, float64. The workloads are defined on the crate's
+//! [benchmarks](diffdrive::benchmarks) page; W1–W3 are the reference workloads.
 //!
 //! Each group times the whole call a user makes, output allocation included, input
-//! generation excluded, through the routed entry point (`fast`: the SIMD kernel for
-//! this CPU) and the generic scalar path (`generic`) side by side; in mode A also
-//! `fast-reused-output`, the fast path writing into one buffer reused across calls.
-//! Throughput is in robot-steps (`N·T`). `DIFFDRIVE_SIMD=avx2` or `=portable` lowers
-//! the instruction set for comparison; `RAYON_NUM_THREADS` sets the thread count.
+//! generation excluded, on the SIMD path (`lanes`, the instruction set chosen for this
+//! CPU) and the scalar path (`scalar`, one robot at a time) side by side; in mode A
+//! also `lanes-reused-output`, the lane path writing into one buffer reused across
+//! calls (no page faults). Throughput is in robot-steps (`N·T`).
+//! `DIFFDRIVE_SIMD=avx2` or `=portable` lowers the instruction set for comparison;
+//! `RAYON_NUM_THREADS` sets the thread count. Select workloads with criterion's
+//! filter, e.g. `cargo bench -- W2-pwm`.
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use diffdrive::dynamics::{Chassis, CoupledDrive, WheelDrive};
-use diffdrive::hand_point::{CircleReference, HandPoint, HandTracker};
-use diffdrive::kinematics::Unicycle;
+use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
+use diffdrive::hand_point::{CircleReference, FigureEightReference, HandPoint, HandTracker};
+use diffdrive::kinematics::{Unicycle, WheelGeometry};
+use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
+use diffdrive::motor::{DcMotor, DcMotorParams};
 use diffdrive::rollout::{
-    Batch, Controls, InitialStates, Output, rollout, rollout_closed_loop,
+    Batch, Controller, Controls, InitialStates, Output, rollout, rollout_closed_loop,
     rollout_closed_loop_scalar, rollout_scalar,
 };
-use diffdrive::{Dynamics, Rk4};
+use diffdrive::uav::{OrbitDirection, OrbitGuidance, SpeedMap, UavDrive, UavEmulator};
+use diffdrive::{Dynamics, Euler, Exact, FixedStep, Rk4};
 use nalgebra::Vector2;
+
+#[path = "../examples/user_model.rs"]
+#[allow(dead_code)]
+mod user_model;
 
 /// The workloads' batch: N = 4096 robots, T = 1000 steps under `cargo bench`. Under
 /// `cargo test --benches` (criterion's test mode, each benchmark run once to check it
@@ -33,172 +43,304 @@ fn size() -> (usize, usize) {
     }
 }
 
+/// `f(n, t)` for robot `n`, step `t`, component `j`, as a `(N, T, nu)` buffer.
+fn controls(nu: usize, f: impl Fn(f64, f64, usize) -> f64) -> Vec<f64> {
+    let (robots, steps) = size();
+    let mut u = Vec::with_capacity(robots * steps * nu);
+    for n in 0..robots {
+        for t in 0..steps {
+            for j in 0..nu {
+                u.push(f(n as f64, t as f64, j));
+            }
+        }
+    }
+    u
+}
+
+/// `f(n, j)` for robot `n`, component `j`, as a `(N, nx)` buffer.
+fn initial(nx: usize, f: impl Fn(f64, usize) -> f64) -> Vec<f64> {
+    let (robots, _) = size();
+    (0..robots)
+        .flat_map(|n| (0..nx).map(move |j| (n, j)))
+        .map(|(n, j)| f(n as f64, j))
+        .collect()
+}
+
 /// W1 inputs: x0 = (0.001 n, −0.002 n, 0.0005 n), v = 0.5 + 0.1 sin(0.01 t + 0.001 n),
 /// ω = 0.8 cos(0.013 t + 0.0005 n).
 fn w1() -> (Vec<f64>, Vec<f64>) {
-    let (robots, steps) = size();
-    let mut x0 = Vec::with_capacity(3 * robots);
-    let mut u = Vec::with_capacity(2 * robots * steps);
-    for n in 0..robots {
-        let nf = n as f64;
-        x0.extend([0.001 * nf, -0.002 * nf, 0.0005 * nf]);
-        for t in 0..steps {
-            let tf = t as f64;
-            u.push(0.5 + 0.1 * (0.01 * tf + 0.001 * nf).sin());
-            u.push(0.8 * (0.013 * tf + 0.0005 * nf).cos());
+    let x0 = initial(3, |n, j| [0.001, -0.002, 0.0005][j] * n);
+    let u = controls(2, |n, t, j| {
+        if j == 0 {
+            0.5 + 0.1 * (0.01 * t + 0.001 * n).sin()
+        } else {
+            0.8 * (0.013 * t + 0.0005 * n).cos()
         }
-    }
+    });
     (x0, u)
 }
 
 /// W2 inputs: x0 = (0.001 n, 0, 0, 0, 0), e_r = 6 + 2 sin(0.002 t + 0.001 n),
 /// e_l = 6 + 2 cos(0.003 t + 0.0007 n).
 fn w2() -> (Vec<f64>, Vec<f64>) {
-    let (robots, steps) = size();
-    let mut x0 = Vec::with_capacity(5 * robots);
-    let mut u = Vec::with_capacity(2 * robots * steps);
-    for n in 0..robots {
-        let nf = n as f64;
-        x0.extend([0.001 * nf, 0.0, 0.0, 0.0, 0.0]);
-        for t in 0..steps {
-            let tf = t as f64;
-            u.push(6.0 + 2.0 * (0.002 * tf + 0.001 * nf).sin());
-            u.push(6.0 + 2.0 * (0.003 * tf + 0.0007 * nf).cos());
+    let x0 = initial(5, |n, j| if j == 0 { 0.001 * n } else { 0.0 });
+    let u = controls(2, |n, t, j| {
+        if j == 0 {
+            6.0 + 2.0 * (0.002 * t + 0.001 * n).sin()
+        } else {
+            6.0 + 2.0 * (0.003 * t + 0.0007 * n).cos()
         }
-    }
+    });
     (x0, u)
 }
 
+fn w2_chassis(mass: f64) -> Chassis {
+    Chassis::new(mass, 0.004, 0.03, 0.06).expect("W2 chassis")
+}
+
 fn w2_model() -> CoupledDrive {
-    let chassis = Chassis::new(1.5, 0.004, 0.03, 0.06).expect("W2 chassis");
     let wheel = WheelDrive::new(2e-5, 0.3, 0.02).expect("W2 wheel");
-    CoupledDrive::new(chassis, wheel, wheel)
+    CoupledDrive::new(w2_chassis(1.5), wheel, wheel)
 }
 
-fn configure<'a>(
-    c: &'a mut Criterion,
-    name: &str,
-) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
-    let (n, t) = size();
-    let mut group = c.benchmark_group(name);
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2))
-        .throughput(Throughput::Elements((n * t) as u64));
-    group
+fn motor() -> DcMotor {
+    DcMotor::new(DcMotorParams::illustrative_soccer()).expect("preset motor")
 }
 
-fn open_loop<M, const NX: usize>(
-    c: &mut Criterion,
-    name: &str,
-    model: M,
+/// One workload: its name, state size, step, and a run on either path.
+struct Workload {
+    name: &'static str,
+    nx: usize,
     dt: f64,
-    (x0, u): &(Vec<f64>, Vec<f64>),
-) where
-    M: Dynamics<NX, 2> + 'static,
+    #[allow(clippy::type_complexity)]
+    run: Box<dyn Fn(bool, &Batch<'_>, &mut [f64])>,
+}
+
+fn open<M, S, const NX: usize, const NU: usize>(
+    name: &'static str,
+    method: S,
+    models: Vec<M>,
+    dt: f64,
+    (x0, u): (Vec<f64>, Vec<f64>),
+) -> Workload
+where
+    M: Dynamics<NX, NU> + 'static,
+    S: FixedStep<M, NX, NU> + Default + 'static,
 {
     let (robots, steps) = size();
-    for (mode, suffix) in [(Output::Trajectory, "A"), (Output::Final, "B")] {
-        let batch = Batch::new(robots, steps, dt, mode).expect("batch");
-        let initial = InitialStates::new(x0, robots);
-        let controls = Controls::new(u, robots, steps);
-        let mut group = configure(c, &format!("{name}{suffix}"));
-        group.bench_function(BenchmarkId::new("fast", robots), |b| {
-            b.iter(|| {
-                let mut out = batch.zeroed_output(NX).expect("size");
-                rollout(
-                    Rk4,
-                    std::slice::from_ref(&model),
-                    initial,
-                    controls,
-                    &batch,
-                    &mut out,
-                )
-                .expect("rollout");
-                out
-            })
-        });
-        // A caller-provided buffer reused across calls: no allocation and no page
-        // faults, the steady state of a simulation loop (mode A, where it matters).
-        if mode == Output::Trajectory {
-            let mut reused = batch.zeroed_output(NX).expect("size");
-            group.bench_function(BenchmarkId::new("fast-reused-output", robots), |b| {
-                b.iter(|| {
-                    rollout(
-                        Rk4,
-                        std::slice::from_ref(&model),
-                        initial,
-                        controls,
-                        &batch,
-                        &mut reused,
-                    )
-                    .expect("rollout")
-                })
-            });
-        }
-        group.bench_function(BenchmarkId::new("generic", robots), |b| {
-            b.iter(|| {
-                let mut out = batch.zeroed_output(NX).expect("size");
-                rollout_scalar(
-                    Rk4,
-                    std::slice::from_ref(&model),
-                    initial,
-                    controls,
-                    &batch,
-                    &mut out,
-                )
-                .expect("rollout");
-                out
-            })
-        });
-        group.finish();
+    let rows = if x0.len() == NX { 1 } else { robots };
+    Workload {
+        name,
+        nx: NX,
+        dt,
+        run: Box::new(move |lanes, batch, out| {
+            let (i, c) = (
+                InitialStates::new(&x0, rows),
+                Controls::new(&u, robots, steps),
+            );
+            let r = if lanes {
+                rollout(method, &models, i, c, batch, out)
+            } else {
+                rollout_scalar(method, &models, i, c, batch, out)
+            };
+            r.expect("rollout");
+        }),
     }
 }
 
-fn w1_bench(c: &mut Criterion) {
-    open_loop::<_, 3>(c, "W1", Unicycle, 0.01, &w1());
+fn closed<M, S, C, const NX: usize, const NU: usize>(
+    name: &'static str,
+    method: S,
+    model: M,
+    controller: C,
+    dt: f64,
+    x0: Vec<f64>,
+) -> Workload
+where
+    M: Dynamics<NX, NU> + 'static,
+    S: FixedStep<M, NX, NU> + Default + 'static,
+    C: Controller<NX, NU> + 'static,
+{
+    let (robots, _) = size();
+    let rows = if x0.len() == NX { 1 } else { robots };
+    Workload {
+        name,
+        nx: NX,
+        dt,
+        run: Box::new(move |lanes, batch, out| {
+            let i = InitialStates::new(&x0, rows);
+            let models = std::slice::from_ref(&model);
+            let r = if lanes {
+                rollout_closed_loop(method, models, &controller, i, batch, out)
+            } else {
+                rollout_closed_loop_scalar(method, models, &controller, i, batch, out)
+            };
+            r.expect("rollout");
+        }),
+    }
 }
 
-fn w2_bench(c: &mut Criterion) {
-    open_loop::<_, 5>(c, "W2", w2_model(), 0.001, &w2());
-}
-
-/// W3: L = 0.1 m, K = 2 /s both axes, z_d = (cos(0.5 t + φ_n), sin(0.5 t + φ_n)) with
-/// φ_n = 2π n / N, x0 = 0 for every robot, dt = 0.01.
-fn w3_bench(c: &mut Criterion) {
-    let (robots, steps) = size();
-    let reference = CircleReference::new(Vector2::zeros(), 1.0, 0.5, robots).expect("reference");
-    let tracker = HandTracker::new(
-        HandPoint::new(0.1).expect("offset"),
-        Vector2::new(2.0, 2.0),
-        reference,
+fn workloads() -> Vec<Workload> {
+    let (robots, _) = size();
+    let m = motor();
+    let circle = CircleReference::new(Vector2::zeros(), 1.0, 0.5, robots).expect("circle");
+    let eight = FigureEightReference::new(Vector2::zeros(), 1.0, 0.5, 0.5, robots).expect("eight");
+    let hand = HandPoint::new(0.1).expect("offset");
+    let gain = Vector2::new(2.0, 2.0);
+    let uav_map = SpeedMap::from_gains(430.0, 28.8, 2.0, 7.2, 41).expect("speed map");
+    let emulator = UavEmulator::new(
+        UavDrive::new(uav_map, WheelGeometry::new(0.03, 0.06).expect("geometry")),
+        0.5,
     )
-    .expect("tracker");
-    let x0 = [0.0; 3];
-    for (mode, suffix) in [(Output::Trajectory, "A"), (Output::Final, "B")] {
-        let batch = Batch::new(robots, steps, 0.01, mode).expect("batch");
-        let initial = InitialStates::new(&x0, 1);
-        let mut group = configure(c, &format!("W3{suffix}"));
-        group.bench_function(BenchmarkId::new("fast", robots), |b| {
-            b.iter(|| {
-                let mut out = batch.zeroed_output(3).expect("size");
-                rollout_closed_loop(Rk4, &[Unicycle], &tracker, initial, &batch, &mut out)
-                    .expect("rollout");
-                out
-            })
-        });
-        group.bench_function(BenchmarkId::new("generic", robots), |b| {
-            b.iter(|| {
-                let mut out = batch.zeroed_output(3).expect("size");
-                rollout_closed_loop_scalar(Rk4, &[Unicycle], &tracker, initial, &batch, &mut out)
-                    .expect("rollout");
-                out
-            })
-        });
-        group.finish();
+    .expect("emulator");
+    let orbit = OrbitGuidance::new(
+        [0.0, 0.0],
+        1.0,
+        OrbitDirection::CounterClockwise,
+        emulator.speed(),
+        1.0,
+        2.0,
+    )
+    .expect("orbit");
+    let pwm = PwmCoupledDrive::from_motors(w2_chassis(1.5), &m, &m, 2e-6, 7.2).expect("pwm");
+    let master_slave = MasterSlaveDrive::from_motor(
+        MasterSlave::new(0.5, WheelGeometry::new(0.03, 0.06).expect("geometry")).expect("α"),
+        &m,
+    );
+    let (fleet, fleet_x0, fleet_u) = user_model::fleet(size().0, size().1);
+    let x0_origin = vec![0.0; 3];
+    vec![
+        open::<_, _, 3, 2>("W1", Rk4, vec![Unicycle], 0.01, w1()),
+        open::<_, _, 3, 2>("W1-euler", Euler, vec![Unicycle], 0.01, w1()),
+        open::<_, _, 3, 2>("W1-exact", Exact, vec![Unicycle], 0.01, w1()),
+        open::<_, _, 5, 2>("W2", Rk4, vec![w2_model()], 0.001, w2()),
+        open::<_, _, 5, 2>(
+            "W2-rolling",
+            Rk4,
+            vec![w2_model().with_rolling_resistance(0.01, 9.81).expect("μ")],
+            0.001,
+            w2(),
+        ),
+        open::<_, _, 5, 2>(
+            "W2-per-robot",
+            Rk4,
+            (0..robots)
+                .map(|n| {
+                    let wheel =
+                        WheelDrive::new(2e-5 * (1.0 + 1e-4 * n as f64), 0.3, 0.02).expect("wheel");
+                    CoupledDrive::new(w2_chassis(1.0 + 1e-3 * n as f64), wheel, wheel)
+                })
+                .collect(),
+            0.001,
+            w2(),
+        ),
+        open::<_, _, 5, 2>(
+            "W2-pwm",
+            Rk4,
+            vec![pwm],
+            0.001,
+            (
+                w2().0,
+                controls(2, |n, t, j| {
+                    let phase = if j == 0 {
+                        0.002 * t + 0.001 * n
+                    } else {
+                        0.003 * t + 0.0007 * n
+                    };
+                    (120.0 * phase.sin()).clamp(-100.0, 100.0)
+                }),
+            ),
+        ),
+        open::<_, _, 1, 1>(
+            "motor",
+            Rk4,
+            vec![m],
+            0.5 * m.rk4_stability_limit(),
+            (
+                initial(1, |_, _| 0.0),
+                controls(1, |n, t, _| 6.0 * (0.01 * t + 0.001 * n).sin()),
+            ),
+        ),
+        open::<_, _, 1, 1>(
+            "motor-exact",
+            Exact,
+            vec![m],
+            0.01,
+            (
+                initial(1, |_, _| 0.0),
+                controls(1, |n, t, _| 6.0 * (0.01 * t + 0.001 * n).sin()),
+            ),
+        ),
+        open::<_, _, 2, 1>(
+            "master-slave",
+            Rk4,
+            vec![master_slave],
+            0.001,
+            (
+                initial(2, |_, _| 0.0),
+                controls(1, |n, t, _| 6.0 + 2.0 * (0.002 * t + 0.001 * n).sin()),
+            ),
+        ),
+        closed::<_, _, _, 3, 2>(
+            "W3",
+            Rk4,
+            Unicycle,
+            HandTracker::new(hand, gain, circle).expect("tracker"),
+            0.01,
+            x0_origin.clone(),
+        ),
+        closed::<_, _, _, 3, 2>(
+            "W3-eight",
+            Rk4,
+            Unicycle,
+            HandTracker::new(hand, gain, eight).expect("tracker"),
+            0.01,
+            x0_origin.clone(),
+        ),
+        closed::<_, _, _, 3, 2>(
+            "uav-orbit",
+            Rk4,
+            Unicycle,
+            emulator.with_command(orbit),
+            0.01,
+            initial(3, |n, j| [0.5 + 1e-4 * n, -0.2, 0.3][j]),
+        ),
+        open::<_, _, 5, 2>("user-model", Rk4, fleet, 0.01, (fleet_x0, fleet_u)),
+    ]
+}
+
+fn rollouts(c: &mut Criterion) {
+    let (robots, steps) = size();
+    for w in workloads() {
+        for (mode, suffix) in [(Output::Trajectory, "A"), (Output::Final, "B")] {
+            let batch = Batch::new(robots, steps, w.dt, mode).expect("batch");
+            let mut group = c.benchmark_group(format!("{}/{suffix}", w.name));
+            group
+                .sample_size(10)
+                .warm_up_time(Duration::from_millis(300))
+                .measurement_time(Duration::from_secs(2))
+                .throughput(Throughput::Elements((robots * steps) as u64));
+            for (lanes, path) in [(true, "lanes"), (false, "scalar")] {
+                group.bench_function(BenchmarkId::new(path, robots), |b| {
+                    b.iter(|| {
+                        let mut out = batch.zeroed_output(w.nx).expect("size");
+                        (w.run)(lanes, &batch, &mut out);
+                        out
+                    })
+                });
+            }
+            // A caller-provided buffer reused across calls: no allocation and no page
+            // faults, the steady state of a simulation loop (mode A, where it matters).
+            if mode == Output::Trajectory {
+                let mut reused = batch.zeroed_output(w.nx).expect("size");
+                group.bench_function(BenchmarkId::new("lanes-reused-output", robots), |b| {
+                    b.iter(|| (w.run)(true, &batch, &mut reused))
+                });
+            }
+            group.finish();
+        }
     }
 }
 
-criterion_group!(benches, w1_bench, w2_bench, w3_bench);
+criterion_group!(benches, rollouts);
 criterion_main!(benches);

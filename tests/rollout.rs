@@ -1,5 +1,5 @@
-//! Tests of `diffdrive::rollout`: the fast kernels against the generic scalar path on
-//! the workloads of BENCHMARKS.md, against closed forms and hand-written loops, and
+//! Tests of `diffdrive::rollout`: the lane (SIMD) path against the scalar path on
+//! the reference workloads W1–W3, against closed forms and hand-written loops, and
 //! the API's broadcasting, per-robot models, thread-count invariance and errors.
 
 use std::f64::consts::TAU;
@@ -98,7 +98,7 @@ where
 }
 
 #[test]
-fn w1_fast_kernel_matches_generic_rk4_to_1e_12() {
+fn w1_lanes_match_the_scalar_path_to_1e_12() {
     let (n, t) = (257, 1000);
     let (x0, u) = w1(n, t);
     for mode in MODES {
@@ -107,15 +107,15 @@ fn w1_fast_kernel_matches_generic_rk4_to_1e_12() {
         let fast = open(true, &[Unicycle], args.0, args.1, &batch);
         let slow = open(false, &[Unicycle], args.0, args.1, &batch);
         let d = max_abs_diff(&fast, &slow);
-        assert!(d <= 1e-12, "W1 {mode:?}: max |fast - generic| = {d:e}");
+        assert!(d <= 1e-12, "W1 {mode:?}: max |lanes - scalar| = {d:e}");
         // Polynomial vs libm sin/cos round differently: d > 0 shows the kernel ran.
-        assert!(d > 0.0, "W1 {mode:?}: fast path not taken");
-        eprintln!("W1 {mode:?}: max |fast - generic| = {d:e}");
+        assert!(d > 0.0, "W1 {mode:?}: lane path not taken");
+        eprintln!("W1 {mode:?}: max |lanes - scalar| = {d:e}");
     }
 }
 
 #[test]
-fn w2_fast_kernel_matches_generic_rk4_to_1e_12() {
+fn w2_lanes_match_the_scalar_path_to_1e_12() {
     let (n, t) = (131, 1000);
     let (x0, u) = w2(n, t);
     for mode in MODES {
@@ -124,15 +124,15 @@ fn w2_fast_kernel_matches_generic_rk4_to_1e_12() {
         let fast = open(true, &[w2_model()], args.0, args.1, &batch);
         let slow = open(false, &[w2_model()], args.0, args.1, &batch);
         let d = max_abs_diff(&fast, &slow);
-        assert!(d <= 1e-12, "W2 {mode:?}: max |fast - generic| = {d:e}");
+        assert!(d <= 1e-12, "W2 {mode:?}: max |lanes - scalar| = {d:e}");
         // Polynomial vs libm sin/cos round differently: d > 0 shows the kernel ran.
-        assert!(d > 0.0, "W2 {mode:?}: fast path not taken");
-        eprintln!("W2 {mode:?}: max |fast - generic| = {d:e}");
+        assert!(d > 0.0, "W2 {mode:?}: lane path not taken");
+        eprintln!("W2 {mode:?}: max |lanes - scalar| = {d:e}");
     }
 }
 
 #[test]
-fn w3_fast_kernel_matches_generic_closed_loop_to_1e_12() {
+fn w3_lanes_match_the_scalar_closed_loop_to_1e_12() {
     let (n, t) = (67, 1000);
     let tracker = w3_tracker(n);
     let x0 = [0.0; 3];
@@ -144,17 +144,17 @@ fn w3_fast_kernel_matches_generic_closed_loop_to_1e_12() {
         rollout_closed_loop(Rk4, &[Unicycle], &tracker, init, &batch, &mut fast).unwrap();
         rollout_closed_loop_scalar(Rk4, &[Unicycle], &tracker, init, &batch, &mut slow).unwrap();
         let d = max_abs_diff(&fast, &slow);
-        assert!(d <= 1e-12, "W3 {mode:?}: max |fast - generic| = {d:e}");
+        assert!(d <= 1e-12, "W3 {mode:?}: max |lanes - scalar| = {d:e}");
         // Polynomial vs libm sin/cos round differently: d > 0 shows the kernel ran.
-        assert!(d > 0.0, "W3 {mode:?}: fast path not taken");
-        eprintln!("W3 {mode:?}: max |fast - generic| = {d:e}");
+        assert!(d > 0.0, "W3 {mode:?}: lane path not taken");
+        eprintln!("W3 {mode:?}: max |lanes - scalar| = {d:e}");
     }
 }
 
-/// The generic path is exactly `rk4_step` applied in a plain loop, and the closed loop
+/// The scalar path is exactly `rk4_step` applied in a plain loop, and the closed loop
 /// exactly "read state, call controller at t = k·dt, step".
 #[test]
-fn generic_paths_equal_hand_written_scalar_loops_bit_for_bit() {
+fn scalar_paths_equal_hand_written_loops_bit_for_bit() {
     let (n, t) = (5, 300);
     let (x0, u) = w1(n, t);
     let batch = Batch::new(n, t, 0.01, Output::Trajectory).unwrap();
@@ -202,7 +202,7 @@ fn generic_paths_equal_hand_written_scalar_loops_bit_for_bit() {
 /// Constant inputs: the unicycle's exact arc is an independent reference, and RK4's
 /// global error at dt = 0.01 over 10 s is far below 1e-8 for these speeds.
 #[test]
-fn fast_unicycle_follows_the_exact_arc() {
+fn lane_unicycle_follows_the_exact_arc() {
     let (n, t, dt) = (19, 1000, 0.01);
     let mut u = Vec::new();
     for r in 0..n {
@@ -321,7 +321,7 @@ fn per_robot_models_equal_single_robot_rollouts() {
     }
     // Per-lane parameters in the SIMD kernel agree with the generic path.
     let d = max_abs_diff(&batches[0], &batches[1]);
-    assert!(d <= 1e-12, "per-robot models: max |fast - generic| = {d:e}");
+    assert!(d <= 1e-12, "per-robot models: max |lanes - scalar| = {d:e}");
 }
 
 #[test]

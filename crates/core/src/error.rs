@@ -5,6 +5,24 @@
 //! number sees which one and why without reading the source.
 
 /// Result alias used throughout the crate.
+impl Error {
+    /// Whether this error can only arise while a rollout runs (after its first step
+    /// has started): an interruption, a divergence, or a control found inadmissible
+    /// when the engine read it. A rollout's output is then partly written; for every
+    /// other error it is untouched.
+    pub fn arises_mid_run(&self) -> bool {
+        matches!(
+            self,
+            Error::Interrupted
+                | Error::NonFiniteState { .. }
+                | Error::Invalid {
+                    name: "controls",
+                    ..
+                }
+        )
+    }
+}
+
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Everything that can go wrong in `diffdrive-core`.

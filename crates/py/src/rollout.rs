@@ -328,15 +328,32 @@ fn run_detached<'py>(
         .as_slice_mut()
         .map_err(|e| PyValueError::new_err(format!("`out`: {e}")))?;
     let size = batch.robots() as u128 * batch.steps() as u128;
+    // Whether the run got past its up-front checks: only then may `out=` hold a
+    // partial result that must not pass for one.
+    let started = AtomicBool::new(false);
+    let work = |slice: &mut [f64]| {
+        let result = work(slice);
+        if result.as_ref().is_err_and(Error::arises_mid_run) {
+            started.store(true, Ordering::Relaxed);
+        }
+        result
+    };
     let outcome = if size < WATCH_SIGNALS_FROM {
         py.detach(|| guarded(|| work(slice)))
             .and_then(|r| r.map_err(|e| CoreError(e).into()))
     } else {
         watched(py, cancel, slice, work)
     };
-    if outcome.is_err() {
-        // A failed or interrupted rollout leaves no partial state that could pass for
-        // a result in a caller's `out=`.
+    // A panic (a bug) or a signal leaves the output in an unknown state too.
+    let unknown = outcome.as_ref().is_err_and(|e| {
+        Python::attach(|py| {
+            e.is_instance_of::<PyRuntimeError>(py)
+                || e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py)
+        })
+    });
+    if started.load(Ordering::Relaxed) || unknown {
+        // A rollout that failed part-way leaves no partial state that could pass for
+        // a result in a caller's `out=`; one refused up front leaves `out=` as it was.
         if let Ok(slice) = writer.as_slice_mut() {
             slice.fill(f64::NAN);
         }
@@ -547,7 +564,7 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
     final_only = false,
     out = None,
     steps = None,
-    check_finite = false,
+    check_finite = true,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout<'py>(
@@ -610,7 +627,7 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
     method = "rk4",
     final_only = false,
     out = None,
-    check_finite = false,
+    check_finite = true,
     robots = None,
 ))]
 #[allow(clippy::too_many_arguments)]

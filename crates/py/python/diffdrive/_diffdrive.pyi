@@ -906,7 +906,7 @@ def rollout(
     final_only: bool = False,
     out: _FloatArray | None = None,
     steps: int | None = None,
-    check_finite: bool = False,
+    check_finite: bool = True,
 ) -> _FloatArray:
     """Batched open-loop rollout of N robots over T steps of ``dt`` seconds.
 
@@ -927,7 +927,7 @@ def rollout_closed_loop(
     method: _Method = "rk4",
     final_only: bool = False,
     out: _FloatArray | None = None,
-    check_finite: bool = False,
+    check_finite: bool = True,
     robots: int | None = None,
 ) -> _FloatArray:
     """Batched closed-loop rollout: the controller runs in Rust at the start of each step."""
