@@ -477,6 +477,9 @@ pub struct CoupledParams<R> {
     damping: [R; 2],
     /// `r μ M g / 2`, N·m (0 without rolling resistance).
     rolling_torque: R,
+    /// Whether any lane has rolling resistance (the loss is skipped otherwise; it
+    /// would subtract an exact zero).
+    rolling: bool,
     /// The inverse mass matrix, row-major, 1/(kg·m²).
     inverse: [R; 4],
 }
@@ -491,9 +494,13 @@ fn body_velocity<R: Real>(p: &CoupledParams<R>, right: R, left: R) -> (R, R) {
 /// mass matrix solved against the drive torques less the rolling resistance's.
 #[inline(always)]
 fn wheel_accelerations<R: Real>(p: &CoupledParams<R>, right: R, left: R, e: [R; 2]) -> [R; 2] {
-    let loss = p.rolling_torque * (right + left).sign();
-    let tr = p.gain[0] * e[0] - p.damping[0] * right - loss;
-    let tl = p.gain[1] * e[1] - p.damping[1] * left - loss;
+    let mut tr = p.gain[0] * e[0] - p.damping[0] * right;
+    let mut tl = p.gain[1] * e[1] - p.damping[1] * left;
+    if p.rolling {
+        let loss = p.rolling_torque * (right + left).sign();
+        tr -= loss;
+        tl -= loss;
+    }
     let m = &p.inverse;
     [m[0] * tr + m[1] * tl, m[2] * tr + m[3] * tl]
 }
@@ -526,6 +533,7 @@ impl Dynamics<5, 2> for CoupledDrive {
             ],
             damping: [g.get(|m| m.right.damping), g.get(|m| m.left.damping)],
             rolling_torque: g.get(|m| m.rolling_torque),
+            rolling: (0..g.lanes()).any(|l| g.model(l).has_rolling_resistance()),
             inverse: [(0, 0), (0, 1), (1, 0), (1, 1)]
                 .map(|ij| g.get(|m| m.mass_matrix_inverse[ij])),
         }
@@ -647,11 +655,13 @@ pub struct PwmCoupledParams<R> {
 #[inline(always)]
 fn pwm_voltages<R: Real>(p: &PwmCoupledParams<R>, right: R, left: R, d: [R; 2]) -> [R; 2] {
     let speeds = [right, left];
-    std::array::from_fn(|w| {
+    let mut e = d;
+    for w in 0..2 {
         let duty = d[w].clamp(-100.0, 100.0);
         let e_emf = p.back_emf_per_speed[w] * speeds[w];
-        p.supply[w] * duty / 100.0 + e_emf * (R::splat(1.0) - duty.abs() / 100.0)
-    })
+        e[w] = p.supply[w] * duty / 100.0 + e_emf * (R::splat(1.0) - duty.abs() / 100.0);
+    }
+    e
 }
 
 impl Dynamics<5, 2> for PwmCoupledDrive {

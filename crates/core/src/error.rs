@@ -5,6 +5,8 @@
 //! number sees which one and why without reading the source.
 
 /// Result alias used throughout the crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
 impl Error {
     /// Whether this error can only arise while a rollout runs (after its first step
     /// has started): an interruption, a divergence, or a control found inadmissible
@@ -22,8 +24,6 @@ impl Error {
         )
     }
 }
-
-pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Everything that can go wrong in `diffdrive-core`.
 ///

@@ -284,7 +284,11 @@ pub struct Exact;
 /// `x + k·h`, component-wise.
 #[inline(always)]
 fn axpy<R: Real, const NX: usize>(x: &[R; NX], k: &[R; NX], h: f64) -> [R; NX] {
-    std::array::from_fn(|j| x[j] + k[j] * h)
+    let mut r = *x;
+    for j in 0..NX {
+        r[j] = x[j] + k[j] * h;
+    }
+    r
 }
 
 /// `(sin, cos)` of the heading of `to`, from those of `from` (see [`Real::turn_to`]).
@@ -361,9 +365,15 @@ where
         let x3 = axpy(&x0, &k2, half);
         let k3 = M::eval(params, &x3, input, &turn::<M, R, NX, NU>(&x3, &x0, heading));
         let x4 = axpy(&x0, &k3, dt);
-        let k4 = M::eval(params, &x4, input, &turn::<M, R, NX, NU>(&x4, &x0, heading));
-        *state = std::array::from_fn(|j| x0[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth);
-        *heading = turn::<M, R, NX, NU>(state, &x0, heading);
+        let h4 = turn::<M, R, NX, NU>(&x4, &x0, heading);
+        let k4 = M::eval(params, &x4, input, &h4);
+        for j in 0..NX {
+            state[j] = x0[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth;
+        }
+        // The result's heading is within O(dt·Δψ̇) of the last stage's: a near turn.
+        if let Some(i) = M::HEADING {
+            *heading = R::turn_to_near(state[i], x4[i], h4);
+        }
     }
 }
 
@@ -428,7 +438,13 @@ pub fn zoh_first_order<R: Real>(decay_rate: R, input_gain: R, dt: f64) -> (R, R)
         };
         (a, b)
     };
-    (R::from_fn(|l| pair(l).0), R::from_fn(|l| pair(l).1))
+    let (mut a, mut b) = (decay_rate, input_gain);
+    for l in 0..R::LANES {
+        let (al, bl) = pair(l);
+        a.set_lane(l, al);
+        b.set_lane(l, bl);
+    }
+    (a, b)
 }
 
 /// Check that `dt` is a valid step (finite, > 0) and within the stability bound of

@@ -119,6 +119,14 @@ pub trait Real:
     /// is how the integrators carry a heading's sine and cosine across stages and
     /// steps without a full `sin_cos` each time.
     fn turn_to(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self>;
+    /// As [`turn_to`](Real::turn_to), for angles expected to be within about `1e-5`
+    /// rad of each other (e.g. RK4's last stage heading and the step's result): on
+    /// lanes, `sin ε ≈ ε`, `cos ε ≈ 1 − ε²/2` when every lane's `|ε| ≤ 2⁻¹⁷`
+    /// (the omitted terms below 2⁻⁵³), [`turn_to`](Real::turn_to) otherwise.
+    #[inline(always)]
+    fn turn_to_near(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
+        Self::turn_to(to, from, from_trig)
+    }
 
     /// `|x|`.
     fn abs(self) -> Self;
@@ -351,7 +359,11 @@ impl<const L: usize> Not for LaneMask<L> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
-        Self(self.0.map(|b| !b))
+        let mut m = self.0;
+        for b in &mut m {
+            *b = !*b;
+        }
+        Self(m)
     }
 }
 
@@ -405,11 +417,23 @@ lane_op!(Sub, sub, SubAssign, sub_assign, -);
 lane_op!(Mul, mul, MulAssign, mul_assign, *);
 lane_op!(Div, div, DivAssign, div_assign, /);
 
+/// `[expr(l) for l in 0..L]` as a plain lane loop (which LLVM keeps in registers and
+/// vectorises; `std::array::from_fn` and `array::map` may stay out of line).
+macro_rules! lanes {
+    ($l:ident, $L:expr, $e:expr) => {{
+        let mut r = [0.0; $L];
+        for $l in 0..$L {
+            r[$l] = $e;
+        }
+        r
+    }};
+}
+
 impl<const L: usize> Neg for Lanes<L> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
-        Self(self.0.map(|v| -v))
+        Self(lanes!(l, L, -self.0[l]))
     }
 }
 
@@ -435,8 +459,8 @@ impl<const L: usize> Real for Lanes<L> {
         Self([v; L])
     }
     #[inline(always)]
-    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        Self(std::array::from_fn(f))
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        Self(lanes!(l, L, f(l)))
     }
     #[inline(always)]
     fn lane(self, l: usize) -> f64 {
@@ -448,11 +472,11 @@ impl<const L: usize> Real for Lanes<L> {
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        Self(self.0.map(f))
+        Self(lanes!(l, L, f(self.0[l])))
     }
     #[inline(always)]
     fn zip_map(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        Self(std::array::from_fn(|l| f(self.0[l], other.0[l])))
+        Self(lanes!(l, L, f(self.0[l], other.0[l])))
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
@@ -476,20 +500,43 @@ impl<const L: usize> Real for Lanes<L> {
         }
     }
     #[inline(always)]
+    fn turn_to_near(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
+        let e = to - from;
+        let mut far = false;
+        for l in 0..L {
+            far |= beyond(e.0[l], NEAR_LIMIT);
+        }
+        if far {
+            return Self::turn_to(to, from, from_trig);
+        }
+        let mut s = [0.0; L];
+        let mut c = [0.0; L];
+        for l in 0..L {
+            let (sd, cd) = (e.0[l], 1.0 - 0.5 * e.0[l] * e.0[l]);
+            let (fs, fc) = (from_trig.sin.0[l], from_trig.cos.0[l]);
+            s[l] = fs * cd + fc * sd;
+            c[l] = fc * cd - fs * sd;
+        }
+        SinCos {
+            sin: Self(s),
+            cos: Self(c),
+        }
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
-        Self(self.0.map(f64::abs))
+        Self(lanes!(l, L, self.0[l].abs()))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        Self(self.0.map(f64::sqrt))
+        Self(lanes!(l, L, self.0[l].sqrt()))
     }
     #[inline(always)]
     fn min(self, other: Self) -> Self {
-        Self(std::array::from_fn(|l| f64::min(self.0[l], other.0[l])))
+        Self(lanes!(l, L, f64::min(self.0[l], other.0[l])))
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
-        Self(std::array::from_fn(|l| f64::max(self.0[l], other.0[l])))
+        Self(lanes!(l, L, f64::max(self.0[l], other.0[l])))
     }
     lane_cmp!(lt, <);
     lane_cmp!(gt, >);
@@ -497,7 +544,11 @@ impl<const L: usize> Real for Lanes<L> {
     lane_cmp!(ge, >=);
     #[inline(always)]
     fn is_finite(self) -> LaneMask<L> {
-        LaneMask(self.0.map(f64::is_finite))
+        let mut m = [false; L];
+        for l in 0..L {
+            m[l] = self.0[l].is_finite();
+        }
+        LaneMask(m)
     }
     #[inline(always)]
     fn select(mask: LaneMask<L>, a: Self, b: Self) -> Self {
@@ -726,6 +777,10 @@ fn sin_cos<const L: usize>(x: &V<L>) -> (V<L>, V<L>) {
     (sin, cos)
 }
 
+/// Largest `|ε|` for [`Real::turn_to_near`]'s two-term series: `ε³/6` and `ε⁴/24`
+/// are below 2⁻⁵³ there.
+const NEAR_LIMIT: f64 = 1.0 / 131_072.0;
+
 /// Largest `|x|` for [`taylor`]: the first omitted terms, `x⁹/9!` and `x¹⁰/10!`,
 /// are below 2^-60 relative there.
 const TAYLOR_LIMIT: f64 = 1.0 / 32.0;
@@ -857,6 +912,15 @@ mod tests {
         for l in 0..4 {
             let (se, ce) = (a.0[l] + d.0[l]).sin_cos();
             assert!((turned.sin.0[l] - se).abs() < 4e-16 && (turned.cos.0[l] - ce).abs() < 4e-16);
+        }
+        // A near turn agrees with the full one to rounding.
+        let b = Lanes([0.3, -1.0, 2.0, 4.0]);
+        let e = Lanes([3e-6, -7e-6, 1e-18, 0.0]);
+        let near = Lanes::turn_to_near(b + e, b, SinCos::of(b));
+        let full = Lanes::turn_to(b + e, b, SinCos::of(b));
+        for l in 0..4 {
+            assert!((near.sin.0[l] - full.sin.0[l]).abs() < 3e-16, "lane {l}");
+            assert!((near.cos.0[l] - full.cos.0[l]).abs() < 3e-16, "lane {l}");
         }
         // On f64 the turn is a fresh evaluation.
         let one = f64::turn_to(0.7, 0.6, SinCos::of(0.6));

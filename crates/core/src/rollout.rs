@@ -152,11 +152,6 @@ pub use buffer::OutputBuffer;
 
 use engine::{Inputs, Job, NoController};
 
-/// Robots per block of the SIMD path: one AVX-512 register, two AVX2 or four SSE2
-/// registers per quantity (measured on the unicycle and coupled-drive workloads, 8
-/// lanes beat 4 on every instruction set).
-const LANES: usize = 8;
-
 /// The default [`Batch::with_state_limit`]: a state component beyond `1e10` in
 /// magnitude (in its SI unit) is taken as divergence, as MuJoCo does.
 pub const DEFAULT_STATE_LIMIT: f64 = 1e10;
@@ -394,6 +389,39 @@ impl<'a> Values<'a> {
 
     fn len(&self) -> usize {
         self.len
+    }
+
+    /// `count` rows of `N` values starting at value `at`: the values themselves for a
+    /// slice, a copy in `scratch` (at least `count` rows) for shared memory.
+    ///
+    /// # Panics
+    /// If the rows reach beyond the values (the rollout's shape checks rule it out).
+    #[inline(always)]
+    fn rows<'s, const N: usize>(
+        &self,
+        at: usize,
+        count: usize,
+        scratch: &'s mut [[f64; N]],
+    ) -> &'s [[f64; N]]
+    where
+        'a: 's,
+    {
+        let n = count * N;
+        assert!(
+            at <= self.len && n <= self.len - at,
+            "read of {n} values at {at} beyond {}",
+            self.len
+        );
+        if self.shared {
+            let rows = &mut scratch[..count];
+            self.copy_rows(at, rows);
+            rows
+        } else {
+            // SAFETY: `ptr .. ptr + len` is the slice `slice` was built from, alive and
+            // unmodified for the borrow `'a`, which outlives `'s`; `at + n <= len`.
+            let values = unsafe { std::slice::from_raw_parts(self.ptr.add(at), n) };
+            values.as_chunks::<N>().0
+        }
     }
 
     /// Copy `rows.len()` rows of `N` values starting at value `at`.
@@ -870,7 +898,7 @@ where
     M: Dynamics<NX, NU>,
     S: FixedStep<M, NX, NU> + Default,
 {
-    open_loop::<M, S, Lanes<LANES>, NX, NU>(method, models, initial, controls, batch, output)
+    open_loop::<M, S, Lanes<8>, NX, NU>(method, models, initial, controls, batch, output)
 }
 
 /// Open-loop rollout on the scalar path: one robot at a time in `f64`, every
@@ -914,8 +942,11 @@ where
         plan: &plan,
         method: PhantomData,
     };
-    let result =
-        engine::run::<M, S, NoController, R, NX, NU>(&job, output, dispatch::Level::detect());
+    let result = if R::LANES == 1 {
+        engine::run_scalar::<M, S, NoController, NX, NU>(&job, output)
+    } else {
+        engine::run_lanes::<M, S, NoController, NX, NU>(&job, output, dispatch::Level::detect())
+    };
     with_cause(result, || {
         divergence_cause(&plan, S::NAME, fastest_model_rate(models), None)
     })
@@ -944,7 +975,7 @@ where
     S: FixedStep<M, NX, NU> + Default,
     C: Controller<NX, NU>,
 {
-    closed_loop::<M, S, C, Lanes<LANES>, NX, NU>(method, models, controller, initial, batch, output)
+    closed_loop::<M, S, C, Lanes<8>, NX, NU>(method, models, controller, initial, batch, output)
 }
 
 /// Closed-loop rollout on the scalar path (as [`rollout_scalar`]); arguments, layout
@@ -992,7 +1023,11 @@ where
         plan: &plan,
         method: PhantomData::<S>,
     };
-    let result = engine::run::<M, S, C, R, NX, NU>(&job, output, dispatch::Level::detect());
+    let result = if R::LANES == 1 {
+        engine::run_scalar::<M, S, C, NX, NU>(&job, output)
+    } else {
+        engine::run_lanes::<M, S, C, NX, NU>(&job, output, dispatch::Level::detect())
+    };
     with_cause(result, || {
         divergence_cause(
             &plan,
@@ -1060,7 +1095,7 @@ mod tests {
                 plan,
                 method: PhantomData::<Rk4>,
             };
-            engine::run::<M, Rk4, C, R, NX, NU>(&job, &mut out, level).unwrap();
+            engine::run_with::<M, Rk4, C, R, NX, NU>(&job, &mut out, level).unwrap();
             out
         }
         let mut results = Vec::new();

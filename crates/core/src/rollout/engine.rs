@@ -19,7 +19,7 @@ use super::dispatch::Level;
 use super::{CANCEL_CHECK_STEPS, Plan, for_each_chunk};
 use crate::error::{Error, Result};
 use crate::integrate::{Controller, Dynamics, FixedStep, Input, heading_of};
-use crate::lanes::{Gather, MAX_LANES, Real, SinCos};
+use crate::lanes::{Gather, Lanes, MAX_LANES, Real, SinCos};
 
 /// Steps per tile of the block driver; also the granularity of the finite check.
 pub(super) const TILE: usize = 32;
@@ -55,9 +55,59 @@ pub(super) struct Job<'j, M, S, C> {
     pub method: PhantomData<S>,
 }
 
-/// Run `job` over the whole batch in blocks of `R::LANES` robots, in parallel over
-/// chunks, with the block loop compiled for `level`.
-pub(super) fn run<M, S, C, R, const NX: usize, const NU: usize>(
+/// Run `job` over the whole batch on the SIMD path, in parallel over chunks, with the
+/// block loop compiled for `level`, in blocks of 8 lanes (one AVX-512 register, two
+/// AVX2 or four SSE2 registers per quantity; 16 lanes measured slower on AVX-512,
+/// spilling registers). Widths give the same bits (tested), so the choice is free.
+pub(super) fn run_lanes<M, S, C, const NX: usize, const NU: usize>(
+    job: &Job<'_, M, S, C>,
+    output: &mut [f64],
+    level: Level,
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU>,
+{
+    for_each_chunk(job.plan, NX, output, |first, chunk| {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if level.is_avx512() {
+                // SAFETY: a `Level` is only made by run-time detection, and
+                // `is_avx512` holds only after `Level::best` found every feature
+                // `chunk_avx512` is compiled with (AVX512F, AVX512DQ, AVX2, FMA; the
+                // test `target_features_match_the_detected_ones` keeps the lists equal).
+                return unsafe { chunk_avx512::<M, S, C, Lanes<8>, NX, NU>(job, first, chunk) };
+            }
+            if level.is_avx2() {
+                // SAFETY: as above, for AVX2 and FMA.
+                return unsafe { chunk_avx2::<M, S, C, Lanes<8>, NX, NU>(job, first, chunk) };
+            }
+        }
+        let _ = level;
+        drive::<M, S, C, Lanes<8>, NX, NU>(job, first, chunk)
+    })
+}
+
+/// Run `job` on the scalar path (one robot per block, `f64`), in parallel over chunks.
+pub(super) fn run_scalar<M, S, C, const NX: usize, const NU: usize>(
+    job: &Job<'_, M, S, C>,
+    output: &mut [f64],
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU>,
+{
+    for_each_chunk(job.plan, NX, output, |first, chunk| {
+        drive::<M, S, C, f64, NX, NU>(job, first, chunk)
+    })
+}
+
+/// Run `job` in blocks of `R::LANES` robots with the block loop compiled for `level`
+/// (for the tests that compare widths and instruction sets).
+#[cfg(test)]
+pub(super) fn run_with<M, S, C, R, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     output: &mut [f64],
     level: Level,
@@ -72,14 +122,11 @@ where
         #[cfg(target_arch = "x86_64")]
         {
             if level.is_avx512() {
-                // SAFETY: a `Level` is only made by run-time detection, and
-                // `is_avx512` holds only after `Level::best` found every feature
-                // `chunk_avx512` is compiled with (AVX512F, AVX512DQ, AVX2, FMA; the
-                // test `target_features_match_the_detected_ones` keeps the lists equal).
+                // SAFETY: as in `run_lanes`.
                 return unsafe { chunk_avx512::<M, S, C, R, NX, NU>(job, first, chunk) };
             }
             if level.is_avx2() {
-                // SAFETY: as above, for AVX2 and FMA.
+                // SAFETY: as in `run_lanes`.
                 return unsafe { chunk_avx2::<M, S, C, R, NX, NU>(job, first, chunk) };
             }
         }
@@ -200,19 +247,19 @@ where
     R: Real,
 {
     let rows = if plan.controls_shared_steps { 1 } else { tile };
-    let mut buffer = [[0.0; NU]; TILE];
+    let mut scratch = [[0.0; NU]; TILE];
     for l in 0..R::LANES {
         let robot = gather.robot(l);
         let at = plan.control_offset(robot, k0, NU);
-        plan.controls.copy_rows(at, &mut buffer[..rows]);
-        for (kk, row) in buffer[..rows].iter().enumerate() {
+        let values = plan.controls.rows(at, rows, &mut scratch);
+        for (kk, row) in values.iter().enumerate() {
             let input = Input::<NU>::from(*row);
             if let Err(e) = gather.model(l).check_input(&input) {
                 return Err(super::inadmissible(plan, robot, k0 + kk, e));
             }
         }
         for kk in 0..tile {
-            let row = &buffer[if rows == 1 { 0 } else { kk }];
+            let row = &values[if rows == 1 { 0 } else { kk }];
             for j in 0..NU {
                 u_tile[kk][j].set_lane(l, row[j]);
             }
