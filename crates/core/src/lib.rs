@@ -37,5 +37,10 @@ pub mod uav;
 #[doc = include_str!("../doc/errata.md")]
 pub mod errata {}
 
+// The crate's README (its crates.io page) is compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
+
 pub use error::{Error, Result};
 pub use integrate::{Dynamics, Euler, Exact, ExactStep, FixedStep, Input, Rk4, State};
