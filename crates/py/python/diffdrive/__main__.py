@@ -1,4 +1,5 @@
-"""Command line of diffdrive: ``python -m diffdrive --help``."""
+"""Command line of diffdrive: ``diffdrive --help`` (the console script installed with
+the package) or, equivalently, ``python -m diffdrive --help``."""
 
 from __future__ import annotations
 
@@ -7,14 +8,19 @@ import sys
 from collections.abc import Sequence
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(prog: str) -> argparse.ArgumentParser:
+    from diffdrive import __version__
+
     parser = argparse.ArgumentParser(
-        prog="python -m diffdrive",
+        prog=prog,
         description=(
             "Physics and control models for differential-drive mobile robots. "
             "Subcommands: `demo` runs every model on an illustrative robot, prints a "
             "summary and writes PNGs; `version` prints the package version."
         ),
+    )
+    parser.add_argument(
+        "--version", action="version", version=f"diffdrive {__version__}", help="print the version and exit"
     )
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     demo = commands.add_parser(
@@ -41,9 +47,12 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
-    arguments = _parser().parse_args(argv)
+def main(argv: Sequence[str] | None = None, prog: str = "diffdrive") -> int:
+    """Entry point of the ``diffdrive`` console script and of ``python -m diffdrive``:
+    parses ``argv`` (default ``sys.argv[1:]``) and returns the exit status (0 on
+    success; ``--help``, ``--version`` and usage errors exit through ``SystemExit``
+    as argparse does, with status 0, 0 and 2)."""
+    arguments = _parser(prog).parse_args(argv)
     if arguments.command == "version":
         from diffdrive import __version__
 
@@ -55,4 +64,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(prog="python -m diffdrive"))
