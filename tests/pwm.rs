@@ -13,7 +13,7 @@ fn motor(beta: f64) -> DcMotor {
 
 /// Supply 5 V, `K_s k_g = 0.19` V·s/rad (the preset motor).
 fn driver() -> PwmDriver {
-    PwmDriver::for_motor(SUPPLY, &motor(0.0)).unwrap()
+    PwmDriver::for_motor(&motor(0.0), SUPPLY).unwrap()
 }
 
 #[test]

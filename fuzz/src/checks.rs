@@ -244,7 +244,7 @@ pub fn check_motor_pwm(data: &[u8]) {
         let first = m.first_order();
         no_nan(strict, "first-order", first.derivative(&x, &u).as_slice());
 
-        let driver = seen(PwmDriver::for_motor(vs, &m));
+        let driver = seen(PwmDriver::for_motor(&m, vs));
         rejects_non_finite("PwmDriver::for_motor", &[vs], &driver);
         if let Ok(pwm) = seen(PwmMotor::new(m, vs)) {
             let strict = bytes.moderate();

@@ -521,9 +521,14 @@ pub struct PwmCoupledDrive {
 }
 
 impl PwmCoupledDrive {
-    /// `drive` with its right and left wheels behind the drivers `right` and `left`.
-    pub fn new(drive: CoupledDrive, right: PwmDriver, left: PwmDriver) -> Self {
-        Self { drive, right, left }
+    /// `drive` with its right and left wheels behind the drivers `right_driver` and
+    /// `left_driver` (the names of the accessors and of the Python keywords).
+    pub fn new(drive: CoupledDrive, right_driver: PwmDriver, left_driver: PwmDriver) -> Self {
+        Self {
+            drive,
+            right: right_driver,
+            left: left_driver,
+        }
     }
     /// Build chassis, drives and drivers from two motors (which may differ), each
     /// turning a wheel of own inertia `hub_and_wheel_inertia` `J_hub + J_wheel`
@@ -545,8 +550,8 @@ impl PwmCoupledDrive {
         );
         Ok(Self::new(
             drive,
-            PwmDriver::for_motor(supply_voltage, right_motor)?,
-            PwmDriver::for_motor(supply_voltage, left_motor)?,
+            PwmDriver::for_motor(right_motor, supply_voltage)?,
+            PwmDriver::for_motor(left_motor, supply_voltage)?,
         ))
     }
     /// The voltage-driven model underneath.

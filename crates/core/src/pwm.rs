@@ -94,12 +94,13 @@ impl PwmDriver {
         })
     }
 
-    /// A driver with supply `supply_voltage` (V, > 0) for `motor`
-    /// (`K_s k_g` = [`DcMotor::back_emf_per_speed`]).
+    /// A driver for `motor` (`K_s k_g` = [`DcMotor::back_emf_per_speed`]) with supply
+    /// `supply_voltage` (V, > 0). The motor comes first, as in [`PwmMotor::new`] and
+    /// the Python `PwmDriver.for_motor(motor, supply_voltage=...)`.
     ///
     /// # Errors
     /// As [`new`](Self::new), naming `supply_voltage`.
-    pub fn for_motor(supply_voltage: f64, motor: &DcMotor) -> Result<Self> {
+    pub fn for_motor(motor: &DcMotor, supply_voltage: f64) -> Result<Self> {
         Self::new(supply_voltage, motor.back_emf_per_speed())
     }
 
@@ -340,7 +341,7 @@ impl PwmMotor {
     /// [`Error::NotFinite`] or [`Error::NotPositive`] naming `supply_voltage`.
     pub fn new(motor: DcMotor, supply_voltage: f64) -> Result<Self> {
         Ok(Self {
-            driver: PwmDriver::for_motor(supply_voltage, &motor)?,
+            driver: PwmDriver::for_motor(&motor, supply_voltage)?,
             motor,
         })
     }

@@ -42,35 +42,35 @@ frozen_class!(PyHandPoint {
     fn offset(&self) -> f64 {
         self.0.offset()
     }
-    /// Hand position ``(z1, z2)`` (m) of a robot at ``x``, ``y`` (m) with heading
-    /// ``psi`` (rad).
+    /// Hand position ``(z1, z2)`` (m) of a robot at ``x``, ``y`` (m) with
+    /// ``heading`` psi (rad).
     fn position<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
-        psi: &Bound<'py, PyAny>,
+        heading: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let hand = self.0;
         elementwise(
             py,
-            [(x, "x"), (y, "y"), (psi, "psi")],
+            [(x, "x"), (y, "y"), (heading, "heading")],
             move |[x, y, psi]| hand.position(&State::<3>::new(x, y, psi)).into(),
         )
     }
-    /// Hand velocity ``(dz1, dz2) = T(psi) (v, omega)`` (m/s) at heading ``psi``
+    /// Hand velocity ``(dz1, dz2) = T(psi) (v, omega)`` (m/s) at ``heading`` psi
     /// (rad) for body velocity ``v`` (m/s), ``omega`` (rad/s).
-    fn velocity<'py>(
+    fn hand_velocity<'py>(
         &self,
         py: Python<'py>,
-        psi: &Bound<'py, PyAny>,
+        heading: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
         omega: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let hand = self.0;
         elementwise(
             py,
-            [(psi, "psi"), (v, "v"), (omega, "omega")],
+            [(heading, "heading"), (v, "v"), (omega, "omega")],
             move |[psi, v, w]| {
                 hand.hand_velocity(&State::<3>::new(0.0, 0.0, psi), &Input::<2>::new(v, w))
                     .into()
@@ -78,52 +78,53 @@ frozen_class!(PyHandPoint {
         )
     }
     /// ``(v, omega) = T(psi)⁻¹ u`` (m/s, rad/s) that moves the hand at ``u = (u1,
-    /// u2)`` (m/s) from heading ``psi`` (rad).
+    /// u2)`` (m/s) from ``heading`` psi (rad).
     fn unicycle_input<'py>(
         &self,
         py: Python<'py>,
-        psi: &Bound<'py, PyAny>,
+        heading: &Bound<'py, PyAny>,
         u1: &Bound<'py, PyAny>,
         u2: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let hand = self.0;
         elementwise(
             py,
-            [(psi, "psi"), (u1, "u1"), (u2, "u2")],
+            [(heading, "heading"), (u1, "u1"), (u2, "u2")],
             move |[psi, u1, u2]| hand.unicycle_input(psi, &Vector2::new(u1, u2)).into(),
         )
     }
     /// The internal dynamics ``dpsi/dt = (-sin psi u1 + cos psi u2)/L`` (rad/s) at
-    /// heading ``psi`` (rad) under hand velocity ``(u1, u2)`` (m/s).
+    /// ``heading`` psi (rad) under hand velocity ``(u1, u2)`` (m/s).
     fn heading_rate<'py>(
         &self,
         py: Python<'py>,
-        psi: &Bound<'py, PyAny>,
+        heading: &Bound<'py, PyAny>,
         u1: &Bound<'py, PyAny>,
         u2: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let hand = self.0;
         elementwise(
             py,
-            [(psi, "psi"), (u1, "u1"), (u2, "u2")],
+            [(heading, "heading"), (u1, "u1"), (u2, "u2")],
             move |[psi, u1, u2]| [hand.heading_rate(psi, &Vector2::new(u1, u2))],
         )
     }
-    /// ``T(psi)`` (2×2 array) at heading ``psi`` (rad).
+    /// ``T(psi)`` (2×2 array) at ``heading`` psi (rad).
     fn input_matrix<'py>(
         &self,
         py: Python<'py>,
-        #[pyo3(from_py_with = crate::convert::real)] psi: f64,
+        #[pyo3(from_py_with = crate::convert::real)] heading: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
-        matrix_of(py, &self.0.input_matrix(psi))
+        matrix_of(py, &self.0.input_matrix(heading))
     }
-    /// ``T(psi)⁻¹ = [[cos psi, sin psi], [-sin psi/L, cos psi/L]]`` (2×2 array).
+    /// ``T(psi)⁻¹ = [[cos psi, sin psi], [-sin psi/L, cos psi/L]]`` (2×2 array) at
+    /// ``heading`` psi (rad).
     fn input_matrix_inverse<'py>(
         &self,
         py: Python<'py>,
-        #[pyo3(from_py_with = crate::convert::real)] psi: f64,
+        #[pyo3(from_py_with = crate::convert::real)] heading: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
-        matrix_of(py, &self.0.input_matrix_inverse(psi))
+        matrix_of(py, &self.0.input_matrix_inverse(heading))
     }
 });
 

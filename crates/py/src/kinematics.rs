@@ -44,7 +44,7 @@ frozen_class!(PyUnicycle, dynamics(3, 2, step_with_exact) {
     ///
     /// as float64 arrays of shape (3, 3) and (3, 2); ``to_statespace(A, B)`` makes a
     /// ``control.StateSpace`` of them.
-    fn linearize<'py>(
+    fn jacobians<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyAny>,

@@ -23,23 +23,25 @@ fn zoh(z: ZohCoefficients) -> (f64, f64) {
 }
 
 /// A core `step_response(input, time, initial_speed)` element-wise over broadcast
-/// `time`, `input` (named `input_name`) and `initial_speed` (0 when omitted).
+/// `input` (named `input_name`), `time` and `initial_speed` (0 when omitted). The
+/// Python methods take the three by keyword only, in the core's order: `time` and
+/// the input are both plain numbers, so a positional swap would go unnoticed.
 fn step_response<'py>(
     py: Python<'py>,
     response: impl Fn(f64, f64, f64) -> diffdrive_core::Result<f64> + Sync,
-    time: &Bound<'py, PyAny>,
     (input, input_name): (&Bound<'py, PyAny>, &'static str),
+    time: &Bound<'py, PyAny>,
     initial_speed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let zero = pyo3::types::PyFloat::new(py, 0.0).into_any();
     try_elementwise(
         py,
         [
-            (time, "time"),
             (input, input_name),
+            (time, "time"),
             (initial_speed.unwrap_or(&zero), "initial_speed"),
         ],
-        |[t, u, w0]| Ok([response(u, t, w0)?]),
+        |[u, t, w0]| Ok([response(u, t, w0)?]),
     )
 }
 
@@ -289,20 +291,22 @@ frozen_class!(PyDcMotor, dynamics(1, 1, step_with_exact) {
     fn current_driven(&self) -> PyCurrentDrivenMotor {
         PyCurrentDrivenMotor(self.0.current_driven())
     }
-    /// Output speed (rad/s) at ``time`` t (s, ≥ 0) after a ``voltage`` (V) step
+    /// Output speed (rad/s) after a ``voltage`` (V) step, at ``time`` t (s, ≥ 0),
     /// from ``initial_speed`` (rad/s, default 0): the exact solution
     /// ``omega(t) = a omega0 + (k1/λ)(1 - a) e``, ``a = exp(-λ t)``, λ = k2 + β/J.
-    #[pyo3(signature = (time, voltage, initial_speed = None))]
+    /// Keyword arguments only (``step_response(voltage=6.0, time=0.1)``), in the
+    /// order of the Rust method.
+    #[pyo3(signature = (*, voltage, time, initial_speed = None))]
     fn step_response<'py>(
         &self,
         py: Python<'py>,
-        time: &Bound<'py, PyAny>,
         voltage: &Bound<'py, PyAny>,
+        time: &Bound<'py, PyAny>,
         initial_speed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.0;
         let response = move |e, t, w0| m.step_response(e, t, w0);
-        step_response(py, response, time, (voltage, "voltage"), initial_speed)
+        step_response(py, response, (voltage, "voltage"), time, initial_speed)
     }
 });
 
@@ -375,20 +379,22 @@ frozen_class!(PyFirstOrderMotor, dynamics(1, 1, step_with_exact) {
     ) -> PyResult<f64> {
         Ok(self.0.check_rk4_step(dt).map_err(CoreError)?)
     }
-    /// Speed (rad/s) at ``time`` t (s, ≥ 0) after a ``voltage`` (V) step from
+    /// Speed (rad/s) after a ``voltage`` (V) step, at ``time`` t (s, ≥ 0), from
     /// ``initial_speed`` (rad/s, default 0), exactly:
     /// ``omega(t) = a omega0 + (k1/k2)(1 - a) e``, ``a = exp(-k2 t)``.
-    #[pyo3(signature = (time, voltage, initial_speed = None))]
+    /// Keyword arguments only (``step_response(voltage=6.0, time=0.1)``), in the
+    /// order of the Rust method.
+    #[pyo3(signature = (*, voltage, time, initial_speed = None))]
     fn step_response<'py>(
         &self,
         py: Python<'py>,
-        time: &Bound<'py, PyAny>,
         voltage: &Bound<'py, PyAny>,
+        time: &Bound<'py, PyAny>,
         initial_speed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.0;
         let response = move |e, t, w0| m.step_response(e, t, w0);
-        step_response(py, response, time, (voltage, "voltage"), initial_speed)
+        step_response(py, response, (voltage, "voltage"), time, initial_speed)
     }
 });
 
@@ -455,22 +461,23 @@ frozen_class!(PyCurrentDrivenMotor, dynamics(1, 1, step_with_exact) {
     ) -> PyResult<f64> {
         Ok(self.0.check_rk4_step(dt).map_err(CoreError)?)
     }
-    /// Output speed (rad/s) at ``time`` t (s, ≥ 0) after a ``current`` (A) step
+    /// Output speed (rad/s) after a ``current`` (A) step, at ``time`` t (s, ≥ 0),
     /// from ``initial_speed`` (rad/s, default 0), exactly: the ramp
     /// ``omega0 + current_gain i t`` without friction, else
     /// ``a omega0 + (current_gain/friction_rate)(1 - a) i``,
-    /// ``a = exp(-friction_rate t)``.
-    #[pyo3(signature = (time, current, initial_speed = None))]
+    /// ``a = exp(-friction_rate t)``. Keyword arguments only
+    /// (``step_response(current=0.5, time=0.1)``), in the order of the Rust method.
+    #[pyo3(signature = (*, current, time, initial_speed = None))]
     fn step_response<'py>(
         &self,
         py: Python<'py>,
-        time: &Bound<'py, PyAny>,
         current: &Bound<'py, PyAny>,
+        time: &Bound<'py, PyAny>,
         initial_speed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.0;
         let response = move |i, t, w0| m.step_response(i, t, w0);
-        step_response(py, response, time, (current, "current"), initial_speed)
+        step_response(py, response, (current, "current"), time, initial_speed)
     }
 });
 

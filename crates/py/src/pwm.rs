@@ -133,7 +133,7 @@ frozen_class!(PyPwmDriver {
             PwmDriver::new(supply_voltage, back_emf_per_speed).map_err(CoreError)?,
         ))
     }
-    /// A driver on ``supply_voltage`` (V, > 0) for ``motor`` (its K_s k_g).
+    /// A driver for ``motor`` (its K_s k_g) on ``supply_voltage`` (V, > 0).
     #[staticmethod]
     #[pyo3(signature = (motor, *, supply_voltage))]
     fn for_motor(
@@ -141,7 +141,7 @@ frozen_class!(PyPwmDriver {
         #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
     ) -> PyResult<Self> {
         Ok(Self(
-            PwmDriver::for_motor(supply_voltage, &motor.get().0).map_err(CoreError)?,
+            PwmDriver::for_motor(&motor.get().0, supply_voltage).map_err(CoreError)?,
         ))
     }
     /// Supply voltage V_s, V.

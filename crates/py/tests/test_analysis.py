@@ -93,7 +93,7 @@ def test_identification_with_a_bias_and_friction_separation() -> None:
 def test_step_response_fit_gives_time_constant_and_dc_gain() -> None:
     rng = np.random.default_rng(7)
     t = np.linspace(0.0, 6.0 * TRUTH.time_constant, 300)
-    speeds = TRUTH.step_response(t, 5.0) + rng.normal(0.0, 0.05, t.size)
+    speeds = TRUTH.step_response(voltage=5.0, time=t) + rng.normal(0.0, 0.05, t.size)
     fit = dd.fit_step_response(t, speeds, step_voltage=5.0)
     assert abs(fit.time_constant.value - TRUTH.time_constant) < 4 * fit.time_constant.standard_error
     assert abs(fit.dc_gain.value - TRUTH.dc_gain) < 4 * fit.dc_gain.standard_error

@@ -53,21 +53,21 @@ def test_motor_step_response_is_the_closed_form_and_broadcasts() -> None:
     m = motor()
     t = np.linspace(0.0, 0.5, 11)[:, None]
     e = np.array([1.0, 6.0, -3.0])
-    got = m.step_response(t, e, initial_speed=2.0)
+    got = m.step_response(voltage=e, time=t, initial_speed=2.0)
     a = np.exp(-m.k2 * t)
     np.testing.assert_allclose(got, a * 2.0 + m.k1 / m.k2 * (1 - a) * e, rtol=1e-13, atol=1e-13)
     assert got.shape == (11, 3)
-    assert isinstance(m.step_response(0.1, 6.0), float)
+    assert isinstance(m.step_response(voltage=6.0, time=0.1), float)
     with pytest.raises(diffdrive.ParameterError, match="`time` = -1 must be >= 0"):
-        m.step_response(-1.0, 6.0)
+        m.step_response(voltage=6.0, time=-1.0)
     with pytest.raises(diffdrive.ParameterError, match="`time` = NaN"):
-        m.first_order().step_response(np.array([0.1, np.nan]), 6.0)
+        m.first_order().step_response(voltage=6.0, time=np.array([0.1, np.nan]))
     a_dt, b_dt = m.zoh_coefficients(0.01)
     assert a_dt == pytest.approx(math.exp(-m.k2 * 0.01)) and b_dt == pytest.approx(m.k1 / m.k2 * (1 - a_dt))
     # The exact rollout is the ZOH recursion; RK4 agrees to its order.
     u = np.full((1, 50, 1), 6.0)
     exact = diffdrive.rollout(m, [0.0], u, 0.01, method="exact")[0, :, 0]
-    np.testing.assert_allclose(exact, m.step_response(np.arange(51) * 0.01, 6.0), rtol=1e-12)
+    np.testing.assert_allclose(exact, m.step_response(voltage=6.0, time=np.arange(51) * 0.01), rtol=1e-12)
     rk4 = diffdrive.rollout(m, [0.0], u, 0.01)[0, :, 0]
     assert np.max(np.abs(rk4 - exact)) < 1e-3 * np.max(exact)
 
@@ -96,7 +96,7 @@ def test_first_order_motor_matches_the_physical_one() -> None:
     f = m.first_order()
     assert (f.k1, f.k2) == (m.k1, m.k2)
     t = np.linspace(0, 0.3, 7)
-    np.testing.assert_allclose(f.step_response(t, 5.0), m.step_response(t, 5.0), rtol=1e-15)
+    np.testing.assert_allclose(f.step_response(voltage=5.0, time=t), m.step_response(voltage=5.0, time=t), rtol=1e-15)
 
 
 def test_current_driven_motor_is_a_ramp_without_friction() -> None:
@@ -108,9 +108,9 @@ def test_current_driven_motor_is_a_ramp_without_friction() -> None:
     assert c.current_gain == pytest.approx(gain, rel=1e-15) and c.friction_rate == 0.0
     t = np.linspace(0.0, 2.0, 9)[:, None]
     i = np.array([0.5, -0.2, 0.0])
-    got = c.step_response(t, i, initial_speed=3.0)
+    got = c.step_response(current=i, time=t, initial_speed=3.0)
     np.testing.assert_allclose(got, 3.0 + gain * i * t, rtol=1e-14, atol=1e-12)
-    assert got.shape == (9, 3) and isinstance(c.step_response(0.1, 0.5), float)
+    assert got.shape == (9, 3) and isinstance(c.step_response(current=0.5, time=0.1), float)
     # An integrator is integrated exactly by RK4 and the closed-form step alike.
     assert c.step((3.0,), (0.5,), 0.4)[0] == pytest.approx(3.0 + gain * 0.5 * 0.4, rel=1e-14)
     assert c.step((3.0,), (0.5,), 0.4, method="exact")[0] == pytest.approx(3.0 + gain * 0.2, rel=1e-14)
@@ -120,7 +120,7 @@ def test_current_driven_motor_is_a_ramp_without_friction() -> None:
     exact = diffdrive.rollout(c, [3.0], u, 0.05, method="exact")[0, :, 0]
     np.testing.assert_allclose(exact, 3.0 + gain * 0.5 * 0.05 * np.arange(21), rtol=1e-13)
     with pytest.raises(diffdrive.ParameterError, match="`time` = -0.5 must be >= 0"):
-        c.step_response(-0.5, 1.0)
+        c.step_response(current=1.0, time=-0.5)
 
 
 def test_current_driven_motor_with_friction_is_the_exponential() -> None:
@@ -133,7 +133,7 @@ def test_current_driven_motor_with_friction_is_the_exponential() -> None:
     t = np.linspace(0.0, 5.0 / rate, 11)
     steady = gain * i / rate
     np.testing.assert_allclose(
-        c.step_response(t, i, initial_speed=w0), steady + (w0 - steady) * np.exp(-rate * t), rtol=1e-13
+        c.step_response(current=i, time=t, initial_speed=w0), steady + (w0 - steady) * np.exp(-rate * t), rtol=1e-13
     )
     # The current of Kirchhoff's law gives the voltage-driven derivative (eq. (8)).
     e, w = 6.0, 12.0
@@ -350,7 +350,7 @@ def test_wheel_geometry_maps_invert() -> None:
 def test_linearisation_matches_finite_differences_and_controllability() -> None:
     u = diffdrive.Unicycle()
     x0, u0 = np.array([0.3, -0.1, 0.7]), np.array([0.8, 0.2])
-    a, b = u.linearize(x0, u0)
+    a, b = u.jacobians(x0, u0)
     h = 1e-6
     fd_a = np.column_stack(
         [(np.array(u.derivative(x0 + h * e, u0)) - np.array(u.derivative(x0 - h * e, u0))) / (2 * h) for e in np.eye(3)]
@@ -361,13 +361,13 @@ def test_linearisation_matches_finite_differences_and_controllability() -> None:
     np.testing.assert_allclose(a, fd_a, atol=1e-9)
     np.testing.assert_allclose(b, fd_b, atol=1e-9)
     assert diffdrive.is_controllable(a, b)
-    assert not diffdrive.is_controllable(*u.linearize(x0, (0.0, 0.2)))
+    assert not diffdrive.is_controllable(*u.jacobians(x0, (0.0, 0.2)))
     with pytest.raises(ValueError, match=r"`a` has shape \(4, 4\)"):
         diffdrive.is_controllable(np.eye(4), np.ones((4, 1)))
 
 
 def test_to_statespace_with_and_without_python_control(monkeypatch: pytest.MonkeyPatch) -> None:
-    a, b = diffdrive.Unicycle().linearize((0, 0, 0.3), (1.0, 0.0))
+    a, b = diffdrive.Unicycle().jacobians((0, 0, 0.3), (1.0, 0.0))
     pytest.importorskip("control")
     sys_ss: Any = diffdrive.to_statespace(a, b)
     np.testing.assert_array_equal(sys_ss.A, a)
@@ -483,7 +483,7 @@ def test_dormand_prince_meets_its_tolerance() -> None:
     m = motor()
     solver = diffdrive.DormandPrince(rtol=1e-10, atol=1e-12)
     solution = solver.integrate(m, (1.0,), (5.0,), 0.0, 0.2)
-    assert solution["state"][0] == pytest.approx(m.step_response(0.2, 5.0, initial_speed=1.0), rel=1e-9)
+    assert solution["state"][0] == pytest.approx(m.step_response(voltage=5.0, time=0.2, initial_speed=1.0), rel=1e-9)
     assert solution["steps"] > 0 and solution["evaluations"] >= 6 * solution["steps"]
     times = np.array([0.5, 1.0, 2.0])
     states = solver.integrate_to_times(diffdrive.Unicycle(), (0, 0, 0), (1.0, 0.5), 0.0, times)

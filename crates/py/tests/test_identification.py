@@ -26,7 +26,7 @@ def test_identify_motor_recovers_k1_k2_from_noise_free_logs() -> None:
 def test_fit_step_response_gives_time_constant_and_dc_gain() -> None:
     motor = diffdrive.DcMotor.illustrative_soccer()
     times = np.linspace(0.0, 0.3, 61)
-    speeds = motor.step_response(times, 5.0)
+    speeds = motor.step_response(voltage=5.0, time=times)
     fit = diffdrive.fit_step_response(times, speeds, 5.0)
     assert fit.time_constant[0] == pytest.approx(motor.time_constant, rel=1e-8)
     assert fit.dc_gain[0] == pytest.approx(motor.dc_gain, rel=1e-8)

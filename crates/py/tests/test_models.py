@@ -149,7 +149,7 @@ def test_hand_point_maps_invert_each_other_and_broadcast() -> None:
     u1 = np.array([0.3, -0.2, 1.0])
     v, w = hand.unicycle_input(psi, u1, 0.5)
     assert v.shape == w.shape == (7, 3)
-    z1, z2 = hand.velocity(psi, v, w)
+    z1, z2 = hand.hand_velocity(psi, v, w)
     np.testing.assert_allclose(z1, np.broadcast_to(u1, (7, 3)), atol=1e-14)
     np.testing.assert_allclose(z2, 0.5, atol=1e-14)
     zx, zy = hand.position(1.0, 2.0, math.pi / 2)
@@ -170,7 +170,7 @@ def test_elementwise_accepts_lists_ints_and_strided_arrays() -> None:
     b = hand.position(np.ascontiguousarray(strided), np.array([1.0, 2.0]), 0.0)
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
-    with pytest.raises(TypeError, match="`psi` has dtype complex128"):
+    with pytest.raises(TypeError, match="`heading` has dtype complex128"):
         hand.position(0.0, 0.0, np.array([1j]))
     big = np.linspace(0, 1, 100_000)
     zx, _ = hand.position(big, 0.0, 0.0)

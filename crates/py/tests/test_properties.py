@@ -534,10 +534,10 @@ ENTRIES: dict[str, Entry] = dict(
             Entry([Param("offset", finite.filter(lambda o: o != 0), moderate(1e-2, 10.0))]),
         ),
         prop("HandPoint", "offset"),
-        method("HandPoint", "position", *map(elementwise_param, ("x", "y", "psi"))),
-        method("HandPoint", "velocity", *map(elementwise_param, ("psi", "v", "omega"))),
-        method("HandPoint", "unicycle_input", *map(elementwise_param, ("psi", "u1", "u2"))),
-        method("HandPoint", "input_matrix", positional("psi", finite, moderate_signed)),
+        method("HandPoint", "position", *map(elementwise_param, ("x", "y", "heading"))),
+        method("HandPoint", "hand_velocity", *map(elementwise_param, ("heading", "v", "omega"))),
+        method("HandPoint", "unicycle_input", *map(elementwise_param, ("heading", "u1", "u2"))),
+        method("HandPoint", "input_matrix", positional("heading", finite, moderate_signed)),
         (
             "CircleReference",
             Entry(
@@ -1211,7 +1211,7 @@ def _motor_fit() -> Any:
     """A fit of a noiseless first-order step response (MotorFit has no constructor)."""
     motor = EXTENSION.FirstOrderMotor(k1=50.0, k2=20.0)
     times = np.linspace(0.0, 0.5, 51)
-    return EXTENSION.identify_motor(times, np.full_like(times, 6.0), motor.step_response(times, 6.0))
+    return EXTENSION.identify_motor(times, np.full_like(times, 6.0), motor.step_response(voltage=6.0, time=times))
 
 
 def constructible(cls: type) -> bool:
@@ -1332,7 +1332,7 @@ def test_every_extension_name_is_exported() -> None:
 # Element-wise methods: array calls equal the scalar calls, NumPy broadcasting
 # --------------------------------------------------------------------------------
 
-ELEMENTWISE = ["position", "velocity", "unicycle_input"]
+ELEMENTWISE = ["position", "hand_velocity", "unicycle_input"]
 
 
 @st.composite
@@ -1410,8 +1410,8 @@ def test_elementwise_refuses_non_real_dtypes_naming_the_argument(
     arguments[position] = bad
     ok, error = run(Call(getattr(hand, name), tuple(arguments)))
     assert not ok and isinstance(error, TypeError), (name, bad.dtype)
-    parameter = {"position": ("x", "y", "psi"), "velocity": ("psi", "v", "omega"),
-                 "unicycle_input": ("psi", "u1", "u2")}[name][position]
+    parameter = {"position": ("x", "y", "heading"), "hand_velocity": ("heading", "v", "omega"),
+                 "unicycle_input": ("heading", "u1", "u2")}[name][position]
     assert f"`{parameter}`" in str(error) and "dtype" in str(error)
 
 

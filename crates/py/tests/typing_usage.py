@@ -53,8 +53,8 @@ def batched() -> NDArray[np.float64]:
 
 def families() -> float:
     motor = diffdrive.DcMotor.illustrative_soccer()
-    omega: float = motor.step_response(0.1, 6.0)
-    curve = motor.step_response(np.linspace(0.0, 1.0, 5), 6.0, initial_speed=1.0)
+    omega: float = motor.step_response(voltage=6.0, time=0.1)
+    curve = motor.step_response(voltage=6.0, time=np.linspace(0.0, 1.0, 5), initial_speed=1.0)
     driver = diffdrive.PwmDriver.for_motor(motor, supply_voltage=6.0)
     duty, saturated = driver.duty_cycle(3.0, omega)
     duties, flags = driver.duty_cycle(np.array([3.0, 9.0]), 1.0)
@@ -62,12 +62,12 @@ def families() -> float:
     first: int | None = report.first_saturated
     n_saturated: int = report.saturated
     current_motor: diffdrive.CurrentDrivenMotor = motor.current_driven()
-    ramp: float = diffdrive.CurrentDrivenMotor(current_gain=400.0).step_response(0.1, 0.2)
-    ramps = current_motor.step_response(np.linspace(0.0, 1.0, 5), 0.2, initial_speed=1.0)
+    ramp: float = diffdrive.CurrentDrivenMotor(current_gain=400.0).step_response(current=0.2, time=0.1)
+    ramps = current_motor.step_response(current=0.2, time=np.linspace(0.0, 1.0, 5), initial_speed=1.0)
     battery = diffdrive.Battery(voltage=5.0, capacity_amp_hours=1.5)
     loss = diffdrive.RollingResistance(rolling_resistance=0.5, mass=2.0, gravity=9.8)
     hours: float = battery.life_hours(loss.power(0.3))
-    a, b = diffdrive.Unicycle().linearize((0.0, 0.0, 0.1), (1.0, 0.0))
+    a, b = diffdrive.Unicycle().jacobians((0.0, 0.0, 0.1), (1.0, 0.0))
     ok: bool = diffdrive.is_controllable(a, b)
     pwm = diffdrive.PwmMotor(motor=motor, supply_voltage=6.0)
     response = diffdrive.SwitchedPwm(command_period=0.01, switching_period=0.001).switched_response(pwm, 0.0, [50.0])

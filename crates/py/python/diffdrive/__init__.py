@@ -139,7 +139,7 @@ def to_statespace(
     """A ``control.StateSpace`` from a linearisation ``(A, B)``.
 
     ``C`` defaults to the identity (every state measured) and ``D`` to zeros, so
-    ``to_statespace(*Unicycle().linearize(state, input))`` gives the full-state
+    ``to_statespace(*Unicycle().jacobians(state, input))`` gives the full-state
     model. Needs python-control (``pip install 'diffdrive[control]'``); raises
     :class:`ImportError` saying so when it is missing.
     """

@@ -161,7 +161,7 @@ def _motor(rng: np.random.Generator, plot: _Plotter, values: dict[str, float]) -
 
     # The step response alone (from rest, 5 V), its time constant and DC gain.
     step_times = np.linspace(0.0, 6.0 * tau, 200)
-    step_measured = truth.step_response(step_times, 5.0) + rng.normal(0.0, noise, step_times.size)
+    step_measured = truth.step_response(voltage=5.0, time=step_times) + rng.normal(0.0, noise, step_times.size)
     step_fit = dd.fit_step_response(step_times, step_measured, step_voltage=5.0)
     fine = np.linspace(0.0, step_times[-1], 600)
     target = plot.path(PNG_NAMES[0])
