@@ -13,7 +13,15 @@ PY_TESTS := crates/py/tests
 
 DEMO_OUT ?= demo-output
 
-.PHONY: demo demo-rust test rust-test py-test py-venv py-wheel lint doc bench
+# `make wheel`: the wheel for distribution, linked by zig against glibc 2.17 so it
+# installs on any manylinux2014 system, not only on one as new as the build host.
+MANYLINUX ?= manylinux2014
+WHEELHOUSE ?= wheelhouse
+# `make sdist-check`: where the sdist is built, unpacked, built again and tested.
+SDIST_CHECK_DIR ?= target/sdist-check
+
+.PHONY: demo demo-rust test rust-test py-test py-venv py-wheel lint doc bench \
+	package-check wheel sdist-check
 
 # The main demo, from nothing: venv (dev group, with matplotlib), wheel, run.
 demo: py-wheel
@@ -23,7 +31,11 @@ demo: py-wheel
 demo-rust:
 	$(CARGO) run --release --example demo
 
-test: lint rust-test py-test
+# package-check adds about 15 s once the Rust tests have built the dependencies.
+# sdist-check (a second build and a second full pytest run, several minutes) and
+# wheel (zig rebuilds every crate) are separate targets; test_packaging.py checks
+# in seconds that the sdist holds what its tests read.
+test: lint rust-test py-test package-check
 
 lint:
 	$(CARGO) fmt --all -- --check
@@ -55,6 +67,58 @@ py-test: py-wheel
 	$(VENV_PYTHON) -m mypy.stubtest diffdrive._diffdrive
 	# Smoke run of the Python benchmark: it fails only if the implementations disagree.
 	$(VENV_PYTHON) benches/python/bench_rollout.py --quick --only diffdrive,numpy
+
+# Both published crates as crates.io would receive them, without publishing: packed
+# in one `cargo package` call, each is built from its .crate, and diffdrive's
+# dependency on diffdrive-core resolves to the one just packed (cargo's temporary
+# local registry), not to crates.io where it is not yet. The lists are what each
+# crate ships. `--allow-dirty` lets a work in progress be checked too.
+PUBLISHED_CRATES := -p diffdrive-core -p diffdrive
+package-check:
+	$(CARGO) package $(PUBLISHED_CRATES) --allow-dirty --list
+	$(CARGO) package $(PUBLISHED_CRATES) --allow-dirty
+
+# The distribution wheel: maturin links with zig (from PyPI, in the venv) for
+# $(MANYLINUX), then auditwheel (from PyPI) must find the wheel consistent with
+# manylinux_2_17. Not part of `make test`: zig builds every crate again (minutes).
+wheel: py-venv
+	$(VENV_PYTHON) -m pip install --quiet --group release
+	rm -rf $(WHEELHOUSE)
+	PATH="$(abspath $(VENV))/bin:$$PATH" $(VENV)/bin/maturin build --release --zig \
+		--compatibility $(MANYLINUX) --interpreter $(VENV_PYTHON) --out $(WHEELHOUSE)
+	$(VENV)/bin/auditwheel show $(WHEELHOUSE)/diffdrive-*.whl | tee $(WHEELHOUSE)/auditwheel.txt
+	grep -q 'consistent with the following platform tag' $(WHEELHOUSE)/auditwheel.txt
+	grep -q '"manylinux_2_17_x86_64"' $(WHEELHOUSE)/auditwheel.txt
+	unzip -l $(WHEELHOUSE)/diffdrive-*.whl
+	# It works where it is installed: a fresh venv, the wheel and numpy only.
+	rm -rf $(WHEELHOUSE)/venv
+	$(PYTHON) -m venv $(WHEELHOUSE)/venv
+	$(WHEELHOUSE)/venv/bin/python -m pip install --quiet $(WHEELHOUSE)/diffdrive-*.whl
+	$(WHEELHOUSE)/venv/bin/diffdrive --version
+	$(WHEELHOUSE)/venv/bin/python -c "import diffdrive as dd; \
+		w = dd.DcMotor.illustrative_soccer().step_response(voltage=5.0, time=0.045); \
+		print(f'step response after 45 ms at 5 V: {w:.2f} rad/s')"
+
+# What a user who installs from the sdist gets: build the sdist, build a wheel from
+# it alone (pip, isolated build with maturin from PyPI), install that into a fresh
+# venv with the test tools of the dev group, and run the test suite of the unpacked
+# sdist against it. Compiled third-party crates are shared with target/ (the sources
+# compiled are the sdist's own).
+sdist-check: py-venv
+	rm -rf $(SDIST_CHECK_DIR)
+	mkdir -p $(SDIST_CHECK_DIR)
+	$(VENV)/bin/maturin sdist --out $(SDIST_CHECK_DIR)
+	tar tzf $(SDIST_CHECK_DIR)/diffdrive-*.tar.gz
+	tar xzf $(SDIST_CHECK_DIR)/diffdrive-*.tar.gz -C $(SDIST_CHECK_DIR)
+	$(PYTHON) -m venv $(SDIST_CHECK_DIR)/venv
+	$(SDIST_CHECK_DIR)/venv/bin/python -m pip install --quiet --upgrade "pip>=25.1"
+	CARGO_TARGET_DIR="$(abspath target)" $(SDIST_CHECK_DIR)/venv/bin/python -m pip wheel --quiet \
+		--no-deps --wheel-dir $(SDIST_CHECK_DIR)/wheel $(SDIST_CHECK_DIR)/diffdrive-*.tar.gz
+	cd $(SDIST_CHECK_DIR)/diffdrive-*/ && ../venv/bin/python -m pip install --quiet --group dev \
+		../wheel/diffdrive-*.whl
+	cd $(SDIST_CHECK_DIR)/diffdrive-*/ && ../venv/bin/python -c \
+		"import diffdrive, sys; assert '/site-packages/' in diffdrive.__file__, diffdrive.__file__"
+	cd $(SDIST_CHECK_DIR)/diffdrive-*/ && ../venv/bin/python -m pytest -q -p no:cacheprovider crates/py/tests
 
 # Criterion (Rust) and the side-by-side Python table (diffdrive vs NumPy, JAX, Numba).
 bench: py-wheel
