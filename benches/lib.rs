@@ -1,4 +1,4 @@
-//! Criterion benchmarks of batched rollouts on the workloads of BENCHMARKS.md: W1
+//! Criterion benchmarks of batched rollouts on the benchmark workloads: W1
 //! (unicycle), W2 (coupled motor + chassis), W3 (closed-loop hand-point tracking),
 //! each in mode A (full trajectory, `(N, T+1, nx)`) and B (final states, `(N, nx)`),
 //! N = 4096 robots, T = 1000 steps, RK4, float64.

@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::adaptive` (MODELS.md §9): Dormand–Prince 5(4) against the
+//! Tests of `diffdrive::adaptive` (integrators, zero-order hold): Dormand–Prince 5(4) against the
 //! closed-form motor step response and the unicycle's exact arc.
 
 use diffdrive::adaptive::DormandPrince;

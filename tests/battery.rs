@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::battery` (notes §4, MODELS.md §3).
+//! Tests of `diffdrive::battery` (notes §4).
 
 use diffdrive::Error;
 use diffdrive::battery::{

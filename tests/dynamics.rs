@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::dynamics` (notes §5; MODELS.md §4).
+//! Tests of `diffdrive::dynamics` (notes §5).
 
 use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
 use diffdrive::motor::{DcMotor, DcMotorParams, WheelAssembly};
@@ -229,7 +229,7 @@ fn pwm_coupled_drive_steady_speed_and_per_wheel_match() {
         wl = Exact.step(&pwm, &wl, &Input::<1>::new(-25.0), 1e-3);
     }
     assert!((x[3] - wr[0]).abs() < 1e-8 && (x[4] - wl[0]).abs() < 1e-8);
-    // Steady state: MODELS.md §8's f(d) = k1 V_s (d/100)/(k2 |d|/100 + β/J).
+    // Steady state: notes §9's f(d) = k1 V_s (d/100)/(k2 |d|/100 + β/J).
     let f = |d: f64| {
         motor.k1() * 7.2 * d / 100.0 / (motor.k2() * d.abs() / 100.0 + motor.friction_rate())
     };
@@ -349,7 +349,7 @@ fn lossless_derivative_is_unchanged_by_a_zero_coefficient() {
 #[test]
 fn steady_voltages_supply_the_rolling_loss() {
     // At constant wheel speeds the drives' net mechanical power Σ (a e − c ω) ω is
-    // exactly the rolling loss μ M g |v| (MODELS.md §3), beyond the back-EMF balance.
+    // exactly the rolling loss μ M g |v| (notes §4), beyond the back-EMF balance.
     let model = resisted();
     let (rw, lw) = (right_wheel(), left_wheel());
     for (wr, wl) in [

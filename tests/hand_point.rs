@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::hand_point` (notes §8; MODELS.md §7).
+//! Tests of `diffdrive::hand_point` (notes §8).
 
 use diffdrive::hand_point::{
     CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandReference, HandTracker,

@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::kinematics` (notes §6, §9 A1; MODELS.md §5).
+//! Tests of `diffdrive::kinematics` (notes §6, §9 A1).
 
 use diffdrive::integrate::integrate_fixed;
 use diffdrive::kinematics::{Unicycle, WheelGeometry, controllability_matrix, is_controllable};

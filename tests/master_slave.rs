@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::master_slave` (notes §7 exercise; MODELS.md §6).
+//! Tests of `diffdrive::master_slave` (notes §7 exercise).
 
 use diffdrive::dynamics::{Chassis, CoupledDrive, WheelDrive};
 use diffdrive::integrate::integrate_fixed;
@@ -96,7 +96,7 @@ fn reduced_model_matches_the_full_model_for_decoupled_wheels() {
         drive: drive(MASS * B * B),
         ratio: 0.4,
     };
-    // Per-wheel load with decoupled wheels: J_e + M r²/2 (MODELS.md §4).
+    // Per-wheel load with decoupled wheels: J_e + M r²/2 (notes §5).
     let load = 2e-5 + MASS * R * R / 2.0;
     let (k1, k2) = (0.3 / load, 0.02 / load);
     let config = MasterSlave::new(0.4, geometry()).unwrap();

@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::motor` (notes §2, MODELS.md §1) against closed forms.
+//! Tests of `diffdrive::motor` (notes §2) against closed forms.
 
 use diffdrive::integrate::{RK4_STABILITY_BOUND, integrate_fixed};
 use diffdrive::motor::{DcMotor, DcMotorParams, FirstOrderMotor, WheelAssembly};

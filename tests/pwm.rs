@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::pwm` (notes §3, MODELS.md §2).
+//! Tests of `diffdrive::pwm` (notes §3).
 
 use diffdrive::motor::{DcMotor, DcMotorParams};
 use diffdrive::pwm::{PwmDriver, PwmMotor, SwitchedPwm};

@@ -1,5 +1,5 @@
 //! Tests of `diffdrive::rollout`: the fast kernels against the generic scalar path on
-//! the workloads of BENCHMARKS.md, against closed forms and hand-written loops, and
+//! the benchmark workloads W1–W3, against closed forms and hand-written loops, and
 //! the API's broadcasting, per-robot models, thread-count invariance and errors.
 
 use std::f64::consts::TAU;
@@ -19,7 +19,7 @@ use nalgebra::Vector2;
 
 const MODES: [Output; 2] = [Output::Trajectory, Output::Final];
 
-/// W1 inputs (BENCHMARKS.md): initial states (N, 3) and controls (N, T, 2).
+/// W1 inputs (benchmark workload W1): initial states (N, 3) and controls (N, T, 2).
 fn w1(n: usize, t: usize) -> (Vec<f64>, Vec<f64>) {
     let mut x0 = Vec::with_capacity(3 * n);
     let mut u = Vec::with_capacity(2 * n * t);

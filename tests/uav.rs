@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::uav` (notes §9; MODELS.md §8).
+//! Tests of `diffdrive::uav` (notes §9).
 
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::rollout::Controller;
@@ -22,7 +22,7 @@ fn drive() -> UavDrive {
     UavDrive::new(map, WheelGeometry::new(R, B).unwrap())
 }
 
-/// The analytic f(d) of MODELS.md §8, written out independently.
+/// The analytic f(d) of notes §9, written out independently.
 fn f_model(d: f64) -> f64 {
     K1 * VS * (d / 100.0) / (K2 * d.abs() / 100.0 + FRICTION)
 }
@@ -103,7 +103,7 @@ fn non_monotone_samples_rejected_naming_the_index() {
         Err(Error::OutOfRange { name: "duty", .. })
     ));
     assert!(SpeedMap::new(&[(0.0, f64::NAN), (10.0, 1.0)]).is_err());
-    // Frictionless PWM has no usable f (MODELS.md §8): rejected.
+    // Frictionless PWM has no usable f (notes §9): rejected.
     assert!(matches!(
         SpeedMap::from_gains(K1, K2, 0.0, VS, 11),
         Err(Error::NotPositive {

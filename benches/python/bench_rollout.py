@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Batched rollouts through ``diffdrive`` side by side with NumPy, JAX and Numba.
 
-Runs the workloads of BENCHMARKS.md (W1 unicycle, W2 coupled motor + chassis, W3
+Runs the benchmark workloads of crates/core/doc/benchmarks.md
+(W1 unicycle, W2 coupled motor + chassis, W3
 closed-loop hand-point tracking; float64, classic RK4, zero-order hold, N = 4096
 robots, T = 1000 steps) in output modes A (full trajectory, (N, T+1, nx)) and B
 (final states, (N, nx)):
@@ -41,7 +42,7 @@ import diffdrive as dd
 
 TOLERANCE = 1e-12
 
-# W2 parameters (BENCHMARKS.md): r, b, M, J, J_e, a, c.
+# W2 parameters (workload W2): r, b, M, J, J_e, a, c.
 W2_RADIUS, W2_HALF_TRACK, W2_MASS, W2_YAW_INERTIA = 0.03, 0.06, 1.5, 0.004
 W2_WHEEL_INERTIA, W2_GAIN, W2_DAMPING = 2e-5, 0.3, 0.02
 # W3 parameters: hand offset L, gain K, circle radius and rate.
@@ -91,7 +92,7 @@ def w3_inputs(robots: int, steps: int) -> Workload:
 
 
 def w2_inverse_mass_matrix() -> np.ndarray:
-    """MODELS.md §4: [[J_e + A, B], [B, J_e + A]]^-1, computed here independently."""
+    """notes §5: [[J_e + A, B], [B, J_e + A]]^-1, computed here independently."""
     r, b, m, j = W2_RADIUS, W2_HALF_TRACK, W2_MASS, W2_YAW_INERTIA
     a = r * r * (m / 4 + j / (4 * b * b))
     c = r * r * (m / 4 - j / (4 * b * b))
@@ -173,7 +174,7 @@ def np_coupled_factory():
 
 
 def np_tracker_input(x, t, phase):
-    """u = dz_d/dt + K (z_d - z), (v, omega) = T(psi)^-1 u (MODELS.md §7)."""
+    """u = dz_d/dt + K (z_d - z), (v, omega) = T(psi)^-1 u (notes §8)."""
     psi = x[:, 2]
     c, s = np.cos(psi), np.sin(psi)
     theta = W3_RATE * t + phase

@@ -187,7 +187,7 @@ fn stable<M: Dynamics<NX, NU>, const NX: usize, const NU: usize>(model: &M, dt: 
     check_stable_step(Rk4, model, dt).is_ok()
 }
 
-/// Motor, PWM, battery and Dormand–Prince (MODELS.md §1–§3, §9).
+/// Motor, PWM, battery and Dormand–Prince (notes §2–§4; integrators).
 pub fn check_motor_pwm(data: &[u8]) {
     let mut bytes = Bytes::new(data);
     let (motor, _) = motor_from(&mut bytes);
@@ -436,7 +436,7 @@ fn wheel_drive_from(bytes: &mut Bytes<'_>) -> Result<WheelDrive, Error> {
     drive
 }
 
-/// Chassis, wheel drives, coupled and duty-cycle coupled drives (MODELS.md §4).
+/// Chassis, wheel drives, coupled and duty-cycle coupled drives (notes §5).
 pub fn check_chassis(data: &[u8]) {
     let mut bytes = Bytes::new(data);
     let chassis = chassis_from(&mut bytes);
@@ -552,7 +552,7 @@ pub fn check_chassis(data: &[u8]) {
 }
 
 /// Unicycle, wheel geometry, master-slave drive, hand point, references, tracker
-/// (MODELS.md §5–§7).
+/// (notes §6–§8).
 pub fn check_kinematics_hand(data: &[u8]) {
     let mut bytes = Bytes::new(data);
     let x = State::<3>::from(bytes.f64s::<3>());
@@ -738,7 +738,7 @@ pub fn check_kinematics_hand(data: &[u8]) {
 }
 
 /// Speed map (from arbitrary samples) and its inverse, UAV drive, constrained unicycle,
-/// emulator and orbit guidance (MODELS.md §8).
+/// emulator and orbit guidance (notes §9).
 pub fn check_uav(data: &[u8]) {
     let mut bytes = Bytes::new(data);
     let n = bytes.upto(12);
@@ -1073,7 +1073,7 @@ fn run_open<M, const NX: usize, const NU: usize>(
 }
 
 /// The batched rollout entry points with arbitrary N, T, shapes, broadcasting and
-/// values, fast router against generic path (MODELS.md §9).
+/// values, fast router against generic path (integrators).
 pub fn check_rollout(data: &[u8]) {
     let mut bytes = Bytes::new(data);
     let kind = bytes.byte() % 6;

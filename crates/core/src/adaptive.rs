@@ -1,4 +1,4 @@
-//! Adaptive Dormand–Prince 5(4) integration (MODELS.md §9).
+//! Adaptive Dormand–Prince 5(4) integration (see [models](crate::models), integration).
 //!
 //! The embedded explicit Runge–Kutta pair of Dormand and Prince (1980) in the form of
 //! Hairer, Nørsett & Wanner, *Solving Ordinary Differential Equations I*, §II.4–5

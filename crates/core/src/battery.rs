@@ -1,4 +1,4 @@
-//! Battery life estimates (notes §4, MODELS.md §3).
+//! Battery life estimates (notes §4).
 //!
 //! The notes' estimate: the power to roll at speed `v` is `P = μ m g v`, and a
 //! battery of `V` volts and `Ah` amp-hours lasts `T = V · Ah / P` hours (because

@@ -1,4 +1,5 @@
-//! Differential-drive rigid-body dynamics (notes §5, corrected: MODELS.md §4).
+//! Differential-drive rigid-body dynamics (notes §5, corrected: see
+//! [models](crate::models) and [errata](crate::errata)).
 //!
 //! Newton's law for the chassis, `M v̇ = f_r + f_l`, `J ω̇ = b (f_r − f_l)`
 //! ([`Chassis::accelerations`]), and the coupled motor + chassis model
@@ -118,7 +119,7 @@ impl Chassis {
     }
 }
 
-/// One wheel's drive as seen at the output shaft (MODELS.md §4): effective inertia
+/// One wheel's drive as seen at the output shaft (notes §5): effective inertia
 /// `J_e = J_hub + J_wheel + k_g² J_m`, voltage gain `a = k_g K_i / R` and back-EMF
 /// damping `c = k_g² K_i K_s / R` (plus any viscous friction β).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -182,14 +183,14 @@ impl WheelDrive {
         )
     }
     /// Net torque `a e − c ω` (N·m) the drive delivers at the output shaft at
-    /// terminal `voltage` `e` (V) and wheel speed `ω` (rad/s) (MODELS.md §4).
+    /// terminal `voltage` `e` (V) and wheel speed `ω` (rad/s) (notes §5).
     #[inline]
     pub fn torque(&self, voltage: f64, speed: f64) -> f64 {
         self.voltage_gain * voltage - self.damping * speed
     }
 }
 
-/// The coupled motor + chassis model (MODELS.md §4):
+/// The coupled motor + chassis model (notes §5):
 ///
 /// ```text
 /// [[J_e,r + A, B], [B, J_e,l + A]] (ω̇_r, ω̇_l)ᵀ = (a_r e_r − c_r ω_r, a_l e_l − c_l ω_l)ᵀ
@@ -200,7 +201,7 @@ impl WheelDrive {
 ///
 /// # Rolling resistance (optional)
 /// [`with_rolling_resistance`](Self::with_rolling_resistance) adds the loss of notes
-/// §4 (MODELS.md §3: power `μ M g v`, the notes' only loss in the battery estimate) as
+/// §4 (power `μ M g v`, the notes' only loss in the battery estimate) as
 /// a force on the chassis opposing its speed, `M v̇ = f_r + f_l − μ M g sgn(v)`. Its
 /// virtual power `−μ M g sgn(v) δv` with `v = r(ω_r + ω_l)/2` gives each wheel
 /// coordinate the same generalised torque `∂v/∂ω_w · μ M g sgn(v) = r μ M g sgn(v)/2`,
@@ -275,7 +276,7 @@ impl CoupledDrive {
 
     /// This model with rolling resistance of coefficient `coefficient` `μ`
     /// (dimensionless, ≥ 0) under gravity `gravity` `g` (m/s², > 0): the force
-    /// `−μ M g sgn(v)` on the chassis (notes §4, MODELS.md §3; see the type's
+    /// `−μ M g sgn(v)` on the chassis (notes §4; see the type's
     /// [rolling resistance](Self#rolling-resistance-optional) section). `μ = 0` is the
     /// lossless chassis.
     ///
@@ -422,7 +423,7 @@ impl CoupledDrive {
         (self.chassis.rim_force(right), self.chassis.rim_force(left))
     }
     /// Inverse dynamics: the voltages `(e_r, e_l)` (V) that give the accelerations
-    /// `(v̇, ω̇)` (m/s², rad/s²) at `state` (MODELS.md §4). The wanted wheel
+    /// `(v̇, ω̇)` (m/s², rad/s²) at `state` (notes §5). The wanted wheel
     /// accelerations `ω̇_r = (v̇ + b ω̇)/r`, `ω̇_l = (v̇ − b ω̇)/r` go through the mass
     /// matrix, and each drive is solved for its voltage:
     /// `e_w = ((𝐌 ω̇)_w + c_w ω_w) / a_w`.
@@ -504,7 +505,7 @@ impl Dynamics<5, 2> for CoupledDrive {
     }
 }
 
-/// The coupled model driven by duty cycles (notes §3 + §5, MODELS.md §2, §4): state
+/// The coupled model driven by duty cycles (notes §3 + §5): state
 /// `(x, y, ψ, ω_r, ω_l)` as [`CoupledDrive`], input `(d_r, d_l)` in percent, each
 /// wheel fed the averaged terminal voltage `e_w = f(d_w, ω_w) = V_s d_w/100 +
 /// K_s k_g ω_w (1 − |d_w|/100)` of its own [`PwmDriver`].

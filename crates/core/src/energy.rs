@@ -1,4 +1,4 @@
-//! Energy along a trajectory and battery life (notes §4 with §2, §3; MODELS.md §1–§3).
+//! Energy along a trajectory and battery life (notes §4 with §2, §3).
 //!
 //! The notes estimate battery life from the rolling-resistance power `μ m g v` at a
 //! constant speed ([`crate::battery`]). This module computes what the motors draw
@@ -33,7 +33,7 @@ use crate::identification::strictly_increasing;
 use crate::motor::DcMotor;
 use crate::pwm::PwmMotor;
 
-/// Instantaneous electrical power of one motor (notes §2; MODELS.md §1).
+/// Instantaneous electrical power of one motor (notes §2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WheelPower {
     /// Armature current `i`, A (averaged over the PWM period for

@@ -1,4 +1,4 @@
-//! Feedback linearisation of the hand point (notes §8, MODELS.md §7).
+//! Feedback linearisation of the hand point (notes §8).
 //!
 //! The hand point `z = (x, y) + L (cos ψ, sin ψ)` of a unicycle at offset `L ≠ 0` (m)
 //! obeys `ż = T(ψ)(v, ω)ᵀ` with `det T = L`, so `(v, ω) = T(ψ)⁻¹ u` gives `ż = u`.
@@ -74,7 +74,7 @@ impl HandPoint {
     }
     /// The internal (zero) dynamics left over by the linearisation, `ψ̇ = ω =
     /// (−sin ψ u1 + cos ψ u2)/L` (rad/s), for heading `ψ` (rad) and hand velocity `u`
-    /// (m/s) (notes §8, MODELS.md §7).
+    /// (m/s) (notes §8).
     #[inline]
     pub fn heading_rate(&self, heading: f64, hand_velocity: &Vector2<f64>) -> f64 {
         let (s, c) = heading.sin_cos();
@@ -281,7 +281,7 @@ impl Dynamics<3, 2> for HandPointUnicycle {
     }
 }
 
-/// Hand-point tracker `u = ż_d + K (z_d − z)`, `(v, ω) = T(ψ)⁻¹ u` (MODELS.md §7): the
+/// Hand-point tracker `u = ż_d + K (z_d − z)`, `(v, ω) = T(ψ)⁻¹ u` (notes §8): the
 /// hand error decays as `exp(−K t)` per axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HandTracker<R> {

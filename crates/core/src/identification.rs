@@ -1,13 +1,12 @@
 //! System identification from measured data: the motor constants `k1`, `k2` (notes
-//! §2, "determined by system identification"; MODELS.md §1) and the UAV emulator's
-//! steady-state speed map `f(d)` (notes §9 A2, "determined experimentally";
-//! MODELS.md §8).
+//! §2, "determined by system identification") and the UAV emulator's
+//! steady-state speed map `f(d)` (notes §9 A2, "determined experimentally").
 //!
 //! # Motor identification
 //!
 //! [`identify_motor`] fits the identified form of eq. (8), `ω̇ = −k2 ω + k1 e`
 //! (optionally `− bias`), to logged samples `(t_k, e_k, ω_k)` by least squares on the
-//! exact zero-order-hold discretisation of MODELS.md §1,
+//! exact zero-order-hold discretisation of notes §2,
 //!
 //! ```text
 //! ω̂[k+1] = a_k ω̂[k] + (k1/k2)(1 − a_k) e[k],   a_k = exp(−k2 Δt_k),   Δt_k = t_{k+1} − t_k,
@@ -90,7 +89,7 @@ impl MotorFit {
     /// under `voltages` (V, `n` of them, each held to the next time; the last unused),
     /// starting from the fitted [`initial_speed`](Self::initial_speed) at `times[0]`
     /// and including the [`bias`](Self::bias) when fitted — the curve to plot against
-    /// the measurement. Stepped with the exact ZOH discretisation (MODELS.md §1).
+    /// the measurement. Stepped with the exact ZOH discretisation (notes §2).
     ///
     /// # Errors
     /// [`Error::Shape`] naming `voltages` when the lengths differ or `times` is
@@ -165,7 +164,7 @@ const DERIVATIVE_STEP: f64 = 1.0e-6;
 const MIN_RECIPROCAL_CONDITION: f64 = 1.0e-12;
 
 /// Fit `k1`, `k2` (and a constant `bias` when `fit_bias`) of `ω̇ = −k2 ω + k1 e − b`
-/// (notes §2, eq. (8); MODELS.md §1) to logged samples: `times` `t_k` (s, strictly
+/// (notes §2, eq. (8)) to logged samples: `times` `t_k` (s, strictly
 /// increasing, spacing may vary), `voltages` `e_k` (V, held from `t_k` to
 /// `t_{k+1}`; the last one is not used) and measured output-shaft `speeds` `ω_k`
 /// (rad/s). See the [module docs](self) for the method.
@@ -551,7 +550,7 @@ pub struct SpeedCalibration {
 }
 
 /// Build the UAV emulator's steady-state speed map `f(d)` (notes §9 A2, eq. (15);
-/// MODELS.md §8) from measured `duties` (percent, within ±100, in any order, repeats
+/// notes §9) from measured `duties` (percent, within ±100, in any order, repeats
 /// allowed) and steady wheel `speeds` (rad/s). `speed_tolerance` (rad/s, > 0) is the
 /// speed the measurements cannot tell from zero, or from each other on a plateau.
 ///

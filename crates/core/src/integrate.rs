@@ -1,4 +1,4 @@
-//! Time integration of the models (MODELS.md §9).
+//! Time integration of the models (see [models](crate::models), integration).
 //!
 //! Every model is a time-invariant ODE `ẋ = f(x, u)` with the input `u` held constant
 //! over each step (zero-order hold). State and input sizes are part of the type

@@ -1,5 +1,5 @@
 //! Differential-drive kinematics (notes §6, eq. (10)–(12); §9 A1, eq. (13)–(14);
-//! MODELS.md §5).
+//! see [models](crate::models)).
 //!
 //! The unicycle `ẋ = v cos ψ, ẏ = v sin ψ, ψ̇ = ω` with state `(x, y, ψ)` in
 //! (m, m, rad) and input `(v, ω)` in (m/s, rad/s); the wheel geometry that maps the
@@ -63,7 +63,7 @@ impl Dynamics<3, 2> for Unicycle {
 
 impl ExactStep<3, 2> for Unicycle {
     /// The exact constant-input motion: a circular arc of radius `v/ω`, or a straight
-    /// line when `ω = 0` (MODELS.md §5). For small `|ω dt|` a series keeps full
+    /// line when `ω = 0` (notes §6). For small `|ω dt|` a series keeps full
     /// precision where `sin(ω dt)/ω` would cancel.
     fn exact_step(&self, state: &State<3>, input: &Input<2>, dt: f64) -> State<3> {
         let (v, w) = (input[0], input[1]);
@@ -168,7 +168,7 @@ pub fn controllability_matrix<const N: usize, const M: usize>(
 
 /// Whether `δẋ = A δx + B δu` is controllable: the controllability matrix
 /// ([`controllability_matrix`]) has full rank `N` (notes §6: the unicycle's
-/// linearisation is controllable iff `v0 ≠ 0`, MODELS.md §5).
+/// linearisation is controllable iff `v0 ≠ 0`, notes §6).
 ///
 /// The rank is the number of singular values `σ_i > tolerance · max(σ_max, 1)`:
 /// `tolerance` is relative to the largest singular value, floored at an absolute

@@ -2,7 +2,8 @@
 //!
 //! Physics and control models for differential-drive mobile robots, after R. W. Beard,
 //! *Mathematical Models for Mobile Robots* (BYU, 2002) — "the notes" below — in
-//! consistent SI units, with the notes' errata corrected (see [`errata`]).
+//! consistent SI units, with the notes' errata corrected (see [`errata`]). Every model's
+//! equations, section by section, are on the [`models`] page.
 //!
 //! | notes | module |
 //! |---|---|
@@ -33,6 +34,9 @@ pub mod pwm;
 pub mod pwm_check;
 pub mod rollout;
 pub mod uav;
+
+#[doc = include_str!("../doc/models.md")]
+pub mod models {}
 
 #[doc = include_str!("../doc/errata.md")]
 pub mod errata {}

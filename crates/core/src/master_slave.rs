@@ -1,4 +1,5 @@
-//! Master-slave wheels: the notes' exercise of §7 answered (MODELS.md §6).
+//! Master-slave wheels: the notes' exercise of §7 answered (see
+//! [models](crate::models), §7).
 //!
 //! The notes (§7, "Linear Kinematics") slave the left motor to the right one,
 //! `e_l = α e_r` with `α ∈ [−1, 1]`, and ask: *describe how to reduce the order of the
@@ -32,7 +33,7 @@
 //! notes call the trick "not as useful" as §8: α is fixed, so the robot can only move
 //! along one circle; steering means changing α, which leaves the linear model.
 //!
-//! With coupled wheels (`J ≠ M b²`, MODELS.md §4) the sum and difference wheel modes
+//! With coupled wheels (`J ≠ M b²`, notes §5) the sum and difference wheel modes
 //! have different time constants, so `ω_l = α ω_r` holds only in steady state; the
 //! steady path radius is still ρ (tested against the full coupled model).
 //!
@@ -47,7 +48,7 @@ use crate::integrate::{Dynamics, ExactStep, Input, State};
 use crate::kinematics::{Unicycle, WheelGeometry};
 use crate::motor::DcMotor;
 
-/// The master-slave wheel configuration `e_l = α e_r` (notes §7, MODELS.md §6).
+/// The master-slave wheel configuration `e_l = α e_r` (notes §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MasterSlave {
     ratio: f64,
@@ -133,7 +134,7 @@ impl MasterSlave {
     }
 }
 
-/// The reduced master-slave model (MODELS.md §6): state `(s, ω_r)` — arc length (m)
+/// The reduced master-slave model (notes §7): state `(s, ω_r)` — arc length (m)
 /// and right wheel speed (rad/s) — input `e_r` (V),
 ///
 /// ```text
@@ -142,7 +143,7 @@ impl MasterSlave {
 ///
 /// with the per-wheel motor constants `k1` (rad/(s²·V)) and `k2` (1/s) of notes
 /// eq. (8) (for a robot, computed with the wheel's share of the robot in the load,
-/// `J_L` of MODELS.md §1). Exact for identical decoupled wheels started with
+/// `J_L` of notes §2). Exact for identical decoupled wheels started with
 /// `ω_l = α ω_r`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MasterSlaveDrive {
@@ -169,7 +170,7 @@ impl MasterSlaveDrive {
     /// eq. (8); [`DcMotor::decay_rate`]). For a robot, build `motor` with the wheel's
     /// load including the robot's share, `J_L = J_hub + J_wheel + M r²/2`
     /// ([`WheelAssembly::load_inertia`](crate::motor::WheelAssembly::load_inertia)):
-    /// the decoupled per-wheel load of MODELS.md §4.
+    /// the decoupled per-wheel load of notes §5.
     pub fn from_motor(configuration: MasterSlave, motor: &DcMotor) -> Self {
         // A validated motor has k1 > 0 and k2 + β/J > 0, the rules of `new`.
         Self {

@@ -1,5 +1,5 @@
-//! DC motor with gear head, and the wheel-assembly load inertia (notes §2,
-//! MODELS.md §1).
+//! DC motor with gear head, and the wheel-assembly load inertia (notes §2; see
+//! [models](crate::models)).
 //!
 //! The armature circuit `e = iR + e_emf` with `τ_m = K_i i` (eq. (3)),
 //! `e_emf = K_s ω_m` (eq. (4)), a gear head `τ_L = k_g τ_m`, `ω_L = ω_m / k_g`
@@ -271,7 +271,7 @@ impl DcMotor {
     pub fn transfer_function(&self) -> TransferFunction {
         self.first_order.transfer_function()
     }
-    /// The exact zero-order-hold discretisation at step `dt` (s) (MODELS.md §1),
+    /// The exact zero-order-hold discretisation at step `dt` (s) (notes §2),
     /// `ω[k+1] = a ω[k] + (k1/k2)(1 − a) e[k]`, `a = exp(−k2 T)`, with `k2` replaced
     /// by `k2 + β/J` when there is friction.
     ///
@@ -547,7 +547,7 @@ impl ExactStep<1, 1> for CurrentDrivenMotor {
 
 /// A transfer function `numerator(s) / denominator(s)`, coefficients in descending
 /// powers of `s`. For the motor: `[k1] / [1, k2 + β/J]`, i.e. `k1 / (s + k2)`
-/// (MODELS.md §1), from V to rad/s.
+/// (notes §2), from V to rad/s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TransferFunction {
     /// Numerator coefficients, rad/s² per V.
@@ -558,7 +558,7 @@ pub struct TransferFunction {
 
 /// Exact zero-order-hold discretisation of `ẋ = −λ x + g u` over a step `T`:
 /// `x[k+1] = a x[k] + b u[k]`, `a = exp(−λT)`, `b = g (1 − a)/λ` (`= g T` when
-/// `λ = 0`). For the motor `λ = k2 (+β/J)`, `g = k1`, giving MODELS.md §1's
+/// `λ = 0`). For the motor `λ = k2 (+β/J)`, `g = k1`, giving notes §2's
 /// `ω[k+1] = a ω[k] + (k1/k2)(1 − a) e[k]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ZohCoefficients {
@@ -698,7 +698,7 @@ impl WheelAssembly {
         self.hub_inertia() + self.wheel_inertia() + self.robot_inertia()
     }
     /// `J_hub + J_wheel`, kg·m²: the wheel's own inertia, for the coupled chassis
-    /// model (MODELS.md §4), which accounts for the robot's mass through the chassis
+    /// model (notes §5), which accounts for the robot's mass through the chassis
     /// instead of `J_robot`.
     pub fn wheel_inertia_without_robot(&self) -> f64 {
         self.hub_inertia() + self.wheel_inertia()

@@ -1,4 +1,4 @@
-//! Pulse-width-modulated motor drive (notes §3, MODELS.md §2).
+//! Pulse-width-modulated motor drive (notes §3).
 //!
 //! The H-bridge driver is a current source: during the "on" part of each switching
 //! period it applies the supply `±V_s`, during the "off" part no current flows and the
@@ -147,7 +147,8 @@ impl PwmDriver {
     /// `speed` (rad/s): `f(d, ω)` over `d ∈ [−100, 100]`, which is
     /// `[min(−V_s, e_emf), max(V_s, e_emf)]`, V.
     ///
-    /// While `|e_emf| ≤ V_s` this is `[−V_s, V_s]`, MODELS.md's `|e| ≤ V_s`. When the
+    /// While `|e_emf| ≤ V_s` this is `[−V_s, V_s]`, the range `|e| ≤ V_s` of notes §3.
+    /// When the
     /// shaft is driven faster than the supply could drive it (`|e_emf| > V_s`, e.g.
     /// by the other wheel or a slope), coasting (`d = 0`) averages to `e_emf` itself,
     /// so the interval reaches out to `e_emf`.
@@ -365,7 +366,7 @@ impl PwmMotor {
     }
 
     /// The steady output-shaft speed at a constant `duty` (percent), rad/s:
-    /// `k1 V_s (d/100) / (k2 |d|/100 + β/J)` (MODELS.md §8's model-based `f(d)`).
+    /// `k1 V_s (d/100) / (k2 |d|/100 + β/J)` (notes §9's model-based `f(d)`).
     ///
     /// Without friction it is the no-load speed `±V_s/(K_s k_g)` for every `d ≠ 0`
     /// (the notes' reason for measuring `f` instead); at `d = 0` without friction

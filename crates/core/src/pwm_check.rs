@@ -1,5 +1,5 @@
 //! Does the switched PWM signal make the motor "respond in the same way" as the
-//! averaged voltage? (notes §3, Fig. 4, 6, 7; MODELS.md §2).
+//! averaged voltage? (notes §3, Fig. 4, 6, 7).
 //!
 //! [`compare_pwm`] runs the switched waveform ([`SwitchedPwm`], stepped exactly
 //! sub-interval by sub-interval) and the averaged model ([`PwmMotor`], exact ZOH

@@ -1,5 +1,5 @@
-//! Batched rollouts of many robots, open and closed loop (MODELS.md §9; benchmark
-//! workloads in `BENCHMARKS.md`).
+//! Batched rollouts of many robots, open and closed loop (see [models](crate::models),
+//! integration; the benchmark workloads W1–W3 are in `doc/benchmarks.md`).
 //!
 //! A rollout advances `N` robots ("the batch") by `T` fixed steps of `dt` seconds with
 //! a [`FixedStep`] method, the input held over each step (zero-order hold). Everything

@@ -1,4 +1,4 @@
-//! UAV emulation on a differential-drive robot (notes §9, eq. (13)–(20); MODELS.md §8).
+//! UAV emulation on a differential-drive robot (notes §9, eq. (13)–(20)).
 //!
 //! A constant-altitude UAV is the unicycle (10)–(12) with `v_min ≤ v ≤ v_max` and
 //! `|ω| ≤ ω_max` ([`ConstrainedUnicycle`]). The notes emulate one on a ground robot
@@ -74,7 +74,7 @@ impl SpeedMap {
         Ok(Self { duty, speed })
     }
 
-    /// The model-based map of MODELS.md §8 for a motor with viscous friction, sampled
+    /// The model-based map of notes §9 for a motor with viscous friction, sampled
     /// at `samples` (≥ 2) duties evenly spaced over `[−100, 100]`:
     ///
     /// ```text
@@ -88,7 +88,7 @@ impl SpeedMap {
     ///
     /// Without friction (`β = 0`) the steady speed is `k1 V_s/k2` for every `d ≠ 0`,
     /// whatever `d`: the ideal current-source PWM model gives no usable `f`, which is
-    /// why the notes measure it (MODELS.md §8). Hence `friction_rate > 0` is required.
+    /// why the notes measure it (notes §9). Hence `friction_rate > 0` is required.
     ///
     /// # Errors
     /// A typed [`Error`] naming the bad parameter; [`Error::OutOfRange`] for `samples`
@@ -125,7 +125,7 @@ impl SpeedMap {
 
     /// The model-based map of [`from_gains`](Self::from_gains) for `motor` (which
     /// must have viscous friction `β > 0`) on supply `supply_voltage` `V_s` (V):
-    /// `k1`, `k2` and `β/J` from the motor (notes §2 eq. (8), MODELS.md §1, §8).
+    /// `k1`, `k2` and `β/J` from the motor (notes §2 eq. (8), §9).
     ///
     /// # Errors
     /// [`Error::NotPositive`] naming `friction_rate` for a frictionless motor (the

@@ -1,4 +1,5 @@
-//! `DormandPrince`: the adaptive embedded 5(4) integrator (MODELS.md §9).
+//! `DormandPrince`: the adaptive embedded 5(4) integrator (zero-order
+//! hold; see the models page, integration).
 
 use diffdrive_core::adaptive::DormandPrince;
 use diffdrive_core::integrate::{Input, State};
@@ -11,7 +12,7 @@ use crate::error::CoreError;
 use crate::model::{self, Field, Fields, frozen_class};
 use crate::rollout::{ModelClass, type_name};
 
-/// Adaptive Dormand–Prince 5(4) with the input held constant (MODELS.md §9).
+/// Adaptive Dormand–Prince 5(4) with the input held constant (zero-order hold).
 ///
 /// Keyword arguments: ``rtol`` (in [0, 1]) and ``atol`` (state units, ≥ 0), not both
 /// zero; ``max_steps`` (step attempts per call, default 100000), ``initial_step`` (s,

@@ -1,5 +1,4 @@
-//! `RollingResistance`, `Battery` and the energy of a power profile (notes §4,
-//! MODELS.md §3).
+//! `RollingResistance`, `Battery` and the energy of a power profile (notes §4).
 
 use diffdrive_core::battery::{self, Battery, RollingResistance, STANDARD_GRAVITY};
 use pyo3::prelude::*;

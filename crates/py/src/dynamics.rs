@@ -1,5 +1,5 @@
 //! `Chassis`, `WheelDrive`, `CoupledDrive` and `PwmCoupledDrive` (notes §5,
-//! corrected: MODELS.md §4).
+//! corrected; the errata are on the docs' errata page).
 
 use diffdrive_core::battery::STANDARD_GRAVITY;
 use diffdrive_core::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
@@ -76,7 +76,7 @@ frozen_class!(PyChassis {
         PyWheelGeometry(self.0.geometry())
     }
     /// The corrected force map ``[[1/M, 1/M], [b/J, -b/J]]`` (2×2) from wheel forces
-    /// ``(f_r, f_l)`` (N) to ``(dv/dt, domega/dt)`` (MODELS.md §4 erratum).
+    /// ``(f_r, f_l)`` (N) to ``(dv/dt, domega/dt)`` (notes §5 erratum).
     #[getter]
     fn force_map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.force_map())
@@ -115,7 +115,7 @@ frozen_class!(PyChassis {
         )
     }
     /// Force at the rim ``tau / r`` (N) of a wheel torque (N·m) (the notes write
-    /// ``r tau``: MODELS.md §4 erratum).
+    /// ``r tau``: notes §5 erratum).
     fn rim_force<'py>(
         &self,
         py: Python<'py>,
@@ -128,7 +128,7 @@ frozen_class!(PyChassis {
     }
 });
 
-/// One wheel's drive as seen at the output shaft (MODELS.md §4).
+/// One wheel's drive as seen at the output shaft (notes §5).
 ///
 /// Keyword arguments: ``effective_inertia`` J_e = J_hub + J_wheel + k_g² J_m
 /// (kg·m², ≥ 0), ``voltage_gain`` a = k_g K_i / R (N·m/V, > 0) and ``damping``
@@ -207,7 +207,7 @@ frozen_class!(PyWheelDrive {
     }
 });
 
-/// The coupled motor + chassis model (MODELS.md §4, the consistent form of notes §5
+/// The coupled motor + chassis model (the consistent form of notes §5
 /// with §2).
 ///
 /// State ``(x, y, psi, omega_r, omega_l)`` in (m, m, rad, rad/s, rad/s), wheel speeds
@@ -383,7 +383,7 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
     }
 });
 
-/// The coupled drive behind two averaged PWM drivers (MODELS.md §2, §4): same state
+/// The coupled drive behind two averaged PWM drivers (notes §3, §5): same state
 /// as ``CoupledDrive``, input the duty cycles ``(d_r, d_l)`` in percent (clamped to
 /// ±100), the terminal voltages being ``f(d, omega)`` of each driver.
 ///

@@ -1,5 +1,4 @@
-//! `HandPoint`, `HandPointUnicycle`, the references and `HandTracker` (notes §8,
-//! MODELS.md §7).
+//! `HandPoint`, `HandPointUnicycle`, the references and `HandTracker` (notes §8).
 
 use diffdrive_core::hand_point::{
     CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandReference, HandTracker,
@@ -336,7 +335,7 @@ pub enum Tracker {
     FigureEight(HandTracker<FigureEightReference>),
 }
 
-/// Hand-point tracker (MODELS.md §7): ``u = dz_d/dt + K (z_d - z)``,
+/// Hand-point tracker (notes §8): ``u = dz_d/dt + K (z_d - z)``,
 /// ``(v, omega) = T(psi)⁻¹ u``, so the hand error decays as ``exp(-K t)`` per axis.
 ///
 /// Keyword arguments: ``hand`` (``HandPoint``), ``gain`` K (1/s, > 0; one number for

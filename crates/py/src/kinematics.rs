@@ -1,5 +1,5 @@
 //! `Unicycle`, `WheelGeometry` and the controllability test (notes §6, eq.
-//! (10)–(14); MODELS.md §5).
+//! (10)–(14)).
 
 use diffdrive_core::integrate::{Input, State};
 use diffdrive_core::kinematics::{self, Unicycle, WheelGeometry};

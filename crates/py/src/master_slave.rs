@@ -1,4 +1,4 @@
-//! `MasterSlave` and `MasterSlaveDrive` (notes §7, MODELS.md §6).
+//! `MasterSlave` and `MasterSlaveDrive` (notes §7).
 
 use diffdrive_core::integrate::State;
 use diffdrive_core::master_slave::{MasterSlave, MasterSlaveDrive};

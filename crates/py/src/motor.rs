@@ -1,5 +1,4 @@
-//! `DcMotor`, `FirstOrderMotor`, `CurrentDrivenMotor` and `WheelAssembly` (notes §2,
-//! MODELS.md §1).
+//! `DcMotor`, `FirstOrderMotor`, `CurrentDrivenMotor` and `WheelAssembly` (notes §2).
 
 use diffdrive_core::motor::{
     CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor, TransferFunction, WheelAssembly,

@@ -1,4 +1,4 @@
-//! `PwmDriver`, `PwmMotor` and `SwitchedPwm` (notes §3, MODELS.md §2).
+//! `PwmDriver`, `PwmMotor` and `SwitchedPwm` (notes §3).
 
 use diffdrive_core::pwm::{DutyCommand, PwmDriver, PwmMotor, SaturationReport, SwitchedPwm};
 use numpy::{PyArray1, PyArrayMethods};
@@ -181,7 +181,7 @@ frozen_class!(PyPwmDriver {
         })
     }
     /// The corrected inverse ``d = g(e, omega) = s |d|`` with ``s = sign(e - e_emf)``
-    /// (MODELS.md §2 erratum: the notes drop ``s``): returns ``(duty, saturated)``
+    /// (notes §3 erratum: the notes drop ``s``): returns ``(duty, saturated)``
     /// for ``voltage`` (V) at ``speed`` (rad/s). A voltage out of reach saturates
     /// (to ±100 while the back-EMF is below the supply) with ``saturated`` True (a
     /// bool array for array inputs); ``duty_cycles`` also counts them.

@@ -1,5 +1,5 @@
 //! `SpeedMap`, `UavDrive`, `ConstrainedUnicycle`, `UavEmulator`, `OrbitGuidance` and
-//! `GuidedUav` (notes §9, MODELS.md §8).
+//! `GuidedUav` (notes §9).
 
 use diffdrive_core::integrate::{Input, State};
 use diffdrive_core::rollout::Controller;

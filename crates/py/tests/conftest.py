@@ -1,5 +1,5 @@
 """Shared references for the Python tests: the benchmark workloads of
-shared/BENCHMARKS.md and a NumPy RK4 written independently of the Rust code."""
+crates/core/doc/benchmarks.md and a NumPy RK4 written independently of the Rust code."""
 
 from __future__ import annotations
 
@@ -36,12 +36,12 @@ def unicycle_f(x: Array, u: Array) -> Array:
     return np.stack([u[:, 0] * np.cos(x[:, 2]), u[:, 0] * np.sin(x[:, 2]), u[:, 1]], axis=1)
 
 
-# W2 parameters (BENCHMARKS.md): r, b, M, J, J_e, a, c.
+# W2 parameters (benchmark workload W2): r, b, M, J, J_e, a, c.
 W2 = dict(r=0.03, b=0.06, M=1.5, J=0.004, Je=2e-5, a=0.3, c=0.02)
 
 
 def coupled_f(x: Array, u: Array) -> Array:
-    """MODELS.md §4 written out: the 2x2 wheel mass matrix solved per robot."""
+    """notes §5 written out: the 2x2 wheel mass matrix solved per robot."""
     p = W2
     big_a = p["r"] ** 2 * (p["M"] / 4 + p["J"] / (4 * p["b"] ** 2))
     big_b = p["r"] ** 2 * (p["M"] / 4 - p["J"] / (4 * p["b"] ** 2))

@@ -1,4 +1,4 @@
-"""Every model family against MODELS.md closed forms and the notes' worked examples."""
+"""Every model family against the notes' closed forms (as corrected) and worked examples."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def motor(**overrides: float) -> diffdrive.DcMotor:
     return diffdrive.DcMotor(**{**MOTOR, **overrides})
 
 
-# --- motor (notes §2, MODELS.md §1) ---------------------------------------------------
+# --- motor (notes §2) ---------------------------------------------------
 
 
 def test_motor_constants_follow_eq_6_and_8() -> None:
@@ -165,7 +165,7 @@ def test_wheel_assembly_inertia() -> None:
     assert diffdrive.WheelAssembly.illustrative_soccer().load_inertia == pytest.approx(4.605e-4)
 
 
-# --- PWM (notes §3, MODELS.md §2) -------------------------------------------------------
+# --- PWM (notes §3) -------------------------------------------------------
 
 
 def test_pwm_average_and_round_trip_on_both_branches() -> None:
@@ -269,7 +269,7 @@ def test_switched_waveform_converges_to_the_averaged_model() -> None:
     assert drive.steady_speed(100.0) > drive.steady_speed(50.0) > 0
 
 
-# --- battery (notes §4, MODELS.md §3) ----------------------------------------------------
+# --- battery (notes §4) ----------------------------------------------------
 
 
 def test_battery_worked_example_of_the_notes() -> None:
@@ -290,7 +290,7 @@ def test_battery_worked_example_of_the_notes() -> None:
         diffdrive.energy_of_power_profile([0.0, 0.0], [1.0, 1.0])
 
 
-# --- rigid-body dynamics (notes §5, MODELS.md §4) ----------------------------------------
+# --- rigid-body dynamics (notes §5) ----------------------------------------
 
 
 def test_forces_to_accelerations_and_back() -> None:
@@ -333,7 +333,7 @@ def test_pwm_coupled_drive_equals_the_voltage_model_at_the_averaged_voltage() ->
     assert not sr and not sl and -100 <= dr <= 100
 
 
-# --- kinematics and linearisation (notes §6, MODELS.md §5) --------------------------------
+# --- kinematics and linearisation (notes §6) --------------------------------
 
 
 def test_wheel_geometry_maps_invert() -> None:
@@ -378,7 +378,7 @@ def test_to_statespace_with_and_without_python_control(monkeypatch: pytest.Monke
         diffdrive.to_statespace(a, b)
 
 
-# --- master-slave (notes §7, MODELS.md §6) ------------------------------------------------
+# --- master-slave (notes §7) ------------------------------------------------
 
 
 def test_master_slave_circle_and_reduced_model() -> None:
@@ -405,7 +405,7 @@ def test_master_slave_circle_and_reduced_model() -> None:
     assert drive.steady_arc_speed(6.0) == pytest.approx(ms.arc_gain * final[1], rel=1e-9)
 
 
-# --- hand point (notes §8, MODELS.md §7) --------------------------------------------------
+# --- hand point (notes §8) --------------------------------------------------
 
 
 def test_hand_point_plant_makes_the_hand_follow_its_input() -> None:
@@ -432,7 +432,7 @@ def test_figure_eight_tracking_converges() -> None:
         assert math.hypot(hx - zx, hy - zy) < 1e-3
 
 
-# --- UAV emulation (notes §9, MODELS.md §8) -----------------------------------------------
+# --- UAV emulation (notes §9) -----------------------------------------------
 
 
 def test_speed_map_inverse_and_emulator_limits() -> None:
@@ -476,7 +476,7 @@ def test_guided_uav_flies_its_orbit() -> None:
     assert held[2] == pytest.approx(emulator.max_turn_rate * 1.0, rel=1e-6)
 
 
-# --- integrators (MODELS.md §9) -----------------------------------------------------------
+# --- integrators (zero-order hold) ---------------------------------------------------------
 
 
 def test_dormand_prince_meets_its_tolerance() -> None:

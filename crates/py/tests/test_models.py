@@ -1,4 +1,5 @@
-"""Models against their closed forms (MODELS.md), and the frozen-object protocol."""
+"""Models against their closed forms (the notes, as corrected), and the frozen-object
+protocol."""
 
 from __future__ import annotations
 
@@ -108,7 +109,7 @@ def test_unicycle_derivative_and_exact_arc() -> None:
     assert u.derivative((1.0, 2.0, 0.3), (2.0, 0.5)) == pytest.approx(
         (2 * math.cos(0.3), 2 * math.sin(0.3), 0.5), abs=1e-15
     )
-    # A constant (v, omega) traces a circle of radius v/omega (MODELS.md §5).
+    # A constant (v, omega) traces a circle of radius v/omega (notes §6).
     v, w, psi, dt = 1.2, 0.7, 0.4, 0.9
     x, y, heading = u.step((0.0, 0.0, psi), (v, w), dt, method="exact")
     rho = v / w
@@ -134,7 +135,7 @@ def test_coupled_drive_mass_matrix_and_derivative() -> None:
 
 
 def test_decoupled_wheels_when_j_equals_m_b_squared() -> None:
-    # With J = M b², B = 0: each wheel sees J_e + M r²/2 alone (MODELS.md §4).
+    # With J = M b², B = 0: each wheel sees J_e + M r²/2 alone (notes §5).
     m, b, r = 2.0, 0.1, 0.05
     chassis = diffdrive.Chassis(mass=m, yaw_inertia=m * b * b, wheel_radius=r, half_track=b)
     wheel = diffdrive.WheelDrive(effective_inertia=1e-4, voltage_gain=0.2, damping=0.01)

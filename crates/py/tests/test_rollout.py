@@ -1,4 +1,5 @@
-"""Batched rollouts against independent references (BENCHMARKS.md W1-W3)."""
+"""Batched rollouts against independent references (benchmark workloads W1-W3,
+crates/core/doc/benchmarks.md)."""
 
 from __future__ import annotations
 
@@ -179,7 +180,7 @@ def test_non_contiguous_and_integer_inputs_are_converted() -> None:
 
 
 def _w3_reference(n: int, t: int, dt: float) -> Array:
-    """W3 written out in NumPy: the tracker of MODELS.md §7 around the RK4 above."""
+    """W3 written out in NumPy: the tracker of notes §8 around the RK4 above."""
     length, gain = 0.1, 2.0
     phase = 2 * np.pi * np.arange(n) / n
     x = np.zeros((n, 3))

@@ -127,7 +127,7 @@ RK4_BOUND = float(
 
 
 def coupled_fastest_rate() -> float:
-    """Largest decay rate of W2's wheel modes: eigenvalues of M⁻¹ C (MODELS.md §4)."""
+    """Largest decay rate of W2's wheel modes: eigenvalues of M⁻¹ C (notes §5)."""
     p = W2
     big_a = p["r"] ** 2 * (p["M"] / 4 + p["J"] / (4 * p["b"] ** 2))
     big_b = p["r"] ** 2 * (p["M"] / 4 - p["J"] / (4 * p["b"] ** 2))

@@ -1,4 +1,4 @@
-//! RK4 kernel of the coupled motor + chassis model (MODELS.md §4, workload W2) with
+//! RK4 kernel of the coupled motor + chassis model (notes §5, workload W2) with
 //! per-robot parameters.
 //!
 //! The four stage headings are `ψ + δ` with small `δ` (`dt/2·ω₁`, `dt/2·ω₂`, `dt·ω₃`),
