@@ -87,8 +87,10 @@ macro_rules! frozen_class {
     };
     ($class:ty, dynamics($nx:literal, $nu:literal, $step:ident) { $($body:tt)* }) => {
         $crate::model::frozen_class!($class {
-            /// Time derivative ``f(state, input)`` of the state (state units per
-            /// second; the class docstring gives the state and input).
+            /// Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+            /// are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+            /// the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+            /// state units per second.
             fn derivative<'py>(
                 &self,
                 py: pyo3::Python<'py>,
@@ -97,9 +99,11 @@ macro_rules! frozen_class {
             ) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyTuple>> {
                 $crate::integrate::derivative::<_, $nx, $nu>(py, &self.0, state, input)
             }
-            /// The state after ``dt`` seconds (> 0) with ``input`` held constant, by
-            /// ``method``: ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the
-            /// closed form, where the model has one).
+            /// The state after ``dt`` seconds (> 0) with ``input`` held constant
+            /// (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+            /// ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+            /// the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+            /// for a wrong length or an unknown or unavailable ``method``.
             #[pyo3(signature = (state, input, dt, method = "rk4"))]
             fn step<'py>(
                 &self,
@@ -119,10 +123,10 @@ macro_rules! frozen_class {
                     method,
                 )
             }
-            /// Number of states.
+            /// Number of states nx: the length of ``state``.
             #[classattr]
             const STATE_SIZE: usize = $nx;
-            /// Number of inputs.
+            /// Number of inputs nu: the length of ``input``.
             #[classattr]
             const INPUT_SIZE: usize = $nu;
             $($body)*

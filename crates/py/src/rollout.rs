@@ -535,7 +535,52 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
     Ok(())
 }
 
-/// Batched open-loop rollout: see `diffdrive.rollout` in the stubs for the contract.
+/// Batched open-loop rollout of N robots over T fixed steps of ``dt`` seconds.
+///
+/// Each step holds its input constant (zero-order hold) and advances every robot
+/// inside Rust, on all cores, with the GIL released.
+///
+/// Args:
+///     model: one model with dynamics (``Unicycle``, ``CoupledDrive``,
+///         ``PwmCoupledDrive``, ``DcMotor``, ``FirstOrderMotor``,
+///         ``CurrentDrivenMotor``, ``PwmMotor``, ``MasterSlaveDrive``,
+///         ``HandPointUnicycle``, ``ConstrainedUnicycle``, ``UavEmulator``) shared by
+///         every robot, or a sequence of N models of one class (per-robot
+///         parameters). Its class docstring gives the state (nx) and input (nu).
+///     initial_state: shape (N, nx), (1, nx) or (nx,), in the model's state units;
+///         a single row is shared by every robot.
+///     control: shape (N, T, nu), with N or T possibly 1 (broadcast: one control
+///         for every robot, or one input held for every step), in the model's
+///         input units; ``control[n, k]`` is held over step k.
+///     dt: step, s (finite, > 0).
+///     method: ``"rk4"`` (classic Runge–Kutta, default), ``"euler"`` (forward
+///         Euler) or ``"exact"`` (the closed-form step; only for ``Unicycle``,
+///         the motors, ``PwmMotor``, ``MasterSlaveDrive`` and
+///         ``ConstrainedUnicycle``).
+///     final_only: return only the final states, shape (N, nx).
+///     out: a C-contiguous, writeable float64 array of exactly the result's shape
+///         to write into (no allocation); it is returned.
+///     steps: T, the number of steps; by default the length of the control's step
+///         axis. When given, that axis must be T or 1 (one input held for all T).
+///     check_finite: stop at the first NaN or infinity and raise
+///         ``NonFiniteStateError`` naming the robot and the step.
+///
+/// Returns:
+///     float64 array of shape (N, T + 1, nx), row 0 the initial states (mode A),
+///     or (N, nx) with ``final_only`` (mode B). N is the common length of the
+///     non-singleton axes of ``model``, ``initial_state`` and ``control`` (1 if
+///     all are single).
+///
+/// Raises:
+///     ValueError: shapes that do not match (the message gives the expected and
+///         the received shape), an empty model list, or an unknown ``method``.
+///     ParameterError: ``dt`` not finite and > 0, ``steps`` not a non-negative
+///         integer, or an output too large to allocate.
+///     TypeError: a ``model`` that is not (a sequence of) one of the model
+///         classes above, or arrays of a dtype that is not real.
+///     NonFiniteStateError: with ``check_finite``, a state became NaN or infinite.
+///     KeyboardInterrupt: Ctrl-C during a long rollout (the output is then
+///         unspecified).
 #[pyfunction]
 #[pyo3(signature = (
     model,
@@ -598,7 +643,41 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
                                 FirstOrderMotor, CurrentDrivenMotor, PwmMotor, MasterSlaveDrive, HandPointUnicycle, \
                                 ConstrainedUnicycle, UavEmulator";
 
-/// Batched closed-loop rollout: see `diffdrive.rollout_closed_loop` in the stubs.
+/// Batched closed-loop rollout: the controller runs in Rust at the start of each of
+/// ``steps`` steps of ``dt`` seconds, and its output is held over the step.
+///
+/// Args:
+///     model: a ``Unicycle`` shared by every robot, or a sequence of N of them.
+///     controller: ``HandTracker`` (hand-point tracking of a ``CircleReference``
+///         or ``FigureEightReference``; robot n follows the reference's robot n)
+///         or ``GuidedUav`` (a ``UavEmulator`` steered by ``OrbitGuidance``).
+///         Its ``control(robot, t, state)`` method gives the same input in Python.
+///     initial_state: shape (N, 3), (1, 3) or (3,): ``(x, y, psi)`` in m, m, rad;
+///         a single row is shared by every robot.
+///     steps: T, the number of steps (>= 1).
+///     dt: step, s (finite, > 0).
+///     method: ``"rk4"`` (default), ``"euler"`` or ``"exact"`` (the unicycle's
+///         arc, with the controller's input held over the step).
+///     final_only: return only the final states, shape (N, 3).
+///     out: a C-contiguous, writeable float64 array of exactly the result's shape
+///         to write into; it is returned.
+///     check_finite: stop at the first NaN or infinity and raise
+///         ``NonFiniteStateError``.
+///     robots: N, when neither ``model`` nor ``initial_state`` gives it (they
+///         must agree with it when they do).
+///
+/// Returns:
+///     float64 array of shape (N, T + 1, 3), row 0 the initial states, or (N, 3)
+///     with ``final_only``.
+///
+/// Raises:
+///     ValueError: shapes that do not match, or an unknown ``method``.
+///     ParameterError: ``dt`` not finite and > 0, or ``steps`` or ``robots`` not
+///         a non-negative integer.
+///     TypeError: a controller or model the library does not know, or arrays of
+///         a dtype that is not real.
+///     NonFiniteStateError: with ``check_finite``, a state became NaN or infinite.
+///     KeyboardInterrupt: Ctrl-C during a long rollout.
 #[pyfunction]
 #[pyo3(signature = (
     model,

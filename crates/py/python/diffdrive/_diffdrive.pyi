@@ -66,815 +66,1459 @@ _Method: TypeAlias = Literal["rk4", "euler", "exact"]
 """Fixed-step method: classic RK4 (default), forward Euler, or the closed form."""
 
 class ParameterError(ValueError):
-    """A model parameter (or ``dt``) is NaN, infinite or breaks its rule."""
+    """A model parameter (or the time step `dt`) is NaN, infinite, or breaks its rule.
+
+    The message names the parameter, the value given and the rule, e.g.
+    ``parameter `mass` = -1 must be > 0``.
+    """
 
 class SaturationError(ValueError):
-    """A request the actuator cannot meet (strict variants only)."""
+    """A request the actuator cannot meet, e.g. a PWM voltage beyond the supply
+    (raised by the strict variants instead of saturating).
+    """
 
 class NonFiniteStateError(ArithmeticError):
-    """A simulation produced NaN or infinity (robot and step in the message)."""
+    """A simulation produced NaN or infinity; the message gives the robot and step."""
 
 class IntegrationError(RuntimeError):
     """The adaptive integrator could not meet its tolerance."""
 
 @final
 class Unicycle:
-    """Unicycle kinematics: state (x, y, psi) in (m, m, rad), input (v, omega) in (m/s, rad/s)."""
+    """Unicycle kinematics (notes §6, eq. (10)–(12)).
+
+    State ``(x, y, psi)`` in (m, m, rad), input ``(v, omega)`` in (m/s, rad/s)::
+
+        dx/dt = v cos(psi),  dy/dt = v sin(psi),  dpsi/dt = omega
+
+    It has no parameters. ``step`` supports ``method="exact"``: the closed-form
+    circular arc (a line when ``omega = 0``) under a constant input.
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls) -> Unicycle: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float, float, float]: ...
-    def linearize(self, state: _Vector, input: _Vector) -> tuple[_FloatArray, _FloatArray]: ...
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float, float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
+    def linearize(self, state: _Vector, input: _Vector) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` ``(x, y, psi)`` and
+        ``input`` ``(v, omega)`` (notes §6)::
+
+            A = [[0, 0, -v sin psi], [0, 0, v cos psi], [0, 0, 0]]
+            B = [[cos psi, 0], [sin psi, 0], [0, 1]]
+
+        as float64 arrays of shape (3, 3) and (3, 2); ``to_statespace(A, B)`` makes a
+        ``control.StateSpace`` of them.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class WheelGeometry:
-    """Wheel radius r and half track b (m): wheel speeds <-> body velocity (eq. 13-14)."""
+    """Wheel radius and half track (notes §9 A1, eq. (13)–(14)): the map between wheel
+    speeds ``(omega_r, omega_l)`` (rad/s) and body velocity ``(v, omega)`` (m/s,
+    rad/s), rolling without slip.
+
+    Keyword arguments (finite, > 0): ``wheel_radius`` r (m), ``half_track`` b, the
+    distance from the axle midpoint to each wheel (m). The maps broadcast like ufuncs.
+    """
 
     def __new__(cls, *, wheel_radius: float, half_track: float) -> WheelGeometry: ...
     @property
-    def wheel_radius(self) -> float: ...
+    def wheel_radius(self) -> float:
+        """Wheel radius r, m."""
     @property
-    def half_track(self) -> float: ...
+    def half_track(self) -> float:
+        """Half track b, m."""
     @overload
     def body_velocity(self, right_speed: float, left_speed: float) -> tuple[float, float]: ...
     @overload
     def body_velocity(self, right_speed: ArrayLike, left_speed: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """(v, omega) in (m/s, rad/s) from wheel speeds in rad/s."""
+        """Body velocity ``(v, omega)`` (m/s, rad/s) from wheel speeds (rad/s):
+        ``v = r (omega_r + omega_l)/2`` (eq. (13)), ``omega = r (omega_r - omega_l)/(2b)``
+        (eq. (14)).
+        """
     @overload
     def wheel_speeds(self, linear_speed: float, angular_speed: float) -> tuple[float, float]: ...
     @overload
     def wheel_speeds(self, linear_speed: ArrayLike, angular_speed: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """(omega_r, omega_l) in rad/s."""
+        """Wheel speeds ``(omega_r, omega_l)`` (rad/s) for a body velocity
+        ``linear_speed`` (m/s), ``angular_speed`` (rad/s): ``(v ± b omega)/r``.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class Chassis:
-    """Rigid-body parameters: mass (kg), yaw_inertia (kg m^2), wheel_radius and half_track (m)."""
+    """Rigid-body parameters of the chassis (notes §5, Fig. 8).
+
+    Keyword arguments (all finite and > 0): ``mass`` M (kg), ``yaw_inertia`` J about
+    the axle midpoint (kg·m²), ``wheel_radius`` r (m), ``half_track`` b, the distance
+    from the centre to each wheel (m).
+
+    Raises ``ParameterError`` naming the parameter, its value and the rule.
+    """
 
     def __new__(cls, *, mass: float, yaw_inertia: float, wheel_radius: float, half_track: float) -> Chassis: ...
     @property
-    def mass(self) -> float: ...
+    def mass(self) -> float:
+        """Robot mass M, kg."""
     @property
-    def yaw_inertia(self) -> float: ...
+    def yaw_inertia(self) -> float:
+        """Yaw inertia J about the axle midpoint, kg·m²."""
     @property
-    def wheel_radius(self) -> float: ...
+    def wheel_radius(self) -> float:
+        """Wheel radius r, m."""
     @property
-    def half_track(self) -> float: ...
+    def half_track(self) -> float:
+        """Half the track b (centre to each wheel), m."""
     @property
-    def geometry(self) -> WheelGeometry: ...
+    def geometry(self) -> WheelGeometry:
+        """The wheel geometry (r, b)."""
     @property
-    def force_map(self) -> _FloatArray: ...
+    def force_map(self) -> _FloatArray:
+        """The corrected force map ``[[1/M, 1/M], [b/J, -b/J]]`` (2×2) from wheel forces
+        ``(f_r, f_l)`` (N) to ``(dv/dt, domega/dt)`` (notes §5 erratum).
+        """
     @overload
     def accelerations(self, right_force: float, left_force: float) -> tuple[float, float]: ...
     @overload
     def accelerations(self, right_force: ArrayLike, left_force: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """(dv/dt, domega/dt) from wheel forces in N."""
+        """``(dv/dt, domega/dt)`` (m/s², rad/s²) from wheel forces ``right_force``,
+        ``left_force`` (N): ``M dv/dt = f_r + f_l``, ``J domega/dt = b (f_r - f_l)``.
+        """
     @overload
     def wheel_forces(self, linear_acceleration: float, angular_acceleration: float) -> tuple[float, float]: ...
     @overload
     def wheel_forces(self, linear_acceleration: ArrayLike, angular_acceleration: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """(f_r, f_l) in N."""
+        """Wheel forces ``(f_r, f_l)`` (N) that give ``linear_acceleration`` (m/s²) and
+        ``angular_acceleration`` (rad/s²): the inverse of ``accelerations``.
+        """
     @overload
     def rim_force(self, wheel_torque: float) -> float: ...
     @overload
     def rim_force(self, wheel_torque: ArrayLike) -> _FloatArray:
-        """tau / r in N."""
+        """Force at the rim ``tau / r`` (N) of a wheel torque (N·m) (the notes write
+        ``r tau``: notes §5 erratum).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class WheelDrive:
-    """One wheel's drive at the output shaft: J_e (kg m^2), a (N m/V), c (N m s/rad)."""
+    """One wheel's drive as seen at the output shaft (notes §5).
+
+    Keyword arguments: ``effective_inertia`` J_e = J_hub + J_wheel + k_g² J_m
+    (kg·m², ≥ 0), ``voltage_gain`` a = k_g K_i / R (N·m/V, > 0) and ``damping``
+    c = k_g² K_i K_s / R (+ viscous friction β) (N·m·s/rad, ≥ 0).
+
+    Raises ``ParameterError`` naming the parameter, its value and the rule.
+    """
 
     def __new__(cls, *, effective_inertia: float, voltage_gain: float, damping: float) -> WheelDrive: ...
     @property
-    def effective_inertia(self) -> float: ...
+    def effective_inertia(self) -> float:
+        """Effective inertia J_e at the output shaft, kg·m²."""
     @property
-    def voltage_gain(self) -> float: ...
+    def voltage_gain(self) -> float:
+        """Voltage gain a = k_g K_i / R, N·m/V."""
     @property
-    def damping(self) -> float: ...
+    def damping(self) -> float:
+        """Damping c = k_g² K_i K_s / R (+ β), N·m·s/rad."""
     @staticmethod
-    def from_motor(motor: DcMotor, *, hub_and_wheel_inertia: float) -> WheelDrive: ...
+    def from_motor(motor: DcMotor, *, hub_and_wheel_inertia: float) -> WheelDrive:
+        """The drive of ``motor`` turning a wheel of own inertia
+        ``hub_and_wheel_inertia`` J_hub + J_wheel (kg·m², ≥ 0): J_e = J_hub + J_wheel +
+        k_g² J_m, a = k_g K_i / R, c = k_g² K_i K_s / R + β.
+        """
     @overload
     def torque(self, voltage: float, speed: float) -> float: ...
     @overload
     def torque(self, voltage: ArrayLike, speed: ArrayLike) -> _FloatArray:
-        """a e - c omega in N m."""
+        """Drive torque ``a e - c omega`` (N·m) at ``voltage`` (V) and output-shaft
+        ``speed`` (rad/s).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class CoupledDrive:
-    """Coupled motor + chassis: state (x, y, psi, omega_r, omega_l), input (e_r, e_l) in V."""
+    """The coupled motor + chassis model (the consistent form of notes §5
+    with §2).
+
+    State ``(x, y, psi, omega_r, omega_l)`` in (m, m, rad, rad/s, rad/s), wheel speeds
+    at the output shaft; input ``(e_r, e_l)``, the motor terminal voltages in V::
+
+        [[J_e,r + A, B], [B, J_e,l + A]] d(omega_r, omega_l)/dt
+            = (a_r e_r - c_r omega_r, a_l e_l - c_l omega_l)
+        A = r² (M/4 + J/(4b²)),  B = r² (M/4 - J/(4b²))
+
+    with the unicycle kinematics driven by v = r(omega_r + omega_l)/2 and
+    omega = r(omega_r - omega_l)/(2b).
+
+    Keyword arguments: ``chassis`` (``Chassis``), ``right`` and ``left``
+    (``WheelDrive``; ``left`` defaults to ``right``, identical motors), and optionally
+    ``rolling_resistance`` μ (≥ 0, default 0: lossless) under ``gravity`` g (m/s²),
+    the force ``-μ M g sgn(v)`` on the chassis.
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, chassis: Chassis, right: WheelDrive, left: WheelDrive | None = None, rolling_resistance: float = 0.0, gravity: float = ...) -> CoupledDrive: ...
     @property
-    def chassis(self) -> Chassis: ...
+    def chassis(self) -> Chassis:
+        """The chassis parameters."""
     @property
-    def right(self) -> WheelDrive: ...
+    def right(self) -> WheelDrive:
+        """The right wheel's drive."""
     @property
-    def left(self) -> WheelDrive: ...
+    def left(self) -> WheelDrive:
+        """The left wheel's drive."""
     @property
-    def rolling_resistance(self) -> float: ...
+    def rolling_resistance(self) -> float:
+        """Rolling-resistance coefficient μ (0: lossless)."""
     @property
-    def gravity(self) -> float: ...
+    def gravity(self) -> float:
+        """Gravity g used by the rolling resistance, m/s²."""
     @property
-    def mass_matrix(self) -> _FloatArray: ...
+    def mass_matrix(self) -> _FloatArray:
+        """The wheel mass matrix ``[[J_e,r + A, B], [B, J_e,l + A]]`` (2×2), kg·m²."""
     @property
-    def mass_matrix_inverse(self) -> _FloatArray: ...
+    def mass_matrix_inverse(self) -> _FloatArray:
+        """Its inverse (2×2), 1/(kg·m²)."""
     @property
-    def fastest_wheel_rate(self) -> float: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float, float, float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: Literal["rk4", "euler"] = "rk4") -> tuple[float, float, float, float, float]: ...
-    def body_velocity(self, state: _Vector) -> tuple[float, float]: ...
-    def wheel_accelerations(self, state: _Vector, input: _Vector) -> tuple[float, float]: ...
-    def body_accelerations(self, state: _Vector, input: _Vector) -> tuple[float, float]: ...
-    def ground_forces(self, state: _Vector, input: _Vector) -> tuple[float, float]: ...
-    def voltages_for(self, state: _Vector, linear_acceleration: float, angular_acceleration: float) -> tuple[float, float]: ...
-    def steady_wheel_speeds(self, input: _Vector) -> tuple[float, float]: ...
+    def fastest_wheel_rate(self) -> float:
+        """The largest decay rate of the wheel dynamics, 1/s (RK4 is stable for
+        ``dt < 2.785 / rate``).
+        """
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float, float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: Literal["rk4", "euler"] = "rk4") -> tuple[float, float, float, float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
+    def body_velocity(self, state: _Vector) -> tuple[float, float]:
+        """Body velocity ``(v, omega)`` (m/s, rad/s) at ``state``."""
+    def wheel_accelerations(self, state: _Vector, input: _Vector) -> tuple[float, float]:
+        """Wheel accelerations ``(domega_r/dt, domega_l/dt)`` (rad/s²) at ``state`` under
+        voltages ``input`` (V).
+        """
+    def body_accelerations(self, state: _Vector, input: _Vector) -> tuple[float, float]:
+        """Body accelerations ``(dv/dt, domega/dt)`` (m/s², rad/s²) at ``state`` under
+        voltages ``input`` (V).
+        """
+    def ground_forces(self, state: _Vector, input: _Vector) -> tuple[float, float]:
+        """Ground forces ``(f_r, f_l)`` (N) the wheels exert on the chassis at ``state``
+        under voltages ``input`` (V).
+        """
+    def voltages_for(self, state: _Vector, linear_acceleration: float, angular_acceleration: float) -> tuple[float, float]:
+        """Inverse dynamics: voltages ``(e_r, e_l)`` (V) that give
+        ``linear_acceleration`` (m/s²) and ``angular_acceleration`` (rad/s²) at
+        ``state`` (no supply limit applied).
+        """
+    def steady_wheel_speeds(self, input: _Vector) -> tuple[float, float]:
+        """Steady wheel speeds ``(a_r e_r / c_r, a_l e_l / c_l)`` (rad/s) at constant
+        voltages ``input`` (V).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class PwmCoupledDrive:
-    """CoupledDrive behind two averaged PWM drivers: input (d_r, d_l) in percent."""
+    """The coupled drive behind two averaged PWM drivers (notes §3, §5): same state
+    as ``CoupledDrive``, input the duty cycles ``(d_r, d_l)`` in percent (clamped to
+    ±100), the terminal voltages being ``f(d, omega)`` of each driver.
+
+    Keyword arguments: ``drive`` (``CoupledDrive``), ``right_driver`` and
+    ``left_driver`` (``PwmDriver``; ``left_driver`` defaults to ``right_driver``).
+    ``PwmCoupledDrive.from_motors`` builds all of it from two ``DcMotor``.
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, drive: CoupledDrive, right_driver: PwmDriver, left_driver: PwmDriver | None = None) -> PwmCoupledDrive: ...
     @property
-    def drive(self) -> CoupledDrive: ...
+    def drive(self) -> CoupledDrive:
+        """The voltage-driven model underneath."""
     @property
-    def right_driver(self) -> PwmDriver: ...
+    def right_driver(self) -> PwmDriver:
+        """The right wheel's driver."""
     @property
-    def left_driver(self) -> PwmDriver: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float, float, float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: Literal["rk4", "euler"] = "rk4") -> tuple[float, float, float, float, float]: ...
+    def left_driver(self) -> PwmDriver:
+        """The left wheel's driver."""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float, float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: Literal["rk4", "euler"] = "rk4") -> tuple[float, float, float, float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
     @staticmethod
-    def from_motors(*, chassis: Chassis, right_motor: DcMotor, left_motor: DcMotor | None = None, hub_and_wheel_inertia: float, supply_voltage: float) -> PwmCoupledDrive: ...
-    def voltages(self, state: _Vector, input: _Vector) -> tuple[float, float]: ...
-    def duties_for(self, state: _Vector, linear_acceleration: float, angular_acceleration: float) -> tuple[tuple[float, bool], tuple[float, bool]]: ...
+    def from_motors(*, chassis: Chassis, right_motor: DcMotor, left_motor: DcMotor | None = None, hub_and_wheel_inertia: float, supply_voltage: float) -> PwmCoupledDrive:
+        """Chassis, drives and drivers from two motors (``left_motor`` defaults to
+        ``right_motor``), each turning a wheel of own inertia ``hub_and_wheel_inertia``
+        (kg·m², ≥ 0), both drivers on ``supply_voltage`` V_s (V, > 0).
+        """
+    def voltages(self, state: _Vector, input: _Vector) -> tuple[float, float]:
+        """The averaged terminal voltages ``(e_r, e_l)`` (V) at ``state`` for duties
+        ``input`` (percent).
+        """
+    def duties_for(self, state: _Vector, linear_acceleration: float, angular_acceleration: float) -> tuple[tuple[float, bool], tuple[float, bool]]:
+        """Inverse dynamics in duty cycles: ``((d_r, saturated_r), (d_l, saturated_l))``
+        giving ``linear_acceleration`` (m/s²) and ``angular_acceleration`` (rad/s²) at
+        ``state``, saturated (and flagged) where the voltage is out of reach.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class DcMotor:
-    """DC motor with gear head: state omega (rad/s, output shaft), input e (V); domega/dt = -k2 omega + k1 e."""
+    """A DC motor with gear head (notes §2, eq. (1)–(8)): state omega, the output-shaft
+    speed (rad/s); input e, the terminal voltage (V)::
+
+        domega/dt = -k2 omega + k1 e,  k1 = k_g K_i / (R J),  k2 = k_g² K_i K_s / (R J)
+
+    with J = J_L + k_g² J_m. Keyword arguments: ``resistance`` R (Ω, > 0),
+    ``torque_constant`` K_i (N·m/A, > 0), ``speed_constant`` K_s (V·s/rad, > 0),
+    ``gear_ratio`` k_g (> 0), ``rotor_inertia`` J_m and ``load_inertia`` J_L
+    (kg·m², ≥ 0, not both zero), ``viscous_friction`` β at the output shaft
+    (N·m·s/rad, ≥ 0; default 0 as in the notes).
+
+    The element-wise methods broadcast like NumPy ufuncs.
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, resistance: float, torque_constant: float, speed_constant: float, gear_ratio: float, rotor_inertia: float, load_inertia: float, viscous_friction: float = 0.0) -> DcMotor: ...
     @property
-    def resistance(self) -> float: ...
+    def resistance(self) -> float:
+        """Armature resistance R, Ω."""
     @property
-    def torque_constant(self) -> float: ...
+    def torque_constant(self) -> float:
+        """Torque constant K_i, N·m/A."""
     @property
-    def speed_constant(self) -> float: ...
+    def speed_constant(self) -> float:
+        """Speed (back-EMF) constant K_s, V·s/rad."""
     @property
-    def gear_ratio(self) -> float: ...
+    def gear_ratio(self) -> float:
+        """Gear ratio k_g."""
     @property
-    def rotor_inertia(self) -> float: ...
+    def rotor_inertia(self) -> float:
+        """Rotor inertia J_m, kg·m²."""
     @property
-    def load_inertia(self) -> float: ...
+    def load_inertia(self) -> float:
+        """Load inertia J_L at the output shaft, kg·m²."""
     @property
-    def viscous_friction(self) -> float: ...
+    def viscous_friction(self) -> float:
+        """Viscous friction β at the output shaft, N·m·s/rad."""
     @property
-    def total_inertia(self) -> float: ...
+    def total_inertia(self) -> float:
+        """Total inertia J = J_L + k_g² J_m (eq. (6)), kg·m²."""
     @property
-    def k1(self) -> float: ...
+    def k1(self) -> float:
+        """Voltage gain k1 = k_g K_i / (R J) (eq. (8)), rad/s² per V."""
     @property
-    def k2(self) -> float: ...
+    def k2(self) -> float:
+        """Back-EMF decay rate k2 = k_g² K_i K_s / (R J) (eq. (8)), 1/s."""
     @property
-    def friction_rate(self) -> float: ...
+    def friction_rate(self) -> float:
+        """Friction decay rate β/J, 1/s."""
     @property
-    def decay_rate(self) -> float: ...
+    def decay_rate(self) -> float:
+        """Total decay rate k2 + β/J, 1/s (the pole)."""
     @property
-    def time_constant(self) -> float: ...
+    def time_constant(self) -> float:
+        """Time constant 1/(k2 + β/J), s."""
     @property
-    def dc_gain(self) -> float: ...
+    def dc_gain(self) -> float:
+        """DC gain k1/(k2 + β/J): steady output speed per volt, rad/s per V."""
     @property
-    def back_emf_per_speed(self) -> float: ...
+    def back_emf_per_speed(self) -> float:
+        """K_s k_g, V per rad/s of output-shaft speed (the PWM drive's constant)."""
     @property
-    def rk4_stability_limit(self) -> float: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float]: ...
+    def rk4_stability_limit(self) -> float:
+        """The largest stable RK4 step 2.785.../(k2 + β/J), s."""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
     @staticmethod
-    def illustrative_soccer() -> DcMotor: ...
-    def transfer_function(self) -> tuple[list[float], list[float]]: ...
-    def zoh_coefficients(self, dt: float) -> tuple[float, float]: ...
-    def check_rk4_step(self, dt: float) -> float: ...
-    def first_order(self) -> FirstOrderMotor: ...
-    def current_driven(self) -> CurrentDrivenMotor: ...
+    def illustrative_soccer() -> DcMotor:
+        """A small robot-soccer motor with a 19:1 gear head. **Illustrative values**, not
+        from the kit's spec sheets (the notes do not include them).
+        """
+    def transfer_function(self) -> tuple[list[float], list[float]]:
+        """Transfer function from voltage to output speed ``k1 / (s + k2 + β/J)`` as
+        ``(numerator, denominator)`` coefficient lists, highest power first.
+        """
+    def zoh_coefficients(self, dt: float) -> tuple[float, float]:
+        """Exact zero-order-hold coefficients ``(a, b)`` for step ``dt`` (s, > 0):
+        ``omega[k+1] = a omega[k] + b e[k]``, ``a = exp(-k2 dt)``.
+        """
+    def check_rk4_step(self, dt: float) -> float:
+        """``dt`` if RK4 is stable at that step, else ``ParameterError`` naming the limit."""
+    def first_order(self) -> FirstOrderMotor:
+        """The identified-form model (k1, k2 + β/J) of this motor."""
+    def current_driven(self) -> CurrentDrivenMotor:
+        """The same motor driven by its armature current (notes §2, after eq. (8)):
+        ``current_gain`` k_g K_i / J and ``friction_rate`` β/J.
+        """
     @overload
     def no_load_speed(self, voltage: float) -> float: ...
     @overload
     def no_load_speed(self, voltage: ArrayLike) -> _FloatArray:
-        """rad/s"""
+        """Steady output speed at a constant ``voltage`` (V) with no load, rad/s."""
     @overload
     def stall_torque(self, voltage: float) -> float: ...
     @overload
     def stall_torque(self, voltage: ArrayLike) -> _FloatArray:
-        """N m"""
+        """Stall torque at the output shaft ``k_g K_i e / R`` (N·m) at ``voltage`` (V)."""
     @overload
     def stall_current(self, voltage: float) -> float: ...
     @overload
     def stall_current(self, voltage: ArrayLike) -> _FloatArray:
-        """A"""
+        """Stall current ``e / R`` (A) at ``voltage`` (V)."""
     @overload
     def torque_at_speed(self, voltage: float, speed: float) -> float: ...
     @overload
     def torque_at_speed(self, voltage: ArrayLike, speed: ArrayLike) -> _FloatArray:
-        """N m"""
+        """The torque-speed line: output torque (N·m) at ``voltage`` (V) and output-shaft
+        ``speed`` (rad/s), friction subtracted.
+        """
     @overload
     def current(self, voltage: float, speed: float) -> float: ...
     @overload
     def current(self, voltage: ArrayLike, speed: ArrayLike) -> _FloatArray:
-        """A"""
+        """Armature current ``(e - K_s k_g omega) / R`` (A) at ``voltage`` (V) and
+        ``speed`` (rad/s).
+        """
     @overload
     def back_emf(self, speed: float) -> float: ...
     @overload
     def back_emf(self, speed: ArrayLike) -> _FloatArray:
-        """V"""
+        """Back-EMF ``K_s k_g omega`` (V) at output-shaft ``speed`` (rad/s)."""
     @overload
     def step_response(self, time: float, voltage: float, initial_speed: float | None = None) -> float: ...
     @overload
     def step_response(self, time: ArrayLike, voltage: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
-        """rad/s at ``time`` (s, >= 0) after a voltage step; ParameterError naming `time` if negative."""
+        """Output speed (rad/s) at ``time`` t (s, ≥ 0) after a ``voltage`` (V) step
+        from ``initial_speed`` (rad/s, default 0): the exact solution
+        ``omega(t) = a omega0 + (k1/λ)(1 - a) e``, ``a = exp(-λ t)``, λ = k2 + β/J.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class FirstOrderMotor:
-    """Identified motor domega/dt = -k2 omega + k1 e: k1 (rad/s^2 per V), k2 (1/s)."""
+    """A motor given by its identified constants (notes §2, eq. (8)):
+    ``domega/dt = -k2 omega + k1 e``, state omega (rad/s), input e (V).
+
+    Keyword arguments: ``k1`` (rad/s² per V, > 0), ``k2`` (1/s, > 0).
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, k1: float, k2: float) -> FirstOrderMotor: ...
     @property
-    def k1(self) -> float: ...
+    def k1(self) -> float:
+        """Voltage gain k1, rad/s² per V."""
     @property
-    def k2(self) -> float: ...
+    def k2(self) -> float:
+        """Decay rate k2, 1/s."""
     @property
-    def time_constant(self) -> float: ...
+    def time_constant(self) -> float:
+        """Time constant 1/k2, s."""
     @property
-    def dc_gain(self) -> float: ...
+    def dc_gain(self) -> float:
+        """DC gain k1/k2, rad/s per V."""
     @property
-    def rk4_stability_limit(self) -> float: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float]: ...
-    def transfer_function(self) -> tuple[list[float], list[float]]: ...
-    def zoh_coefficients(self, dt: float) -> tuple[float, float]: ...
-    def check_rk4_step(self, dt: float) -> float: ...
+    def rk4_stability_limit(self) -> float:
+        """The largest stable RK4 step 2.785.../k2, s."""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
+    def transfer_function(self) -> tuple[list[float], list[float]]:
+        """Transfer function ``k1 / (s + k2)`` as ``(numerator, denominator)``."""
+    def zoh_coefficients(self, dt: float) -> tuple[float, float]:
+        """Exact zero-order-hold coefficients ``(a, b)`` for step ``dt`` (s, > 0)."""
+    def check_rk4_step(self, dt: float) -> float:
+        """``dt`` if RK4 is stable at that step, else ``ParameterError`` naming the limit."""
     @overload
     def step_response(self, time: float, voltage: float, initial_speed: float | None = None) -> float: ...
     @overload
     def step_response(self, time: ArrayLike, voltage: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
-        """rad/s at ``time`` (s, >= 0) after a voltage step; ParameterError naming `time` if negative."""
+        """Speed (rad/s) at ``time`` t (s, ≥ 0) after a ``voltage`` (V) step from
+        ``initial_speed`` (rad/s, default 0), exactly:
+        ``omega(t) = a omega0 + (k1/k2)(1 - a) e``, ``a = exp(-k2 t)``.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class CurrentDrivenMotor:
-    """Current-driven motor domega/dt = current_gain i - friction_rate omega: state omega (rad/s), input i (A)."""
+    """The motor driven by its armature current (notes §2, after eq. (8)): state omega
+    (rad/s, output shaft), input the current i (A)::
+
+        domega/dt = (k_g K_i / J) i - (β/J) omega
+
+    Keyword arguments: ``current_gain`` k_g K_i / J (rad/s² per A, > 0) and
+    ``friction_rate`` β/J (1/s, ≥ 0; default 0 as in the notes, when the model is
+    a pure integrator). ``DcMotor.current_driven`` builds it from a motor.
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, current_gain: float, friction_rate: float = 0.0) -> CurrentDrivenMotor: ...
     @property
     def current_gain(self) -> float:
-        """k_g K_i / J, rad/s^2 per A"""
+        """Current gain k_g K_i / J, rad/s² per A."""
     @property
     def friction_rate(self) -> float:
-        """beta / J, 1/s"""
+        """Friction decay rate β/J, 1/s."""
     @property
     def rk4_stability_limit(self) -> float:
-        """s; inf without friction"""
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float]: ...
-    def zoh_coefficients(self, dt: float) -> tuple[float, float]: ...
-    def check_rk4_step(self, dt: float) -> float: ...
+        """The largest stable RK4 step 2.785.../(β/J), s (``inf`` without friction)."""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
+    def zoh_coefficients(self, dt: float) -> tuple[float, float]:
+        """Exact zero-order-hold coefficients ``(a, b)`` for step ``dt`` (s, > 0):
+        ``omega[k+1] = a omega[k] + b i[k]`` (``a = 1``, ``b = current_gain dt``
+        without friction).
+        """
+    def check_rk4_step(self, dt: float) -> float:
+        """``dt`` if RK4 is stable at that step, else ``ParameterError`` naming the limit."""
     @overload
     def step_response(self, time: float, current: float, initial_speed: float | None = None) -> float: ...
     @overload
     def step_response(self, time: ArrayLike, current: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
-        """rad/s at ``time`` (s, >= 0) after a current step: omega0 + current_gain i t without friction."""
+        """Output speed (rad/s) at ``time`` t (s, ≥ 0) after a ``current`` (A) step
+        from ``initial_speed`` (rad/s, default 0), exactly: the ramp
+        ``omega0 + current_gain i t`` without friction, else
+        ``a omega0 + (current_gain/friction_rate)(1 - a) i``,
+        ``a = exp(-friction_rate t)``.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class WheelAssembly:
-    """Wheel-assembly load inertia from masses (kg) and radii (m)."""
+    """The load inertia of one wheel assembly (notes §2): hub, wheel and the share of
+    the robot's mass felt at the rim.
+
+    Keyword arguments: ``hub_mass``, ``wheel_mass``, ``robot_mass`` (kg, ≥ 0),
+    ``inner_radius`` r_in and ``outer_radius`` r_out (m, > 0, r_in ≤ r_out)::
+
+        J_hub = M_hub r_in²/2,  J_wheel = M_wheel (r_in² + r_out²)/2,
+        J_robot = M_robot r_out²/2,  J_L = J_hub + J_wheel + J_robot
+    """
 
     def __new__(cls, *, hub_mass: float, wheel_mass: float, robot_mass: float, inner_radius: float, outer_radius: float) -> WheelAssembly: ...
     @property
-    def hub_mass(self) -> float: ...
+    def hub_mass(self) -> float:
+        """Hub mass, kg."""
     @property
-    def wheel_mass(self) -> float: ...
+    def wheel_mass(self) -> float:
+        """Wheel mass, kg."""
     @property
-    def robot_mass(self) -> float: ...
+    def robot_mass(self) -> float:
+        """Robot mass, kg."""
     @property
-    def inner_radius(self) -> float: ...
+    def inner_radius(self) -> float:
+        """Hub radius r_in, m."""
     @property
-    def outer_radius(self) -> float: ...
+    def outer_radius(self) -> float:
+        """Wheel radius r_out, m."""
     @property
-    def hub_inertia(self) -> float: ...
+    def hub_inertia(self) -> float:
+        """J_hub = M_hub r_in²/2, kg·m²."""
     @property
-    def wheel_inertia(self) -> float: ...
+    def wheel_inertia(self) -> float:
+        """J_wheel = M_wheel (r_in² + r_out²)/2, kg·m²."""
     @property
-    def robot_inertia(self) -> float: ...
+    def robot_inertia(self) -> float:
+        """J_robot = M_robot r_out²/2, kg·m²."""
     @property
-    def load_inertia(self) -> float: ...
+    def load_inertia(self) -> float:
+        """J_L = J_hub + J_wheel + J_robot, kg·m²."""
     @property
-    def wheel_inertia_without_robot(self) -> float: ...
+    def wheel_inertia_without_robot(self) -> float:
+        """J_hub + J_wheel, kg·m² (for the coupled chassis model, which accounts for the
+        robot's mass through the chassis).
+        """
     @staticmethod
-    def illustrative_soccer() -> WheelAssembly: ...
+    def illustrative_soccer() -> WheelAssembly:
+        """The wheel of ``DcMotor.illustrative_soccer`` (**illustrative values**)."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class PwmDriver:
-    """Averaged PWM driver e = V_s d/100 + e_emf (1 - |d|/100); duty d in percent."""
+    """The averaging relation of a PWM driver (notes §3): an H-bridge acting as a
+    current source; when off no current flows and the terminal voltage is the
+    back-EMF. Average terminal voltage over a command period::
+
+        e = f(d, omega) = V_s d/100 + e_emf (1 - |d|/100),   e_emf = K_s k_g omega
+
+    Keyword arguments: ``supply_voltage`` V_s (V, > 0) and ``back_emf_per_speed``
+    K_s k_g (V·s/rad, > 0); ``PwmDriver.for_motor`` takes the latter from a motor.
+    Duty cycles d are in percent, -100 ≤ d ≤ 100. Methods broadcast like ufuncs.
+    """
 
     def __new__(cls, *, supply_voltage: float, back_emf_per_speed: float) -> PwmDriver: ...
     @property
-    def supply_voltage(self) -> float: ...
+    def supply_voltage(self) -> float:
+        """Supply voltage V_s, V."""
     @property
-    def back_emf_per_speed(self) -> float: ...
+    def back_emf_per_speed(self) -> float:
+        """Back-EMF constant K_s k_g, V per rad/s of output-shaft speed."""
     @staticmethod
-    def for_motor(motor: DcMotor, *, supply_voltage: float) -> PwmDriver: ...
+    def for_motor(motor: DcMotor, *, supply_voltage: float) -> PwmDriver:
+        """A driver on ``supply_voltage`` (V, > 0) for ``motor`` (its K_s k_g)."""
     @overload
     def average_voltage(self, duty: float, speed: float) -> float: ...
     @overload
     def average_voltage(self, duty: ArrayLike, speed: ArrayLike) -> _FloatArray:
-        """V"""
+        """Average terminal voltage ``f(d, omega)`` (V) at ``duty`` (percent, within
+        ±100; ``ParameterError`` outside) and output-shaft ``speed`` (rad/s).
+        """
     @overload
     def achievable_voltage_range(self, speed: float) -> tuple[float, float]: ...
     @overload
     def achievable_voltage_range(self, speed: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """(low, high) in V"""
+        """The interval ``(low, high)`` (V) of average voltages reachable at ``speed``
+        (rad/s).
+        """
     @overload
     def duty_cycle(self, voltage: float, speed: float) -> tuple[float, bool]: ...
     @overload
     def duty_cycle(self, voltage: ArrayLike, speed: ArrayLike) -> tuple[_FloatArray, _BoolArray]:
-        """(duty in percent, saturated)"""
+        """The corrected inverse ``d = g(e, omega) = s |d|`` with ``s = sign(e - e_emf)``
+        (notes §3 erratum: the notes drop ``s``): returns ``(duty, saturated)``
+        for ``voltage`` (V) at ``speed`` (rad/s). A voltage out of reach saturates
+        (to ±100 while the back-EMF is below the supply) with ``saturated`` True (a
+        bool array for array inputs); ``duty_cycles`` also counts them.
+        """
     @overload
     def duty_cycles(self, voltage: float, speed: float) -> tuple[float, bool, SaturationReport]: ...
     @overload
     def duty_cycles(self, voltage: ArrayLike, speed: ArrayLike) -> tuple[_FloatArray, _BoolArray, SaturationReport]:
-        """(duty in percent, saturated, report): duty_cycle plus the count of saturated requests and the row-major index of the first"""
+        """``duty_cycle`` with the saturations counted: ``(duty, saturated, report)``,
+        where ``report`` is a ``SaturationReport`` giving how many requests were out
+        of reach and the row-major index of the first.
+        """
     @overload
     def duty_cycle_strict(self, voltage: float, speed: float) -> float: ...
     @overload
     def duty_cycle_strict(self, voltage: ArrayLike, speed: ArrayLike) -> _FloatArray:
-        """percent; SaturationError when out of reach"""
+        """As ``duty_cycle`` but raises ``SaturationError`` instead of saturating;
+        returns the duty cycle (percent).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class SaturationReport:
-    """How many requests of a PwmDriver.duty_cycles batch were out of reach and saturated; falsy when none."""
+    """How many requests of a ``PwmDriver.duty_cycles`` batch were out of reach of the
+    supply and saturated: ``saturated`` (the count) and ``first_saturated`` (the
+    flat, row-major index of the first into the broadcast shape, or ``None``;
+    ``numpy.unravel_index`` turns it into a position). A result object, built only
+    by ``duty_cycles``; it is falsy when nothing saturated.
+    """
 
     @property
     def saturated(self) -> int:
-        """number of saturated requests"""
+        """Number of saturated requests."""
     @property
     def first_saturated(self) -> int | None:
-        """row-major (flat) index of the first saturated request, or None"""
+        """Row-major index of the first saturated request, or ``None``."""
     def __bool__(self) -> bool: ...
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
 
 @final
 class PwmMotor:
-    """DC motor behind an averaged PWM driver: state omega (rad/s), input duty (percent)."""
+    """A DC motor behind an averaged PWM driver (notes §3): state omega (rad/s), input
+    the duty cycle d (percent, clamped to ±100)::
+
+        domega/dt = -k2 omega + k1 f(d, omega) - (β/J) omega
+
+    Keyword arguments: ``motor`` (``DcMotor``) and ``supply_voltage`` V_s (V, > 0).
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, motor: DcMotor, supply_voltage: float) -> PwmMotor: ...
     @property
-    def motor(self) -> DcMotor: ...
+    def motor(self) -> DcMotor:
+        """The motor."""
     @property
-    def driver(self) -> PwmDriver: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float]: ...
+    def driver(self) -> PwmDriver:
+        """The driver (V_s and the motor's K_s k_g)."""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
     @overload
     def steady_speed(self, duty: float) -> float: ...
     @overload
     def steady_speed(self, duty: ArrayLike) -> _FloatArray:
-        """rad/s"""
+        """Steady output speed (rad/s) at constant ``duty`` (percent)."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class SwitchedPwm:
-    """Switched PWM waveform: command_period T_1 and switching_period T_2 (s)."""
+    """The switched PWM waveform (notes Fig. 4, 6, 7): inside each command period
+    ``command_period`` T_1 (s) the driver switches at ``switching_period`` T_2 (s,
+    dividing T_1); in each T_2 it is on (±V_s) for the fraction |d|/100 and off (zero
+    current) for the rest. Its response converges to the averaged one as T_2 → 0.
+    """
 
     def __new__(cls, *, command_period: float, switching_period: float) -> SwitchedPwm: ...
     @property
-    def command_period(self) -> float: ...
+    def command_period(self) -> float:
+        """Command period T_1, s."""
     @property
-    def switching_period(self) -> float: ...
+    def switching_period(self) -> float:
+        """Switching period T_2, s."""
     @property
-    def pulses_per_command(self) -> int: ...
-    def switched_response(self, drive: PwmMotor, initial_speed: float, duties: ArrayLike) -> _FloatArray: ...
-    def switched_edges(self, drive: PwmMotor, initial_speed: float, duties: ArrayLike) -> _FloatArray: ...
-    def averaged_response(self, drive: PwmMotor, initial_speed: float, duties: ArrayLike) -> _FloatArray: ...
+    def pulses_per_command(self) -> int:
+        """Switching periods per command period, T_1/T_2."""
+    def switched_response(self, drive: PwmMotor, initial_speed: float, duties: ArrayLike) -> _FloatArray:
+        """Speeds (rad/s) at the command boundaries, shape (K + 1,), of ``drive``
+        (``PwmMotor``) from ``initial_speed`` under ``duties[k]`` (percent) over period
+        k, simulating the switched waveform exactly.
+        """
+    def switched_edges(self, drive: PwmMotor, initial_speed: float, duties: ArrayLike) -> _FloatArray:
+        """Every switching edge ``(t, omega)`` (s, rad/s) of the switched response, shape
+        (M, 2): the waveform in full, for plotting against the averaged response.
+        """
+    def averaged_response(self, drive: PwmMotor, initial_speed: float, duties: ArrayLike) -> _FloatArray:
+        """The averaged model's speeds (rad/s) at the command boundaries, shape (K + 1,),
+        for the same arguments as ``switched_response``.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class RollingResistance:
-    """Rolling-resistance loss: force mu m g, power mu m g |v| (W)."""
+    """Rolling-resistance loss of a robot (notes §4): the force ``μ m g`` opposing
+    motion, power ``P = μ m g |v|``. Keyword arguments: ``rolling_resistance`` μ
+    (≥ 0; the notes' "static friction"), ``mass`` m (kg, ≥ 0), ``gravity`` g (m/s²,
+    ≥ 0; default 9.80665).
+    """
 
     def __new__(cls, *, rolling_resistance: float, mass: float, gravity: float = ...) -> RollingResistance: ...
     @property
-    def rolling_resistance(self) -> float: ...
+    def rolling_resistance(self) -> float:
+        """Coefficient μ."""
     @property
-    def mass(self) -> float: ...
+    def mass(self) -> float:
+        """Robot mass m, kg."""
     @property
-    def gravity(self) -> float: ...
+    def gravity(self) -> float:
+        """Gravity g, m/s²."""
     @property
-    def force(self) -> float: ...
+    def force(self) -> float:
+        """The resisting force ``μ m g``, N."""
     @overload
     def power(self, speed: float) -> float: ...
     @overload
     def power(self, speed: ArrayLike) -> _FloatArray:
-        """W"""
-    def profile_energy(self, times: ArrayLike, speeds: ArrayLike) -> float: ...
+        """The power ``μ m g |v|`` (W) at ``speed`` (m/s)."""
+    def profile_energy(self, times: ArrayLike, speeds: ArrayLike) -> float:
+        """Energy (J) over a speed profile: the trapezoid rule on ``μ m g |v(t)|`` at
+        ``times`` (s, strictly increasing) and ``speeds`` (m/s).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class Battery:
-    """Battery of voltage (V) and capacity_amp_hours (A h): life V Ah / P hours."""
+    """A battery (notes §4) of rated ``voltage`` (V, > 0) and ``capacity_amp_hours``
+    (A·h, > 0): life ``T = V · Ah / P`` hours at a constant draw P (W).
+    """
 
     def __new__(cls, *, voltage: float, capacity_amp_hours: float) -> Battery: ...
     @property
-    def voltage(self) -> float: ...
+    def voltage(self) -> float:
+        """Rated voltage, V."""
     @property
-    def capacity_amp_hours(self) -> float: ...
+    def capacity_amp_hours(self) -> float:
+        """Capacity, A·h."""
     @property
-    def energy_watt_hours(self) -> float: ...
+    def energy_watt_hours(self) -> float:
+        """Stored energy ``V · Ah``, W·h."""
     @property
-    def energy_joules(self) -> float: ...
+    def energy_joules(self) -> float:
+        """Stored energy ``V · Ah · 3600``, J."""
     @overload
     def life_hours(self, power_watts: float) -> float: ...
     @overload
     def life_hours(self, power_watts: ArrayLike) -> _FloatArray:
-        """hours"""
-    def life_hours_for_profile(self, loss: RollingResistance, times: ArrayLike, speeds: ArrayLike) -> float: ...
+        """Life ``V · Ah / P`` (hours) at a constant draw ``power_watts`` (W, > 0)."""
+    def life_hours_for_profile(self, loss: RollingResistance, times: ArrayLike, speeds: ArrayLike) -> float:
+        """Life (hours) repeating a mission whose speed profile (``times`` in s,
+        ``speeds`` in m/s) costs ``loss.profile_energy`` per repetition.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class MasterSlave:
-    """Master-slave wheels e_l = ratio e_r (ratio in [-1, 1])."""
+    """Master-slave wheels (notes §7): the left voltage follows the right,
+    ``e_l = ratio · e_r`` with ``ratio`` alpha in [-1, 1], identical motors; in steady
+    state the robot runs on a circle of radius ``b (1 + alpha)/(1 - alpha)``.
+    Keyword arguments: ``ratio``, ``geometry`` (``WheelGeometry``).
+    """
 
     def __new__(cls, *, ratio: float, geometry: WheelGeometry) -> MasterSlave: ...
     @property
-    def ratio(self) -> float: ...
+    def ratio(self) -> float:
+        """Slave ratio alpha = e_l / e_r."""
     @property
-    def geometry(self) -> WheelGeometry: ...
+    def geometry(self) -> WheelGeometry:
+        """Wheel geometry (r, b)."""
     @property
-    def turning_radius(self) -> float: ...
+    def turning_radius(self) -> float:
+        """Steady turning radius ``b (1 + alpha)/(1 - alpha)`` (m): ``inf`` at alpha = 1,
+        0 at alpha = -1.
+        """
     @property
-    def arc_gain(self) -> float: ...
+    def arc_gain(self) -> float:
+        """Arc length per radian of the right wheel ``r (1 + alpha)/2``, m/rad."""
     @overload
     def left_voltage(self, right_voltage: float) -> float: ...
     @overload
     def left_voltage(self, right_voltage: ArrayLike) -> _FloatArray:
-        """V"""
+        """Slave voltage ``e_l = alpha e_r`` (V) for master ``right_voltage`` (V)."""
     @overload
     def arc_speed(self, right_speed: float) -> float: ...
     @overload
     def arc_speed(self, right_speed: ArrayLike) -> _FloatArray:
-        """m/s"""
+        """Arc speed ``r omega_r (1 + alpha)/2`` (m/s) at right wheel ``right_speed``
+        (rad/s).
+        """
     @overload
     def angular_rate(self, right_speed: float) -> float: ...
     @overload
     def angular_rate(self, right_speed: ArrayLike) -> _FloatArray:
-        """rad/s"""
-    def pose_after(self, initial: _Vector, right_wheel_angle: float) -> tuple[float, float, float]: ...
+        """Heading rate ``r omega_r (1 - alpha)/(2b)`` (rad/s) at ``right_speed`` (rad/s)."""
+    def pose_after(self, initial: _Vector, right_wheel_angle: float) -> tuple[float, float, float]:
+        """The pose ``(x, y, psi)`` reached from ``initial`` after the right wheel turned
+        through ``right_wheel_angle`` (rad), whatever its time profile.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class MasterSlaveDrive:
-    """Reduced master-slave model: state (s, omega_r), input e_r (V)."""
+    """The reduced master-slave model (notes §7 exercise): state ``(s, omega_r)``, arc
+    length (m) and right wheel speed (rad/s); input ``e_r`` (V)::
+
+        ds/dt = r (1 + alpha)/2 omega_r,   domega_r/dt = -k2 omega_r + k1 e_r
+
+    Keyword arguments: ``configuration`` (``MasterSlave``), ``input_gain`` k1 and
+    ``decay_rate`` k2 (> 0); ``MasterSlaveDrive.from_motor`` takes them from a motor.
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, configuration: MasterSlave, input_gain: float, decay_rate: float) -> MasterSlaveDrive: ...
     @property
-    def configuration(self) -> MasterSlave: ...
+    def configuration(self) -> MasterSlave:
+        """The configuration."""
     @property
-    def input_gain(self) -> float: ...
+    def input_gain(self) -> float:
+        """Motor input gain k1, rad/(s²·V)."""
     @property
-    def decay_rate(self) -> float: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float, float]: ...
+    def decay_rate(self) -> float:
+        """Motor decay rate k2, 1/s."""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
     @staticmethod
-    def from_motor(configuration: MasterSlave, motor: DcMotor) -> MasterSlaveDrive: ...
-    def transfer_function(self) -> tuple[list[float], list[float]]: ...
-    def state_matrices(self) -> tuple[_FloatArray, _FloatArray]: ...
+    def from_motor(configuration: MasterSlave, motor: DcMotor) -> MasterSlaveDrive:
+        """The reduced model with ``motor``'s k1 and total decay rate."""
+    def transfer_function(self) -> tuple[list[float], list[float]]:
+        """``s(s)/e_r(s) = (r(1+alpha)/2) k1 / (s (s + k2))`` as ``(numerator,
+        denominator)`` in descending powers (m/V; the ``scipy.signal`` convention).
+        """
+    def state_matrices(self) -> tuple[_FloatArray, _FloatArray]:
+        """State-space ``(A, B)`` of ``d(s, omega_r)/dt = A (s, omega_r) + B e_r``, arrays
+        of shape (2, 2) and (2, 1).
+        """
     @overload
     def steady_arc_speed(self, right_voltage: float) -> float: ...
     @overload
     def steady_arc_speed(self, right_voltage: ArrayLike) -> _FloatArray:
-        """m/s"""
+        """Steady arc speed ``r (1+alpha)/2 (k1/k2) e_r`` (m/s) at ``right_voltage`` (V)."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class HandPoint:
-    """The hand point at offset L (m, non-zero) ahead of the axle midpoint."""
+    """The hand point at ``offset`` L ahead of the axle midpoint (notes §8, Fig. 10):
+    ``z = (x, y) + L (cos psi, sin psi)``, ``dz/dt = T(psi) (v, omega)`` with
+    ``T = [[cos psi, -L sin psi], [sin psi, L cos psi]]``, ``det T = L``.
+
+    ``offset`` (m) must be finite and non-zero (negative puts the point behind the
+    axle). The maps accept scalars or arrays and broadcast like NumPy ufuncs.
+    """
 
     def __new__(cls, *, offset: float) -> HandPoint: ...
     @property
-    def offset(self) -> float: ...
+    def offset(self) -> float:
+        """The offset L, m."""
     @overload
     def position(self, x: float, y: float, psi: float) -> tuple[float, float]: ...
     @overload
     def position(self, x: ArrayLike, y: ArrayLike, psi: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """(z1, z2) in m"""
+        """Hand position ``(z1, z2)`` (m) of a robot at ``x``, ``y`` (m) with heading
+        ``psi`` (rad).
+        """
     @overload
     def velocity(self, psi: float, v: float, omega: float) -> tuple[float, float]: ...
     @overload
     def velocity(self, psi: ArrayLike, v: ArrayLike, omega: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """(dz1, dz2) in m/s"""
+        """Hand velocity ``(dz1, dz2) = T(psi) (v, omega)`` (m/s) at heading ``psi``
+        (rad) for body velocity ``v`` (m/s), ``omega`` (rad/s).
+        """
     @overload
     def unicycle_input(self, psi: float, u1: float, u2: float) -> tuple[float, float]: ...
     @overload
     def unicycle_input(self, psi: ArrayLike, u1: ArrayLike, u2: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """(v, omega)"""
+        """``(v, omega) = T(psi)⁻¹ u`` (m/s, rad/s) that moves the hand at ``u = (u1,
+        u2)`` (m/s) from heading ``psi`` (rad).
+        """
     @overload
     def heading_rate(self, psi: float, u1: float, u2: float) -> float: ...
     @overload
     def heading_rate(self, psi: ArrayLike, u1: ArrayLike, u2: ArrayLike) -> _FloatArray:
-        """rad/s"""
-    def input_matrix(self, psi: float) -> _FloatArray: ...
-    def input_matrix_inverse(self, psi: float) -> _FloatArray: ...
+        """The internal dynamics ``dpsi/dt = (-sin psi u1 + cos psi u2)/L`` (rad/s) at
+        heading ``psi`` (rad) under hand velocity ``(u1, u2)`` (m/s).
+        """
+    def input_matrix(self, psi: float) -> _FloatArray:
+        """``T(psi)`` (2×2 array) at heading ``psi`` (rad)."""
+    def input_matrix_inverse(self, psi: float) -> _FloatArray:
+        """``T(psi)⁻¹ = [[cos psi, sin psi], [-sin psi/L, cos psi/L]]`` (2×2 array)."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class HandPointUnicycle:
-    """Feedback-linearised unicycle: state (x, y, psi), input the hand velocity (m/s)."""
+    """The feedback-linearised unicycle as a plant (notes §8): state ``(x, y, psi)``,
+    input the hand velocity ``u`` (m/s), applied through ``(v, omega) = T(psi)⁻¹ u``,
+    so that ``dz/dt = u`` exactly. Keyword argument: ``hand`` (``HandPoint``).
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, hand: HandPoint) -> HandPointUnicycle: ...
     @property
-    def hand(self) -> HandPoint: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: Literal["rk4", "euler"] = "rk4") -> tuple[float, float, float]: ...
+    def hand(self) -> HandPoint:
+        """The hand point."""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: Literal["rk4", "euler"] = "rk4") -> tuple[float, float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class CircleReference:
-    """Circle of radius (m) about center at angular_rate (rad/s), phases 2 pi n / robots."""
+    """A circle reference for the hand points of a batch of robots (benchmark W3).
+
+    Keyword arguments: ``center`` (x, y) in m (finite), ``radius`` (m, > 0),
+    ``angular_rate`` along the circle (rad/s, finite) and ``robots`` (≥ 1), the number
+    of robots the start phases ``phi_n = 2 pi n / robots`` are spread over.
+    """
 
     def __new__(cls, *, center: _Vector, radius: float, angular_rate: float, robots: int) -> CircleReference: ...
     @property
-    def center(self) -> tuple[float, float]: ...
+    def center(self) -> tuple[float, float]:
+        """Centre (x, y), m."""
     @property
-    def radius(self) -> float: ...
+    def radius(self) -> float:
+        """Radius, m."""
     @property
-    def angular_rate(self) -> float: ...
+    def angular_rate(self) -> float:
+        """Angular rate along the circle, rad/s."""
     @property
-    def robots(self) -> int: ...
-    def phase(self, robot: int) -> float: ...
-    def reference(self, robot: int, t: float) -> tuple[tuple[float, float], tuple[float, float]]: ...
+    def robots(self) -> int:
+        """Number of robots the phases are spread over."""
+    def phase(self, robot: int) -> float:
+        """Start phase ``phi_n = 2 pi n / robots`` of robot ``robot``, rad."""
+    def reference(self, robot: int, t: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Wanted hand position ``z_d`` (m) and velocity ``dz_d/dt`` (m/s) of robot
+        ``robot`` at time ``t`` (s): ``((z1, z2), (dz1, dz2))``.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class FigureEightReference:
-    """Figure eight c + (a sin theta, h sin 2 theta), theta = Omega t + 2 pi n / robots."""
+    """A figure-eight (lemniscate of Gerono) for the hand point:
+    ``z_d(t) = c + (a sin theta, h sin 2 theta)``, ``theta = Omega t + phi_n``.
+
+    Keyword arguments: ``center`` (m), ``half_width`` a and ``half_height`` h (m,
+    > 0), ``angular_rate`` Omega (rad/s), ``robots`` (≥ 1).
+    """
 
     def __new__(cls, *, center: _Vector, half_width: float, half_height: float, angular_rate: float, robots: int) -> FigureEightReference: ...
     @property
-    def center(self) -> tuple[float, float]: ...
+    def center(self) -> tuple[float, float]:
+        """Centre (x, y), m."""
     @property
-    def half_width(self) -> float: ...
+    def half_width(self) -> float:
+        """Half the x extent a, m."""
     @property
-    def half_height(self) -> float: ...
+    def half_height(self) -> float:
+        """Half the y extent h, m."""
     @property
-    def angular_rate(self) -> float: ...
+    def angular_rate(self) -> float:
+        """Rate Omega of the curve parameter, rad/s."""
     @property
-    def robots(self) -> int: ...
-    def phase(self, robot: int) -> float: ...
-    def reference(self, robot: int, t: float) -> tuple[tuple[float, float], tuple[float, float]]: ...
+    def robots(self) -> int:
+        """Number of robots the phases are spread over."""
+    def phase(self, robot: int) -> float:
+        """Start phase of robot ``robot``, rad."""
+    def reference(self, robot: int, t: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Wanted hand position (m) and velocity (m/s) of robot ``robot`` at time ``t``."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class HandTracker:
-    """Hand-point tracker u = dz_d/dt + K (z_d - z), (v, omega) = T(psi)^-1 u."""
+    """Hand-point tracker (notes §8): ``u = dz_d/dt + K (z_d - z)``,
+    ``(v, omega) = T(psi)⁻¹ u``, so the hand error decays as ``exp(-K t)`` per axis.
+
+    Keyword arguments: ``hand`` (``HandPoint``), ``gain`` K (1/s, > 0; one number for
+    both axes or a pair ``(K1, K2)``) and ``reference`` (``CircleReference`` or
+    ``FigureEightReference``). A controller for ``rollout_closed_loop`` over the
+    ``Unicycle``.
+    """
 
     def __new__(cls, *, hand: HandPoint, gain: float | _Vector, reference: CircleReference | FigureEightReference) -> HandTracker: ...
     @property
-    def hand(self) -> HandPoint: ...
+    def hand(self) -> HandPoint:
+        """The hand point."""
     @property
-    def gain(self) -> tuple[float, float]: ...
+    def gain(self) -> tuple[float, float]:
+        """Per-axis gain ``(K1, K2)``, 1/s."""
     @property
-    def reference(self) -> CircleReference | FigureEightReference: ...
-    def control(self, robot: int, t: float, state: _Vector) -> tuple[float, float]: ...
+    def reference(self) -> CircleReference | FigureEightReference:
+        """The reference."""
+    def control(self, robot: int, t: float, state: _Vector) -> tuple[float, float]:
+        """The unicycle input ``(v, omega)`` (m/s, rad/s) for robot ``robot`` at time
+        ``t`` (s) in ``state`` ``(x, y, psi)``.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class SpeedMap:
-    """Measured steady wheel speed f(d) (rad/s) against duty d (percent), with exact inverse."""
+    """The measured steady-state wheel speed ``omega = f(d)`` (rad/s) against duty cycle
+    d (percent), notes §9 A2, eq. (15): piecewise linear through the samples, strictly
+    increasing, with the exact inverse used by eq. (16)–(18).
+
+    Keyword arguments: ``duties`` (percent, within ±100) and ``speeds`` (rad/s), equal
+    lengths ≥ 2, both strictly increasing. ``SpeedMap.from_gains`` and
+    ``SpeedMap.from_motor_model`` build the model-based map of a motor with friction.
+    """
 
     def __new__(cls, *, duties: ArrayLike, speeds: ArrayLike) -> SpeedMap: ...
     @property
-    def duties(self) -> _FloatArray: ...
+    def duties(self) -> _FloatArray:
+        """Sampled duty cycles, percent."""
     @property
-    def speeds(self) -> _FloatArray: ...
+    def speeds(self) -> _FloatArray:
+        """Sampled speeds, rad/s."""
     @property
-    def speed_range(self) -> tuple[float, float]: ...
+    def speed_range(self) -> tuple[float, float]:
+        """``(f(d_first), f(d_last))``, rad/s."""
     @staticmethod
-    def from_gains(*, input_gain: float, decay_rate: float, friction_rate: float, supply_voltage: float, samples: int = 201) -> SpeedMap: ...
+    def from_gains(*, input_gain: float, decay_rate: float, friction_rate: float, supply_voltage: float, samples: int = 201) -> SpeedMap:
+        """The model-based map ``f(d) = k1 V_s (d/100) / (k2 |d|/100 + β/J)`` sampled at
+        ``samples`` duties, from ``input_gain`` k1, ``decay_rate`` k2,
+        ``friction_rate`` β/J (> 0: without friction f does not depend on d) and
+        ``supply_voltage`` V_s.
+        """
     @staticmethod
-    def from_motor_model(motor: DcMotor, *, supply_voltage: float, samples: int = 201) -> SpeedMap: ...
+    def from_motor_model(motor: DcMotor, *, supply_voltage: float, samples: int = 201) -> SpeedMap:
+        """``from_gains`` with the constants of ``motor`` (which needs viscous friction)."""
     @overload
     def speed(self, duty: float) -> float: ...
     @overload
     def speed(self, duty: ArrayLike) -> _FloatArray:
-        """rad/s"""
+        """``f(duty)`` (rad/s), clamped to the sampled duties."""
     @overload
     def duty(self, speed: float) -> tuple[float, bool]: ...
     @overload
     def duty(self, speed: ArrayLike) -> tuple[_FloatArray, _BoolArray]:
-        """(duty, saturated)"""
+        """``f⁻¹(speed)`` as ``(duty, saturated)``: a speed outside the map's range is
+        clamped to its nearest end and flagged.
+        """
     @overload
     def duty_strict(self, speed: float) -> float: ...
     @overload
     def duty_strict(self, speed: ArrayLike) -> _FloatArray:
-        """percent"""
+        """``f⁻¹(speed)`` (percent), raising ``SaturationError`` outside the range."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class UavDrive:
-    """A robot driven through its speed map (notes 9, A1-A3)."""
+    """A robot driven through its speed map (notes §9, A1–A3): both wheels at ``f(d)``,
+    body velocity by eq. (13)–(14). Keyword arguments: ``speed_map`` (``SpeedMap``),
+    ``geometry`` (``WheelGeometry``).
+    """
 
     def __new__(cls, *, speed_map: SpeedMap, geometry: WheelGeometry) -> UavDrive: ...
     @property
-    def speed_map(self) -> SpeedMap: ...
+    def speed_map(self) -> SpeedMap:
+        """The speed map."""
     @property
-    def geometry(self) -> WheelGeometry: ...
+    def geometry(self) -> WheelGeometry:
+        """The wheel geometry."""
     @property
-    def max_speed(self) -> float: ...
+    def max_speed(self) -> float:
+        """``v_max = r f(100)`` (eq. (19)), m/s."""
     @overload
     def max_turn_rate(self, speed_fraction: float) -> float: ...
     @overload
     def max_turn_rate(self, speed_fraction: ArrayLike) -> _FloatArray:
-        """rad/s"""
+        """``omega_max = (1 - alpha) v_max / b`` (eq. (20)), rad/s, at ``speed_fraction``
+        alpha.
+        """
     @overload
     def duty_cycles(self, linear_speed: float, angular_speed: float) -> tuple[float, float, bool]: ...
     @overload
     def duty_cycles(self, linear_speed: ArrayLike, angular_speed: ArrayLike) -> tuple[_FloatArray, _FloatArray, _BoolArray]:
-        """(d_r, d_l, saturated)"""
+        """Duty cycles ``(d_r, d_l, saturated)`` (percent) for ``linear_speed`` (m/s) and
+        ``angular_speed`` (rad/s), eq. (17)–(18).
+        """
     @overload
     def body_velocity(self, right_duty: float, left_duty: float) -> tuple[float, float]: ...
     @overload
     def body_velocity(self, right_duty: ArrayLike, left_duty: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """(v, omega)"""
+        """Body velocity ``(v, omega)`` (m/s, rad/s) at duty cycles ``right_duty``,
+        ``left_duty`` (percent).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class ConstrainedUnicycle:
-    """Constant-altitude UAV kinematics: unicycle with speed and turn-rate limits."""
+    """Constant-altitude UAV kinematics (notes §9): the unicycle with ``min_speed ≤ v ≤
+    max_speed`` (m/s) and ``|omega| ≤ max_turn_rate`` (rad/s), inputs clipped.
+    State ``(x, y, psi)``, input ``(v, omega)``.
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, min_speed: float, max_speed: float, max_turn_rate: float) -> ConstrainedUnicycle: ...
     @property
-    def min_speed(self) -> float: ...
+    def min_speed(self) -> float:
+        """Minimum speed, m/s."""
     @property
-    def max_speed(self) -> float: ...
+    def max_speed(self) -> float:
+        """Maximum speed, m/s."""
     @property
-    def max_turn_rate(self) -> float: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float, float, float]: ...
-    def clip(self, input: _Vector) -> tuple[float, float]: ...
+    def max_turn_rate(self) -> float:
+        """Maximum turn rate, rad/s."""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float, float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
+    def clip(self, input: _Vector) -> tuple[float, float]:
+        """``input`` ``(v, omega)`` clipped to the limits."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class UavEmulator:
-    """UAV emulator: state (x, y, psi), input the requested heading rate (rad/s)."""
+    """The UAV emulator of notes §9: speed fraction alpha (``v = alpha v_max``), heading
+    rate as the input, clipped to ``±omega_max(alpha)`` (eq. (20)), wheels driven by
+    eq. (17)–(18). State ``(x, y, psi)`` (m, m, rad), input the requested heading rate
+    (rad/s). Keyword arguments: ``drive`` (``UavDrive``), ``speed_fraction`` alpha in
+    (0, 1].
+    """
 
     STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
     INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
     def __new__(cls, *, drive: UavDrive, speed_fraction: float) -> UavEmulator: ...
     @property
-    def drive(self) -> UavDrive: ...
+    def drive(self) -> UavDrive:
+        """The drive."""
     @property
-    def speed_fraction(self) -> float: ...
+    def speed_fraction(self) -> float:
+        """Speed fraction alpha."""
     @property
-    def speed(self) -> float: ...
+    def speed(self) -> float:
+        """Flight speed ``alpha v_max``, m/s."""
     @property
-    def max_turn_rate(self) -> float: ...
+    def max_turn_rate(self) -> float:
+        """``omega_max(alpha)``, rad/s."""
     @property
-    def limits(self) -> ConstrainedUnicycle: ...
-    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float]: ...
-    def step(self, state: _Vector, input: _Vector, dt: float, method: Literal["rk4", "euler"] = "rk4") -> tuple[float, float, float]: ...
-    def command(self, turn_rate: float) -> dict[str, float | bool]: ...
+    def limits(self) -> ConstrainedUnicycle:
+        """The equivalent ``ConstrainedUnicycle`` limits."""
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: Literal["rk4", "euler"] = "rk4") -> tuple[float, float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
+    def command(self, turn_rate: float) -> dict[str, float | bool]:
+        """What the emulator does with a ``turn_rate`` request (rad/s): a dict with
+        ``right_duty``, ``left_duty`` (percent), ``saturated``,
+        ``commanded_turn_rate`` (rad/s), ``turn_rate_clipped``, ``linear_speed`` (m/s)
+        and ``angular_speed`` (rad/s).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class OrbitGuidance:
-    """Orbit guidance: heading-rate requests that fly a circle."""
+    """A guidance law that flies an orbit (notes §9 emulation): heading-rate requests
+    that turn the course onto a circle of ``radius`` (m) about ``center`` (m),
+    travelled in ``direction`` (``"counterclockwise"`` or ``"clockwise"``) at
+    ``speed`` (m/s), with ``convergence_gain`` k_o (> 0) and ``heading_gain`` k_psi
+    (1/s, > 0).
+    """
 
     def __new__(cls, *, center: _Vector, radius: float, speed: float, convergence_gain: float, heading_gain: float, direction: Literal["counterclockwise", "clockwise"] = "counterclockwise") -> OrbitGuidance: ...
     @property
-    def center(self) -> tuple[float, float]: ...
+    def center(self) -> tuple[float, float]:
+        """Centre, m."""
     @property
-    def radius(self) -> float: ...
+    def radius(self) -> float:
+        """Radius, m."""
     @property
-    def direction(self) -> Literal["counterclockwise", "clockwise"]: ...
+    def direction(self) -> Literal["counterclockwise", "clockwise"]:
+        """``"counterclockwise"`` or ``"clockwise"``."""
     @property
-    def speed(self) -> float: ...
+    def speed(self) -> float:
+        """Flight speed assumed by the feedforward, m/s."""
     @property
-    def convergence_gain(self) -> float: ...
+    def convergence_gain(self) -> float:
+        """Convergence gain k_o."""
     @property
-    def heading_gain(self) -> float: ...
-    def distance_error(self, state: _Vector) -> float: ...
-    def heading_rate(self, robot: int, t: float, state: _Vector) -> float: ...
+    def heading_gain(self) -> float:
+        """Heading gain k_psi, 1/s."""
+    def distance_error(self, state: _Vector) -> float:
+        """Distance of ``state``'s position from the orbit ``|p - c| - R`` (m)."""
+    def heading_rate(self, robot: int, t: float, state: _Vector) -> float:
+        """The requested heading rate (rad/s) for robot ``robot`` at time ``t`` (s) in
+        ``state`` ``(x, y, psi)``.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class GuidedUav:
-    """A UavEmulator steered by an OrbitGuidance: a controller for the Unicycle."""
+    """A ``UavEmulator`` steered by an ``OrbitGuidance``: the controller that
+    ``rollout_closed_loop`` runs for the ``Unicycle``, returning the ``(v, omega)``
+    (m/s, rad/s) the emulated duty cycles produce for the clipped heading-rate
+    request. Keyword arguments: ``emulator``, ``law``.
+    """
 
     def __new__(cls, *, emulator: UavEmulator, law: OrbitGuidance) -> GuidedUav: ...
     @property
-    def emulator(self) -> UavEmulator: ...
+    def emulator(self) -> UavEmulator:
+        """The emulator."""
     @property
-    def law(self) -> OrbitGuidance: ...
-    def control(self, robot: int, t: float, state: _Vector) -> tuple[float, float]: ...
+    def law(self) -> OrbitGuidance:
+        """The guidance law."""
+    def control(self, robot: int, t: float, state: _Vector) -> tuple[float, float]:
+        """The unicycle input ``(v, omega)`` (m/s, rad/s) for robot ``robot`` at time
+        ``t`` (s) in ``state``.
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 @final
 class DormandPrince:
-    """Adaptive Dormand-Prince 5(4) with the input held constant."""
+    """Adaptive Dormand–Prince 5(4) with the input held constant (zero-order hold).
+
+    Keyword arguments: ``rtol`` (in [0, 1]) and ``atol`` (state units, ≥ 0), not both
+    zero; ``max_steps`` (step attempts per call, default 100000), ``initial_step`` (s,
+    default automatic) and ``min_step`` (s, default 0).
+    """
 
     def __new__(cls, *, rtol: float, atol: float, max_steps: int = ..., initial_step: float | None = None, min_step: float = 0.0) -> DormandPrince: ...
     @property
-    def rtol(self) -> float: ...
+    def rtol(self) -> float:
+        """Relative tolerance."""
     @property
-    def atol(self) -> float: ...
+    def atol(self) -> float:
+        """Absolute tolerance, state units."""
     @property
-    def max_steps(self) -> int: ...
+    def max_steps(self) -> int:
+        """Limit on step attempts per call."""
     @property
-    def initial_step(self) -> float | None: ...
+    def initial_step(self) -> float | None:
+        """First step tried, s (None: automatic)."""
     @property
-    def min_step(self) -> float: ...
-    def integrate(self, model: _RolloutModel, state: _Vector, input: _Vector, t0: float, t1: float) -> dict[str, Any]: ...
-    def integrate_to_times(self, model: _RolloutModel, state: _Vector, input: _Vector, t0: float, times: ArrayLike) -> _FloatArray: ...
+    def min_step(self) -> float:
+        """Smallest step allowed, s."""
+    def integrate(self, model: _RolloutModel, state: _Vector, input: _Vector, t0: float, t1: float) -> dict[str, Any]:
+        """Integrate ``model`` from ``state`` at ``t0`` to ``t1`` (s) with ``input`` held;
+        returns a dict with ``state`` (tuple), ``steps``, ``rejected`` and
+        ``evaluations``. ``IntegrationError`` if the tolerance cannot be met.
+        """
+    def integrate_to_times(self, model: _RolloutModel, state: _Vector, input: _Vector, t0: float, times: ArrayLike) -> _FloatArray:
+        """The states at each of ``times`` (s, ≥ t0, non-decreasing) from ``state`` at
+        ``t0`` with ``input`` held: an array of shape (len(times), nx).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
@@ -908,13 +1552,52 @@ def rollout(
     steps: int | None = None,
     check_finite: bool = False,
 ) -> _FloatArray:
-    """Batched open-loop rollout of N robots over T steps of ``dt`` seconds.
+    """Batched open-loop rollout of N robots over T fixed steps of ``dt`` seconds.
 
-    ``initial_state``: (N | 1, nx) or (nx,); ``control``: (N | 1, T | 1, nu), each
-    input held over its step (``steps=T`` when the control has a singleton T axis);
-    ``model``: one model, or a sequence of N (per-robot parameters). Returns
-    (N, T + 1, nx), row 0 the initial state, or (N, nx) with ``final_only``; with
-    ``out=`` (C-contiguous float64 of exactly that shape) writes into it and returns it.
+    Each step holds its input constant (zero-order hold) and advances every robot
+    inside Rust, on all cores, with the GIL released.
+
+    Args:
+        model: one model with dynamics (``Unicycle``, ``CoupledDrive``,
+            ``PwmCoupledDrive``, ``DcMotor``, ``FirstOrderMotor``,
+            ``CurrentDrivenMotor``, ``PwmMotor``, ``MasterSlaveDrive``,
+            ``HandPointUnicycle``, ``ConstrainedUnicycle``, ``UavEmulator``) shared by
+            every robot, or a sequence of N models of one class (per-robot
+            parameters). Its class docstring gives the state (nx) and input (nu).
+        initial_state: shape (N, nx), (1, nx) or (nx,), in the model's state units;
+            a single row is shared by every robot.
+        control: shape (N, T, nu), with N or T possibly 1 (broadcast: one control
+            for every robot, or one input held for every step), in the model's
+            input units; ``control[n, k]`` is held over step k.
+        dt: step, s (finite, > 0).
+        method: ``"rk4"`` (classic Runge–Kutta, default), ``"euler"`` (forward
+            Euler) or ``"exact"`` (the closed-form step; only for ``Unicycle``,
+            the motors, ``PwmMotor``, ``MasterSlaveDrive`` and
+            ``ConstrainedUnicycle``).
+        final_only: return only the final states, shape (N, nx).
+        out: a C-contiguous, writeable float64 array of exactly the result's shape
+            to write into (no allocation); it is returned.
+        steps: T, the number of steps; by default the length of the control's step
+            axis. When given, that axis must be T or 1 (one input held for all T).
+        check_finite: stop at the first NaN or infinity and raise
+            ``NonFiniteStateError`` naming the robot and the step.
+
+    Returns:
+        float64 array of shape (N, T + 1, nx), row 0 the initial states (mode A),
+        or (N, nx) with ``final_only`` (mode B). N is the common length of the
+        non-singleton axes of ``model``, ``initial_state`` and ``control`` (1 if
+        all are single).
+
+    Raises:
+        ValueError: shapes that do not match (the message gives the expected and
+            the received shape), an empty model list, or an unknown ``method``.
+        ParameterError: ``dt`` not finite and > 0, ``steps`` not a non-negative
+            integer, or an output too large to allocate.
+        TypeError: a ``model`` that is not (a sequence of) one of the model
+            classes above, or arrays of a dtype that is not real.
+        NonFiniteStateError: with ``check_finite``, a state became NaN or infinite.
+        KeyboardInterrupt: Ctrl-C during a long rollout (the output is then
+            unspecified).
     """
 
 def rollout_closed_loop(
@@ -930,13 +1613,55 @@ def rollout_closed_loop(
     check_finite: bool = False,
     robots: int | None = None,
 ) -> _FloatArray:
-    """Batched closed-loop rollout: the controller runs in Rust at the start of each step."""
+    """Batched closed-loop rollout: the controller runs in Rust at the start of each of
+    ``steps`` steps of ``dt`` seconds, and its output is held over the step.
+
+    Args:
+        model: a ``Unicycle`` shared by every robot, or a sequence of N of them.
+        controller: ``HandTracker`` (hand-point tracking of a ``CircleReference``
+            or ``FigureEightReference``; robot n follows the reference's robot n)
+            or ``GuidedUav`` (a ``UavEmulator`` steered by ``OrbitGuidance``).
+            Its ``control(robot, t, state)`` method gives the same input in Python.
+        initial_state: shape (N, 3), (1, 3) or (3,): ``(x, y, psi)`` in m, m, rad;
+            a single row is shared by every robot.
+        steps: T, the number of steps (>= 1).
+        dt: step, s (finite, > 0).
+        method: ``"rk4"`` (default), ``"euler"`` or ``"exact"`` (the unicycle's
+            arc, with the controller's input held over the step).
+        final_only: return only the final states, shape (N, 3).
+        out: a C-contiguous, writeable float64 array of exactly the result's shape
+            to write into; it is returned.
+        check_finite: stop at the first NaN or infinity and raise
+            ``NonFiniteStateError``.
+        robots: N, when neither ``model`` nor ``initial_state`` gives it (they
+            must agree with it when they do).
+
+    Returns:
+        float64 array of shape (N, T + 1, 3), row 0 the initial states, or (N, 3)
+        with ``final_only``.
+
+    Raises:
+        ValueError: shapes that do not match, or an unknown ``method``.
+        ParameterError: ``dt`` not finite and > 0, or ``steps`` or ``robots`` not
+            a non-negative integer.
+        TypeError: a controller or model the library does not know, or arrays of
+            a dtype that is not real.
+        NonFiniteStateError: with ``check_finite``, a state became NaN or infinite.
+        KeyboardInterrupt: Ctrl-C during a long rollout.
+    """
 
 def is_controllable(a: ArrayLike, b: ArrayLike, tolerance: float = 1e-9) -> bool:
-    """Whether dx/dt = A x + B u is controllable (rank of [B, AB, ...] is n)."""
+    """Whether ``dx/dt = A x + B u`` is controllable: the controllability matrix
+    ``[B, AB, ..., A^(n-1) B]`` has full rank n (notes §6: the unicycle's
+    linearisation is controllable iff v0 ≠ 0). Singular values below
+    ``tolerance · max(sigma_max, 1)`` count as zero. Sizes (n, m) of the library's
+    models: (1, 1), (2, 1), (2, 2), (3, 1), (3, 2), (5, 2).
+    """
 
 def energy_of_power_profile(times: ArrayLike, powers: ArrayLike) -> float:
-    """Energy (J) of powers (W) sampled at times (s): the trapezoid rule."""
+    """Energy (J) of a power signal: the trapezoid rule on ``powers`` (W) sampled at
+    ``times`` (s, strictly increasing), equal lengths ≥ 2.
+    """
 
 # --- Analysis tools (crates/py/src/analysis.rs): identification, energy, PWM check ---
 from collections.abc import Iterator
@@ -966,12 +1691,17 @@ __all__ += [
 
 @final
 class Estimate:
-    """A fitted parameter and its standard error (same units)."""
+    """A fitted parameter: ``value`` and its ``standard_error`` (same units), from
+    ``σ² (JᵀJ)⁻¹`` at the least-squares optimum; unpacks as
+    ``value, standard_error = estimate``.
+    """
 
     @property
-    def value(self) -> float: ...
+    def value(self) -> float:
+        """The least-squares estimate."""
     @property
-    def standard_error(self) -> float: ...
+    def standard_error(self) -> float:
+        """Its standard error."""
     def __float__(self) -> float: ...
     def __iter__(self) -> Iterator[float]: ...
     def __len__(self) -> int: ...
@@ -981,198 +1711,296 @@ class Estimate:
 
 @final
 class MotorFit:
-    """Identified omega' = -k2 omega + k1 e - bias (notes 2, eq. 8) with standard errors."""
+    """The result of ``identify_motor`` or ``fit_step_response`` (notes §2, eq. (8)):
+    the estimates of ``omega' = -k2 omega + k1 e - bias`` with standard errors, the
+    residual and the identified ``FirstOrderMotor``.
+    """
 
     @property
     def k1(self) -> Estimate:
-        """rad/s^2 per V"""
+        """Voltage gain k1, rad/s² per V."""
     @property
     def k2(self) -> Estimate:
-        """1/s"""
+        """Decay rate k2 (including any viscous friction β/J), 1/s."""
     @property
     def initial_speed(self) -> Estimate:
-        """rad/s"""
+        """Fitted speed at the first sample time, rad/s."""
     @property
     def bias(self) -> Estimate | None:
-        """rad/s^2"""
+        """Constant deceleration b, rad/s² (``None`` unless ``fit_bias=True``)."""
     @property
     def time_constant(self) -> Estimate:
-        """s"""
+        """Time constant 1/k2, s (standard error by the delta method)."""
     @property
     def dc_gain(self) -> Estimate:
-        """rad/s per V"""
+        """DC gain k1/k2, rad/s per V (standard error by the delta method)."""
     @property
-    def residual_rms(self) -> float: ...
+    def residual_rms(self) -> float:
+        """Root-mean-square residual ``sqrt(RSS/n)``, rad/s."""
     @property
-    def samples(self) -> int: ...
+    def samples(self) -> int:
+        """Number of samples used."""
     @property
-    def parameters(self) -> int: ...
+    def parameters(self) -> int:
+        """Number of fitted parameters p (3, or 4 with the bias)."""
     @property
-    def covariance(self) -> _FloatArray: ...
+    def covariance(self) -> _FloatArray:
+        """Parameter covariance, shape (p, p), order ``(k1, k2, initial_speed[, bias])``."""
     @property
-    def motor(self) -> FirstOrderMotor: ...
-    def predict(self, times: ArrayLike, voltages: ArrayLike) -> _FloatArray: ...
-    def friction_rate(self, back_emf_per_speed: float) -> Estimate: ...
+    def motor(self) -> FirstOrderMotor:
+        """The identified model, ready to simulate."""
+    def predict(self, times: ArrayLike, voltages: ArrayLike) -> _FloatArray:
+        """The fitted model's speed (rad/s) at ``times`` (s, strictly increasing) under
+        ``voltages`` (V, one per time, each held to the next), from the fitted initial
+        speed and with the bias: the curve to plot against the measurement.
+        """
+    def friction_rate(self, back_emf_per_speed: float) -> Estimate:
+        """The viscous-friction rate ``β/J = k2 - k1 K_s k_g`` (1/s) for a motor of known
+        ``back_emf_per_speed`` K_s k_g (V·s/rad, > 0).
+        """
 
 @final
 class DeadBand:
-    """Duties (percent) between which the wheel did not turn."""
+    """A dead band found by ``calibrate_speed_map``: the measured duties (percent)
+    between which the wheel did not turn.
+    """
 
     @property
-    def lower_duty(self) -> float: ...
+    def lower_duty(self) -> float:
+        """Lowest duty of the band, percent."""
     @property
-    def upper_duty(self) -> float: ...
+    def upper_duty(self) -> float:
+        """Highest duty of the band, percent."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class SpeedSaturation:
-    """From duty (percent) on the speed (rad/s) stops growing."""
+    """Saturation found by ``calibrate_speed_map``: from ``duty`` (percent) on, towards
+    ±100, the speed stays at ``speed`` (rad/s) within the tolerance.
+    """
 
     @property
-    def duty(self) -> float: ...
+    def duty(self) -> float:
+        """The first duty on the plateau, percent."""
     @property
-    def speed(self) -> float: ...
+    def speed(self) -> float:
+        """The speed measured there, rad/s."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class SpeedCalibration:
-    """A calibrated speed map f(d) with the dead band and saturations found."""
+    """The result of ``calibrate_speed_map`` (notes §9 A2): the invertible ``SpeedMap``,
+    the averaged samples, and the dead band and saturations found.
+    """
 
     @property
-    def speed_map(self) -> SpeedMap: ...
+    def speed_map(self) -> SpeedMap:
+        """``f(d)`` on its invertible part, for ``UavDrive``."""
     @property
-    def duties(self) -> _FloatArray: ...
+    def duties(self) -> _FloatArray:
+        """The distinct measured duties in increasing order, percent."""
     @property
-    def speeds(self) -> _FloatArray: ...
+    def speeds(self) -> _FloatArray:
+        """The mean measured speed at each duty, rad/s."""
     @property
-    def dead_band(self) -> DeadBand | None: ...
+    def dead_band(self) -> DeadBand | None:
+        """The dead band around d = 0, or ``None``."""
     @property
-    def positive_saturation(self) -> SpeedSaturation | None: ...
+    def positive_saturation(self) -> SpeedSaturation | None:
+        """Saturation towards d = +100, or ``None``."""
     @property
-    def negative_saturation(self) -> SpeedSaturation | None: ...
+    def negative_saturation(self) -> SpeedSaturation | None:
+        """Saturation towards d = -100, or ``None``."""
 
 @final
 class WheelPower:
-    """Electrical power of one motor: floats for scalar inputs, arrays otherwise."""
+    """Instantaneous electrical power of one motor (notes §2): fields are floats for
+    scalar inputs, arrays of the broadcast shape otherwise.
+    """
 
     @property
     def current(self) -> Any:
-        """A"""
+        """Armature current i, A (averaged over the period under PWM)."""
     @property
     def electrical(self) -> Any:
-        """W"""
+        """Electrical power at the terminals e i, W (negative when energy flows back)."""
     @property
     def copper_loss(self) -> Any:
-        """W"""
+        """Copper loss i² R, W."""
     @property
     def back_emf(self) -> Any:
-        """W"""
+        """Power converted at the back-EMF K_s k_g omega i, W."""
 
 @final
 class WheelEnergy:
     """Energies of one motor over a time series, J."""
 
     @property
-    def electrical(self) -> float: ...
+    def electrical(self) -> float:
+        """Net electrical energy ∫ e i dt, J (energy returned counts negative)."""
     @property
-    def drawn(self) -> float: ...
+    def drawn(self) -> float:
+        """Energy drawn from the supply ∫ max(e i, 0) dt, J."""
     @property
-    def copper_loss(self) -> float: ...
+    def copper_loss(self) -> float:
+        """Copper loss ∫ i² R dt, J."""
     @property
-    def back_emf(self) -> float: ...
+    def back_emf(self) -> float:
+        """Energy converted at the back-EMF, J."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class BatteryLife:
-    """Battery life for a repeated mission: hours, missions, mean_power (W)."""
+    """Battery life for a repeated mission (notes §4: ``T = V · Ah / P̄``)."""
 
     @property
-    def hours(self) -> float: ...
+    def hours(self) -> float:
+        """Hours until the battery is empty."""
     @property
-    def missions(self) -> float: ...
+    def missions(self) -> float:
+        """How many times the mission can be run (fractional)."""
     @property
-    def mean_power(self) -> float: ...
+    def mean_power(self) -> float:
+        """The mission's mean power, W."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class EnergyComparison:
-    """Battery life by the notes' figure, the rolling-resistance work and the electrical draw."""
+    """Battery life side by side: the notes' ``μ m g v̄`` figure, the rolling-resistance
+    work along the path, and the motors' electrical draw.
+    """
 
     @property
-    def notes(self) -> BatteryLife: ...
+    def notes(self) -> BatteryLife:
+        """From the notes' ``μ m g v̄`` at the mission's mean speed."""
     @property
-    def rolling_resistance(self) -> BatteryLife: ...
+    def rolling_resistance(self) -> BatteryLife:
+        """From the rolling-resistance work along the path (both wheels)."""
     @property
-    def electrical(self) -> BatteryLife: ...
+    def electrical(self) -> BatteryLife:
+        """From the electrical energy drawn by both motors (copper losses included)."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class TrajectoryEnergy:
-    """Energies (J) of a robot over a trajectory, with the notes' estimate."""
+    """Energies of a differential-drive robot over a trajectory (notes §4 against §2),
+    from ``trajectory_energy``.
+    """
 
     @property
-    def duration(self) -> float: ...
+    def duration(self) -> float:
+        """Duration, s."""
     @property
-    def distance(self) -> float: ...
+    def distance(self) -> float:
+        """Distance rolled by the centre ∫ |v| dt, m."""
     @property
-    def right(self) -> WheelEnergy: ...
+    def right(self) -> WheelEnergy:
+        """The right motor's energies."""
     @property
-    def left(self) -> WheelEnergy: ...
+    def left(self) -> WheelEnergy:
+        """The left motor's energies."""
     @property
-    def rolling_resistance(self) -> float: ...
+    def rolling_resistance(self) -> float:
+        """Work against rolling resistance along the path (half the weight per wheel), J."""
     @property
-    def notes_estimate(self) -> float: ...
+    def notes_estimate(self) -> float:
+        """The notes' estimate ``μ m g v̄ · duration`` for the same mission, J."""
     @property
-    def electrical(self) -> float: ...
+    def electrical(self) -> float:
+        """Net electrical energy of both motors, J."""
     @property
-    def drawn(self) -> float: ...
+    def drawn(self) -> float:
+        """Electrical energy drawn by both motors with nothing recovered, J."""
     @property
-    def copper_loss(self) -> float: ...
+    def copper_loss(self) -> float:
+        """Copper loss of both motors, J."""
     @property
-    def mean_drawn_power(self) -> float: ...
-    def compare(self, battery: Battery) -> EnergyComparison: ...
+    def mean_drawn_power(self) -> float:
+        """Mean electrical power drawn, W."""
+    def compare(self, battery: Battery) -> EnergyComparison:
+        """Battery life of ``battery`` with this trajectory as a repeated mission, three
+        ways; ``ParameterError`` when an estimate is zero (the robot did not move).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class PwmComparison:
-    """Switched and averaged PWM responses at every switching instant."""
+    """Both PWM responses at every switching instant (from ``compare_pwm``)."""
 
     @property
-    def times(self) -> _FloatArray: ...
+    def times(self) -> _FloatArray:
+        """Sample times, s."""
     @property
-    def switched(self) -> _FloatArray: ...
+    def switched(self) -> _FloatArray:
+        """Output-shaft speed under the switched waveform, rad/s."""
     @property
-    def averaged(self) -> _FloatArray: ...
+    def averaged(self) -> _FloatArray:
+        """The averaged model's speed at the same times, rad/s."""
 
 @final
 class PwmCheck:
-    """Largest error and steady ripple (rad/s) of a switched PWM run."""
+    """Summary of a switched-versus-averaged PWM run (from ``check_pwm``)."""
 
     @property
-    def command_period(self) -> float: ...
+    def command_period(self) -> float:
+        """Command period T_1, s."""
     @property
-    def switching_period(self) -> float: ...
+    def switching_period(self) -> float:
+        """Switching period T_2, s."""
     @property
-    def max_error(self) -> float: ...
+    def max_error(self) -> float:
+        """Largest |omega_switched - omega_averaged| over the sampled instants, rad/s."""
     @property
-    def max_error_time(self) -> float: ...
+    def max_error_time(self) -> float:
+        """When it occurred, s."""
     @property
-    def steady_ripple(self) -> float: ...
+    def steady_ripple(self) -> float:
+        """Peak-to-peak of the error over the last command period, rad/s."""
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
-def identify_motor(times: ArrayLike, voltages: ArrayLike, speeds: ArrayLike, *, fit_bias: bool = False) -> MotorFit: ...
-def fit_step_response(times: ArrayLike, speeds: ArrayLike, step_voltage: float) -> MotorFit: ...
-def calibrate_speed_map(duties: ArrayLike, speeds: ArrayLike, *, speed_tolerance: float) -> SpeedCalibration: ...
-def wheel_power(motor: DcMotor, voltage: ArrayLike, speed: ArrayLike) -> WheelPower: ...
-def pwm_wheel_power(drive: PwmMotor, duty: ArrayLike, speed: ArrayLike) -> WheelPower: ...
-def wheel_energy(motor: DcMotor, times: ArrayLike, speeds: ArrayLike, voltages: ArrayLike) -> WheelEnergy: ...
+def identify_motor(times: ArrayLike, voltages: ArrayLike, speeds: ArrayLike, *, fit_bias: bool = False) -> MotorFit:
+    """Fit k1, k2 (and a constant ``bias`` when ``fit_bias``) of
+    ``omega' = -k2 omega + k1 e - bias`` (notes §2, eq. (8)) to logged ``times`` (s,
+    strictly increasing, uneven spacing allowed), ``voltages`` (V, held from each time
+    to the next) and measured output-shaft ``speeds`` (rad/s), by output-error least
+    squares on the exact zero-order-hold model.
+    """
+def fit_step_response(times: ArrayLike, speeds: ArrayLike, step_voltage: float) -> MotorFit:
+    """Fit a step response: ``speeds`` (rad/s) at ``times`` (s) after ``step_voltage``
+    (V, non-zero) was applied from ``times[0]`` on (initial speed fitted). The result's
+    ``time_constant`` and ``dc_gain`` are the step response's two figures.
+    """
+def calibrate_speed_map(duties: ArrayLike, speeds: ArrayLike, *, speed_tolerance: float) -> SpeedCalibration:
+    """Build the UAV emulator's speed map ``f(d)`` (notes §9 A2, eq. (15)) from measured
+    ``duties`` (percent, within ±100, any order, repeats averaged) and steady wheel
+    ``speeds`` (rad/s); ``speed_tolerance`` (rad/s, > 0) is the speed the measurement
+    cannot tell from zero or from a plateau. ``ParameterError`` when the averaged
+    speeds are not monotone outside the dead band and the plateaus.
+    """
+def wheel_power(motor: DcMotor, voltage: ArrayLike, speed: ArrayLike) -> WheelPower:
+    """Electrical power of ``motor`` (``DcMotor``) at terminal ``voltage`` (V) and
+    output-shaft ``speed`` (rad/s): ``i = (e - K_s k_g omega)/R``,
+    ``P = e i = i² R + K_s k_g omega i`` (notes §2, eq. (3)–(5)). Broadcasts.
+    """
+def pwm_wheel_power(drive: PwmMotor, duty: ArrayLike, speed: ArrayLike) -> WheelPower:
+    """Battery power of a PWM-driven motor (``PwmMotor``, notes §3) at ``duty``
+    (percent) and output-shaft ``speed`` (rad/s), averaged over a switching period:
+    pulsed current makes the copper loss ``100/|d|`` times that of the averaged
+    voltage. Broadcasts.
+    """
+def wheel_energy(motor: DcMotor, times: ArrayLike, speeds: ArrayLike, voltages: ArrayLike) -> WheelEnergy:
+    """Energy of ``motor`` (``DcMotor``) over a time series: output-shaft ``speeds``
+    (rad/s) at ``times`` (s, strictly increasing, n ≥ 2) and terminal ``voltages``
+    (V), n - 1 of them, each held over its step (a rollout's shapes). Trapezoid rule on
+    each zero-order-hold step.
+    """
 def trajectory_energy(
     *,
     right_motor: DcMotor,
@@ -1182,10 +2010,29 @@ def trajectory_energy(
     times: ArrayLike,
     states: ArrayLike,
     inputs: ArrayLike,
-) -> TrajectoryEnergy: ...
-def battery_life(battery: Battery, mission_energy: float, mission_duration: float) -> BatteryLife: ...
-def compare_pwm(drive: PwmMotor, waveform: SwitchedPwm, initial_speed: float, duties: ArrayLike) -> PwmComparison: ...
-def check_pwm(drive: PwmMotor, waveform: SwitchedPwm, initial_speed: float, duties: ArrayLike) -> PwmCheck: ...
+) -> TrajectoryEnergy:
+    """Energies of a robot over a trajectory: ``times`` (s, strictly increasing, n ≥ 2),
+    ``states`` shape (n, 5) ``(x, y, psi, omega_r, omega_l)`` (the ``CoupledDrive``
+    state) and ``inputs`` shape (n - 1, 2) ``(e_r, e_l)`` (V) held over each step;
+    ``right_motor``/``left_motor`` (``DcMotor``) give the electrical side,
+    ``wheel_radius`` (m, > 0) and ``loss`` (``RollingResistance``) the mechanical one.
+    """
+def battery_life(battery: Battery, mission_energy: float, mission_duration: float) -> BatteryLife:
+    """Battery life when a mission costing ``mission_energy`` (J, > 0) over
+    ``mission_duration`` (s, > 0) is repeated until ``battery`` is empty (notes §4).
+    """
+def compare_pwm(drive: PwmMotor, waveform: SwitchedPwm, initial_speed: float, duties: ArrayLike) -> PwmComparison:
+    """Both responses of ``drive`` (``PwmMotor``) to ``duties`` (percent, one per command
+    period) from ``initial_speed`` (rad/s), switched by ``waveform`` (``SwitchedPwm``)
+    and averaged, sampled at every switching instant.
+    """
+def check_pwm(drive: PwmMotor, waveform: SwitchedPwm, initial_speed: float, duties: ArrayLike) -> PwmCheck:
+    """The largest error and the steady ripple of the switched waveform against the
+    averaged model (arguments as ``compare_pwm``).
+    """
 def largest_switching_period(
     drive: PwmMotor, command_period: float, initial_speed: float, duties: ArrayLike, *, error_bound: float
-) -> PwmCheck: ...
+) -> PwmCheck:
+    """The largest switching period ``T_2 = command_period / n`` (whole n ≥ 1) whose
+    ``check_pwm`` error stays within ``error_bound`` (rad/s, > 0), with its check.
+    """
