@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 import diffdrive as dd
 
-__all__ = ["DemoResult", "Row", "PNG_NAMES", "format_summary", "matplotlib_available", "run_demo"]
+__all__ = ["DemoResult", "Row", "PNG_NAMES", "format_summary", "main", "matplotlib_available", "run_demo"]
 
 Array = NDArray[np.float64]
 
@@ -252,13 +252,7 @@ def _figure_eight(_rng: np.random.Generator, plot: _Plotter, values: dict[str, f
         ddplot.plot_path(states, hand.offset, reference=wanted, title="Hand-point tracking of a figure eight", path=target)
         target = plot.path(PNG_NAMES[3])
         ddplot.plot_time_series(
-            times,
-            states,
-            inputs,
-            state_labels=["x", "y", "psi"],
-            input_labels=["v [m/s]", "omega [rad/s]"],
-            title="Figure eight: states and inputs",
-            path=target,
+            times, states, inputs, model=dd.Unicycle(), title="Figure eight: states and inputs", path=target
         )
     final_error = float(error[-1])
     values.update(tracking_initial_error=float(error[0]), tracking_final_error=final_error)
@@ -371,13 +365,18 @@ def _energy(_rng: np.random.Generator, plot: _Plotter, values: dict[str, float])
     if target is not None:
         from diffdrive import plot as ddplot
 
-        ddplot.plot_time_series(
-            times[::10],
-            states[::10, 3:],
-            profile[::10],
-            state_labels=["omega_r [rad/s]", "omega_l [rad/s]"],
-            input_labels=["e_r [V]", "e_l [V]"],
-            title="Energy mission: start, cruise, coast",
+        # Electrical power of each motor at every step (voltage held over the step,
+        # speed at its start), the energy drawn and the battery's state of charge.
+        right = dd.wheel_power(motor, profile[:, 0], states[:-1, 3]).electrical
+        left = dd.wheel_power(motor, profile[:, 1], states[:-1, 4]).electrical
+        power = np.column_stack([right, left])[::10]
+        ddplot.plot_energy(
+            times[:-1:10],
+            power,
+            battery_energy=battery.energy_joules,
+            reference_power=loss.power(NOTES_SPEED),
+            reference_label="notes: μ m g v at 0.3 m/s",
+            title="Energy mission: start, cruise (0.3 m/s), coast",
             path=target,
         )
     values.update(
