@@ -13,7 +13,9 @@ PY_TESTS := crates/py/tests
 
 DEMO_OUT ?= demo-output
 
-.PHONY: demo demo-rust test rust-test py-test py-venv py-wheel lint doc bench
+DOCS_OUT ?= docs/_build/html
+
+.PHONY: demo demo-rust test rust-test py-test py-venv py-wheel lint doc bench docs docs-html docs-test chromium
 
 # The main demo, from nothing: venv (dev group, with matplotlib), wheel, run.
 demo: py-wheel
@@ -61,3 +63,26 @@ bench: py-wheel
 	$(CARGO) bench
 	$(VENV_PYTHON) -m pip install --quiet jax numba || echo "jax/numba not installed: the Python benchmark skips them"
 	$(VENV_PYTHON) benches/python/bench_rollout.py
+
+# The docs site: Sphinx over docs/ (guide pages run their code and draw their figures
+# against the installed wheel; warnings fail the build), the rustdoc of both crates
+# copied under it as rustdoc/, then the headless-Chromium check of the result.
+$(VENV)/.docs-installed: pyproject.toml $(VENV)/.dev-installed
+	$(VENV_PYTHON) -m pip install --quiet --group docs
+	touch $@
+
+docs: py-wheel docs-html docs-test
+
+docs-html: $(VENV)/.docs-installed
+	rm -rf $(DOCS_OUT)
+	MPLBACKEND=Agg $(VENV)/bin/sphinx-build -b html -W --keep-going -n -q docs $(DOCS_OUT)
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps -p diffdrive -p diffdrive-core
+	cp -r target/doc $(DOCS_OUT)/rustdoc
+
+docs-test: chromium
+	DOCS_HTML=$(DOCS_OUT) $(VENV_PYTHON) -m pytest -q -p no:cacheprovider docs/tests
+
+# Chromium from the system's packages, when it is not there yet.
+chromium:
+	command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+		{ apt-get update && apt-get install -y chromium; }
