@@ -81,7 +81,7 @@ frozen_class!(PyDormandPrince {
         }
         Ok(Self(d))
     }
-    /// Relative tolerance.
+    /// Relative tolerance (dimensionless).
     #[getter]
     fn rtol(&self) -> f64 {
         self.0.rtol()

@@ -108,12 +108,12 @@ pub struct PyEstimate(pub Estimate);
 
 #[pymethods]
 impl PyEstimate {
-    /// The least-squares estimate.
+    /// The least-squares estimate, in the units of the parameter it estimates.
     #[getter]
     fn value(&self) -> f64 {
         self.0.value
     }
-    /// Its standard error.
+    /// Its standard error, in the same units.
     #[getter]
     fn standard_error(&self) -> f64 {
         self.0.standard_error

@@ -37,7 +37,7 @@ frozen_class!(PyRollingResistance {
             RollingResistance::new(rolling_resistance, mass, gravity).map_err(CoreError)?,
         ))
     }
-    /// Coefficient μ.
+    /// Rolling-resistance coefficient μ (dimensionless).
     #[getter]
     fn rolling_resistance(&self) -> f64 {
         self.0.rolling_resistance()

@@ -39,7 +39,7 @@ frozen_class!(PyMasterSlave {
             MasterSlave::new(ratio, geometry.get().0).map_err(CoreError)?,
         ))
     }
-    /// Slave ratio alpha = e_l / e_r.
+    /// Slave ratio alpha = e_l / e_r (dimensionless, in [-1, 1]).
     #[getter]
     fn ratio(&self) -> f64 {
         self.0.ratio()

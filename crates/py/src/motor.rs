@@ -128,7 +128,7 @@ frozen_class!(PyDcMotor, dynamics(1, 1, step_with_exact) {
     fn speed_constant(&self) -> f64 {
         self.0.speed_constant()
     }
-    /// Gear ratio k_g.
+    /// Gear ratio k_g (dimensionless): motor turns per output-shaft turn.
     #[getter]
     fn gear_ratio(&self) -> f64 {
         self.0.gear_ratio()

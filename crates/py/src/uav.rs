@@ -309,7 +309,7 @@ frozen_class!(PyUavEmulator, dynamics(3, 1, step) {
     fn drive(&self) -> PyUavDrive {
         PyUavDrive(self.0.drive().clone())
     }
-    /// Speed fraction alpha.
+    /// Speed fraction alpha = v / v_max (dimensionless, in (0, 1]).
     #[getter]
     fn speed_fraction(&self) -> f64 {
         self.0.speed_fraction()
@@ -444,7 +444,8 @@ frozen_class!(PyOrbitGuidance {
     fn speed(&self) -> f64 {
         self.0.speed()
     }
-    /// Convergence gain k_o.
+    /// Convergence gain k_o (dimensionless): how sharply the course turns toward the
+    /// circle.
     #[getter]
     fn convergence_gain(&self) -> f64 {
         self.0.convergence_gain()

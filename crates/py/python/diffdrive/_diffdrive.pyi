@@ -439,7 +439,7 @@ class DcMotor:
         """Speed (back-EMF) constant K_s, V·s/rad."""
     @property
     def gear_ratio(self) -> float:
-        """Gear ratio k_g."""
+        """Gear ratio k_g (dimensionless): motor turns per output-shaft turn."""
     @property
     def rotor_inertia(self) -> float:
         """Rotor inertia J_m, kg·m²."""
@@ -901,7 +901,7 @@ class RollingResistance:
     def __new__(cls, *, rolling_resistance: float, mass: float, gravity: float = ...) -> RollingResistance: ...
     @property
     def rolling_resistance(self) -> float:
-        """Coefficient μ."""
+        """Rolling-resistance coefficient μ (dimensionless)."""
     @property
     def mass(self) -> float:
         """Robot mass m, kg."""
@@ -967,7 +967,7 @@ class MasterSlave:
     def __new__(cls, *, ratio: float, geometry: WheelGeometry) -> MasterSlave: ...
     @property
     def ratio(self) -> float:
-        """Slave ratio alpha = e_l / e_r."""
+        """Slave ratio alpha = e_l / e_r (dimensionless, in [-1, 1])."""
     @property
     def geometry(self) -> WheelGeometry:
         """Wheel geometry (r, b)."""
@@ -1391,7 +1391,7 @@ class UavEmulator:
         """The drive."""
     @property
     def speed_fraction(self) -> float:
-        """Speed fraction alpha."""
+        """Speed fraction alpha = v / v_max (dimensionless, in (0, 1])."""
     @property
     def speed(self) -> float:
         """Flight speed ``alpha v_max``, m/s."""
@@ -1448,7 +1448,9 @@ class OrbitGuidance:
         """Flight speed assumed by the feedforward, m/s."""
     @property
     def convergence_gain(self) -> float:
-        """Convergence gain k_o."""
+        """Convergence gain k_o (dimensionless): how sharply the course turns toward the
+        circle.
+        """
     @property
     def heading_gain(self) -> float:
         """Heading gain k_psi, 1/s."""
@@ -1497,7 +1499,7 @@ class DormandPrince:
     def __new__(cls, *, rtol: float, atol: float, max_steps: int = ..., initial_step: float | None = None, min_step: float = 0.0) -> DormandPrince: ...
     @property
     def rtol(self) -> float:
-        """Relative tolerance."""
+        """Relative tolerance (dimensionless)."""
     @property
     def atol(self) -> float:
         """Absolute tolerance, state units."""
@@ -1698,10 +1700,10 @@ class Estimate:
 
     @property
     def value(self) -> float:
-        """The least-squares estimate."""
+        """The least-squares estimate, in the units of the parameter it estimates."""
     @property
     def standard_error(self) -> float:
-        """Its standard error."""
+        """Its standard error, in the same units."""
     def __float__(self) -> float: ...
     def __iter__(self) -> Iterator[float]: ...
     def __len__(self) -> int: ...
