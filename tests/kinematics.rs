@@ -1,4 +1,4 @@
-//! Tests of `diffdrive::kinematics` (notes §6, §9 A1; MODELS.md §5).
+//! Tests of `diffdrive::kinematics` (notes §6, §9 A1).
 
 use diffdrive::integrate::integrate_fixed;
 use diffdrive::kinematics::{Unicycle, WheelGeometry, controllability_matrix, is_controllable};
@@ -39,7 +39,7 @@ proptest! {
     ) {
         let s = State::<3>::new(x, y, psi);
         let u = Input::<2>::new(v, w);
-        let (a, b) = Unicycle::jacobians(&s, &u);
+        let (a, b) = Unicycle::linearize(&s, &u);
         let (fa, fb) = fd_jacobians(&s, &u);
         prop_assert!((a - fa).amax() < 1e-7, "A error {}", (a - fa).amax());
         prop_assert!((b - fb).amax() < 1e-7, "B error {}", (b - fb).amax());
@@ -64,9 +64,9 @@ proptest! {
     fn controllable_iff_moving(psi in -7.0..7.0f64, v in 0.01..3.0f64, sign in prop::bool::ANY, w in -3.0..3.0f64) {
         let v = if sign { v } else { -v };
         let s = State::<3>::new(0.0, 0.0, psi);
-        let (a, b) = Unicycle::jacobians(&s, &Input::<2>::new(v, w));
+        let (a, b) = Unicycle::linearize(&s, &Input::<2>::new(v, w));
         prop_assert!(is_controllable(&a, &b, 1e-9).unwrap());
-        let (a0, b0) = Unicycle::jacobians(&s, &Input::<2>::new(0.0, w));
+        let (a0, b0) = Unicycle::linearize(&s, &Input::<2>::new(0.0, w));
         prop_assert!(!is_controllable(&a0, &b0, 1e-9).unwrap());
     }
 }
@@ -118,14 +118,14 @@ fn geometry_rejects_bad_values() {
 #[test]
 fn controllability_matrix_layout_and_tolerance() {
     let s = State::<3>::new(0.0, 0.0, 0.0);
-    let (a, b) = Unicycle::jacobians(&s, &Input::<2>::new(2.0, 0.0));
+    let (a, b) = Unicycle::linearize(&s, &Input::<2>::new(2.0, 0.0));
     let c = controllability_matrix(&a, &b);
     assert_eq!(c.shape(), (3, 6));
     // AB's second column is A·(0,0,1) = (−v sin ψ, v cos ψ, 0) = (0, 2, 0).
     assert_eq!(c[(1, 3)], 2.0);
     assert_eq!(c.columns(4, 2).amax(), 0.0, "A²B = 0 for the unicycle");
     // A speed far below the tolerance reads as standing still.
-    let (a, b) = Unicycle::jacobians(&s, &Input::<2>::new(1e-12, 0.0));
+    let (a, b) = Unicycle::linearize(&s, &Input::<2>::new(1e-12, 0.0));
     assert!(!is_controllable(&a, &b, 1e-9).unwrap());
     assert!(is_controllable(&a, &b, 0.0).unwrap());
     assert!(matches!(

@@ -19,7 +19,7 @@ use nalgebra::Vector2;
 
 const MODES: [Output; 2] = [Output::Trajectory, Output::Final];
 
-/// W1 inputs (BENCHMARKS.md): initial states (N, 3) and controls (N, T, 2).
+/// W1 inputs (the reference workload, crates/core/doc/benchmarks.md): initial states (N, 3) and controls (N, T, 2).
 fn w1(n: usize, t: usize) -> (Vec<f64>, Vec<f64>) {
     let mut x0 = Vec::with_capacity(3 * n);
     let mut u = Vec::with_capacity(2 * n * t);

@@ -1,5 +1,5 @@
 //! Differential-drive kinematics (notes §6, eq. (10)–(12); §9 A1, eq. (13)–(14);
-//! MODELS.md §5).
+//! the [models](crate::models) page).
 //!
 //! The unicycle `ẋ = v cos ψ, ẏ = v sin ψ, ψ̇ = ω` with state `(x, y, ψ)` in
 //! (m, m, rad) and input `(v, ω)` in (m/s, rad/s); the wheel geometry that maps the
@@ -31,11 +31,11 @@ impl Unicycle {
     /// ```
     /// use diffdrive_core::kinematics::{Unicycle, is_controllable};
     /// use diffdrive_core::{Input, State};
-    /// let (a, b) = Unicycle::jacobians(&State::<3>::new(0.0, 0.0, 0.3), &Input::<2>::new(0.0, 0.1));
+    /// let (a, b) = Unicycle::linearize(&State::<3>::new(0.0, 0.0, 0.3), &Input::<2>::new(0.0, 0.1));
     /// // Standing still, the linearisation loses the sideways direction (notes §6).
     /// assert!(!is_controllable(&a, &b, 1e-9).unwrap());
     /// ```
-    pub fn jacobians(state: &State<3>, input: &Input<2>) -> (Matrix3<f64>, Matrix3x2<f64>) {
+    pub fn linearize(state: &State<3>, input: &Input<2>) -> (Matrix3<f64>, Matrix3x2<f64>) {
         let (s, c) = state[2].sin_cos();
         let v = input[0];
         #[rustfmt::skip]
@@ -186,7 +186,7 @@ pub fn controllability_matrix<const N: usize, const M: usize>(
 
 /// Whether `δẋ = A δx + B δu` is controllable: the controllability matrix
 /// ([`controllability_matrix`]) has full rank `N` (notes §6: the unicycle's
-/// linearisation is controllable iff `v0 ≠ 0`, MODELS.md §5).
+/// linearisation is controllable iff `v0 ≠ 0`, notes §6).
 ///
 /// The rank is the number of singular values `σ_i > tolerance · max(σ_max, 1)`:
 /// `tolerance` is relative to the largest singular value, floored at an absolute

@@ -1,5 +1,4 @@
-//! `RollingResistance`, `Battery` and the energy of a power profile (notes §4,
-//! MODELS.md §3).
+//! `RollingResistance`, `Battery` and the energy of a power profile (notes §4).
 
 use diffdrive_core::battery::{self, Battery, RollingResistance, STANDARD_GRAVITY};
 use pyo3::prelude::*;
@@ -38,7 +37,7 @@ frozen_class!(PyRollingResistance {
             RollingResistance::new(rolling_resistance, mass, gravity).map_err(CoreError)?,
         ))
     }
-    /// Coefficient μ.
+    /// Rolling-resistance coefficient μ (dimensionless).
     #[getter]
     fn rolling_resistance(&self) -> f64 {
         self.0.rolling_resistance()

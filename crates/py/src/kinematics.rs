@@ -1,5 +1,5 @@
 //! `Unicycle`, `WheelGeometry` and the controllability test (notes §6, eq.
-//! (10)–(14); MODELS.md §5).
+//! (10)–(14)).
 
 use diffdrive_core::integrate::{Input, State};
 use diffdrive_core::kinematics::{self, Unicycle, WheelGeometry};
@@ -44,7 +44,7 @@ frozen_class!(PyUnicycle, dynamics(3, 2, step_with_exact) {
     ///
     /// as float64 arrays of shape (3, 3) and (3, 2); ``to_statespace(A, B)`` makes a
     /// ``control.StateSpace`` of them.
-    fn jacobians<'py>(
+    fn linearize<'py>(
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
@@ -52,7 +52,7 @@ frozen_class!(PyUnicycle, dynamics(3, 2, step_with_exact) {
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let x = State::<3>::from(vector::<3>(state, "state")?);
         let u = Input::<2>::from(vector::<2>(input, "input")?);
-        let (a, b) = Unicycle::jacobians(&x, &u);
+        let (a, b) = Unicycle::linearize(&x, &u);
         Ok((matrix_of(py, &a)?, matrix_of(py, &b)?))
     }
 });

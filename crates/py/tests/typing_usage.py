@@ -67,7 +67,7 @@ def families() -> float:
     battery = diffdrive.Battery(voltage=5.0, capacity_amp_hours=1.5)
     loss = diffdrive.RollingResistance(rolling_resistance=0.5, mass=2.0, gravity=9.8)
     hours: float = battery.life_hours(loss.power(0.3))
-    a, b = diffdrive.Unicycle().jacobians((0.0, 0.0, 0.1), (1.0, 0.0))
+    a, b = diffdrive.Unicycle().linearize((0.0, 0.0, 0.1), (1.0, 0.0))
     ok: bool = diffdrive.is_controllable(a, b)
     pwm = diffdrive.PwmMotor(motor=motor, supply_voltage=6.0)
     response = diffdrive.SwitchedPwm(command_period=0.01, switching_period=0.001).switched_response(pwm, 0.0, [50.0])
