@@ -183,3 +183,56 @@ fn hand_point_plant_heading_follows_internal_dynamics() {
     assert!((d[2] - expected).abs() < 1e-14);
     assert!((hand.heading_rate(0.8, &u) - expected).abs() < 1e-14);
 }
+
+/// A slice of a formation rolled out on its own with `with_first_robot` gives the same
+/// bits as those robots in the whole batch: on the SIMD path (circle, RK4) and the
+/// generic one (figure eight, Euler), from a slice start that is not a block multiple.
+#[test]
+fn first_robot_makes_a_slice_of_a_formation_roll_out_as_in_the_whole() {
+    use diffdrive::Euler;
+    use diffdrive::rollout::{Batch, InitialStates, Output, rollout_closed_loop};
+    let (robots, steps, dt) = (45, 200, 0.01);
+    let (first, len) = (13, 21);
+    let hand = HandPoint::new(0.1).unwrap();
+    let x0: Vec<f64> = (0..robots)
+        .flat_map(|n| [0.01 * n as f64, -0.02 * n as f64, 0.05 * n as f64])
+        .collect();
+    let circle = CircleReference::new(Vector2::new(0.2, -0.1), 1.0, 0.5, robots).unwrap();
+    let eight = FigureEightReference::new(Vector2::zeros(), 1.0, 0.5, 0.4, robots).unwrap();
+    assert_eq!(circle.first_robot(), 0);
+    assert_eq!(circle.with_first_robot(first).first_robot(), first);
+    for n in 0..len {
+        assert_eq!(
+            circle.with_first_robot(first).phase(n).to_bits(),
+            circle.phase(first + n).to_bits()
+        );
+    }
+    let whole = Batch::new(robots, steps, dt, Output::Final).unwrap();
+    let part = Batch::new(len, steps, dt, Output::Final).unwrap();
+    let slice_x0 = &x0[3 * first..3 * (first + len)];
+
+    let tracker = HandTracker::new(hand, Vector2::new(2.0, 3.0), circle).unwrap();
+    let sliced =
+        HandTracker::new(hand, Vector2::new(2.0, 3.0), circle.with_first_robot(first)).unwrap();
+    let mut all = whole.zeroed_output(3).unwrap();
+    let mut some = part.zeroed_output(3).unwrap();
+    let init = InitialStates::new(&x0, robots);
+    rollout_closed_loop(Rk4, &[Unicycle], &tracker, init, &whole, &mut all).unwrap();
+    let init = InitialStates::new(slice_x0, len);
+    rollout_closed_loop(Rk4, &[Unicycle], &sliced, init, &part, &mut some).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&some), bits(&all[3 * first..3 * (first + len)]));
+
+    let tracker = HandTracker::new(hand, Vector2::new(2.0, 3.0), eight).unwrap();
+    let sliced =
+        HandTracker::new(hand, Vector2::new(2.0, 3.0), eight.with_first_robot(first)).unwrap();
+    let init = InitialStates::new(&x0, robots);
+    rollout_closed_loop(Euler, &[Unicycle], &tracker, init, &whole, &mut all).unwrap();
+    let init = InitialStates::new(slice_x0, len);
+    rollout_closed_loop(Euler, &[Unicycle], &sliced, init, &part, &mut some).unwrap();
+    assert_eq!(bits(&some), bits(&all[3 * first..3 * (first + len)]));
+    // Without the offset the slice would track other robots' phases.
+    let init = InitialStates::new(slice_x0, len);
+    rollout_closed_loop(Euler, &[Unicycle], &tracker, init, &part, &mut some).unwrap();
+    assert_ne!(bits(&some), bits(&all[3 * first..3 * (first + len)]));
+}

@@ -106,6 +106,7 @@ pub struct CircleReference {
     radius: f64,
     angular_rate: f64,
     robots: usize,
+    first_robot: usize,
 }
 
 impl CircleReference {
@@ -132,12 +133,26 @@ impl CircleReference {
             radius: check::positive("radius", radius)?,
             angular_rate: check::finite("angular_rate", angular_rate)?,
             robots,
+            first_robot: 0,
         })
     }
-    /// Phase `φ_n = 2π n / robots` of robot `n`, rad.
+    /// Phase `φ_n = 2π (first_robot + n) / robots` of robot `n` of the batch, rad.
     #[inline]
     pub fn phase(&self, robot: usize) -> f64 {
-        TAU * robot as f64 / self.robots as f64
+        TAU * self.first_robot.saturating_add(robot) as f64 / self.robots as f64
+    }
+    /// The same reference for a batch whose robot 0 is robot `first_robot` of the
+    /// formation: robot `n` of the batch then gets the phase of robot
+    /// `first_robot + n`, so a slice of a formation rolled out on its own (one chunk
+    /// of a distributed rollout) tracks exactly what it tracks in the whole batch.
+    pub fn with_first_robot(mut self, first_robot: usize) -> Self {
+        self.first_robot = first_robot;
+        self
+    }
+    /// Index in the formation of the batch's robot 0 (0 unless set by
+    /// [`with_first_robot`](Self::with_first_robot)).
+    pub fn first_robot(&self) -> usize {
+        self.first_robot
     }
     /// Centre, m.
     pub fn center(&self) -> Vector2<f64> {
@@ -180,6 +195,7 @@ pub struct FigureEightReference {
     half_height: f64,
     angular_rate: f64,
     robots: usize,
+    first_robot: usize,
 }
 
 impl FigureEightReference {
@@ -211,12 +227,26 @@ impl FigureEightReference {
             half_height: check::positive("half_height", half_height)?,
             angular_rate: check::finite("angular_rate", angular_rate)?,
             robots,
+            first_robot: 0,
         })
     }
-    /// Phase `φ_n = 2π n / robots` of robot `n`, rad.
+    /// Phase `φ_n = 2π (first_robot + n) / robots` of robot `n` of the batch, rad.
     #[inline]
     pub fn phase(&self, robot: usize) -> f64 {
-        TAU * robot as f64 / self.robots as f64
+        TAU * self.first_robot.saturating_add(robot) as f64 / self.robots as f64
+    }
+    /// The same reference for a batch whose robot 0 is robot `first_robot` of the
+    /// formation: robot `n` of the batch then gets the phase of robot
+    /// `first_robot + n`, so a slice of a formation rolled out on its own (one chunk
+    /// of a distributed rollout) tracks exactly what it tracks in the whole batch.
+    pub fn with_first_robot(mut self, first_robot: usize) -> Self {
+        self.first_robot = first_robot;
+        self
+    }
+    /// Index in the formation of the batch's robot 0 (0 unless set by
+    /// [`with_first_robot`](Self::with_first_robot)).
+    pub fn first_robot(&self) -> usize {
+        self.first_robot
     }
     /// Centre, m.
     pub fn center(&self) -> Vector2<f64> {

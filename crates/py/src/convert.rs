@@ -579,6 +579,11 @@ pub fn max_steps(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
     count(obj, "max_steps")
 }
 
+/// [`count`] named `first_robot` (an index).
+pub fn first_robot(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "first_robot")
+}
+
 /// [`count`] named `robot` (an index).
 pub fn robot(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
     count(obj, "robot")

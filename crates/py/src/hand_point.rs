@@ -177,7 +177,7 @@ pub struct PyCircleReference(pub CircleReference);
 impl Fields for PyCircleReference {
     fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>> {
         let c = &self.0;
-        Ok(vec![
+        let mut fields = vec![
             (
                 "center",
                 tuple(py, [c.center()[0], c.center()[1]])?.into_any(),
@@ -185,23 +185,30 @@ impl Fields for PyCircleReference {
             model::float(py, "radius", c.radius()),
             model::float(py, "angular_rate", c.angular_rate()),
             ("robots", c.robots().into_pyobject(py)?.into_any()),
-        ])
+        ];
+        // Listed only when set, so the repr of a whole-formation reference is unchanged.
+        if c.first_robot() != 0 {
+            fields.push(("first_robot", c.first_robot().into_pyobject(py)?.into_any()));
+        }
+        Ok(fields)
     }
 }
 
 frozen_class!(PyCircleReference {
     #[new]
-    #[pyo3(signature = (*, center, radius, angular_rate, robots))]
+    #[pyo3(signature = (*, center, radius, angular_rate, robots, first_robot = 0))]
     fn new(
         center: &Bound<'_, PyAny>,
         #[pyo3(from_py_with = crate::convert::real)] radius: f64,
         #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64,
         #[pyo3(from_py_with = crate::convert::robots)] robots: usize,
+        #[pyo3(from_py_with = crate::convert::first_robot)] first_robot: usize,
     ) -> PyResult<Self> {
         let [cx, cy] = vector::<2>(center, "center")?;
         Ok(Self(
             CircleReference::new(Vector2::new(cx, cy), radius, angular_rate, robots)
-                .map_err(CoreError)?,
+                .map_err(CoreError)?
+                .with_first_robot(first_robot),
         ))
     }
     /// Centre (x, y), m.
@@ -223,6 +230,13 @@ frozen_class!(PyCircleReference {
     #[getter]
     fn robots(&self) -> usize {
         self.0.robots()
+    }
+    /// Index in the formation of the batch's robot 0: robot ``n`` of a rollout gets
+    /// the phase of robot ``first_robot + n`` (0 for a whole formation; set for one
+    /// slice of it rolled out on its own).
+    #[getter]
+    fn first_robot(&self) -> usize {
+        self.0.first_robot()
     }
     /// Start phase ``phi_n = 2 pi n / robots`` of robot ``robot``, rad.
     fn phase(&self, #[pyo3(from_py_with = crate::convert::robot)] robot: usize) -> f64 {
@@ -252,7 +266,7 @@ pub struct PyFigureEightReference(pub FigureEightReference);
 impl Fields for PyFigureEightReference {
     fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>> {
         let c = &self.0;
-        Ok(vec![
+        let mut fields = vec![
             (
                 "center",
                 tuple(py, [c.center()[0], c.center()[1]])?.into_any(),
@@ -261,19 +275,25 @@ impl Fields for PyFigureEightReference {
             model::float(py, "half_height", c.half_height()),
             model::float(py, "angular_rate", c.angular_rate()),
             ("robots", c.robots().into_pyobject(py)?.into_any()),
-        ])
+        ];
+        // Listed only when set, so the repr of a whole-formation reference is unchanged.
+        if c.first_robot() != 0 {
+            fields.push(("first_robot", c.first_robot().into_pyobject(py)?.into_any()));
+        }
+        Ok(fields)
     }
 }
 
 frozen_class!(PyFigureEightReference {
     #[new]
-    #[pyo3(signature = (*, center, half_width, half_height, angular_rate, robots))]
+    #[pyo3(signature = (*, center, half_width, half_height, angular_rate, robots, first_robot = 0))]
     fn new(
         center: &Bound<'_, PyAny>,
         #[pyo3(from_py_with = crate::convert::real)] half_width: f64,
         #[pyo3(from_py_with = crate::convert::real)] half_height: f64,
         #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64,
         #[pyo3(from_py_with = crate::convert::robots)] robots: usize,
+        #[pyo3(from_py_with = crate::convert::first_robot)] first_robot: usize,
     ) -> PyResult<Self> {
         let [cx, cy] = vector::<2>(center, "center")?;
         Ok(Self(
@@ -284,7 +304,8 @@ frozen_class!(PyFigureEightReference {
                 angular_rate,
                 robots,
             )
-            .map_err(CoreError)?,
+            .map_err(CoreError)?
+            .with_first_robot(first_robot),
         ))
     }
     /// Centre (x, y), m.
@@ -311,6 +332,13 @@ frozen_class!(PyFigureEightReference {
     #[getter]
     fn robots(&self) -> usize {
         self.0.robots()
+    }
+    /// Index in the formation of the batch's robot 0: robot ``n`` of a rollout gets
+    /// the phase of robot ``first_robot + n`` (0 for a whole formation; set for one
+    /// slice of it rolled out on its own).
+    #[getter]
+    fn first_robot(&self) -> usize {
+        self.0.first_robot()
     }
     /// Start phase of robot ``robot``, rad.
     fn phase(&self, #[pyo3(from_py_with = crate::convert::robot)] robot: usize) -> f64 {
