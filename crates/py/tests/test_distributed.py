@@ -9,6 +9,7 @@ locally before the scheduler sees a task.
 from __future__ import annotations
 
 import os
+import pickle
 import re
 import signal
 import time
@@ -150,6 +151,21 @@ def test_closed_loop_tracking_equals_local_whatever_the_chunks(client: Client, r
     )
     want = dd.rollout_closed_loop(dd.Unicycle(), circle, np.zeros(3), t, 0.01, robots=n, final_only=True)
     assert same_bits(got.compute(), want)
+
+
+@pytest.mark.parametrize("cls", [dd.CircleReference, dd.FigureEightReference])
+def test_first_robot_shifts_the_phase_index_and_round_trips(cls: Any) -> None:
+    # What a chunk's reference relies on: robot n of the slice is robot first + n.
+    extra = {"radius": 1.0} if cls is dd.CircleReference else {"half_width": 1.0, "half_height": 0.5}
+    whole = cls(center=(0.5, -1.0), angular_rate=0.7, robots=96, **extra)
+    part = cls(center=(0.5, -1.0), angular_rate=0.7, robots=96, first_robot=37, **extra)
+    assert (whole.first_robot, part.first_robot) == (0, 37)
+    assert [part.phase(n) for n in range(10)] == [whole.phase(37 + n) for n in range(10)]
+    assert part.reference(3, 1.25) == whole.reference(40, 1.25)
+    assert pickle.loads(pickle.dumps(part)) == part and part != whole
+    assert "first_robot=37" in repr(part) and "first_robot" not in repr(whole)
+    with pytest.raises(dd.ParameterError, match="first_robot"):
+        cls(center=(0, 0), angular_rate=0.7, robots=96, first_robot=-1, **extra)
 
 
 # --- per-robot parameters and sweeps ----------------------------------------------
