@@ -427,6 +427,21 @@ def test_value_errors_inside_dask_arrays_surface_with_global_robot_indices(clien
     assert "robot 29" in str(local)
 
 
+@pytest.mark.parametrize("per_robot", [True, False], ids=["per-robot control", "shared control"])
+def test_an_inadmissible_control_value_surfaces_as_locally(client: Client, per_robot: bool) -> None:
+    # A duty cycle beyond 100 % is found as the rollout reads the controls: in a task,
+    # whose message must name the row as the local rollout does.
+    motor = dd.PwmMotor(motor=dd.DcMotor.illustrative_soccer(), supply_voltage=6.0)
+    u = np.full((40 if per_robot else 1, 6, 1), 50.0)
+    u[-1, 4, 0] = 150.0
+    x0 = np.zeros((40, 1))
+    local = _capture(lambda: dd.rollout(motor, x0, u, 0.001))
+    lazy = ddd.rollout(motor, x0, u, 0.001, chunks=9)
+    remote = _capture(lazy.compute)
+    assert (type(remote), str(remote)) == (type(local), str(local))
+    assert ("row [39, 4]" if per_robot else "row [0, 4]") in str(local)
+
+
 # --- the user page's example runs as written -----------------------------------------
 
 

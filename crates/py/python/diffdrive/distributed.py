@@ -21,13 +21,14 @@ Kubernetes). Needs the optional extra: ``pip install 'diffdrive[dask]'``.
 Every task is a pure function of its chunk's inputs, so the results are bit-identical
 to the local rollout of the same robots whatever the chunking and the number of
 workers, and a task lost with its worker is simply run again by Dask. Input errors
-that can be known without the data (shapes, dtypes, counts, ``dt``, ``method``,
-``steps``, model and controller classes, model parameters given as NumPy arrays) are
-raised on the client, with the local exception and message, before any task is sent.
-Errors that depend on values held in Dask arrays (an inadmissible control, a
-non-finite state under ``check_finite``, a bad parameter in a Dask parameter array)
-surface from ``compute()`` with the local exception class; robot indices in their
-messages are those of the whole batch.
+that can be known without running the rollout (shapes, dtypes, counts, ``dt``,
+``method``, ``steps``, model and controller classes, each model's step stability,
+model parameters given as NumPy arrays) are raised on the client, with the local
+exception and message, before any task is sent. Errors found in the data as the
+rollout reads it (an inadmissible control value, a non-finite state under
+``check_finite``, a bad value in a Dask parameter array) surface from ``compute()``
+with the local exception class and message, robot indices counted over the whole
+batch; with several such faults, the one reported may be another than locally.
 """
 
 from __future__ import annotations
@@ -327,6 +328,7 @@ class _Static:
     (an object, so that Dask does not look inside it for keys)."""
 
     closed_loop: bool
+    per_robot_control: bool
     controller: Any
     factory: Callable[..., Any] | None
     names: tuple[str, ...]
@@ -418,10 +420,12 @@ _ROW = re.compile(r"row \[(\d+), ")
 _NON_FINITE = re.compile(r"for robot (\d+) at step")
 
 
-def _global_indices(error: Exception, first: int) -> Exception:
-    """``error`` with the chunk's robot indices turned into the whole batch's."""
+def _global_indices(error: Exception, first: int, per_robot_control: bool) -> Exception:
+    """``error`` with the chunk's robot indices turned into the whole batch's (a
+    control row's index only when the controls are per robot: a shared row is row 0
+    in every chunk, as in the whole batch)."""
     message = str(error)
-    for pattern in (_ROW, _NON_FINITE):
+    for pattern in (_ROW, _NON_FINITE) if per_robot_control else (_NON_FINITE,):
         message = pattern.sub(
             lambda m: m.group(0).replace(m.group(1), str(int(m.group(1)) + first), 1), message
         )
@@ -463,7 +467,7 @@ def _run_chunk(static: _Static, first: int, count: int, x0: Any, *rest: Any) -> 
             check_finite=static.check_finite,
         )
     except (ValueError, ArithmeticError) as error:
-        raise _global_indices(error, first) from None
+        raise _global_indices(error, first, static.per_robot_control) from None
 
 
 def _from_robot(controller: Any, first: int) -> Any:
@@ -593,6 +597,7 @@ def rollout(
         graph.models(model)
     static = _Static(
         closed_loop=False,
+        per_robot_control=c_rows == robots > 1,
         controller=None,
         factory=factory,
         names=tuple(model.parameters) if isinstance(model, PerRobot) else (),
@@ -669,6 +674,7 @@ def rollout_closed_loop(
     graph.models(model)
     static = _Static(
         closed_loop=True,
+        per_robot_control=False,
         controller=controller,
         factory=None,
         names=(),
