@@ -277,11 +277,13 @@ def robots_per_chunk(
     A robot's share of a task's memory is its output row, ``(steps + 1)·state_size``
     float64 (``state_size`` with ``final_only``), plus ``input_bytes_per_robot`` (its
     per-robot control and initial state). ``chunk_bytes`` defaults to Dask's
-    ``array.chunk-size`` setting (128 MiB unless configured). The rollout itself takes
-    a few milliseconds per million robot-steps, far above Dask's per-task overhead
-    (about a millisecond) once a chunk holds more than a few thousand robot-steps: a
-    memory bound is the one that matters, and ``docs/distributed.md`` gives the
-    measurements behind it.
+    ``array.chunk-size`` setting (128 MiB unless configured).
+
+    This is the memory bound only. A chunk should also hold at least 20·τ·R
+    robot-steps (τ Dask's per-task overhead, R a worker's rollout rate), about
+    10⁷–2·10⁷, so that scheduling costs at most 5 %. With ``final_only`` the memory
+    bound is far above that; for long trajectories it can be below, and ``chunks=``
+    should then be given (``docs/distributed.md`` has the measurements).
     """
     if chunk_bytes is None:
         chunk_bytes = dask.config.get("array.chunk-size")
