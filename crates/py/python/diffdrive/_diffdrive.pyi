@@ -1153,7 +1153,7 @@ class CircleReference:
     of robots the start phases ``phi_n = 2 pi n / robots`` are spread over.
     """
 
-    def __new__(cls, *, center: _Vector, radius: float, angular_rate: float, robots: int) -> CircleReference: ...
+    def __new__(cls, *, center: _Vector, radius: float, angular_rate: float, robots: int, first_robot: int = 0) -> CircleReference: ...
     @property
     def center(self) -> tuple[float, float]:
         """Centre (x, y), m."""
@@ -1166,6 +1166,12 @@ class CircleReference:
     @property
     def robots(self) -> int:
         """Number of robots the phases are spread over."""
+    @property
+    def first_robot(self) -> int:
+        """Index in the formation of the batch's robot 0: robot ``n`` of a rollout gets
+        the phase of robot ``first_robot + n`` (0 for a whole formation; set for one
+        slice of it rolled out on its own).
+        """
     def phase(self, robot: int) -> float:
         """Start phase ``phi_n = 2 pi n / robots`` of robot ``robot``, rad."""
     def reference(self, robot: int, t: float) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -1185,7 +1191,7 @@ class FigureEightReference:
     > 0), ``angular_rate`` Omega (rad/s), ``robots`` (≥ 1).
     """
 
-    def __new__(cls, *, center: _Vector, half_width: float, half_height: float, angular_rate: float, robots: int) -> FigureEightReference: ...
+    def __new__(cls, *, center: _Vector, half_width: float, half_height: float, angular_rate: float, robots: int, first_robot: int = 0) -> FigureEightReference: ...
     @property
     def center(self) -> tuple[float, float]:
         """Centre (x, y), m."""
@@ -1201,6 +1207,12 @@ class FigureEightReference:
     @property
     def robots(self) -> int:
         """Number of robots the phases are spread over."""
+    @property
+    def first_robot(self) -> int:
+        """Index in the formation of the batch's robot 0: robot ``n`` of a rollout gets
+        the phase of robot ``first_robot + n`` (0 for a whole formation; set for one
+        slice of it rolled out on its own).
+        """
     def phase(self, robot: int) -> float:
         """Start phase of robot ``robot``, rad."""
     def reference(self, robot: int, t: float) -> tuple[tuple[float, float], tuple[float, float]]:
