@@ -15,7 +15,7 @@
 //! | §8 feedback linearisation of the hand point | [`hand_point`] |
 //! | §9 UAV emulation | [`uav`] |
 //! | integrators | [`integrate`], [`adaptive`] |
-//! | batched rollouts | [`rollout`] |
+//! | batched rollouts | [`rollout`]; their benchmark workloads: [`benchmarks`] |
 #![warn(missing_docs)]
 
 pub mod adaptive;
@@ -36,6 +36,9 @@ pub mod uav;
 
 #[doc = include_str!("../doc/errata.md")]
 pub mod errata {}
+
+#[doc = include_str!("../doc/benchmarks.md")]
+pub mod benchmarks {}
 
 pub use error::{Error, Result};
 pub use integrate::{Dynamics, Euler, Exact, ExactStep, FixedStep, Input, Rk4, State};
