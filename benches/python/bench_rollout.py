@@ -81,7 +81,8 @@ modes); on a disagreement the script stops with exit status 1 before anything is
 timed. Then each entry gets a warm-up call and is timed over the whole call a user
 makes (output allocation included, input generation excluded): the median (or best,
 ``--stat best``) of at least ``--repeat`` calls, more (up to 100) while they took
-under ``--min-time`` seconds. Figures are million robot-steps per second (N*T / time).
+under ``--min-time`` seconds, fewer (marked ``*``; the slow NumPy entries) once they
+took over ``--max-time`` seconds. Figures are million robot-steps per second (N*T / time).
 ``--quick`` (N = 256, T = 100) checks agreement only; it is the smoke test of
 ``make test``.
 
@@ -1411,13 +1412,18 @@ def numba_factory():
 
 
 def time_calls(
-    run: Callable[[], object], repeat: int, min_time: float, stat: str
+    run: Callable[[], object], repeat: int, min_time: float, max_time: float, stat: str
 ) -> tuple[float, int]:
     """The median (or best) of at least `repeat` calls, more while the calls so far
-    took under `min_time` seconds (at most 100). Returns (seconds, calls)."""
+    took under `min_time` seconds (at most 100), fewer (at least one) once they took
+    over `max_time` seconds. Returns (seconds, calls)."""
     times: list[float] = []
     spent = 0.0
-    while len(times) < repeat or (spent < min_time and len(times) < 100):
+    while len(times) < 100:
+        if len(times) >= repeat and spent >= min_time:
+            break
+        if times and spent >= max_time:
+            break
         start = time.perf_counter()
         run()
         elapsed = time.perf_counter() - start
@@ -1557,6 +1563,13 @@ def main() -> int:
         help="keep timing an entry (up to 100 calls) until its calls took this long (s)",
     )
     parser.add_argument(
+        "--max-time",
+        type=float,
+        default=30.0,
+        help="stop timing an entry (after at least one call) once its calls took this "
+        "long (s); such entries are marked *",
+    )
+    parser.add_argument(
         "--stat",
         choices=("median", "best"),
         default="median",
@@ -1621,7 +1634,8 @@ def main() -> int:
     print()
     print(
         f"# M robot-steps/s = N*T / time / 1e6, time the {args.stat} of >= {args.repeat} calls "
-        f"(more, up to 100, until {args.min_time:g} s spent) after a warm-up call"
+        f"(more, up to 100, until {args.min_time:g} s spent; * fewer, after "
+        f"{args.max_time:g} s) after a warm-up call"
     )
     impls = list(runners)
     width = max(len(n) for n in names)
@@ -1646,10 +1660,12 @@ def main() -> int:
                     cells.append(f"{'-':>9}")
                     continue
                 call()  # warm-up
-                seconds, _ = time_calls(call, args.repeat, args.min_time, args.stat)
+                seconds, calls = time_calls(
+                    call, args.repeat, args.min_time, args.max_time, args.stat
+                )
                 rate = robots * steps / seconds / 1e6
                 rates[(wname, mode, name)] = rate
-                cells.append(f"{rate:9.1f}")
+                cells.append(f"{rate:9.1f}" if calls >= args.repeat else f"{rate:8.1f}*")
             dd_rate = rates[(wname, mode, "diffdrive")]
             row = f"| {wname:{width}} | {mode:4} | " + " | ".join(cells)
             for other, _ in ratios:
