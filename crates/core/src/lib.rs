@@ -17,7 +17,7 @@
 //! | §9 UAV emulation | [`uav`] |
 //! | integrators | [`integrate`], [`adaptive`] |
 //! | one model body for one robot and for SIMD lanes | [`lanes`] |
-//! | batched rollouts | [`rollout`] |
+//! | batched rollouts | [`rollout`]; their benchmark workloads: [`benchmarks`] |
 #![warn(missing_docs)]
 
 pub mod adaptive;
@@ -42,6 +42,9 @@ pub mod models {}
 
 #[doc = include_str!("../doc/errata.md")]
 pub mod errata {}
+
+#[doc = include_str!("../doc/benchmarks.md")]
+pub mod benchmarks {}
 
 // The crate's README (its crates.io page) is compiled and run as a doctest.
 #[cfg(doctest)]
