@@ -198,7 +198,7 @@ impl DormandPrince {
         t1: f64,
     ) -> Result<Solution<NX>>
     where
-        M: Dynamics<NX, NU> + ?Sized,
+        M: Dynamics<NX, NU>,
     {
         let mut run = self.start(model, state, input, t0, &[t1], "t1")?;
         run.advance_to(self, model, input, t1)?;
@@ -223,7 +223,7 @@ impl DormandPrince {
         times: &[f64],
     ) -> Result<Vec<State<NX>>>
     where
-        M: Dynamics<NX, NU> + ?Sized,
+        M: Dynamics<NX, NU>,
     {
         let mut run = self.start(model, state, input, t0, times, "times")?;
         let mut out = Vec::with_capacity(times.len());
@@ -247,7 +247,7 @@ impl DormandPrince {
         name: &'static str,
     ) -> Result<Run<NX>>
     where
-        M: Dynamics<NX, NU> + ?Sized,
+        M: Dynamics<NX, NU>,
     {
         let t0 = check::finite("t0", t0)?;
         for &x in state.iter() {
@@ -303,7 +303,7 @@ impl DormandPrince {
         span: f64,
     ) -> f64
     where
-        M: Dynamics<NX, NU> + ?Sized,
+        M: Dynamics<NX, NU>,
     {
         let scale = run.state.map(|x| self.atol + self.rtol * x.abs());
         let d0 = rms_scaled(&run.state, &scale);
@@ -365,7 +365,7 @@ impl<const NX: usize> Run<NX> {
         t_end: f64,
     ) -> Result<()>
     where
-        M: Dynamics<NX, NU> + ?Sized,
+        M: Dynamics<NX, NU>,
     {
         while self.t < t_end {
             if self.steps + self.rejected >= method.max_steps {
@@ -431,7 +431,7 @@ impl<const NX: usize> Run<NX> {
         h: f64,
     ) -> (State<NX>, State<NX>, f64)
     where
-        M: Dynamics<NX, NU> + ?Sized,
+        M: Dynamics<NX, NU>,
     {
         let x = &self.state;
         let k1 = self.derivative;

@@ -403,7 +403,7 @@ impl<Ref: HandReference> Controller<3, 2> for HandTracker<Ref> {
     const HEADING: Option<usize> = Some(2);
 
     #[inline(always)]
-    fn params<'a, R: Real>(&'a self, robots: &[usize]) -> Ref::Params<R> {
+    fn params<R: Real>(&self, robots: &[usize]) -> Ref::Params<R> {
         self.reference.params(robots)
     }
     /// `u = ż_d + K (z_d − z)`, `(v, ω) = T(ψ)⁻¹ u`.

@@ -479,6 +479,8 @@ where
 ///
 /// # Errors
 /// As [`check_stable_step`], naming the controller's rate in the reason.
+// Negated comparisons: a NaN limit or step refuses too.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn check_stable_closed_loop<S, M, C, const NX: usize, const NU: usize>(
     method: S,
     model: &M,
@@ -513,6 +515,7 @@ where
     Ok(())
 }
 
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn check_rate<S, M, const NX: usize, const NU: usize>(
     rate: f64,
     dt: f64,

@@ -58,10 +58,10 @@
 //!
 //! # One engine for every model
 //! The engine knows no model: it runs any [`Dynamics`] with any [`FixedStep`]
-//! method ([`Euler`](crate::Euler), [`Rk4`], [`Exact`](crate::Exact)), open loop or
+//! method ([`Euler`](crate::Euler), [`Rk4`](crate::Rk4), [`Exact`](crate::Exact)), open loop or
 //! under any [`Controller`], on blocks of robots in lock-step, each robot one lane of
 //! a [`Lanes<8>`](crate::lanes::Lanes) (see [`crate::lanes`]). A model written against
-//! [`Real`](crate::lanes::Real) — the library's or a user's — gets the SIMD path
+//! [`Real`] — the library's or a user's — gets the SIMD path
 //! without any code of its own here; per-robot parameters are gathered into lanes once
 //! per block.
 //!

@@ -737,7 +737,7 @@ impl<H: HeadingCommand> Controller<3, 2> for GuidedUav<H> {
     const HEADING: Option<usize> = Some(2);
 
     #[inline(always)]
-    fn params<'a, R: Real>(&'a self, robots: &[usize]) -> H::Params<R> {
+    fn params<R: Real>(&self, robots: &[usize]) -> H::Params<R> {
         self.law.params(robots)
     }
     /// The `(v, ω)` of [`UavEmulator::command`] for the law's request.

@@ -13,6 +13,10 @@
 //! it is the SIMD path, compiled once per instruction set ([`Level`]) and chosen at
 //! run time; with `f64` (one lane) it is the scalar reference path.
 
+// Lane and step loops index several same-length arrays at once (states, tiles,
+// per-lane failures); iterator chains over zipped arrays obscure that.
+#![allow(clippy::needless_range_loop)]
+
 use std::marker::PhantomData;
 
 use super::dispatch::Level;
@@ -41,7 +45,7 @@ pub(super) struct NoController;
 
 impl<const NX: usize, const NU: usize> Controller<NX, NU> for NoController {
     type Params<'a, R: Real> = ();
-    fn params<'a, R: Real>(&'a self, _: &[usize]) {}
+    fn params<R: Real>(&self, _: &[usize]) {}
     fn eval<R: Real>(&self, _: &(), _: f64, _: &[R; NX], _: &SinCos<R>) -> [R; NU] {
         [R::splat(f64::NAN); NU]
     }
