@@ -579,8 +579,10 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 ///         to write into (no allocation); it is returned.
 ///     steps: T, the number of steps; by default the length of the control's step
 ///         axis. When given, that axis must be T or 1 (one input held for all T).
-///     check_finite: stop at the first NaN or infinity and raise
-///         ``NonFiniteStateError`` naming the robot and the step.
+///     check_finite: (default on) stop when a state becomes NaN, infinite or larger
+///         than 1e10 in magnitude and raise ``NonFiniteStateError`` naming the
+///         robot, the step, the component, its value and the likely cause
+///         (checked every 32 steps, then replayed to find the step: under 1 %).
 ///
 /// Returns:
 ///     float64 array of shape (N, T + 1, nx), row 0 the initial states (mode A),
@@ -595,9 +597,16 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 ///         integer, or an output too large to allocate.
 ///     TypeError: a ``model`` that is not (a sequence of) one of the model
 ///         classes above, or arrays of a dtype that is not real.
-///     NonFiniteStateError: with ``check_finite``, a state became NaN or infinite.
-///     KeyboardInterrupt: Ctrl-C during a long rollout (the output is then
-///         unspecified).
+///     NonFiniteStateError: with ``check_finite``, a state diverged.
+///     ParameterError: a control row the model refuses (e.g. a duty beyond
+///         ±100 %), found when the rollout reads it, naming ``controls[n, k]``.
+///     KeyboardInterrupt: Ctrl-C during a long rollout.
+///
+/// An error raised before the first step leaves ``out=`` as it was; one raised
+/// during the run (divergence, an inadmissible control, Ctrl-C) fills it with NaN.
+/// Every model takes the SIMD path (blocks of 8 robots in lock-step, AVX-512, AVX2
+/// or SSE2 chosen at run time; ``DIFFDRIVE_SIMD=avx2|portable`` lowers it), with
+/// results identical for every instruction set and thread count.
 #[pyfunction]
 #[pyo3(signature = (
     model,
@@ -678,8 +687,9 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
 ///     final_only: return only the final states, shape (N, 3).
 ///     out: a C-contiguous, writeable float64 array of exactly the result's shape
 ///         to write into; it is returned.
-///     check_finite: stop at the first NaN or infinity and raise
-///         ``NonFiniteStateError``.
+///     check_finite: (default on) stop when a state becomes NaN, infinite or larger
+///         than 1e10 in magnitude and raise ``NonFiniteStateError`` naming the
+///         robot, the step, the component, its value and the likely cause.
 ///     robots: N, when neither ``model`` nor ``initial_state`` gives it (they
 ///         must agree with it when they do).
 ///
@@ -693,7 +703,9 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
 ///         a non-negative integer.
 ///     TypeError: a controller or model the library does not know, or arrays of
 ///         a dtype that is not real.
-///     NonFiniteStateError: with ``check_finite``, a state became NaN or infinite.
+///     NonFiniteStateError: with ``check_finite``, a state diverged.
+///     ParameterError: also a step the closed loop cannot follow: the controller's
+///         rate (e.g. a tracker's gain K) times ``dt`` beyond the method's bound.
 ///     KeyboardInterrupt: Ctrl-C during a long rollout.
 #[pyfunction]
 #[pyo3(signature = (
