@@ -13,7 +13,7 @@
 use std::ops::{Deref, DerefMut};
 
 #[cfg_attr(
-    not(all(target_os = "linux", target_arch = "x86_64")),
+    not(all(target_os = "linux", target_arch = "x86_64", not(miri))),
     allow(dead_code)
 )]
 /// Outputs from this size (bytes) up are mapped on huge pages: below it the faults
@@ -34,14 +34,14 @@ pub struct OutputBuffer {
 
 enum Storage {
     Heap(Vec<f64>),
-    #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+    #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
     Mapped(map::Mapping),
 }
 
 impl OutputBuffer {
     /// `len` zeros.
     pub(crate) fn zeroed(len: usize) -> Self {
-        #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+        #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
         if len.saturating_mul(8) >= MAP_FROM_BYTES
             && let Some(mapping) = map::Mapping::zeroed(len)
         {
@@ -59,7 +59,7 @@ impl OutputBuffer {
     pub fn is_mapped(&self) -> bool {
         match self.storage {
             Storage::Heap(_) => false,
-            #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+            #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
             Storage::Mapped(_) => true,
         }
     }
@@ -68,7 +68,7 @@ impl OutputBuffer {
     pub fn into_vec(self) -> Vec<f64> {
         match self.storage {
             Storage::Heap(v) => v,
-            #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+            #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
             Storage::Mapped(m) => m.as_slice().to_vec(),
         }
     }
@@ -79,7 +79,7 @@ impl Deref for OutputBuffer {
     fn deref(&self) -> &[f64] {
         match &self.storage {
             Storage::Heap(v) => v,
-            #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+            #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
             Storage::Mapped(m) => m.as_slice(),
         }
     }
@@ -89,7 +89,7 @@ impl DerefMut for OutputBuffer {
     fn deref_mut(&mut self) -> &mut [f64] {
         match &mut self.storage {
             Storage::Heap(v) => v,
-            #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+            #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
             Storage::Mapped(m) => m.as_mut_slice(),
         }
     }
@@ -120,118 +120,56 @@ impl std::fmt::Debug for OutputBuffer {
     }
 }
 
-#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+#[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
 mod map {
-    use std::ffi::{c_int, c_void};
-    use std::ptr::NonNull;
+    //! The mapping itself comes from `memmap2` (anonymous private memory, the
+    //! `madvise` advice); what is left here is the 2 MiB alignment and the view of
+    //! the bytes as `f64`.
+    use memmap2::{Advice, MmapMut, MmapOptions};
 
-    // The Linux x86-64 ABI values (asm-generic/mman-common.h).
-    const PROT_READ: c_int = 0x1;
-    const PROT_WRITE: c_int = 0x2;
-    const MAP_PRIVATE: c_int = 0x02;
-    const MAP_ANONYMOUS: c_int = 0x20;
-    const MADV_HUGEPAGE: c_int = 14;
-    const MAP_FAILED: *mut c_void = !0usize as *mut c_void;
-
-    /// The base and the transparent huge page sizes of x86-64.
-    const PAGE: usize = 4 << 10;
+    /// The transparent huge page size of x86-64.
     const HUGE_PAGE: usize = 2 << 20;
 
-    unsafe extern "C" {
-        fn mmap(
-            addr: *mut c_void,
-            len: usize,
-            prot: c_int,
-            flags: c_int,
-            fd: c_int,
-            offset: i64,
-        ) -> *mut c_void;
-        fn munmap(addr: *mut c_void, len: usize) -> c_int;
-        fn madvise(addr: *mut c_void, len: usize, advice: c_int) -> c_int;
-    }
-
-    /// An anonymous private mapping of `len` `f64`, 2 MiB aligned, owned.
+    /// An anonymous private mapping holding `len` `f64` from a 2 MiB boundary, owned.
     pub(super) struct Mapping {
-        ptr: NonNull<f64>,
+        /// The whole reservation: the buffer plus up to 2 MiB before it, to align it.
+        /// The bytes outside the buffer are never touched, so they take no memory.
+        map: MmapMut,
+        /// Byte offset of the buffer in `map`: `map.as_ptr() + offset` is a multiple
+        /// of 2 MiB.
+        offset: usize,
         len: usize,
-        /// Mapped bytes (from `ptr`), a whole number of pages.
-        bytes: usize,
     }
-
-    // SAFETY: the mapping is owned memory reached only through this value (as a
-    // `Vec<f64>` is), so moving it to or sharing `&` of it between threads is fine.
-    unsafe impl Send for Mapping {}
-    // SAFETY: as above; `&Mapping` only gives `&[f64]`.
-    unsafe impl Sync for Mapping {}
 
     impl Mapping {
-        /// `len ≥ 1` zeros, or `None` when the OS refuses the mapping.
+        /// `len` zeros, or `None` when the OS refuses the mapping.
         pub(super) fn zeroed(len: usize) -> Option<Self> {
-            // Whole base pages: a partial huge page at the end stays on base pages, so
-            // the resident size never exceeds the output by more than 4 KiB.
-            let bytes = len.checked_mul(8)?.checked_next_multiple_of(PAGE)?;
+            let bytes = len.checked_mul(8)?;
             let reserve = bytes.checked_add(HUGE_PAGE)?;
-            // SAFETY: a fresh anonymous mapping (no address hint, no file) aliases no
-            // Rust memory; the result is checked against MAP_FAILED.
-            let raw = unsafe {
-                mmap(
-                    std::ptr::null_mut(),
-                    reserve,
-                    PROT_READ | PROT_WRITE,
-                    MAP_PRIVATE | MAP_ANONYMOUS,
-                    -1,
-                    0,
-                )
-            };
-            if raw == MAP_FAILED || raw.is_null() {
-                return None;
-            }
-            // Trim the reservation to a range starting on a 2 MiB boundary, so that every
-            // whole 2 MiB of the buffer can be a huge page.
-            let start = raw as usize;
-            let head = start.next_multiple_of(HUGE_PAGE) - start;
-            let tail = reserve - head - bytes;
-            // SAFETY: both ranges lie inside the mapping just made, page aligned (mmap
-            // returns page-aligned memory; `head`, `bytes` are multiples of 4 KiB),
-            // and nothing refers to them. A failed unmap only leaks address space.
-            unsafe {
-                if head > 0 {
-                    munmap(raw, head);
-                }
-                if tail > 0 {
-                    munmap(raw.cast::<u8>().add(head + bytes).cast(), tail);
-                }
-            }
-            // SAFETY: `start + head` is inside the mapping, hence non-null.
-            let ptr = unsafe { raw.cast::<u8>().add(head) };
-            // SAFETY: advice on our own mapping; a refusal (huge pages disabled) leaves
-            // ordinary pages, which is fine.
-            unsafe { madvise(ptr.cast(), bytes, MADV_HUGEPAGE) };
-            Some(Self {
-                ptr: NonNull::new(ptr.cast::<f64>())?,
-                len,
-                bytes,
-            })
+            let mut map = MmapOptions::new().len(reserve).map_anon().ok()?;
+            let start = map.as_mut_ptr() as usize;
+            let offset = start.checked_next_multiple_of(HUGE_PAGE)? - start;
+            // A refusal (huge pages disabled, an old kernel) leaves ordinary pages,
+            // which is fine: the advice only changes the fault granularity.
+            let _ = map.advise_range(Advice::HugePage, offset, bytes);
+            Some(Self { map, offset, len })
         }
 
         pub(super) fn as_slice(&self) -> &[f64] {
-            // SAFETY: `ptr` is 2 MiB (so 8-byte) aligned, points to `bytes ≥ 8 len`
-            // readable bytes owned by `self`, zero-filled by the kernel (all-zero bits
-            // are the f64 0.0) or written since as f64.
-            unsafe { std::slice::from_raw_parts(self.ptr.as_ptr(), self.len) }
+            let bytes = &self.map[self.offset..self.offset + 8 * self.len];
+            // SAFETY: `bytes` is a borrow of `8 * len` bytes of the mapping owned by
+            // `self` (the range is in bounds: `zeroed` reserved `offset + 8 len`
+            // bytes and more, and the index above checks it), starting on a 2 MiB
+            // (so 8-byte) boundary; every bit pattern is a valid `f64`, and the
+            // kernel zero-filled the pages (0.0). The slice borrows `self`.
+            unsafe { std::slice::from_raw_parts(bytes.as_ptr().cast::<f64>(), self.len) }
         }
 
         pub(super) fn as_mut_slice(&mut self) -> &mut [f64] {
-            // SAFETY: as in `as_slice`, and `&mut self` makes the borrow unique.
-            unsafe { std::slice::from_raw_parts_mut(self.ptr.as_ptr(), self.len) }
-        }
-    }
-
-    impl Drop for Mapping {
-        fn drop(&mut self) {
-            // SAFETY: the range is exactly what `zeroed` kept mapped, and no borrow of
-            // it outlives `self`.
-            unsafe { munmap(self.ptr.as_ptr().cast(), self.bytes) };
+            let bytes = &mut self.map[self.offset..self.offset + 8 * self.len];
+            // SAFETY: as in `as_slice`; the slice is made from a unique borrow of the
+            // bytes (from `&mut self`), so it is the only access while it lives.
+            unsafe { std::slice::from_raw_parts_mut(bytes.as_mut_ptr().cast::<f64>(), self.len) }
         }
     }
 }
@@ -263,7 +201,7 @@ mod tests {
         }
     }
 
-    #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+    #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
     #[test]
     fn large_buffers_are_huge_page_aligned_mappings() {
         let b = OutputBuffer::zeroed(MAP_FROM_BYTES / 8);
