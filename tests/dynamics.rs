@@ -574,3 +574,36 @@ fn fastest_rate_is_never_nan() {
     assert!(!rate.is_nan(), "{rate}");
     assert!(diffdrive::integrate::check_stable_step(Rk4, &model, 1e-3).is_err());
 }
+
+/// Issue 11, item 5: a chassis whose force map or mass matrix would overflow is
+/// refused, naming the parameter given; so is a wheel drive whose gain overflows.
+#[test]
+fn chassis_with_derived_quantities_out_of_range_names_the_parameter() {
+    for (args, name) in [
+        ((5e-324, 0.004, R, B), "mass"),
+        ((MASS, 5e-324, R, B), "yaw_inertia"),
+        ((MASS, 0.004, 5e-324, B), "wheel_radius"),
+        ((MASS, 0.004, 1e200, B), "wheel_radius"),
+        ((MASS, 1e308, R, 1e-10), "yaw_inertia"),
+    ] {
+        match Chassis::new(args.0, args.1, args.2, args.3) {
+            Err(diffdrive::Error::Invalid {
+                name: got, rule, ..
+            }) => {
+                assert_eq!(got, name, "{args:?}: {rule}")
+            }
+            other => panic!("{args:?}: {other:?}"),
+        }
+    }
+    let motor = diffdrive::motor::DcMotor::new(diffdrive::motor::DcMotorParams {
+        resistance: 1e-300,
+        torque_constant: 1e10,
+        load_inertia: 1e20,
+        ..diffdrive::motor::DcMotorParams::illustrative_soccer()
+    })
+    .unwrap();
+    match WheelDrive::from_motor(&motor, 1e-5) {
+        Err(diffdrive::Error::Invalid { name, .. }) => assert_eq!(name, "motor.resistance"),
+        other => panic!("{other:?}"),
+    }
+}

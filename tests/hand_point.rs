@@ -183,3 +183,38 @@ fn hand_point_plant_heading_follows_internal_dynamics() {
     assert!((d[2] - expected).abs() < 1e-14);
     assert!((hand.heading_rate(0.8, &u) - expected).abs() < 1e-14);
 }
+
+/// Issue 11, item 5: lengths whose reciprocal or products overflow are refused at
+/// construction, naming the parameter (each of these made every output NaN).
+#[test]
+fn lengths_whose_derived_quantities_overflow_are_refused_by_name() {
+    for offset in [5e-324, -5e-324, 1e308, -1e308, 1e200] {
+        match HandPoint::new(offset) {
+            Err(Error::Invalid { name, .. }) => assert_eq!(name, "offset"),
+            other => panic!("offset {offset}: {other:?}"),
+        }
+    }
+    let center = Vector2::zeros();
+    match CircleReference::new(center, 1e308, 0.5, 1) {
+        Err(Error::Invalid { name, .. }) => assert_eq!(name, "radius"),
+        other => panic!("radius 1e308: {other:?}"),
+    }
+    match CircleReference::new(center, 1e150, 1e200, 1) {
+        Err(Error::Invalid { name, .. }) => assert_eq!(name, "angular_rate"),
+        other => panic!("radius · rate overflow: {other:?}"),
+    }
+    match FigureEightReference::new(center, 1e308, 1.0, 0.5, 1) {
+        Err(Error::Invalid { name, .. }) => assert_eq!(name, "half_width"),
+        other => panic!("half_width 1e308: {other:?}"),
+    }
+    // The bounds are 2^±511: inside, accepted; the tracker then stays finite.
+    assert!(HandPoint::new(1e-150).is_ok() && HandPoint::new(-1e150).is_ok());
+    let tracker = HandTracker::new(
+        HandPoint::new(1e150).unwrap(),
+        Vector2::new(2.0, 2.0),
+        CircleReference::new(center, 1e150, 0.5, 1).unwrap(),
+    )
+    .unwrap();
+    let u = tracker.control(0, 0.3, &State::<3>::new(1.0, 2.0, 0.4));
+    assert!(u.iter().all(|x| x.is_finite()), "{u:?}");
+}

@@ -320,3 +320,52 @@ proptest! {
         }
     }
 }
+
+/// Issue 11, item 5: a parameter whose derived constants are not finite is refused,
+/// naming the parameter given (it used to name the derived `k1`).
+#[test]
+fn derived_constants_that_overflow_name_the_parameter_given() {
+    let base = DcMotorParams::illustrative_soccer();
+    let cases = [
+        (
+            DcMotorParams {
+                resistance: 5e-324,
+                ..base
+            },
+            "resistance",
+        ),
+        (
+            DcMotorParams {
+                torque_constant: 1e308,
+                ..base
+            },
+            "torque_constant",
+        ),
+        (
+            DcMotorParams {
+                speed_constant: 1e300,
+                gear_ratio: 1e10,
+                ..base
+            },
+            "speed_constant",
+        ),
+    ];
+    for (params, name) in cases {
+        match DcMotor::new(params) {
+            Err(Error::Invalid {
+                name: got, rule, ..
+            }) => {
+                assert_eq!(got, name, "{rule}");
+                assert!(rule.contains("derived"), "{rule}");
+            }
+            other => panic!("{name}: expected Invalid naming it, got {other:?}"),
+        }
+    }
+    // Extreme but representable constants are still accepted.
+    let m = DcMotor::new(DcMotorParams {
+        resistance: 1e-100,
+        ..base
+    })
+    .unwrap();
+    assert!(m.k1().is_finite() && m.k2().is_finite());
+}

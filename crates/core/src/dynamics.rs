@@ -33,7 +33,7 @@
 use nalgebra::Matrix2;
 
 use crate::battery::STANDARD_GRAVITY;
-use crate::error::{Result, check};
+use crate::error::{Error, Result, check};
 use crate::integrate::{Dynamics, Input, State};
 use crate::kinematics::WheelGeometry;
 use crate::motor::DcMotor;
@@ -55,13 +55,43 @@ impl Chassis {
     ///
     /// # Errors
     /// [`Error::NotFinite`](crate::Error::NotFinite) or
-    /// [`Error::NotPositive`](crate::Error::NotPositive) naming the parameter.
+    /// [`Error::NotPositive`](crate::Error::NotPositive) naming the parameter;
+    /// [`Error::Invalid`](crate::Error::Invalid) naming the most extreme parameter
+    /// when a derived quantity (`1/M`, `b/J`, `J/b`, `1/r`, `r² M`, `r² J/b²`)
+    /// overflows or underflows.
     pub fn new(mass: f64, yaw_inertia: f64, wheel_radius: f64, half_track: f64) -> Result<Self> {
+        let (m, j, r, b) = (
+            check::positive("mass", mass)?,
+            check::positive("yaw_inertia", yaw_inertia)?,
+            check::positive("wheel_radius", wheel_radius)?,
+            check::positive("half_track", half_track)?,
+        );
+        let inputs = [
+            ("mass", m),
+            ("yaw_inertia", j),
+            ("wheel_radius", r),
+            ("half_track", b),
+        ];
+        // What the force map, the rim force and the coupled mass matrix compute.
+        for (quantity, formula, value) in [
+            ("1/M", "1 / mass", 1.0 / m),
+            ("b/J", "half_track / yaw_inertia", b / j),
+            ("J/b", "yaw_inertia / half_track", j / b),
+            ("1/r", "1 / wheel_radius", 1.0 / r),
+            ("r² M", "wheel_radius² · mass", r * r * m),
+            (
+                "r² J/b²",
+                "wheel_radius² · yaw_inertia / half_track²",
+                r * r * j / (b * b),
+            ),
+        ] {
+            check::derived_positive(quantity, formula, value, &inputs)?;
+        }
         Ok(Self {
-            mass: check::positive("mass", mass)?,
-            yaw_inertia: check::positive("yaw_inertia", yaw_inertia)?,
-            wheel_radius: check::positive("wheel_radius", wheel_radius)?,
-            half_track: check::positive("half_track", half_track)?,
+            mass: m,
+            yaw_inertia: j,
+            wheel_radius: r,
+            half_track: b,
         })
     }
     /// Robot mass `M`, kg.
@@ -167,7 +197,9 @@ impl WheelDrive {
     ///
     /// # Errors
     /// [`Error::NotFinite`](crate::Error::NotFinite) or
-    /// [`Error::Negative`](crate::Error::Negative) naming `hub_and_wheel_inertia`.
+    /// [`Error::Negative`](crate::Error::Negative) naming `hub_and_wheel_inertia`;
+    /// [`Error::Invalid`](crate::Error::Invalid) naming it or the most extreme motor
+    /// parameter when `J_e`, `a` or `c` overflows (or `a` underflows to 0).
     pub fn from_motor(motor: &DcMotor, hub_and_wheel_inertia: f64) -> Result<Self> {
         let wheel = check::non_negative("hub_and_wheel_inertia", hub_and_wheel_inertia)?;
         let (kg, ki, r) = (
@@ -175,11 +207,38 @@ impl WheelDrive {
             motor.torque_constant(),
             motor.resistance(),
         );
-        Self::new(
-            wheel + kg * kg * motor.rotor_inertia(),
+        let inputs = [
+            ("hub_and_wheel_inertia", wheel),
+            ("motor.gear_ratio", kg),
+            ("motor.torque_constant", ki),
+            ("motor.resistance", r),
+            ("motor.rotor_inertia", motor.rotor_inertia()),
+        ];
+        let inertia = wheel + kg * kg * motor.rotor_inertia();
+        if !inertia.is_finite() {
+            return Err(Error::Invalid {
+                name: "hub_and_wheel_inertia",
+                value: wheel,
+                rule: format!(
+                    "makes the effective inertia hub_and_wheel_inertia + gear_ratio² · \
+                     rotor_inertia = {inertia:e}, which must be finite"
+                ),
+            });
+        }
+        let gain = check::derived_positive(
+            "voltage gain",
+            "motor.gear_ratio · motor.torque_constant / motor.resistance",
             kg * ki / r,
-            kg * kg * ki * motor.speed_constant() / r + motor.viscous_friction(),
-        )
+            &inputs,
+        )?;
+        let damping = kg * kg * ki * motor.speed_constant() / r + motor.viscous_friction();
+        check::derived_positive(
+            "damping",
+            "motor.gear_ratio² · torque_constant · speed_constant / resistance + viscous_friction",
+            damping,
+            &inputs,
+        )?;
+        Self::new(inertia, gain, damping)
     }
     /// Net torque `a e − c ω` (N·m) the drive delivers at the output shaft at
     /// terminal `voltage` `e` (V) and wheel speed `ω` (rad/s) (MODELS.md §4).

@@ -205,6 +205,69 @@ pub mod check {
         }
     }
 
+    /// Smallest magnitude [`length`] accepts, `2^-511` (about 1.5e-154).
+    pub const MIN_LENGTH: f64 = 1.4916681462400413e-154;
+    /// Largest magnitude [`length`] accepts, `2^511` (about 6.7e153).
+    pub const MAX_LENGTH: f64 = 6.703903964971299e153;
+
+    /// A length (or another scale) that enters products and quotients with other
+    /// such scales: finite, non-zero, and with `|value|` in
+    /// [[`MIN_LENGTH`], [`MAX_LENGTH`]], so that its square, its reciprocal and the
+    /// product of two such values stay finite and non-zero. (At `5e-324` the
+    /// reciprocal is infinite; at `1e308` a sum of two terms of its size is.)
+    pub fn length(name: &'static str, value: f64) -> Result<f64> {
+        non_zero(name, value)?;
+        if (MIN_LENGTH..=MAX_LENGTH).contains(&value.abs()) {
+            Ok(value)
+        } else {
+            Err(Error::Invalid {
+                name,
+                value,
+                rule: format!(
+                    "|{name}| must lie in [{MIN_LENGTH:e}, {MAX_LENGTH:e}] (2^-511 to 2^511), \
+                     so that its square, its reciprocal and its products stay finite"
+                ),
+            })
+        }
+    }
+
+    /// A quantity derived from validated parameters must be finite and `> 0`;
+    /// otherwise the error names the parameter the user gave rather than the
+    /// derived one: of `inputs` (name, value), the one furthest from 1 in magnitude
+    /// (`|ln |x||` largest), the likeliest cause of an overflow or underflow. The rule
+    /// shows the derived quantity, its formula and its value.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] as above.
+    pub fn derived_positive(
+        quantity: &str,
+        formula: &str,
+        value: f64,
+        inputs: &[(&'static str, f64)],
+    ) -> Result<f64> {
+        if value.is_finite() && value > 0.0 {
+            return Ok(value);
+        }
+        let extreme = |x: f64| {
+            let l = x.abs().ln().abs();
+            if l.is_nan() { 0.0 } else { l }
+        };
+        let (name, given) = inputs
+            .iter()
+            .copied()
+            .filter(|&(_, x)| x != 0.0)
+            .max_by(|a, b| extreme(a.1).total_cmp(&extreme(b.1)))
+            .unwrap_or(("parameters", f64::NAN));
+        Err(Error::Invalid {
+            name,
+            value: given,
+            rule: format!(
+                "makes the derived {quantity} = {formula} = {value:e}, which must be finite \
+                 and > 0"
+            ),
+        })
+    }
+
     /// A time step: finite and `> 0`.
     pub fn time_step(value: f64) -> Result<f64> {
         positive("dt", value)

@@ -31,14 +31,17 @@ pub struct HandPoint {
 
 impl HandPoint {
     /// A hand point `offset` `L` metres ahead of the axle midpoint (finite, ≠ 0;
-    /// negative puts it behind).
+    /// negative puts it behind), with `|L|` a [`check::length`] (within `2^±511` m,
+    /// so that `1/L` in `T(ψ)⁻¹` and the products of `L` with the other lengths of a
+    /// tracker stay finite).
     ///
     /// # Errors
-    /// [`Error::Invalid`](crate::Error::Invalid) for `L = 0`, where `T(ψ)` is singular;
+    /// [`Error::Invalid`](crate::Error::Invalid) for `L = 0`, where `T(ψ)` is
+    /// singular, or `|L|` outside `[2^-511, 2^511]`;
     /// [`Error::NotFinite`](crate::Error::NotFinite) for NaN or infinity.
     pub fn new(offset: f64) -> Result<Self> {
         Ok(Self {
-            offset: check::non_zero("offset", offset)?,
+            offset: check::length("offset", offset)?,
         })
     }
     /// The offset `L`, m.
@@ -97,6 +100,21 @@ pub trait HandReference: Send + Sync {
     fn reference(&self, robot: usize, t: f64) -> (Vector2<f64>, Vector2<f64>);
 }
 
+/// The reference speed (size × rate, m/s) must be finite, else the rate is named.
+fn speed_is_finite(name: &'static str, rate: f64, speed: f64) -> Result<()> {
+    if speed.is_finite() {
+        Ok(())
+    } else {
+        Err(crate::Error::Invalid {
+            name,
+            value: rate,
+            rule: format!(
+                "makes the reference speed (size × {name}) = {speed}, which must be finite"
+            ),
+        })
+    }
+}
+
 /// A circle of `radius` (m) about `center` travelled at `angular_rate` (rad/s), robot
 /// `n` of `robots` starting at phase `φ_n = 2π n / robots` — the reference of
 /// benchmark workload W3.
@@ -109,7 +127,8 @@ pub struct CircleReference {
 }
 
 impl CircleReference {
-    /// A circle reference; `radius` > 0, `angular_rate` finite, `robots` ≥ 1.
+    /// A circle reference; `radius` > 0 (a [`check::length`], at most `2^511` m),
+    /// `angular_rate` finite with `radius · angular_rate` finite, `robots` ≥ 1.
     ///
     /// # Errors
     /// A typed [`Error`](crate::Error) naming the bad parameter.
@@ -127,10 +146,14 @@ impl CircleReference {
                 value: 0.0,
             });
         }
+        let radius = check::positive("radius", radius)?;
+        check::length("radius", radius)?;
+        let angular_rate = check::finite("angular_rate", angular_rate)?;
+        speed_is_finite("angular_rate", angular_rate, radius * angular_rate)?;
         Ok(Self {
             center,
-            radius: check::positive("radius", radius)?,
-            angular_rate: check::finite("angular_rate", angular_rate)?,
+            radius,
+            angular_rate,
             robots,
         })
     }
@@ -205,11 +228,21 @@ impl FigureEightReference {
                 value: 0.0,
             });
         }
+        let half_width = check::positive("half_width", half_width)?;
+        check::length("half_width", half_width)?;
+        let half_height = check::positive("half_height", half_height)?;
+        check::length("half_height", half_height)?;
+        let angular_rate = check::finite("angular_rate", angular_rate)?;
+        speed_is_finite(
+            "angular_rate",
+            angular_rate,
+            half_width.max(2.0 * half_height) * angular_rate,
+        )?;
         Ok(Self {
             center,
-            half_width: check::positive("half_width", half_width)?,
-            half_height: check::positive("half_height", half_height)?,
-            angular_rate: check::finite("angular_rate", angular_rate)?,
+            half_width,
+            half_height,
+            angular_rate,
             robots,
         })
     }

@@ -127,9 +127,10 @@ impl DcMotor {
     /// [`Error::NotFinite`] for NaN or ±∞, [`Error::NotPositive`] for `R`, `K_i`,
     /// `K_s` or `k_g` ≤ 0, [`Error::Negative`] for `J_m`, `J_L` or `β` < 0 (each
     /// naming the field), [`Error::Invalid`] naming `load_inertia` when the total
-    /// inertia `J = J_L + k_g² J_m` is zero (or overflows), and
-    /// [`Error::NotFinite`] naming `k1` or `k2` when extreme parameters make the
-    /// derived constants overflow.
+    /// inertia `J = J_L + k_g² J_m` is zero (or overflows), and [`Error::Invalid`]
+    /// naming the most extreme of the parameters involved when the derived `k1`,
+    /// `k2`, back-EMF constant `K_s k_g` or decay rate overflows or underflows
+    /// (e.g. `resistance` = 5e-324 makes `k1` infinite).
     pub fn new(params: DcMotorParams) -> Result<Self> {
         let resistance = check::positive("resistance", params.resistance)?;
         let torque_constant = check::positive("torque_constant", params.torque_constant)?;
@@ -149,10 +150,45 @@ impl DcMotor {
                 ),
             });
         }
-        let k1 = gear_ratio * torque_constant / (resistance * total_inertia);
-        let k2 = gear_ratio * gear_ratio * torque_constant * speed_constant
-            / (resistance * total_inertia);
+        let inputs = [
+            ("resistance", resistance),
+            ("torque_constant", torque_constant),
+            ("speed_constant", speed_constant),
+            ("gear_ratio", gear_ratio),
+            ("rotor_inertia", rotor_inertia),
+            ("load_inertia", load_inertia),
+        ];
+        // Derived constants must be finite and > 0, each naming the parameter given.
+        let k1 = check::derived_positive(
+            "k1",
+            "gear_ratio · torque_constant / (resistance · J)",
+            gear_ratio * torque_constant / (resistance * total_inertia),
+            &inputs,
+        )?;
+        let k2 = check::derived_positive(
+            "k2",
+            "gear_ratio² · torque_constant · speed_constant / (resistance · J)",
+            gear_ratio * gear_ratio * torque_constant * speed_constant
+                / (resistance * total_inertia),
+            &inputs,
+        )?;
+        check::derived_positive(
+            "back-EMF constant",
+            "speed_constant · gear_ratio",
+            speed_constant * gear_ratio,
+            &inputs,
+        )?;
         let decay_rate = k2 + viscous_friction / total_inertia;
+        if !decay_rate.is_finite() {
+            return Err(Error::Invalid {
+                name: "viscous_friction",
+                value: viscous_friction,
+                rule: format!(
+                    "makes the derived decay rate k2 + viscous_friction / J = {decay_rate:e}, \
+                     which must be finite"
+                ),
+            });
+        }
         let first_order = FirstOrderMotor::new(k1, decay_rate)?;
         Ok(Self {
             params,
