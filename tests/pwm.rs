@@ -367,3 +367,96 @@ proptest! {
         prop_assert!((back.duty - duty).abs() <= 1e-9, "g(f) = {}, d = {duty}", back.duty);
     }
 }
+
+/// Issue 11, item 11: `g(e, ω)` against a brute-force search over the duty, in every
+/// regime and in particular with the back-EMF beyond the supply, where voltages
+/// between `V_s` and `e_emf` are produced by two duties (one of each sign). The
+/// documented one is returned (sign of `e − e_emf`, the smaller magnitude), a
+/// reachable request is never flagged saturated, and an unreachable one is, with the
+/// nearest achievable voltage.
+#[test]
+fn inverse_matches_a_brute_force_search_over_the_duty() {
+    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut uniform = move |lo: f64, hi: f64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    const GRID: usize = 20_000;
+    let mut two_duty_cases = 0;
+    for case in 0..300 {
+        let supply = uniform(1.0, 24.0);
+        let kappa = uniform(0.01, 0.5);
+        // Half the cases with |e_emf| > V_s (the shaft driven from outside).
+        let emf_over_supply = if case % 2 == 0 {
+            uniform(-0.99, 0.99)
+        } else {
+            uniform(1.01, 4.0) * if case % 4 == 1 { 1.0 } else { -1.0 }
+        };
+        let speed = emf_over_supply * supply / kappa;
+        let emf = kappa * speed;
+        let voltage = uniform(-1.5, 1.5) * supply.max(emf.abs());
+        let driver = PwmDriver::new(supply, kappa).unwrap();
+        let f = |d: f64| driver.average_voltage(d, speed).unwrap();
+        // Brute force: every duty of the grid, its residual, the achievable range.
+        let duties = (0..=GRID).map(|i| -100.0 + 200.0 * i as f64 / GRID as f64);
+        let (mut low, mut high, mut nearest) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY);
+        let mut solutions = Vec::new();
+        let slope = (supply + emf.abs()) / 100.0; // |df/dd| bound
+        let step = 200.0 / GRID as f64;
+        for d in duties {
+            let e = f(d);
+            low = low.min(e);
+            high = high.max(e);
+            nearest = nearest.min((e - voltage).abs());
+            if (e - voltage).abs() <= slope * step {
+                solutions.push((d, (e - voltage).abs()));
+            }
+        }
+        let command = driver.duty_cycle(voltage, speed).unwrap();
+        let reached = f(command.duty);
+        let scale = 1e-9 * (supply + emf.abs() + voltage.abs());
+        let what = format!(
+            "V_s {supply}, e_emf {emf}, e {voltage}: duty {} saturated {}",
+            command.duty, command.saturated
+        );
+        if (low..=high).contains(&voltage) {
+            assert!(!command.saturated, "reachable but saturated: {what}");
+            assert!(
+                (reached - voltage).abs() <= scale,
+                "f(g(e)) = {reached}: {what}"
+            );
+            // Each branch's root: the grid duty of least residual on that side of 0.
+            let root = |side: f64| {
+                solutions
+                    .iter()
+                    .filter(|(d, _)| d * side >= 0.0)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(d, _)| *d)
+            };
+            let roots: Vec<f64> = [root(1.0), root(-1.0)].into_iter().flatten().collect();
+            let smallest = roots.iter().map(|d| d.abs()).fold(f64::INFINITY, f64::min);
+            assert!(
+                command.duty.abs() <= smallest + 2.0 * step,
+                "not the smallest |d| of the roots {roots:?}: {what}"
+            );
+            assert!(
+                command.duty == 0.0 || command.duty.signum() == (voltage - emf).signum(),
+                "sign is not that of e − e_emf: {what}"
+            );
+            let signs = roots.iter().any(|&d| d > step) && roots.iter().any(|&d| d < -step);
+            if signs {
+                two_duty_cases += 1;
+            }
+        } else {
+            assert!(command.saturated, "unreachable but not saturated: {what}");
+            assert!(
+                (reached - voltage).abs() <= nearest + scale,
+                "not the nearest achievable voltage ({nearest} away): {what}"
+            );
+        }
+    }
+    // The regime of the issue (two duties for one voltage) was exercised.
+    assert!(two_duty_cases > 20, "{two_duty_cases}");
+}

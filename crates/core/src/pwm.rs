@@ -167,7 +167,20 @@ impl PwmDriver {
     /// (V) at output-shaft `speed` `ω` (rad/s) (notes §3, eq. (9), corrected: see the
     /// module's erratum).
     ///
-    /// `d = 0` when `e = e_emf`. A `voltage` outside
+    /// `d = 0` when `e = e_emf`.
+    ///
+    /// **Two duties for one voltage.** While `|e_emf| ≤ V_s`, `f(·, ω)` is monotone
+    /// in `d` and `g` is its inverse. When the back-EMF exceeds the supply
+    /// (`|e_emf| > V_s`, the shaft driven from outside), `f` rises from `−V_s` to
+    /// `e_emf` and falls back to `+V_s` (for `e_emf > V_s`; mirrored below `−V_s`),
+    /// so every voltage between `V_s` and `e_emf` is produced by two duties, one of
+    /// each sign: `d_s = s · 100 |e − e_emf| / (V_s + |e_emf|)` with `s = sign(e −
+    /// e_emf)` (the notes' branch, returned) and `d_o = −s · 100 |e − e_emf| / (|e_emf|
+    /// − V_s)`. The one returned has the smaller magnitude (`V_s + |e_emf| > |e_emf|
+    /// − V_s`), so `g(f(d)) = d` only for the duty of that branch: for example
+    /// `g(f(100))` is `−100 (e_emf − V_s)/(e_emf + V_s)`, not 100. Both average to
+    /// the same voltage (which is all the averaged model sees), the request is met,
+    /// and `saturated` is `false`. A `voltage` outside
     /// [`achievable_voltage_range`](Self::achievable_voltage_range) is replaced by the
     /// nearest achievable voltage and the command says `saturated: true`; while
     /// `|e_emf| ≤ V_s` that means `d = ±100` for `|e| > V_s`. With the back-EMF above
