@@ -122,8 +122,8 @@ fn check_profile(times: &[f64], samples: &[f64], name: &'static str) -> Result<(
     if times.len() != samples.len() || times.len() < 2 {
         return Err(Error::Shape {
             name,
-            expected: format!("({}) to match `times`, at least 2 samples", times.len()),
-            got: format!("({})", samples.len()),
+            expected: format!("({},) to match `times`, at least 2 samples", times.len()),
+            got: format!("({},)", samples.len()),
         });
     }
     for &t in times {

@@ -122,7 +122,7 @@ fn check_series(times: &[f64]) -> Result<()> {
         return Err(Error::Shape {
             name: "times",
             expected: "at least 2 samples".into(),
-            got: format!("({})", times.len()),
+            got: format!("({},)", times.len()),
         });
     }
     for &t in times {
@@ -137,8 +137,8 @@ fn check_length(name: &'static str, got: usize, expected: usize, what: &str) -> 
     } else {
         Err(Error::Shape {
             name,
-            expected: format!("({expected}) {what}"),
-            got: format!("({got})"),
+            expected: format!("({expected},) {what}"),
+            got: format!("({got},)"),
         })
     }
 }

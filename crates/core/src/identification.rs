@@ -100,8 +100,8 @@ impl MotorFit {
         if voltages.len() != times.len() || times.is_empty() {
             return Err(Error::Shape {
                 name: "voltages",
-                expected: format!("({}) to match `times`, at least 1 sample", times.len()),
-                got: format!("({})", voltages.len()),
+                expected: format!("({},) to match `times`, at least 1 sample", times.len()),
+                got: format!("({},)", voltages.len()),
             });
         }
         for (name, column) in [("times", times), ("voltages", voltages)] {
@@ -271,8 +271,8 @@ fn validate_log(times: &[f64], voltages: &[f64], speeds: &[f64], p: usize) -> Re
         if column.len() != n {
             return Err(Error::Shape {
                 name,
-                expected: format!("({n}) to match `times`"),
-                got: format!("({})", column.len()),
+                expected: format!("({n},) to match `times`"),
+                got: format!("({},)", column.len()),
             });
         }
     }
@@ -280,7 +280,7 @@ fn validate_log(times: &[f64], voltages: &[f64], speeds: &[f64], p: usize) -> Re
         return Err(Error::Shape {
             name: "times",
             expected: format!("at least {} samples for {p} parameters", p + 2),
-            got: format!("({n})"),
+            got: format!("({n},)"),
         });
     }
     for (name, column) in [("times", times), ("voltages", voltages), ("speeds", speeds)] {
@@ -583,8 +583,8 @@ pub fn calibrate_speed_map(
     if speeds.len() != duties.len() {
         return Err(Error::Shape {
             name: "speeds",
-            expected: format!("({}) to match `duties`", duties.len()),
-            got: format!("({})", speeds.len()),
+            expected: format!("({},) to match `duties`", duties.len()),
+            got: format!("({},)", speeds.len()),
         });
     }
     for (&d, &w) in duties.iter().zip(speeds) {
