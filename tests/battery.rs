@@ -190,3 +190,21 @@ proptest! {
         prop_assert!((left + right - e1).abs() <= 1e-12 * (1.0 + e1));
     }
 }
+
+/// Issue 11, item 5: a battery or a loss whose derived energy or force overflows is
+/// refused, naming the parameter given.
+#[test]
+fn derived_energy_and_force_that_overflow_name_the_parameter() {
+    match diffdrive::battery::Battery::new(1e300, 1e10) {
+        Err(diffdrive::Error::Invalid { name, .. }) => assert_eq!(name, "voltage"),
+        other => panic!("{other:?}"),
+    }
+    match diffdrive::battery::RollingResistance::new(0.5, 1e308, 9.8) {
+        Err(diffdrive::Error::Invalid { name, .. }) => assert_eq!(name, "mass"),
+        other => panic!("{other:?}"),
+    }
+    match diffdrive::motor::WheelAssembly::new(0.01, 0.02, 1e300, 0.01, 1e10) {
+        Err(diffdrive::Error::Invalid { name, .. }) => assert_eq!(name, "robot_mass"),
+        other => panic!("{other:?}"),
+    }
+}

@@ -65,13 +65,28 @@ impl RollingResistance {
     /// (kg, ≥ 0) and `gravity` `g` (m/s², ≥ 0).
     ///
     /// # Errors
-    /// [`Error::NotFinite`] or [`Error::Negative`] naming the parameter.
+    /// [`Error::NotFinite`] or [`Error::Negative`] naming the parameter;
+    /// [`Error::Invalid`] naming the most extreme one when the force `μ m g`
+    /// overflows.
     pub fn new(rolling_resistance: f64, mass: f64, gravity: f64) -> Result<Self> {
-        Ok(Self {
+        let loss = Self {
             rolling_resistance: check::non_negative("rolling_resistance", rolling_resistance)?,
             mass: check::non_negative("mass", mass)?,
             gravity: check::non_negative("gravity", gravity)?,
-        })
+        };
+        if !loss.force().is_finite() {
+            check::derived_positive(
+                "force",
+                "rolling_resistance · mass · gravity",
+                loss.force(),
+                &[
+                    ("rolling_resistance", rolling_resistance),
+                    ("mass", mass),
+                    ("gravity", gravity),
+                ],
+            )?;
+        }
+        Ok(loss)
     }
     /// Coefficient `μ` (dimensionless).
     pub fn rolling_resistance(&self) -> f64 {
@@ -165,12 +180,24 @@ impl Battery {
     /// A battery of rated `voltage` (V, > 0) and `capacity_amp_hours` (A·h, > 0).
     ///
     /// # Errors
-    /// [`Error::NotFinite`] or [`Error::NotPositive`] naming the parameter.
+    /// [`Error::NotFinite`] or [`Error::NotPositive`] naming the parameter;
+    /// [`Error::Invalid`] naming the most extreme one when the stored energy
+    /// `V · Ah · 3600` overflows or underflows to 0.
     pub fn new(voltage: f64, capacity_amp_hours: f64) -> Result<Self> {
-        Ok(Self {
+        let battery = Self {
             voltage: check::positive("voltage", voltage)?,
             capacity_amp_hours: check::positive("capacity_amp_hours", capacity_amp_hours)?,
-        })
+        };
+        check::derived_positive(
+            "stored energy",
+            "voltage · capacity_amp_hours · 3600 s/h",
+            battery.energy_joules(),
+            &[
+                ("voltage", voltage),
+                ("capacity_amp_hours", capacity_amp_hours),
+            ],
+        )?;
+        Ok(battery)
     }
     /// Rated voltage `V`, V.
     pub fn voltage(&self) -> f64 {

@@ -652,7 +652,8 @@ impl WheelAssembly {
     /// # Errors
     /// [`Error::NotFinite`], [`Error::Negative`] (masses) or [`Error::NotPositive`]
     /// (radii) naming the parameter; [`Error::Invalid`] naming `inner_radius` when
-    /// it exceeds `outer_radius`.
+    /// it exceeds `outer_radius`, or naming the most extreme parameter when the load
+    /// inertia `J_L` overflows.
     pub fn new(
         hub_mass: f64,
         wheel_mass: f64,
@@ -672,13 +673,25 @@ impl WheelAssembly {
                 rule: format!("must not exceed outer_radius = {outer_radius}"),
             });
         }
-        Ok(Self {
+        let assembly = Self {
             hub_mass,
             wheel_mass,
             robot_mass,
             inner_radius,
             outer_radius,
-        })
+        };
+        // J_L sums products of a mass and a squared radius: it must be finite.
+        let load = assembly.load_inertia();
+        if !load.is_finite() {
+            let inputs = [
+                ("hub_mass", hub_mass),
+                ("wheel_mass", wheel_mass),
+                ("robot_mass", robot_mass),
+                ("outer_radius", outer_radius),
+            ];
+            check::derived_positive("load inertia", "J_hub + J_wheel + J_robot", load, &inputs)?;
+        }
+        Ok(assembly)
     }
 
     /// An illustrative robot-soccer wheel: 10 g hub of radius 10 mm, 20 g wheel of
