@@ -13,7 +13,7 @@ PY_TESTS := crates/py/tests
 
 DEMO_OUT ?= demo-output
 
-.PHONY: demo demo-rust test rust-test py-test py-venv py-wheel lint doc bench
+.PHONY: demo demo-rust test rust-test py-test py-venv py-wheel lint doc bench miri
 
 # The main demo, from nothing: venv (dev group, with matplotlib), wheel, run.
 demo: py-wheel
@@ -61,3 +61,13 @@ bench: py-wheel
 	$(CARGO) bench
 	$(VENV_PYTHON) -m pip install --quiet jax numba || echo "jax/numba not installed: the Python benchmark skips them"
 	$(VENV_PYTHON) benches/python/bench_rollout.py
+
+# Miri with Tree Borrows on the rollout's lane (SIMD block) and scalar paths at small
+# sizes (tests/miri.rs, and the fast-path unit test that runs every instruction set
+# the machine has: under Miri only the baseline). Not part of `make test`: it takes
+# minutes. Needs the nightly toolchain; the components are added here.
+MIRIFLAGS ?= -Zmiri-tree-borrows
+miri:
+	rustup component add --toolchain nightly rust-src miri
+	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive --test lib miri::
+	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive-core --lib rollout::fast::tests

@@ -8,6 +8,7 @@ mod hand_point;
 mod identification;
 mod kinematics;
 mod master_slave;
+mod miri;
 mod motor;
 mod pwm;
 mod pwm_check;

@@ -1,0 +1,102 @@
+//! Small rollouts for Miri (`make miri`, Tree Borrows): the lane (SIMD block) path of
+//! every fast kernel and the scalar generic path, at sizes that exercise a full block
+//! of lanes plus a padded remainder block and a full tile of steps plus a partial one.
+//! They also run in `cargo test`, where they check fast against generic.
+//!
+//! Under Miri the run-time instruction-set detection finds only the baseline, so the
+//! lane code runs without `target_feature` (the same source the AVX2/AVX-512 entry
+//! points compile); the interpreter checks its pointer casts, slice splits and the
+//! output buffer's accesses.
+
+use diffdrive::dynamics::{Chassis, CoupledDrive, WheelDrive};
+use diffdrive::hand_point::{CircleReference, HandPoint, HandTracker};
+use diffdrive::kinematics::Unicycle;
+use diffdrive::rollout::{
+    Batch, Controls, InitialStates, Output, rollout, rollout_closed_loop,
+    rollout_closed_loop_generic, rollout_generic,
+};
+use diffdrive::{Euler, Rk4};
+use nalgebra::Vector2;
+
+/// 8 lanes + 1 (a padded remainder block); 32 steps + 3 (a partial tile).
+const ROBOTS: usize = 9;
+const STEPS: usize = 35;
+
+fn close(fast: &[f64], generic: &[f64]) {
+    assert_eq!(fast.len(), generic.len());
+    for (i, (a, b)) in fast.iter().zip(generic).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+            "output[{i}]: fast {a} vs generic {b}"
+        );
+    }
+}
+
+#[test]
+fn miri_unicycle_lanes_and_scalar_agree() {
+    let x0: Vec<f64> = (0..3 * ROBOTS).map(|i| 0.1 * i as f64).collect();
+    let u: Vec<f64> = (0..2 * ROBOTS * STEPS)
+        .map(|i| 0.5 + 0.01 * (i % 7) as f64)
+        .collect();
+    for output in [Output::Trajectory, Output::Final] {
+        let batch = Batch::new(ROBOTS, STEPS, 0.01, output).unwrap();
+        let (mut fast, mut generic) = (
+            batch.zeroed_output(3).unwrap(),
+            batch.zeroed_output(3).unwrap(),
+        );
+        let init = InitialStates::new(&x0, ROBOTS);
+        let ctrl = Controls::new(&u, ROBOTS, STEPS);
+        rollout(Rk4, &[Unicycle], init, ctrl, &batch, &mut fast).unwrap();
+        rollout_generic(Rk4, &[Unicycle], init, ctrl, &batch, &mut generic).unwrap();
+        close(&fast, &generic);
+        // Euler has no fast kernel: the router's fallback to the generic path.
+        rollout(Euler, &[Unicycle], init, ctrl, &batch, &mut fast).unwrap();
+        rollout_generic(Euler, &[Unicycle], init, ctrl, &batch, &mut generic).unwrap();
+        close(&fast, &generic);
+    }
+}
+
+#[test]
+fn miri_coupled_drive_lanes_and_scalar_agree() {
+    let chassis = Chassis::new(1.5, 0.004, 0.03, 0.06).unwrap();
+    let models: Vec<CoupledDrive> = (0..ROBOTS)
+        .map(|i| {
+            let right = WheelDrive::new(2e-5, 0.3, 0.02 + 0.001 * i as f64).unwrap();
+            let left = WheelDrive::new(3e-5, 0.25, 0.03).unwrap();
+            CoupledDrive::new(chassis, right, left)
+        })
+        .collect();
+    let x0 = [0.0, 0.0, 0.3, 1.0, -1.0];
+    let u = [3.0, 2.5];
+    let batch = Batch::new(ROBOTS, STEPS, 0.001, Output::Trajectory).unwrap();
+    let (mut fast, mut generic) = (
+        batch.zeroed_output(5).unwrap(),
+        batch.zeroed_output(5).unwrap(),
+    );
+    // One shared initial state and one shared control: the broadcast reads.
+    let init = InitialStates::new(&x0, 1);
+    let ctrl = Controls::new(&u, 1, 1);
+    rollout(Rk4, &models, init, ctrl, &batch, &mut fast).unwrap();
+    rollout_generic(Rk4, &models, init, ctrl, &batch, &mut generic).unwrap();
+    close(&fast, &generic);
+}
+
+#[test]
+fn miri_hand_tracker_lanes_and_scalar_agree() {
+    let tracker = HandTracker::new(
+        HandPoint::new(0.1).unwrap(),
+        Vector2::new(2.0, 1.5),
+        CircleReference::new(Vector2::zeros(), 1.0, 0.5, ROBOTS).unwrap(),
+    )
+    .unwrap();
+    let x0 = [0.2, -0.1, 0.0];
+    let batch = Batch::new(ROBOTS, STEPS, 0.01, Output::Trajectory).unwrap();
+    let (mut fast, mut generic) = (
+        batch.zeroed_output(3).unwrap(),
+        batch.zeroed_output(3).unwrap(),
+    );
+    let init = InitialStates::new(&x0, 1);
+    rollout_closed_loop(Rk4, &[Unicycle], &tracker, init, &batch, &mut fast).unwrap();
+    rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, init, &batch, &mut generic).unwrap();
+    close(&fast, &generic);
+}
