@@ -946,6 +946,51 @@ fn nudge(values: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// The longest distance (m) any robot covers, summed step by step over `x`, `y`
+/// (states 0 and 1 of a pose) in `trajectory`, a mode-A output of `nx` states per
+/// row; 0 for models without a pose.
+fn path_length(trajectory: &[f64], nx: usize, rows_per_robot: usize) -> f64 {
+    if nx < 3 || rows_per_robot == 0 {
+        return 0.0;
+    }
+    trajectory
+        .chunks(nx * rows_per_robot)
+        .map(|robot| {
+            robot
+                .chunks_exact(nx)
+                .zip(robot.chunks_exact(nx).skip(1))
+                .map(|(p, q)| (q[0] - p[0]).abs() + (q[1] - p[1]).abs())
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// [`path_length`] of the generic path's mode-A rollout of `batch`'s robots and
+/// steps (whatever `batch`'s own mode), by `run` into a trajectory buffer; infinite
+/// when that rollout cannot be made (the comparison is then not strict anyway).
+fn generic_path(
+    batch: &Batch<'_>,
+    nx: usize,
+    run: impl FnOnce(&Batch<'_>, &mut [f64]) -> bool,
+) -> f64 {
+    let Ok(traj) = Batch::new(
+        batch.robots(),
+        batch.steps(),
+        batch.dt(),
+        Output::Trajectory,
+    ) else {
+        return f64::INFINITY;
+    };
+    let Ok(mut out) = traj.zeroed_output(nx) else {
+        return f64::INFINITY;
+    };
+    if !run(&traj, &mut out) {
+        return f64::INFINITY;
+    }
+    path_length(&out, nx, traj.rows_per_robot())
+}
+
+#[allow(clippy::too_many_arguments)]
 fn same_outcome(
     what: &str,
     strict: bool,
@@ -954,6 +999,7 @@ fn same_outcome(
     a: &[f64],
     b: &[f64],
     perturbed: &[f64],
+    path: f64,
 ) {
     let spread = b
         .iter()
@@ -961,9 +1007,13 @@ fn same_outcome(
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
     // The kernels may evaluate sin/cos of a stage heading ψ + δ by rotating (sin ψ,
-    // cos ψ) by δ, the generic path of the rounded sum: they differ by about
-    // ulp(ψ) per evaluation, amplified by the distance travelled. So the tolerance
-    // grows with the largest heading |ψ| (state 2 of a pose) times the output scale.
+    // cos ψ) by δ, the generic path of the rounded sum: the directions differ by
+    // about ulp(ψ) per evaluation (plus the carried rotation's drift, a few ulps per
+    // step between resyncs), and each step's displacement turns by that angle. So
+    // the position error is bounded by that angle times the distance covered, step
+    // by step (`path`, measured on the generic trajectory), not by the size of the
+    // output: a robot circling near the origin at speed covers far more than its
+    // largest coordinate (the fuzz finding kept as a regression input).
     let nx = if what.starts_with("coupled") {
         5
     } else if what == "motor" {
@@ -980,8 +1030,7 @@ fn same_outcome(
     } else {
         0.0
     };
-    let scale = a.iter().chain(b).map(|x| x.abs()).fold(0.0, f64::max);
-    let slack = 64.0 * f64::EPSILON * heading * (1.0 + scale) + 100.0 * spread;
+    let slack = 64.0 * f64::EPSILON * (heading + 64.0) * (1.0 + path) + 100.0 * spread;
     match (fast, generic) {
         (Ok(()), Ok(())) if !strict => {}
         // Likewise the finite check may trip on one path only.
@@ -1066,7 +1115,18 @@ fn run_open<M, const NX: usize, const NU: usize>(
             c.clone_from(&b);
         }
     }
-    same_outcome(what, strict, &fast, &generic, &a, &b, &c);
+    let path = if strict && fast.is_ok() {
+        generic_path(batch, NX, |traj, out| {
+            if euler {
+                rollout_generic(Euler, models, init, ctrl, traj, out).is_ok()
+            } else {
+                rollout_generic(Rk4, models, init, ctrl, traj, out).is_ok()
+            }
+        })
+    } else {
+        0.0
+    };
+    same_outcome(what, strict, &fast, &generic, &a, &b, &c, path);
     if fast.is_ok() {
         no_nan(strict, what, &a);
     }
@@ -1302,7 +1362,14 @@ impl Closed<'_> {
                 c.clone_from(&b);
             }
         }
-        same_outcome(what, resolved, &fast, &generic, &a, &b, &c);
+        let path = if resolved {
+            generic_path(batch, 3, |traj, out| {
+                rollout_closed_loop_generic(Rk4, models, controller, init, traj, out).is_ok()
+            })
+        } else {
+            0.0
+        };
+        same_outcome(what, resolved, &fast, &generic, &a, &b, &c, path);
         if fast.is_ok() {
             no_nan(strict, what, &a);
         }
