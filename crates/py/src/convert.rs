@@ -5,6 +5,9 @@
 //! Dtype policy (the same everywhere): booleans, integers and floats are converted to
 //! float64; complex, object, string, bytes, datetime and structured arrays are refused
 //! with `TypeError`, since converting them would silently drop information or guess.
+//! Nested sequences of Python ints too large for int64 (which NumPy turns into an
+//! object array) are converted like ints; an int beyond float64 is an
+//! `OverflowError` naming the argument.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -12,7 +15,7 @@ use numpy::ndarray::{ArrayViewD, IxDyn};
 use numpy::{
     PyArray, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyMemoryError, PyOverflowError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyFloat, PyInt, PyList, PyTuple};
@@ -102,6 +105,11 @@ pub fn float_array<'py>(
         .call_method1(intern!(py, "asarray"), (obj,))
         .map_err(|e| name_error(py, e, name))?;
     let untyped = array.cast::<PyUntypedArray>()?;
+    // Nested sequences whose ints exceed int64 come out of `asarray` as objects; an
+    // object array the caller built is refused like any other object array.
+    if untyped.dtype().kind() == b'O' && obj.cast::<PyUntypedArray>().is_err() {
+        return object_array(untyped, name, contiguous);
+    }
     check_real_dtype(untyped, name)?;
     // `require` also copies misaligned data, which Rust cannot borrow.
     let requirements = if contiguous {
@@ -114,6 +122,95 @@ pub fn float_array<'py>(
         (array, intern!(py, "float64"), requirements),
     )?;
     Ok(converted.cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// The object array `numpy.asarray` makes of nested sequences holding Python ints
+/// beyond int64 (e.g. `[[[2**70, 0]]]`), converted to float64 when every element is
+/// a bool, int or float, as the dtype policy converts integers (a scalar `2**70` is
+/// accepted the same way); ints beyond float64 (about 1.8e308) are refused by name
+/// rather than rounded to infinity.
+///
+/// # Errors
+/// `OverflowError` naming `name` for an int too large for float64; the dtype
+/// `TypeError` when an element is anything but a bool, int or float.
+fn object_array<'py>(
+    array: &Bound<'py, PyUntypedArray>,
+    name: &str,
+    contiguous: bool,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let py = array.py();
+    for item in array.call_method0(intern!(py, "ravel"))?.try_iter()? {
+        let item = item?;
+        if !(item.is_instance_of::<PyInt>() || item.is_instance_of::<PyFloat>()) {
+            return Err(dtype_error(name, "object"));
+        }
+        if item.is_instance_of::<PyInt>() && item.extract::<f64>().is_err() {
+            return Err(int_overflow(name, &item));
+        }
+    }
+    let order = if contiguous {
+        intern!(py, "C")
+    } else {
+        intern!(py, "K")
+    };
+    Ok(array
+        .call_method1(intern!(py, "astype"), (intern!(py, "float64"), order))?
+        .cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// The error for a Python int beyond float64's range in argument `name`.
+fn int_overflow(name: &str, item: &Bound<'_, PyAny>) -> PyErr {
+    let digits = item.str().map(|s| s.to_string().len()).unwrap_or(0);
+    PyOverflowError::new_err(format!(
+        "`{name}` holds an integer too large for float64 ({digits} digits; float64 ends \
+         near 1.8e308)"
+    ))
+}
+
+/// The error for an `out=` array whose dtype is not native float64: a byte-swapped
+/// float64 (`>f8` on a little-endian machine) is named as such, since "expected
+/// float64" would not tell what is wrong with it.
+pub fn out_dtype_error(out: &Bound<'_, PyUntypedArray>) -> PyErr {
+    let dtype = out.dtype();
+    let shown = dtype.str().map(|s| s.to_string()).unwrap_or_default();
+    if dtype.kind() == b'f' && dtype.itemsize() == 8 && !dtype.is_native_byteorder().unwrap_or(true)
+    {
+        PyTypeError::new_err(format!(
+            "`out` has dtype {shown}: float64 in non-native byte order; expected native \
+             float64 (it is written in place, so it cannot be byte-swapped on the way: pass \
+             an array of dtype float64, e.g. out.astype('=f8'))"
+        ))
+    } else {
+        PyTypeError::new_err(format!("`out` has dtype {shown}, expected float64"))
+    }
+}
+
+/// `input` itself, or a C-contiguous copy of it when its memory may overlap `out`'s.
+///
+/// NumPy's promise for ufuncs since 1.13, kept by the rollouts: an output that
+/// overlaps an input behaves as if the input had been copied first. The overlap is
+/// found by address range (`numpy.may_share_memory`), so it is seen through any base
+/// object: the same array, a view, a `memoryview`, two `numpy.frombuffer` views of
+/// one `bytearray`, memory reached through `ctypes`. The check is by bounds, so an
+/// input interleaved with `out` without touching it is copied too (harmless). The
+/// copy is made here, with the GIL held, before any work starts.
+///
+/// # Errors
+/// Whatever NumPy raises (e.g. `MemoryError` for the copy).
+pub fn unaliased<'py>(
+    out: &Bound<'py, PyArrayDyn<f64>>,
+    input: Bound<'py, PyArrayDyn<f64>>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let py = out.py();
+    let overlaps = numpy(py)?
+        .call_method1(intern!(py, "may_share_memory"), (out, &input))?
+        .is_truthy()?;
+    if !overlaps {
+        return Ok(input);
+    }
+    Ok(input
+        .call_method1(intern!(py, "copy"), (intern!(py, "C"),))?
+        .cast_into::<PyArrayDyn<f64>>()?)
 }
 
 /// NumPy's conversion errors (e.g. a ragged nested sequence) with the argument's
@@ -174,6 +271,11 @@ pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f
 }
 
 fn item_as_f64(item: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if item.is_instance_of::<PyInt>() && item.extract::<f64>().is_err() {
+        // A state or input is not a parameter the core checks: an int beyond float64
+        // would silently become ±inf, so it is refused here.
+        return Err(int_overflow(name, item));
+    }
     if let Some(x) = python_scalar(item) {
         return Ok(x);
     }
@@ -483,11 +585,36 @@ pub fn float_vec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
 
 /// A real parameter: a Python int beyond float range becomes ±inf (which the core
 /// then refuses, naming the parameter) instead of pyo3's unnamed `OverflowError`.
+///
+/// # Errors
+/// As [`real_named`], with "a parameter" for the name.
 pub fn real(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    if is_complex(obj) {
-        return Err(PyTypeError::new_err(format!(
-            "expected a real number, got {}",
-            obj.get_type().name()?
+    real_named(obj, "a parameter")
+}
+
+/// [`real`] for the argument `name`, whose errors name it: `TypeError` for a
+/// complex number, a string, an array with dimensions (e.g. `dt=np.array([0.01])`:
+/// a scalar is wanted, so the array's shape is given) or anything else without a
+/// real value. pyo3 only attaches the argument's name as a note, which `str(error)`
+/// does not show.
+///
+/// # Errors
+/// `TypeError` naming `name` as above.
+pub fn real_named(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    let refuse =
+        |what: String| PyTypeError::new_err(format!("`{name}` must be a real number, got {what}"));
+    if obj.is_exact_instance_of::<PyFloat>() {
+        return obj.extract::<f64>();
+    }
+    if is_complex(obj) || obj.is_instance_of::<pyo3::types::PyString>() {
+        return Err(refuse(obj.get_type().name()?.to_string()));
+    }
+    if let Ok(array) = obj.cast::<PyUntypedArray>()
+        && array.ndim() > 0
+    {
+        return Err(refuse(format!(
+            "an array of shape {} (pass a scalar)",
+            shape_str(array.shape())
         )));
     }
     match obj.extract::<f64>() {
@@ -503,8 +630,94 @@ pub fn real(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
                 f64::INFINITY
             })
         }
-        Err(e) => Err(e),
+        Err(_) => Err(refuse(obj.get_type().name()?.to_string())),
     }
+}
+
+/// Extractors for `#[pyo3(from_py_with = crate::convert::named::NAME)]`: each is
+/// [`real_named`] for the argument `NAME`, so that its errors name it.
+pub mod named {
+    use pyo3::prelude::*;
+
+    macro_rules! named_reals {
+        ($($name:ident),* $(,)?) => {
+            $(
+                #[doc = concat!("[`real_named`](super::real_named) for `", stringify!($name), "`.")]
+                pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+                    super::real_named(obj, stringify!($name))
+                }
+            )*
+        };
+    }
+
+    named_reals!(
+        angular_acceleration,
+        angular_rate,
+        atol,
+        back_emf_per_speed,
+        capacity_amp_hours,
+        command_period,
+        convergence_gain,
+        current_gain,
+        damping,
+        decay_rate,
+        dt,
+        effective_inertia,
+        error_bound,
+        friction_rate,
+        gear_ratio,
+        gravity,
+        half_height,
+        half_track,
+        half_width,
+        heading_gain,
+        hub_and_wheel_inertia,
+        hub_mass,
+        initial_speed,
+        inner_radius,
+        input_gain,
+        k1,
+        k2,
+        linear_acceleration,
+        load_inertia,
+        mass,
+        max_speed,
+        max_turn_rate,
+        min_speed,
+        min_step,
+        mission_duration,
+        mission_energy,
+        offset,
+        outer_radius,
+        psi,
+        radius,
+        ratio,
+        resistance,
+        right_wheel_angle,
+        robot_mass,
+        rolling_resistance,
+        rotor_inertia,
+        rtol,
+        speed,
+        speed_constant,
+        speed_fraction,
+        speed_tolerance,
+        step_voltage,
+        supply_voltage,
+        switching_period,
+        t,
+        t0,
+        t1,
+        tolerance,
+        torque_constant,
+        turn_rate,
+        viscous_friction,
+        voltage,
+        voltage_gain,
+        wheel_mass,
+        wheel_radius,
+        yaw_inertia,
+    );
 }
 
 /// A Python or NumPy complex scalar (whose `__float__` would drop the imaginary
@@ -582,6 +795,63 @@ pub fn max_steps(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// [`count`] named `robot` (an index).
 pub fn robot(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
     count(obj, "robot")
+}
+
+/// The most worker threads a `threads=` argument may ask for: far more than any
+/// machine's cores, low enough that a typo cannot spawn a million threads.
+pub const MAX_THREADS: usize = 1024;
+
+/// The `threads=` argument of the rollouts: `None` (rayon's global pool, sized by
+/// `RAYON_NUM_THREADS` or the number of cores) or an int in `1..=MAX_THREADS`.
+///
+/// # Errors
+/// `TypeError` for a non-integer, `ParameterError` naming `threads` otherwise.
+pub fn optional_threads(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(
+            "`threads` must be an integer or None, got bool",
+        ));
+    }
+    let n = count(obj, "threads")?;
+    if !(1..=MAX_THREADS).contains(&n) {
+        return Err(crate::error::ParameterError::new_err(format!(
+            "parameter `threads` = {n} must lie in [1, {MAX_THREADS}] (or be None for \
+             rayon's global pool)"
+        )));
+    }
+    Ok(Some(n))
+}
+
+/// A thread pool of `threads` workers for one call, or `None` for rayon's global
+/// pool; pass it to [`install`].
+///
+/// # Errors
+/// `RuntimeError` when the OS refuses the threads.
+pub fn thread_pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
+    threads
+        .map(|n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| {
+                    PyRuntimeError::new_err(format!(
+                        "`threads` = {n}: cannot start the threads: {e}"
+                    ))
+                })
+        })
+        .transpose()
+}
+
+/// Run `work` inside `pool` (its parallel loops then use that pool's threads), or
+/// on the caller's pool when `pool` is `None`.
+pub fn install<T: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() -> T + Send) -> T {
+    match pool {
+        Some(pool) => pool.install(work),
+        None => work(),
+    }
 }
 
 /// A zero-filled C-contiguous float64 array from `numpy.zeros`, so that a failed

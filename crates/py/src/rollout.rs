@@ -23,7 +23,7 @@ use diffdrive_core::dynamics::CoupledDrive;
 use diffdrive_core::hand_point::{CircleReference, FigureEightReference, HandTracker};
 use diffdrive_core::kinematics::Unicycle;
 
-use crate::convert::{float_array, guarded, shape_str, zeros};
+use crate::convert::{float_array, guarded, shape_str, unaliased, zeros};
 use crate::dynamics::PyCoupledDrive;
 use crate::error::CoreError;
 use crate::hand_point::{PyHandTracker, Tracker};
@@ -253,14 +253,9 @@ fn checked_out<'py>(
             type_name(out)
         ))
     })?;
-    let array = out.cast::<PyArrayDyn<f64>>().map_err(|_| {
-        let dtype = untyped
-            .dtype()
-            .str()
-            .map(|s| s.to_string())
-            .unwrap_or_default();
-        PyTypeError::new_err(format!("`out` has dtype {dtype}, expected float64"))
-    })?;
+    let array = out
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|_| crate::convert::out_dtype_error(untyped))?;
     if array.shape() != shape {
         return Err(PyValueError::new_err(format!(
             "`out` has shape {}, expected {}",
@@ -395,6 +390,8 @@ pub struct Options<'py> {
     pub check_finite: bool,
     /// The number of robots, when no array or model list gives it (closed loop).
     pub robots: Option<usize>,
+    /// Worker threads for this call (`None`: rayon's global pool).
+    pub threads: Option<usize>,
 }
 
 /// Open-loop rollout for model type `M`.
@@ -451,20 +448,22 @@ where
         .with_finite_check(options.check_finite)
         .with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
+    let (x0, controls) = (unaliased(&out, x0)?, unaliased(&out, controls)?);
     let x0_read = x0.try_readonly()?;
     let c_read = controls.try_readonly()?;
     let x0_slice = x0_read.as_slice()?;
     let c_slice = c_read.as_slice()?;
+    let pool = crate::convert::thread_pool(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
         let initial = InitialStates::new(x0_slice, x0_rows);
         let controls = Controls::new(c_slice, c_rows, c_steps);
-        match method {
+        crate::convert::install(pool.as_ref(), || match method {
             Method::Rk4 => core_rollout::rollout(Rk4, &models, initial, controls, &batch, buffer),
             Method::Euler => {
                 core_rollout::rollout(Euler, &models, initial, controls, &batch, buffer)
             }
             Method::Exact => M::rollout_exact(&models, initial, controls, &batch, buffer),
-        }
+        })
     })?;
     Ok(out)
 }
@@ -502,11 +501,13 @@ where
         .with_finite_check(options.check_finite)
         .with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
+    let x0 = unaliased(&out, x0)?;
     let x0_read = x0.try_readonly()?;
     let x0_slice = x0_read.as_slice()?;
+    let pool = crate::convert::thread_pool(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
         let initial = InitialStates::new(x0_slice, x0_rows);
-        match method {
+        crate::convert::install(pool.as_ref(), || match method {
             Method::Rk4 => {
                 core_rollout::rollout_closed_loop(Rk4, &models, controller, initial, &batch, buffer)
             }
@@ -516,7 +517,7 @@ where
             Method::Exact => {
                 M::rollout_closed_loop_exact(&models, controller, initial, &batch, buffer)
             }
-        }
+        })
     })?;
     Ok(out)
 }
@@ -536,6 +537,13 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 }
 
 /// Batched open-loop rollout: see `diffdrive.rollout` in the stubs for the contract.
+///
+/// An `out` overlapping an input acts as if the input had been copied (NumPy's
+/// rule for ufuncs). `threads`: None uses rayon's global pool (sized by the
+/// environment variable `RAYON_NUM_THREADS`, else one thread per core), an int
+/// 1..=1024 a pool of that many threads for this call; results are bit-identical
+/// for every count. `DIFFDRIVE_SIMD=avx2` or `=portable` lowers the kernels'
+/// instruction set (same bits).
 #[pyfunction]
 #[pyo3(signature = (
     model,
@@ -548,6 +556,7 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
     out = None,
     steps = None,
     check_finite = false,
+    threads = None,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout<'py>(
@@ -555,12 +564,13 @@ pub fn rollout<'py>(
     model: &Bound<'py, PyAny>,
     initial_state: &Bound<'py, PyAny>,
     control: &Bound<'py, PyAny>,
-    #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+    #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
     method: &str,
     final_only: bool,
     out: Option<Bound<'py, PyAny>>,
     #[pyo3(from_py_with = crate::convert::optional_steps)] steps: Option<usize>,
     check_finite: bool,
+    #[pyo3(from_py_with = crate::convert::optional_threads)] threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
         method: method.to_owned(),
@@ -568,6 +578,7 @@ pub fn rollout<'py>(
         out,
         check_finite,
         robots: None,
+        threads,
     };
     empty_models(model)?;
     macro_rules! try_model {
@@ -599,6 +610,11 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
                                 ConstrainedUnicycle, UavEmulator";
 
 /// Batched closed-loop rollout: see `diffdrive.rollout_closed_loop` in the stubs.
+///
+/// `out` and `threads` as for `rollout`: an overlapping `out` acts as if the
+/// initial states had been copied; `threads` None uses rayon's global pool (sized
+/// by `RAYON_NUM_THREADS`), an int 1..=1024 a pool of its own, with bit-identical
+/// results; `DIFFDRIVE_SIMD` lowers the instruction set.
 #[pyfunction]
 #[pyo3(signature = (
     model,
@@ -612,6 +628,7 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
     out = None,
     check_finite = false,
     robots = None,
+    threads = None,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout_closed_loop<'py>(
@@ -620,12 +637,13 @@ pub fn rollout_closed_loop<'py>(
     controller: &Bound<'py, PyAny>,
     initial_state: &Bound<'py, PyAny>,
     #[pyo3(from_py_with = crate::convert::steps)] steps: usize,
-    #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+    #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
     method: &str,
     final_only: bool,
     out: Option<Bound<'py, PyAny>>,
     check_finite: bool,
     #[pyo3(from_py_with = crate::convert::optional_robots)] robots: Option<usize>,
+    #[pyo3(from_py_with = crate::convert::optional_threads)] threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
         method: method.to_owned(),
@@ -633,6 +651,7 @@ pub fn rollout_closed_loop<'py>(
         out,
         check_finite,
         robots,
+        threads,
     };
     empty_models(model)?;
     macro_rules! try_controller {
