@@ -65,11 +65,11 @@ frozen_class!(PyDormandPrince {
         min_step = 0.0,
     ))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] rtol: f64,
-        #[pyo3(from_py_with = crate::convert::real)] atol: f64,
+        #[pyo3(from_py_with = crate::convert::named::rtol)] rtol: f64,
+        #[pyo3(from_py_with = crate::convert::named::atol)] atol: f64,
         #[pyo3(from_py_with = crate::convert::max_steps)] max_steps: usize,
         initial_step: Option<f64>,
-        #[pyo3(from_py_with = crate::convert::real)] min_step: f64,
+        #[pyo3(from_py_with = crate::convert::named::min_step)] min_step: f64,
     ) -> PyResult<Self> {
         let mut d = DormandPrince::new(rtol, atol)
             .and_then(|d| d.with_max_steps(max_steps))
@@ -114,8 +114,8 @@ frozen_class!(PyDormandPrince {
         model: &Bound<'py, PyAny>,
         state: &Bound<'py, PyAny>,
         input: &Bound<'py, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] t0: f64,
-        #[pyo3(from_py_with = crate::convert::real)] t1: f64,
+        #[pyo3(from_py_with = crate::convert::named::t0)] t0: f64,
+        #[pyo3(from_py_with = crate::convert::named::t1)] t1: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let solver = self.0;
         with_model!(model, |m, NX, NU| {
@@ -144,7 +144,7 @@ frozen_class!(PyDormandPrince {
         model: &Bound<'py, PyAny>,
         state: &Bound<'py, PyAny>,
         input: &Bound<'py, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] t0: f64,
+        #[pyo3(from_py_with = crate::convert::named::t0)] t0: f64,
         times: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let solver = self.0;

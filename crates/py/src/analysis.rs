@@ -14,8 +14,10 @@ use diffdrive_core::identification::{
 };
 use diffdrive_core::pwm_check::{self, PwmCheck, PwmComparison};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::IntoPyObjectExt;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 
 use crate::battery::{PyBattery, PyRollingResistance};
 use crate::convert::{float_array, float_vec, guarded, matrix, shape_str, try_elementwise};
@@ -38,6 +40,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEnergyComparison>()?;
     m.add_class::<PyPwmComparison>()?;
     m.add_class::<PyPwmCheck>()?;
+    m.add_function(wrap_pyfunction!(_restore_result, m)?)?;
     m.add_function(wrap_pyfunction!(identify_motor, m)?)?;
     m.add_function(wrap_pyfunction!(fit_step_response, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_speed_map, m)?)?;
@@ -118,6 +121,10 @@ impl PyEstimate {
     fn standard_error(&self) -> f64 {
         self.0.standard_error
     }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "Estimate", Pickle::state(self, py)?)
+    }
     fn __repr__(&self) -> String {
         format!(
             "Estimate(value={:?}, standard_error={:?})",
@@ -148,8 +155,8 @@ impl PyEstimate {
 /// The result of ``identify_motor`` or ``fit_step_response`` (notes §2, eq. (8)):
 /// the estimates of ``omega' = -k2 omega + k1 e - bias`` with standard errors, the
 /// residual and the identified ``FirstOrderMotor``.
-#[pyclass(frozen, module = "diffdrive", name = "MotorFit")]
-#[derive(Debug, Clone)]
+#[pyclass(frozen, eq, module = "diffdrive", name = "MotorFit")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PyMotorFit(pub MotorFit);
 
 #[pymethods]
@@ -233,6 +240,10 @@ impl PyMotorFit {
                 .map_err(CoreError)?,
         ))
     }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "MotorFit", Pickle::state(self, py)?)
+    }
     fn __repr__(&self) -> String {
         let f = &self.0;
         let est = |e: Estimate| PyEstimate(e).__repr__();
@@ -279,7 +290,7 @@ fn fit_step_response(
     py: Python<'_>,
     times: &Bound<'_, PyAny>,
     speeds: &Bound<'_, PyAny>,
-    #[pyo3(from_py_with = crate::convert::real)] step_voltage: f64,
+    #[pyo3(from_py_with = crate::convert::named::step_voltage)] step_voltage: f64,
 ) -> PyResult<PyMotorFit> {
     let t = float_vec(times, "times")?;
     let w = float_vec(speeds, "speeds")?;
@@ -307,6 +318,10 @@ impl PyDeadBand {
     fn upper_duty(&self) -> f64 {
         self.0.upper_duty
     }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "DeadBand", Pickle::state(self, py)?)
+    }
     fn __repr__(&self) -> String {
         format!(
             "DeadBand(lower_duty={:?}, upper_duty={:?})",
@@ -333,6 +348,10 @@ impl PySpeedSaturation {
     fn speed(&self) -> f64 {
         self.0.speed
     }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "SpeedSaturation", Pickle::state(self, py)?)
+    }
     fn __repr__(&self) -> String {
         format!(
             "SpeedSaturation(duty={:?}, speed={:?})",
@@ -343,8 +362,8 @@ impl PySpeedSaturation {
 
 /// The result of ``calibrate_speed_map`` (notes §9 A2): the invertible ``SpeedMap``,
 /// the averaged samples, and the dead band and saturations found.
-#[pyclass(frozen, module = "diffdrive", name = "SpeedCalibration")]
-#[derive(Debug, Clone)]
+#[pyclass(frozen, eq, module = "diffdrive", name = "SpeedCalibration")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PySpeedCalibration(pub SpeedCalibration);
 
 #[pymethods]
@@ -379,6 +398,10 @@ impl PySpeedCalibration {
     fn negative_saturation(&self) -> Option<PySpeedSaturation> {
         self.0.negative_saturation.map(PySpeedSaturation)
     }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "SpeedCalibration", Pickle::state(self, py)?)
+    }
     fn __repr__(&self) -> String {
         let c = &self.0;
         let band = |b: DeadBand| PyDeadBand(b).__repr__();
@@ -412,7 +435,7 @@ fn calibrate_speed_map(
     py: Python<'_>,
     duties: &Bound<'_, PyAny>,
     speeds: &Bound<'_, PyAny>,
-    #[pyo3(from_py_with = crate::convert::real)] speed_tolerance: f64,
+    #[pyo3(from_py_with = crate::convert::named::speed_tolerance)] speed_tolerance: f64,
 ) -> PyResult<PySpeedCalibration> {
     let d = float_vec(duties, "duties")?;
     let w = float_vec(speeds, "speeds")?;
@@ -448,6 +471,17 @@ impl PyWheelPower {
     }
 }
 
+impl PyWheelPower {
+    fn values(&self) -> [&Py<PyAny>; 4] {
+        [
+            &self.current,
+            &self.electrical,
+            &self.copper_loss,
+            &self.back_emf,
+        ]
+    }
+}
+
 fn power_row(p: WheelPower) -> [f64; 4] {
     [p.current, p.electrical, p.copper_loss, p.back_emf]
 }
@@ -473,6 +507,26 @@ impl PyWheelPower {
     #[getter]
     fn back_emf(&self, py: Python<'_>) -> Py<PyAny> {
         self.back_emf.clone_ref(py)
+    }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "WheelPower", Pickle::state(self, py)?)
+    }
+    /// Equal when every field is (``numpy.array_equal``: same shape and values, NaN
+    /// unequal, as for floats).
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+        let py = other.py();
+        let Ok(other) = other.cast::<PyWheelPower>() else {
+            return Ok(py.NotImplemented());
+        };
+        let other = other.get();
+        let equal = py.import("numpy")?.getattr("array_equal")?;
+        for (a, b) in self.values().iter().zip(other.values()) {
+            if !equal.call1((a, b))?.is_truthy()? {
+                return false.into_py_any(py);
+            }
+        }
+        true.into_py_any(py)
     }
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
         let show = |v: &Py<PyAny>| -> PyResult<String> { Ok(v.bind(py).repr()?.to_string()) };
@@ -556,6 +610,10 @@ impl PyWheelEnergy {
     fn back_emf(&self) -> f64 {
         self.0.back_emf
     }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "WheelEnergy", Pickle::state(self, py)?)
+    }
     fn __repr__(&self) -> String {
         let e = &self.0;
         format!(
@@ -606,6 +664,10 @@ impl PyBatteryLife {
     fn mean_power(&self) -> f64 {
         self.0.mean_power
     }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "BatteryLife", Pickle::state(self, py)?)
+    }
     fn __repr__(&self) -> String {
         let l = &self.0;
         format!(
@@ -637,6 +699,10 @@ impl PyEnergyComparison {
     #[getter]
     fn electrical(&self) -> PyBatteryLife {
         PyBatteryLife(self.0.electrical)
+    }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "EnergyComparison", Pickle::state(self, py)?)
     }
     fn __repr__(&self) -> String {
         let c = &self.0;
@@ -712,6 +778,10 @@ impl PyTrajectoryEnergy {
             self.0.compare(&battery.get().0).map_err(CoreError)?,
         ))
     }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "TrajectoryEnergy", Pickle::state(self, py)?)
+    }
     fn __repr__(&self) -> String {
         let e = &self.0;
         format!(
@@ -739,7 +809,7 @@ fn trajectory_energy(
     py: Python<'_>,
     right_motor: &Bound<'_, PyDcMotor>,
     left_motor: &Bound<'_, PyDcMotor>,
-    #[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64,
+    #[pyo3(from_py_with = crate::convert::named::wheel_radius)] wheel_radius: f64,
     loss: &Bound<'_, PyRollingResistance>,
     times: &Bound<'_, PyAny>,
     states: &Bound<'_, PyAny>,
@@ -760,8 +830,8 @@ fn trajectory_energy(
 #[pyfunction]
 fn battery_life(
     battery: &Bound<'_, PyBattery>,
-    #[pyo3(from_py_with = crate::convert::real)] mission_energy: f64,
-    #[pyo3(from_py_with = crate::convert::real)] mission_duration: f64,
+    #[pyo3(from_py_with = crate::convert::named::mission_energy)] mission_energy: f64,
+    #[pyo3(from_py_with = crate::convert::named::mission_duration)] mission_duration: f64,
 ) -> PyResult<PyBatteryLife> {
     Ok(PyBatteryLife(
         energy::battery_life(&battery.get().0, mission_energy, mission_duration)
@@ -774,8 +844,8 @@ fn battery_life(
 // ---------------------------------------------------------------------------------
 
 /// Both PWM responses at every switching instant (from ``compare_pwm``).
-#[pyclass(frozen, module = "diffdrive", name = "PwmComparison")]
-#[derive(Debug, Clone)]
+#[pyclass(frozen, eq, module = "diffdrive", name = "PwmComparison")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PyPwmComparison(pub PwmComparison);
 
 #[pymethods]
@@ -794,6 +864,10 @@ impl PyPwmComparison {
     #[getter]
     fn averaged<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.0.averaged)
+    }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "PwmComparison", Pickle::state(self, py)?)
     }
     fn __repr__(&self) -> String {
         format!("PwmComparison(<{} samples>)", self.0.times.len())
@@ -832,6 +906,10 @@ impl PyPwmCheck {
     fn steady_ripple(&self) -> f64 {
         self.0.steady_ripple
     }
+    /// Pickling (and `copy`): rebuilt from its fields by `_restore_result`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        reduced(py, "PwmCheck", Pickle::state(self, py)?)
+    }
     fn __repr__(&self) -> String {
         let c = &self.0;
         format!(
@@ -850,7 +928,7 @@ fn compare_pwm(
     py: Python<'_>,
     drive: &Bound<'_, PyPwmMotor>,
     waveform: &Bound<'_, PySwitchedPwm>,
-    #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
+    #[pyo3(from_py_with = crate::convert::named::initial_speed)] initial_speed: f64,
     duties: &Bound<'_, PyAny>,
 ) -> PyResult<PyPwmComparison> {
     let (d, w) = (drive.get().0, waveform.get().0);
@@ -868,7 +946,7 @@ fn check_pwm(
     py: Python<'_>,
     drive: &Bound<'_, PyPwmMotor>,
     waveform: &Bound<'_, PySwitchedPwm>,
-    #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
+    #[pyo3(from_py_with = crate::convert::named::initial_speed)] initial_speed: f64,
     duties: &Bound<'_, PyAny>,
 ) -> PyResult<PyPwmCheck> {
     let (d, w) = (drive.get().0, waveform.get().0);
@@ -883,10 +961,10 @@ fn check_pwm(
 fn largest_switching_period(
     py: Python<'_>,
     drive: &Bound<'_, PyPwmMotor>,
-    #[pyo3(from_py_with = crate::convert::real)] command_period: f64,
-    #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
+    #[pyo3(from_py_with = crate::convert::named::command_period)] command_period: f64,
+    #[pyo3(from_py_with = crate::convert::named::initial_speed)] initial_speed: f64,
     duties: &Bound<'_, PyAny>,
-    #[pyo3(from_py_with = crate::convert::real)] error_bound: f64,
+    #[pyo3(from_py_with = crate::convert::named::error_bound)] error_bound: f64,
 ) -> PyResult<PyPwmCheck> {
     let d = drive.get().0;
     let duties = float_vec(duties, "duties")?;
@@ -894,4 +972,309 @@ fn largest_switching_period(
         pwm_check::largest_switching_period(&d, command_period, initial_speed, &duties, error_bound)
     })
     .map(PyPwmCheck)
+}
+
+// ---------------------------------------------------------------------------------
+// Pickling, copy and deepcopy of the result classes
+// ---------------------------------------------------------------------------------
+
+/// What `__reduce__` returns: `_restore_result` and its arguments `(class, state)`.
+type Reduced<'py> = (Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>));
+
+fn reduced<'py>(
+    py: Python<'py>,
+    class: &'static str,
+    state: Bound<'py, PyTuple>,
+) -> PyResult<Reduced<'py>> {
+    let restore = py
+        .import(pyo3::intern!(py, "diffdrive._diffdrive"))?
+        .getattr(pyo3::intern!(py, "_restore_result"))?;
+    Ok((restore, (class, state)))
+}
+
+/// A result class's fields as a tuple of plain Python values (floats, ints, tuples,
+/// `None`, the models' own picklable classes), and back.
+trait Pickle: Sized {
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>>;
+    fn restore(state: &Bound<'_, PyTuple>) -> PyResult<Self>;
+}
+
+fn estimate_from(pair: (f64, f64)) -> Estimate {
+    Estimate {
+        value: pair.0,
+        standard_error: pair.1,
+    }
+}
+
+fn estimate_pair(e: Estimate) -> (f64, f64) {
+    (e.value, e.standard_error)
+}
+
+/// [`Pickle`] for a wrapper of a core struct whose fields are all `f64`.
+macro_rules! pickle_floats {
+    ($class:ident, $core:ident, [$($field:ident),+]) => {
+        impl Pickle for $class {
+            fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+                PyTuple::new(py, [$(self.0.$field),+])
+            }
+            fn restore(state: &Bound<'_, PyTuple>) -> PyResult<Self> {
+                let ($($field,)+) = state.extract()?;
+                Ok(Self($core { $($field),+ }))
+            }
+        }
+    };
+}
+
+pickle_floats!(PyEstimate, Estimate, [value, standard_error]);
+pickle_floats!(PyDeadBand, DeadBand, [lower_duty, upper_duty]);
+pickle_floats!(PySpeedSaturation, SpeedSaturation, [duty, speed]);
+pickle_floats!(
+    PyWheelEnergy,
+    WheelEnergy,
+    [electrical, drawn, copper_loss, back_emf]
+);
+pickle_floats!(PyBatteryLife, BatteryLife, [hours, missions, mean_power]);
+pickle_floats!(
+    PyPwmCheck,
+    PwmCheck,
+    [
+        command_period,
+        switching_period,
+        max_error,
+        max_error_time,
+        steady_ripple
+    ]
+);
+
+impl Pickle for PyMotorFit {
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let f = &self.0;
+        (
+            estimate_pair(f.k1),
+            estimate_pair(f.k2),
+            estimate_pair(f.initial_speed),
+            f.bias.map(estimate_pair),
+            estimate_pair(f.time_constant),
+            estimate_pair(f.dc_gain),
+            f.residual_rms,
+            f.samples,
+            PyTuple::new(py, &f.covariance)?,
+            (f.motor.k1(), f.motor.k2()),
+        )
+            .into_pyobject(py)
+    }
+    fn restore(state: &Bound<'_, PyTuple>) -> PyResult<Self> {
+        #[allow(clippy::type_complexity)]
+        let (
+            k1,
+            k2,
+            initial_speed,
+            bias,
+            time_constant,
+            dc_gain,
+            residual_rms,
+            samples,
+            covariance,
+            motor,
+        ): (
+            (f64, f64),
+            (f64, f64),
+            (f64, f64),
+            Option<(f64, f64)>,
+            (f64, f64),
+            (f64, f64),
+            f64,
+            usize,
+            Vec<f64>,
+            (f64, f64),
+        ) = state.extract()?;
+        let motor =
+            diffdrive_core::motor::FirstOrderMotor::new(motor.0, motor.1).map_err(CoreError)?;
+        Ok(Self(MotorFit {
+            k1: estimate_from(k1),
+            k2: estimate_from(k2),
+            initial_speed: estimate_from(initial_speed),
+            bias: bias.map(estimate_from),
+            time_constant: estimate_from(time_constant),
+            dc_gain: estimate_from(dc_gain),
+            residual_rms,
+            samples,
+            covariance,
+            motor,
+        }))
+    }
+}
+
+impl Pickle for PySpeedCalibration {
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let c = &self.0;
+        let pair = |a: f64, b: f64| (a, b);
+        (
+            PyTuple::new(py, c.speed_map.duties())?,
+            PyTuple::new(py, c.speed_map.speeds())?,
+            PyTuple::new(py, &c.duties)?,
+            PyTuple::new(py, &c.speeds)?,
+            c.dead_band.map(|b| pair(b.lower_duty, b.upper_duty)),
+            c.positive_saturation.map(|s| pair(s.duty, s.speed)),
+            c.negative_saturation.map(|s| pair(s.duty, s.speed)),
+        )
+            .into_pyobject(py)
+    }
+    fn restore(state: &Bound<'_, PyTuple>) -> PyResult<Self> {
+        #[allow(clippy::type_complexity)]
+        let (map_duties, map_speeds, duties, speeds, dead_band, positive, negative): (
+            Vec<f64>,
+            Vec<f64>,
+            Vec<f64>,
+            Vec<f64>,
+            Option<(f64, f64)>,
+            Option<(f64, f64)>,
+            Option<(f64, f64)>,
+        ) = state.extract()?;
+        let samples: Vec<(f64, f64)> = map_duties.into_iter().zip(map_speeds).collect();
+        let saturation = |(duty, speed)| SpeedSaturation { duty, speed };
+        Ok(Self(SpeedCalibration {
+            speed_map: diffdrive_core::uav::SpeedMap::new(&samples).map_err(CoreError)?,
+            duties,
+            speeds,
+            dead_band: dead_band.map(|(lower_duty, upper_duty)| DeadBand {
+                lower_duty,
+                upper_duty,
+            }),
+            positive_saturation: positive.map(saturation),
+            negative_saturation: negative.map(saturation),
+        }))
+    }
+}
+
+impl Pickle for PyWheelPower {
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.values().map(|v| v.bind(py)))
+    }
+    fn restore(state: &Bound<'_, PyTuple>) -> PyResult<Self> {
+        let (current, electrical, copper_loss, back_emf) = state.extract()?;
+        Ok(Self {
+            current,
+            electrical,
+            copper_loss,
+            back_emf,
+        })
+    }
+}
+
+impl Pickle for PyEnergyComparison {
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let c = &self.0;
+        PyTuple::new(
+            py,
+            [c.notes, c.rolling_resistance, c.electrical]
+                .map(|life| PyBatteryLife(life).state(py))
+                .into_iter()
+                .collect::<PyResult<Vec<_>>>()?,
+        )
+    }
+    fn restore(state: &Bound<'_, PyTuple>) -> PyResult<Self> {
+        let (notes, rolling_resistance, electrical): (
+            Bound<'_, PyTuple>,
+            Bound<'_, PyTuple>,
+            Bound<'_, PyTuple>,
+        ) = state.extract()?;
+        Ok(Self(EnergyComparison {
+            notes: PyBatteryLife::restore(&notes)?.0,
+            rolling_resistance: PyBatteryLife::restore(&rolling_resistance)?.0,
+            electrical: PyBatteryLife::restore(&electrical)?.0,
+        }))
+    }
+}
+
+impl Pickle for PyTrajectoryEnergy {
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let e = &self.0;
+        (
+            e.duration,
+            e.distance,
+            PyWheelEnergy(e.right).state(py)?,
+            PyWheelEnergy(e.left).state(py)?,
+            e.rolling_resistance,
+            e.notes_estimate,
+        )
+            .into_pyobject(py)
+    }
+    fn restore(state: &Bound<'_, PyTuple>) -> PyResult<Self> {
+        let (duration, distance, right, left, rolling_resistance, notes_estimate): (
+            f64,
+            f64,
+            Bound<'_, PyTuple>,
+            Bound<'_, PyTuple>,
+            f64,
+            f64,
+        ) = state.extract()?;
+        Ok(Self(TrajectoryEnergy {
+            duration,
+            distance,
+            right: PyWheelEnergy::restore(&right)?.0,
+            left: PyWheelEnergy::restore(&left)?.0,
+            rolling_resistance,
+            notes_estimate,
+        }))
+    }
+}
+
+impl Pickle for PyPwmComparison {
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let c = &self.0;
+        (
+            PyTuple::new(py, &c.times)?,
+            PyTuple::new(py, &c.switched)?,
+            PyTuple::new(py, &c.averaged)?,
+        )
+            .into_pyobject(py)
+    }
+    fn restore(state: &Bound<'_, PyTuple>) -> PyResult<Self> {
+        let (times, switched, averaged) = state.extract()?;
+        Ok(Self(PwmComparison {
+            times,
+            switched,
+            averaged,
+        }))
+    }
+}
+
+/// Rebuild a result object from `__reduce__`'s `(class, state)`: what `pickle`,
+/// `copy.copy` and `copy.deepcopy` call. Not meant to be called directly.
+#[pyfunction]
+fn _restore_result(py: Python<'_>, class: &str, state: &Bound<'_, PyTuple>) -> PyResult<Py<PyAny>> {
+    fn new<T: Pickle + pyo3::PyClass + Into<pyo3::PyClassInitializer<T>>>(
+        py: Python<'_>,
+        state: &Bound<'_, PyTuple>,
+    ) -> PyResult<Py<PyAny>> {
+        Ok(Bound::new(py, T::restore(state)?)?.into_any().unbind())
+    }
+    match class {
+        "Estimate" => new::<PyEstimate>(py, state),
+        "MotorFit" => new::<PyMotorFit>(py, state),
+        "DeadBand" => new::<PyDeadBand>(py, state),
+        "SpeedSaturation" => new::<PySpeedSaturation>(py, state),
+        "SpeedCalibration" => new::<PySpeedCalibration>(py, state),
+        "WheelPower" => new::<PyWheelPower>(py, state),
+        "WheelEnergy" => new::<PyWheelEnergy>(py, state),
+        "BatteryLife" => new::<PyBatteryLife>(py, state),
+        "EnergyComparison" => new::<PyEnergyComparison>(py, state),
+        "TrajectoryEnergy" => new::<PyTrajectoryEnergy>(py, state),
+        "PwmComparison" => new::<PyPwmComparison>(py, state),
+        "PwmCheck" => new::<PyPwmCheck>(py, state),
+        "SaturationReport" => {
+            let (saturated, first_saturated) = state.extract()?;
+            let report = diffdrive_core::pwm::SaturationReport {
+                saturated,
+                first_saturated,
+            };
+            Ok(Bound::new(py, crate::pwm::PySaturationReport(report))?
+                .into_any()
+                .unbind())
+        }
+        _ => Err(PyValueError::new_err(format!(
+            "`class`: {class:?} is not a diffdrive result class"
+        ))),
+    }
 }

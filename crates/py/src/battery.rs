@@ -30,9 +30,9 @@ frozen_class!(PyRollingResistance {
     #[new]
     #[pyo3(signature = (*, rolling_resistance, mass, gravity = STANDARD_GRAVITY))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] rolling_resistance: f64,
-        #[pyo3(from_py_with = crate::convert::real)] mass: f64,
-        #[pyo3(from_py_with = crate::convert::real)] gravity: f64,
+        #[pyo3(from_py_with = crate::convert::named::rolling_resistance)] rolling_resistance: f64,
+        #[pyo3(from_py_with = crate::convert::named::mass)] mass: f64,
+        #[pyo3(from_py_with = crate::convert::named::gravity)] gravity: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             RollingResistance::new(rolling_resistance, mass, gravity).map_err(CoreError)?,
@@ -96,8 +96,8 @@ frozen_class!(PyBattery {
     #[new]
     #[pyo3(signature = (*, voltage, capacity_amp_hours))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] voltage: f64,
-        #[pyo3(from_py_with = crate::convert::real)] capacity_amp_hours: f64,
+        #[pyo3(from_py_with = crate::convert::named::voltage)] voltage: f64,
+        #[pyo3(from_py_with = crate::convert::named::capacity_amp_hours)] capacity_amp_hours: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             Battery::new(voltage, capacity_amp_hours).map_err(CoreError)?,

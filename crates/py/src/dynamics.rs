@@ -41,10 +41,10 @@ frozen_class!(PyChassis {
     #[new]
     #[pyo3(signature = (*, mass, yaw_inertia, wheel_radius, half_track))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] mass: f64,
-        #[pyo3(from_py_with = crate::convert::real)] yaw_inertia: f64,
-        #[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64,
-        #[pyo3(from_py_with = crate::convert::real)] half_track: f64,
+        #[pyo3(from_py_with = crate::convert::named::mass)] mass: f64,
+        #[pyo3(from_py_with = crate::convert::named::yaw_inertia)] yaw_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::named::wheel_radius)] wheel_radius: f64,
+        #[pyo3(from_py_with = crate::convert::named::half_track)] half_track: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             Chassis::new(mass, yaw_inertia, wheel_radius, half_track).map_err(CoreError)?,
@@ -154,9 +154,9 @@ frozen_class!(PyWheelDrive {
     #[new]
     #[pyo3(signature = (*, effective_inertia, voltage_gain, damping))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] effective_inertia: f64,
-        #[pyo3(from_py_with = crate::convert::real)] voltage_gain: f64,
-        #[pyo3(from_py_with = crate::convert::real)] damping: f64,
+        #[pyo3(from_py_with = crate::convert::named::effective_inertia)] effective_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::named::voltage_gain)] voltage_gain: f64,
+        #[pyo3(from_py_with = crate::convert::named::damping)] damping: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             WheelDrive::new(effective_inertia, voltage_gain, damping).map_err(CoreError)?,
@@ -169,7 +169,7 @@ frozen_class!(PyWheelDrive {
     #[pyo3(signature = (motor, *, hub_and_wheel_inertia))]
     fn from_motor(
         motor: &Bound<'_, PyDcMotor>,
-        #[pyo3(from_py_with = crate::convert::real)] hub_and_wheel_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::named::hub_and_wheel_inertia)] hub_and_wheel_inertia: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             WheelDrive::from_motor(&motor.get().0, hub_and_wheel_inertia).map_err(CoreError)?,
@@ -263,8 +263,8 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
         chassis: &Bound<'_, PyChassis>,
         right: &Bound<'_, PyWheelDrive>,
         left: Option<&Bound<'_, PyWheelDrive>>,
-        #[pyo3(from_py_with = crate::convert::real)] rolling_resistance: f64,
-        #[pyo3(from_py_with = crate::convert::real)] gravity: f64,
+        #[pyo3(from_py_with = crate::convert::named::rolling_resistance)] rolling_resistance: f64,
+        #[pyo3(from_py_with = crate::convert::named::gravity)] gravity: f64,
     ) -> PyResult<Self> {
         let right = right.get().0;
         let left = left.map_or(right, |l| l.get().0);
@@ -363,8 +363,8 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] linear_acceleration: f64,
-        #[pyo3(from_py_with = crate::convert::real)] angular_acceleration: f64,
+        #[pyo3(from_py_with = crate::convert::named::linear_acceleration)] linear_acceleration: f64,
+        #[pyo3(from_py_with = crate::convert::named::angular_acceleration)] angular_acceleration: f64,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (r, l) =
             self.0
@@ -433,8 +433,8 @@ frozen_class!(PyPwmCoupledDrive, dynamics(5, 2, step) {
         chassis: &Bound<'_, PyChassis>,
         right_motor: &Bound<'_, PyDcMotor>,
         left_motor: Option<&Bound<'_, PyDcMotor>>,
-        #[pyo3(from_py_with = crate::convert::real)] hub_and_wheel_inertia: f64,
-        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::named::hub_and_wheel_inertia)] hub_and_wheel_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::named::supply_voltage)] supply_voltage: f64,
     ) -> PyResult<Self> {
         let right = right_motor.get().0;
         let left = left_motor.map_or(right, |l| l.get().0);
@@ -482,8 +482,8 @@ frozen_class!(PyPwmCoupledDrive, dynamics(5, 2, step) {
         &self,
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] linear_acceleration: f64,
-        #[pyo3(from_py_with = crate::convert::real)] angular_acceleration: f64,
+        #[pyo3(from_py_with = crate::convert::named::linear_acceleration)] linear_acceleration: f64,
+        #[pyo3(from_py_with = crate::convert::named::angular_acceleration)] angular_acceleration: f64,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (r, l) = self
             .0

@@ -52,8 +52,31 @@ impl From<Error> for CoreError {
     }
 }
 
+/// The Python spelling of a core argument name: the Rust rollout takes
+/// `initial_states` and `controls`, Python's `rollout` takes `initial_state` and
+/// `control`, and a message must name the argument the caller wrote.
+fn python_name(name: &'static str) -> &'static str {
+    match name {
+        "controls" => "control",
+        "initial_states" => "initial_state",
+        other => other,
+    }
+}
+
 impl From<CoreError> for PyErr {
-    fn from(CoreError(error): CoreError) -> Self {
+    fn from(CoreError(mut error): CoreError) -> Self {
+        match &mut error {
+            Error::NotFinite { name, .. }
+            | Error::NotPositive { name, .. }
+            | Error::Negative { name, .. }
+            | Error::OutOfRange { name, .. }
+            | Error::Invalid { name, .. }
+            | Error::Saturated { name, .. }
+            | Error::NotMonotone { name, .. }
+            | Error::Shape { name, .. }
+            | Error::TooLarge { name, .. } => *name = python_name(name),
+            _ => {}
+        }
         let message = error.to_string();
         match error {
             Error::NotFinite { .. }

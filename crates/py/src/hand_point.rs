@@ -34,7 +34,7 @@ impl Fields for PyHandPoint {
 frozen_class!(PyHandPoint {
     #[new]
     #[pyo3(signature = (*, offset))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] offset: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::named::offset)] offset: f64) -> PyResult<Self> {
         Ok(Self(HandPoint::new(offset).map_err(CoreError)?))
     }
     /// The offset L, m.
@@ -113,7 +113,7 @@ frozen_class!(PyHandPoint {
     fn input_matrix<'py>(
         &self,
         py: Python<'py>,
-        #[pyo3(from_py_with = crate::convert::real)] psi: f64,
+        #[pyo3(from_py_with = crate::convert::named::psi)] psi: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.input_matrix(psi))
     }
@@ -121,7 +121,7 @@ frozen_class!(PyHandPoint {
     fn input_matrix_inverse<'py>(
         &self,
         py: Python<'py>,
-        #[pyo3(from_py_with = crate::convert::real)] psi: f64,
+        #[pyo3(from_py_with = crate::convert::named::psi)] psi: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.input_matrix_inverse(psi))
     }
@@ -194,8 +194,8 @@ frozen_class!(PyCircleReference {
     #[pyo3(signature = (*, center, radius, angular_rate, robots))]
     fn new(
         center: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] radius: f64,
-        #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::radius)] radius: f64,
+        #[pyo3(from_py_with = crate::convert::named::angular_rate)] angular_rate: f64,
         #[pyo3(from_py_with = crate::convert::robots)] robots: usize,
     ) -> PyResult<Self> {
         let [cx, cy] = vector::<2>(center, "center")?;
@@ -234,7 +234,7 @@ frozen_class!(PyCircleReference {
         &self,
         py: Python<'py>,
         #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
-        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        #[pyo3(from_py_with = crate::convert::named::t)] t: f64,
     ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
@@ -270,9 +270,9 @@ frozen_class!(PyFigureEightReference {
     #[pyo3(signature = (*, center, half_width, half_height, angular_rate, robots))]
     fn new(
         center: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] half_width: f64,
-        #[pyo3(from_py_with = crate::convert::real)] half_height: f64,
-        #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::half_width)] half_width: f64,
+        #[pyo3(from_py_with = crate::convert::named::half_height)] half_height: f64,
+        #[pyo3(from_py_with = crate::convert::named::angular_rate)] angular_rate: f64,
         #[pyo3(from_py_with = crate::convert::robots)] robots: usize,
     ) -> PyResult<Self> {
         let [cx, cy] = vector::<2>(center, "center")?;
@@ -321,7 +321,7 @@ frozen_class!(PyFigureEightReference {
         &self,
         py: Python<'py>,
         #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
-        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        #[pyo3(from_py_with = crate::convert::named::t)] t: f64,
     ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
@@ -427,7 +427,7 @@ frozen_class!(PyHandTracker {
         &self,
         py: Python<'py>,
         #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
-        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        #[pyo3(from_py_with = crate::convert::named::t)] t: f64,
         state: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let x = State::<3>::from(vector::<3>(state, "state")?);

@@ -89,8 +89,8 @@ frozen_class!(PyWheelGeometry {
     #[new]
     #[pyo3(signature = (*, wheel_radius, half_track))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] wheel_radius: f64,
-        #[pyo3(from_py_with = crate::convert::real)] half_track: f64,
+        #[pyo3(from_py_with = crate::convert::named::wheel_radius)] wheel_radius: f64,
+        #[pyo3(from_py_with = crate::convert::named::half_track)] half_track: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             WheelGeometry::new(wheel_radius, half_track).map_err(CoreError)?,
@@ -179,7 +179,7 @@ fn controllable<const N: usize, const M: usize>(
 pub fn is_controllable(
     a: &Bound<'_, PyAny>,
     b: &Bound<'_, PyAny>,
-    #[pyo3(from_py_with = crate::convert::real)] tolerance: f64,
+    #[pyo3(from_py_with = crate::convert::named::tolerance)] tolerance: f64,
 ) -> PyResult<bool> {
     let shape_of = |obj: &Bound<'_, PyAny>, name: &str| -> PyResult<Vec<usize>> {
         Ok(float_array(obj, name, false)?.shape().to_vec())

@@ -32,7 +32,7 @@ frozen_class!(PyMasterSlave {
     #[new]
     #[pyo3(signature = (*, ratio, geometry))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] ratio: f64,
+        #[pyo3(from_py_with = crate::convert::named::ratio)] ratio: f64,
         geometry: &Bound<'_, PyWheelGeometry>,
     ) -> PyResult<Self> {
         Ok(Self(
@@ -100,7 +100,7 @@ frozen_class!(PyMasterSlave {
         &self,
         py: Python<'py>,
         initial: &Bound<'py, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] right_wheel_angle: f64,
+        #[pyo3(from_py_with = crate::convert::named::right_wheel_angle)] right_wheel_angle: f64,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let x = State::<3>::from(vector::<3>(initial, "initial")?);
         tuple(py, self.0.pose_after(&x, right_wheel_angle).into())
@@ -133,8 +133,8 @@ frozen_class!(PyMasterSlaveDrive, dynamics(2, 1, step_with_exact) {
     #[pyo3(signature = (*, configuration, input_gain, decay_rate))]
     fn new(
         configuration: &Bound<'_, PyMasterSlave>,
-        #[pyo3(from_py_with = crate::convert::real)] input_gain: f64,
-        #[pyo3(from_py_with = crate::convert::real)] decay_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::input_gain)] input_gain: f64,
+        #[pyo3(from_py_with = crate::convert::named::decay_rate)] decay_rate: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             MasterSlaveDrive::new(configuration.get().0, input_gain, decay_rate)

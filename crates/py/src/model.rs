@@ -106,7 +106,7 @@ macro_rules! frozen_class {
                 py: pyo3::Python<'py>,
                 state: &pyo3::Bound<'py, pyo3::PyAny>,
                 input: &pyo3::Bound<'py, pyo3::PyAny>,
-                #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+                #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
                 method: &str,
             ) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyTuple>> {
                 $crate::integrate::$step::<_, $nx, $nu>(

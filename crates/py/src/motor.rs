@@ -87,13 +87,13 @@ frozen_class!(PyDcMotor, dynamics(1, 1, step_with_exact) {
         viscous_friction = 0.0,
     ))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] resistance: f64,
-        #[pyo3(from_py_with = crate::convert::real)] torque_constant: f64,
-        #[pyo3(from_py_with = crate::convert::real)] speed_constant: f64,
-        #[pyo3(from_py_with = crate::convert::real)] gear_ratio: f64,
-        #[pyo3(from_py_with = crate::convert::real)] rotor_inertia: f64,
-        #[pyo3(from_py_with = crate::convert::real)] load_inertia: f64,
-        #[pyo3(from_py_with = crate::convert::real)] viscous_friction: f64,
+        #[pyo3(from_py_with = crate::convert::named::resistance)] resistance: f64,
+        #[pyo3(from_py_with = crate::convert::named::torque_constant)] torque_constant: f64,
+        #[pyo3(from_py_with = crate::convert::named::speed_constant)] speed_constant: f64,
+        #[pyo3(from_py_with = crate::convert::named::gear_ratio)] gear_ratio: f64,
+        #[pyo3(from_py_with = crate::convert::named::rotor_inertia)] rotor_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::named::load_inertia)] load_inertia: f64,
+        #[pyo3(from_py_with = crate::convert::named::viscous_friction)] viscous_friction: f64,
     ) -> PyResult<Self> {
         let params = DcMotorParams::new(
             resistance,
@@ -203,14 +203,14 @@ frozen_class!(PyDcMotor, dynamics(1, 1, step_with_exact) {
     /// ``omega[k+1] = a omega[k] + b e[k]``, ``a = exp(-k2 dt)``.
     fn zoh_coefficients(
         &self,
-        #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+        #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
     ) -> PyResult<(f64, f64)> {
         Ok(zoh(self.0.zoh_coefficients(dt).map_err(CoreError)?))
     }
     /// ``dt`` if RK4 is stable at that step, else ``ParameterError`` naming the limit.
     fn check_rk4_step(
         &self,
-        #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+        #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
     ) -> PyResult<f64> {
         Ok(self.0.check_rk4_step(dt).map_err(CoreError)?)
     }
@@ -327,8 +327,8 @@ frozen_class!(PyFirstOrderMotor, dynamics(1, 1, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, k1, k2))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] k1: f64,
-        #[pyo3(from_py_with = crate::convert::real)] k2: f64,
+        #[pyo3(from_py_with = crate::convert::named::k1)] k1: f64,
+        #[pyo3(from_py_with = crate::convert::named::k2)] k2: f64,
     ) -> PyResult<Self> {
         Ok(Self(FirstOrderMotor::new(k1, k2).map_err(CoreError)?))
     }
@@ -364,14 +364,14 @@ frozen_class!(PyFirstOrderMotor, dynamics(1, 1, step_with_exact) {
     /// Exact zero-order-hold coefficients ``(a, b)`` for step ``dt`` (s, > 0).
     fn zoh_coefficients(
         &self,
-        #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+        #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
     ) -> PyResult<(f64, f64)> {
         Ok(zoh(self.0.zoh_coefficients(dt).map_err(CoreError)?))
     }
     /// ``dt`` if RK4 is stable at that step, else ``ParameterError`` naming the limit.
     fn check_rk4_step(
         &self,
-        #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+        #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
     ) -> PyResult<f64> {
         Ok(self.0.check_rk4_step(dt).map_err(CoreError)?)
     }
@@ -417,8 +417,8 @@ frozen_class!(PyCurrentDrivenMotor, dynamics(1, 1, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, current_gain, friction_rate = 0.0))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] current_gain: f64,
-        #[pyo3(from_py_with = crate::convert::real)] friction_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::current_gain)] current_gain: f64,
+        #[pyo3(from_py_with = crate::convert::named::friction_rate)] friction_rate: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             CurrentDrivenMotor::new(current_gain, friction_rate).map_err(CoreError)?,
@@ -444,14 +444,14 @@ frozen_class!(PyCurrentDrivenMotor, dynamics(1, 1, step_with_exact) {
     /// without friction).
     fn zoh_coefficients(
         &self,
-        #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+        #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
     ) -> PyResult<(f64, f64)> {
         Ok(zoh(self.0.zoh_coefficients(dt).map_err(CoreError)?))
     }
     /// ``dt`` if RK4 is stable at that step, else ``ParameterError`` naming the limit.
     fn check_rk4_step(
         &self,
-        #[pyo3(from_py_with = crate::convert::real)] dt: f64,
+        #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
     ) -> PyResult<f64> {
         Ok(self.0.check_rk4_step(dt).map_err(CoreError)?)
     }
@@ -503,11 +503,11 @@ frozen_class!(PyWheelAssembly {
     #[new]
     #[pyo3(signature = (*, hub_mass, wheel_mass, robot_mass, inner_radius, outer_radius))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] hub_mass: f64,
-        #[pyo3(from_py_with = crate::convert::real)] wheel_mass: f64,
-        #[pyo3(from_py_with = crate::convert::real)] robot_mass: f64,
-        #[pyo3(from_py_with = crate::convert::real)] inner_radius: f64,
-        #[pyo3(from_py_with = crate::convert::real)] outer_radius: f64,
+        #[pyo3(from_py_with = crate::convert::named::hub_mass)] hub_mass: f64,
+        #[pyo3(from_py_with = crate::convert::named::wheel_mass)] wheel_mass: f64,
+        #[pyo3(from_py_with = crate::convert::named::robot_mass)] robot_mass: f64,
+        #[pyo3(from_py_with = crate::convert::named::inner_radius)] inner_radius: f64,
+        #[pyo3(from_py_with = crate::convert::named::outer_radius)] outer_radius: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             WheelAssembly::new(hub_mass, wheel_mass, robot_mass, inner_radius, outer_radius)

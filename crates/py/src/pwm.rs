@@ -64,6 +64,9 @@ fn duty_batch<'py>(
     Ok((duties.into_any(), flags.into_any(), report))
 }
 
+/// `("SaturationReport", (saturated, first_saturated))`: what pickling passes back.
+type ReportState = (&'static str, (usize, Option<usize>));
+
 /// How many requests of a ``PwmDriver.duty_cycles`` batch were out of reach of the
 /// supply and saturated: ``saturated`` (the count) and ``first_saturated`` (the
 /// flat, row-major index of the first into the broadcast shape, or ``None``;
@@ -87,6 +90,19 @@ impl PySaturationReport {
     }
     fn __bool__(&self) -> bool {
         self.0.saturated > 0
+    }
+    /// Pickling (and `copy`): rebuilt from its two fields.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, ReportState)> {
+        let restore = py
+            .import(pyo3::intern!(py, "diffdrive._diffdrive"))?
+            .getattr(pyo3::intern!(py, "_restore_result"))?;
+        Ok((
+            restore,
+            (
+                "SaturationReport",
+                (self.0.saturated, self.0.first_saturated),
+            ),
+        ))
     }
     fn __repr__(&self) -> String {
         let first = self
@@ -126,8 +142,8 @@ frozen_class!(PyPwmDriver {
     #[new]
     #[pyo3(signature = (*, supply_voltage, back_emf_per_speed))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
-        #[pyo3(from_py_with = crate::convert::real)] back_emf_per_speed: f64,
+        #[pyo3(from_py_with = crate::convert::named::supply_voltage)] supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::named::back_emf_per_speed)] back_emf_per_speed: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             PwmDriver::new(supply_voltage, back_emf_per_speed).map_err(CoreError)?,
@@ -138,7 +154,7 @@ frozen_class!(PyPwmDriver {
     #[pyo3(signature = (motor, *, supply_voltage))]
     fn for_motor(
         motor: &Bound<'_, PyDcMotor>,
-        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::named::supply_voltage)] supply_voltage: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             PwmDriver::for_motor(supply_voltage, &motor.get().0).map_err(CoreError)?,
@@ -252,7 +268,7 @@ frozen_class!(PyPwmMotor, dynamics(1, 1, step_with_exact) {
     #[pyo3(signature = (*, motor, supply_voltage))]
     fn new(
         motor: &Bound<'_, PyDcMotor>,
-        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::named::supply_voltage)] supply_voltage: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             PwmMotor::new(motor.get().0, supply_voltage).map_err(CoreError)?,
@@ -300,8 +316,8 @@ frozen_class!(PySwitchedPwm {
     #[new]
     #[pyo3(signature = (*, command_period, switching_period))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] command_period: f64,
-        #[pyo3(from_py_with = crate::convert::real)] switching_period: f64,
+        #[pyo3(from_py_with = crate::convert::named::command_period)] command_period: f64,
+        #[pyo3(from_py_with = crate::convert::named::switching_period)] switching_period: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             SwitchedPwm::new(command_period, switching_period).map_err(CoreError)?,
@@ -329,7 +345,7 @@ frozen_class!(PySwitchedPwm {
         &self,
         py: Python<'py>,
         drive: &Bound<'py, PyPwmMotor>,
-        #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
+        #[pyo3(from_py_with = crate::convert::named::initial_speed)] initial_speed: f64,
         duties: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let duties = float_vec(duties, "duties")?;
@@ -345,7 +361,7 @@ frozen_class!(PySwitchedPwm {
         &self,
         py: Python<'py>,
         drive: &Bound<'py, PyPwmMotor>,
-        #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
+        #[pyo3(from_py_with = crate::convert::named::initial_speed)] initial_speed: f64,
         duties: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let duties = float_vec(duties, "duties")?;
@@ -362,7 +378,7 @@ frozen_class!(PySwitchedPwm {
         &self,
         py: Python<'py>,
         drive: &Bound<'py, PyPwmMotor>,
-        #[pyo3(from_py_with = crate::convert::real)] initial_speed: f64,
+        #[pyo3(from_py_with = crate::convert::named::initial_speed)] initial_speed: f64,
         duties: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let duties = float_vec(duties, "duties")?;

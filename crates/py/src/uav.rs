@@ -61,10 +61,10 @@ frozen_class!(PySpeedMap {
     #[staticmethod]
     #[pyo3(signature = (*, input_gain, decay_rate, friction_rate, supply_voltage, samples = 201))]
     fn from_gains(
-        #[pyo3(from_py_with = crate::convert::real)] input_gain: f64,
-        #[pyo3(from_py_with = crate::convert::real)] decay_rate: f64,
-        #[pyo3(from_py_with = crate::convert::real)] friction_rate: f64,
-        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::named::input_gain)] input_gain: f64,
+        #[pyo3(from_py_with = crate::convert::named::decay_rate)] decay_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::friction_rate)] friction_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::supply_voltage)] supply_voltage: f64,
         #[pyo3(from_py_with = crate::convert::samples)] samples: usize,
     ) -> PyResult<Self> {
         Ok(Self(
@@ -83,7 +83,7 @@ frozen_class!(PySpeedMap {
     #[pyo3(signature = (motor, *, supply_voltage, samples = 201))]
     fn from_motor_model(
         motor: &Bound<'_, PyDcMotor>,
-        #[pyo3(from_py_with = crate::convert::real)] supply_voltage: f64,
+        #[pyo3(from_py_with = crate::convert::named::supply_voltage)] supply_voltage: f64,
         #[pyo3(from_py_with = crate::convert::samples)] samples: usize,
     ) -> PyResult<Self> {
         Ok(Self(
@@ -241,9 +241,9 @@ frozen_class!(PyConstrainedUnicycle, dynamics(3, 2, step_with_exact) {
     #[new]
     #[pyo3(signature = (*, min_speed, max_speed, max_turn_rate))]
     fn new(
-        #[pyo3(from_py_with = crate::convert::real)] min_speed: f64,
-        #[pyo3(from_py_with = crate::convert::real)] max_speed: f64,
-        #[pyo3(from_py_with = crate::convert::real)] max_turn_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::min_speed)] min_speed: f64,
+        #[pyo3(from_py_with = crate::convert::named::max_speed)] max_speed: f64,
+        #[pyo3(from_py_with = crate::convert::named::max_turn_rate)] max_turn_rate: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             ConstrainedUnicycle::new(min_speed, max_speed, max_turn_rate).map_err(CoreError)?,
@@ -298,7 +298,7 @@ frozen_class!(PyUavEmulator, dynamics(3, 1, step) {
     #[pyo3(signature = (*, drive, speed_fraction))]
     fn new(
         drive: &Bound<'_, PyUavDrive>,
-        #[pyo3(from_py_with = crate::convert::real)] speed_fraction: f64,
+        #[pyo3(from_py_with = crate::convert::named::speed_fraction)] speed_fraction: f64,
     ) -> PyResult<Self> {
         Ok(Self(
             UavEmulator::new(drive.get().0.clone(), speed_fraction).map_err(CoreError)?,
@@ -336,7 +336,7 @@ frozen_class!(PyUavEmulator, dynamics(3, 1, step) {
     fn command<'py>(
         &self,
         py: Python<'py>,
-        #[pyo3(from_py_with = crate::convert::real)] turn_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::turn_rate)] turn_rate: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let c = self.0.command(turn_rate);
         let d = PyDict::new(py);
@@ -407,10 +407,10 @@ frozen_class!(PyOrbitGuidance {
     ))]
     fn new(
         center: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] radius: f64,
-        #[pyo3(from_py_with = crate::convert::real)] speed: f64,
-        #[pyo3(from_py_with = crate::convert::real)] convergence_gain: f64,
-        #[pyo3(from_py_with = crate::convert::real)] heading_gain: f64,
+        #[pyo3(from_py_with = crate::convert::named::radius)] radius: f64,
+        #[pyo3(from_py_with = crate::convert::named::speed)] speed: f64,
+        #[pyo3(from_py_with = crate::convert::named::convergence_gain)] convergence_gain: f64,
+        #[pyo3(from_py_with = crate::convert::named::heading_gain)] heading_gain: f64,
         direction: &str,
     ) -> PyResult<Self> {
         let law = OrbitGuidance::new(
@@ -465,7 +465,7 @@ frozen_class!(PyOrbitGuidance {
     fn heading_rate(
         &self,
         #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
-        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        #[pyo3(from_py_with = crate::convert::named::t)] t: f64,
         state: &Bound<'_, PyAny>,
     ) -> PyResult<f64> {
         Ok(self
@@ -522,7 +522,7 @@ frozen_class!(PyGuidedUav {
         &self,
         py: Python<'py>,
         #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
-        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        #[pyo3(from_py_with = crate::convert::named::t)] t: f64,
         state: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let u = self

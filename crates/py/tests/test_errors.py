@@ -163,9 +163,12 @@ def test_bad_out() -> None:
     frozen.flags.writeable = False
     with pytest.raises(ValueError, match="`out` cannot be written"):
         diffdrive.rollout(U, x0, u, 0.1, out=frozen)
-    shared = np.zeros((2, 3))
-    with pytest.raises(ValueError, match="`out` cannot be written"):
-        diffdrive.rollout(U, shared, u, 0.1, out=shared, final_only=True)
+    # An `out` that is also an input acts as if the input had been copied (NumPy's
+    # rule for ufuncs; issue 11, item 1), rather than being refused.
+    shared = np.ones((2, 3))
+    expected = diffdrive.rollout(U, shared.copy(), u, 0.1, final_only=True)
+    assert diffdrive.rollout(U, shared, u, 0.1, out=shared, final_only=True) is shared
+    np.testing.assert_array_equal(shared, expected)
 
 
 def test_bad_model_and_controller() -> None:

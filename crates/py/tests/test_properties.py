@@ -18,6 +18,7 @@ Profiles: ``HYPOTHESIS_PROFILE=ci`` (the default, sized for ``make test``) or
 
 from __future__ import annotations
 
+import copy
 import faulthandler
 import inspect
 import math
@@ -998,18 +999,16 @@ def test_result_objects_are_frozen_with_an_informative_repr(
                 assert float(shown.group(1)) == field_value or (
                     math.isnan(field_value) and shown.group(1) == "NaN"), (field_name, text)
     if declares_eq(cls):
-        assert value == value and not (value != value)
+        # NaN fields compare unequal, as floats do.
+        assert (value == value and not (value != value)) or not all_finite(value)
         assert cls.__hash__ is None  # eq without hash: unhashable, like a mutable value
-    try:
-        restored = pickle.loads(pickle.dumps(value))
-    except TypeError as error:
-        # Not picklable (no result class is, at present): a clean TypeError, pinned by
-        # test_result_classes_do_not_pickle.
-        assert "pickle" in str(error)
-    else:
+    # Every result class pickles and copies (issue 11, item 9), and compares equal
+    # to its copies.
+    for restored in (pickle.loads(pickle.dumps(value)), copy.copy(value), copy.deepcopy(value)):
         assert type(restored) is cls
-        if declares_eq(cls):
-            assert restored == value
+        assert repr(restored) == text
+        assert declares_eq(cls)
+        assert restored == value or not all_finite(value)
 
 
 @given(fit=motor_fits)
@@ -1759,16 +1758,6 @@ def test_huge_int_analysis_argument_is_a_parameter_error(call: str) -> None:
             ANALYSIS.battery_life(battery, 10**400, 1.0)
         else:
             ANALYSIS.calibrate_speed_map(times, times, speed_tolerance=10**400)
-
-
-def test_result_classes_do_not_pickle() -> None:
-    """Unlike the models, no result class pickles yet (none defines __reduce__): a clean
-    TypeError. When one starts to, the frozen/repr property checks the round trip and
-    this pin should go for that class."""
-    fit = EXAMPLES["MotorFit"]()
-    for value in (fit, fit.k1):
-        with pytest.raises(TypeError, match="cannot pickle"):
-            pickle.dumps(value)
 
 
 def iter_layouts() -> Iterator[str]:

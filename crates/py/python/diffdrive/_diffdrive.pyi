@@ -907,6 +907,7 @@ def rollout(
     out: _FloatArray | None = None,
     steps: int | None = None,
     check_finite: bool = False,
+    threads: int | None = None,
 ) -> _FloatArray:
     """Batched open-loop rollout of N robots over T steps of ``dt`` seconds.
 
@@ -915,6 +916,15 @@ def rollout(
     ``model``: one model, or a sequence of N (per-robot parameters). Returns
     (N, T + 1, nx), row 0 the initial state, or (N, nx) with ``final_only``; with
     ``out=`` (C-contiguous float64 of exactly that shape) writes into it and returns it.
+    An ``out`` that overlaps an input (through any base object: a view, a
+    ``memoryview``, ``numpy.frombuffer``, ``ctypes``) behaves as if the input had been
+    copied first, as NumPy promises for ufuncs.
+
+    ``threads``: None runs on rayon's global pool (``RAYON_NUM_THREADS`` threads when
+    that environment variable is set, else one per core); an int from 1 to 1024 runs
+    this call on its own pool of that many threads. Results are bit-identical for
+    every thread count. ``DIFFDRIVE_SIMD=avx2`` or ``=portable`` lowers the
+    instruction set of the kernels (same bits at every level).
     """
 
 def rollout_closed_loop(
@@ -929,8 +939,16 @@ def rollout_closed_loop(
     out: _FloatArray | None = None,
     check_finite: bool = False,
     robots: int | None = None,
+    threads: int | None = None,
 ) -> _FloatArray:
-    """Batched closed-loop rollout: the controller runs in Rust at the start of each step."""
+    """Batched closed-loop rollout: the controller runs in Rust at the start of each step.
+
+    ``out=`` and ``threads=`` as for ``rollout`` (an ``out`` overlapping
+    ``initial_state`` acts as if it had been copied; ``threads`` None uses rayon's
+    global pool, sized by ``RAYON_NUM_THREADS``, an int 1 to 1024 a pool of its own;
+    bit-identical results for every count; ``DIFFDRIVE_SIMD`` lowers the instruction
+    set).
+    """
 
 def is_controllable(a: ArrayLike, b: ArrayLike, tolerance: float = 1e-9) -> bool:
     """Whether dx/dt = A x + B u is controllable (rank of [B, AB, ...] is n)."""
@@ -1013,6 +1031,8 @@ class MotorFit:
     def motor(self) -> FirstOrderMotor: ...
     def predict(self, times: ArrayLike, voltages: ArrayLike) -> _FloatArray: ...
     def friction_rate(self, back_emf_per_speed: float) -> Estimate: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class DeadBand:
@@ -1052,6 +1072,8 @@ class SpeedCalibration:
     def positive_saturation(self) -> SpeedSaturation | None: ...
     @property
     def negative_saturation(self) -> SpeedSaturation | None: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class WheelPower:
@@ -1069,6 +1091,8 @@ class WheelPower:
     @property
     def back_emf(self) -> Any:
         """W"""
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class WheelEnergy:
@@ -1149,6 +1173,8 @@ class PwmComparison:
     def switched(self) -> _FloatArray: ...
     @property
     def averaged(self) -> _FloatArray: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class PwmCheck:

@@ -1,0 +1,335 @@
+"""Sound under every input (issue 11): aliasing of ``out=``, honest error messages,
+pickling of every public class, ``threads=``, and constructors that refuse
+parameters whose derived quantities are not finite."""
+
+from __future__ import annotations
+
+import copy
+import ctypes
+import inspect
+import pickle
+import re
+from typing import Any
+
+import numpy as np
+import pytest
+
+import diffdrive
+from conftest import w2_model
+from diffdrive import _diffdrive as ext
+from test_models import all_models
+
+U = diffdrive.Unicycle()
+
+
+# --------------------------------------------------------------------------------
+# Item 1: `out=` overlapping an input through another base object
+# --------------------------------------------------------------------------------
+
+N, T = 16, 40
+
+
+def _controls() -> np.ndarray:
+    u = np.empty((N, T, 2))
+    u[..., 0] = 0.5 + 0.01 * np.arange(N)[:, None]
+    u[..., 1] = 0.8 - 0.02 * np.arange(T)[None, :]
+    return u
+
+
+def _expected(x0: np.ndarray, u: np.ndarray) -> np.ndarray:
+    return diffdrive.rollout(U, x0.copy(), u.copy(), 0.01)
+
+
+def test_out_aliasing_control_through_a_memoryview_acts_as_if_copied() -> None:
+    u = _controls()
+    x0 = np.zeros((N, 3))
+    expected = _expected(x0, u)
+    out = np.zeros((N, T + 1, 3))
+    flat = out.reshape(-1)
+    flat[: u.size] = u.ravel()
+    alias = memoryview(flat[: u.size].reshape(N, T, 2))
+    result = diffdrive.rollout(U, x0, alias, 0.01, out=out)
+    assert result is out
+    np.testing.assert_array_equal(out, expected)
+
+
+def test_out_aliasing_through_two_frombuffer_views_of_one_bytearray() -> None:
+    u = _controls()
+    x0 = np.linspace(0, 1, 3 * N).reshape(N, 3)
+    expected = _expected(x0, u)
+    raw = bytearray(8 * N * (T + 1) * 3)
+    out = np.frombuffer(raw, dtype=np.float64).reshape(N, T + 1, 3)
+    # The initial states sit in the output's memory, at the start of robot 3's rows.
+    x0_view = np.frombuffer(raw, dtype=np.float64, count=3 * N, offset=8 * 3 * (T + 1) * 3)
+    x0_view = x0_view.reshape(N, 3)
+    x0_view[...] = x0
+    assert x0_view.base is not out.base or x0_view.base is raw
+    diffdrive.rollout(U, x0_view, u, 0.01, out=out)
+    np.testing.assert_array_equal(out, expected)
+
+
+def test_out_aliasing_through_ctypes() -> None:
+    u = _controls()
+    x0 = np.zeros((N, 3))
+    expected = _expected(x0, u)
+    buffer = (ctypes.c_double * (N * (T + 1) * 3))()
+    out = np.ctypeslib.as_array(buffer).reshape(N, T + 1, 3)
+    pointer = ctypes.cast(ctypes.addressof(buffer) + 8 * 5, ctypes.POINTER(ctypes.c_double))
+    alias = np.ctypeslib.as_array(pointer, shape=(N, T, 2))
+    alias[...] = u
+    diffdrive.rollout(U, x0, alias, 0.01, out=out)
+    np.testing.assert_array_equal(out, expected)
+
+
+def test_out_aliasing_initial_state_in_closed_loop() -> None:
+    tracker = diffdrive.HandTracker(
+        hand=diffdrive.HandPoint(offset=0.1),
+        gain=2.0,
+        reference=diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=0.5, robots=N),
+    )
+    x0 = np.linspace(-1, 1, 3 * N).reshape(N, 3)
+    expected = diffdrive.rollout_closed_loop(U, tracker, x0.copy(), T, 0.01, final_only=True)
+    out = x0  # the same array as input and output
+    diffdrive.rollout_closed_loop(U, tracker, x0, T, 0.01, final_only=True, out=out)
+    np.testing.assert_array_equal(out, expected)
+
+
+def test_out_that_does_not_overlap_is_written_in_place_without_copies() -> None:
+    u = _controls()
+    x0 = np.zeros((N, 3))
+    out = np.zeros((N, T + 1, 3))
+    assert diffdrive.rollout(U, x0, u, 0.01, out=out) is out
+    np.testing.assert_array_equal(out, _expected(x0, u))
+
+
+# --------------------------------------------------------------------------------
+# Item 8: error messages
+# --------------------------------------------------------------------------------
+
+
+def test_integers_beyond_int64_convert_and_beyond_float64_are_named() -> None:
+    # 2**70 is an integer like any other: converted to float64 (it fits).
+    got = diffdrive.rollout(U, np.zeros(3), [[[2**70, 0]]], 1e-30, final_only=True)
+    assert np.isfinite(got).all()
+    with pytest.raises(OverflowError, match=r"`control` holds an integer too large for float64"):
+        diffdrive.rollout(U, np.zeros(3), [[[10**400, 0]]], 0.01)
+    # Objects that are not numbers keep the dtype message.
+    with pytest.raises(TypeError, match=r"`control` has dtype object"):
+        diffdrive.rollout(U, np.zeros(3), [[[None, 0]]], 0.01)
+
+
+def test_byte_swapped_out_is_named_as_such() -> None:
+    out = np.zeros((1, 2, 3), dtype=">f8" if np.little_endian else "<f8")
+    with pytest.raises(TypeError, match=r"non-native byte order"):
+        diffdrive.rollout(U, np.zeros(3), np.zeros((1, 1, 2)), 0.01, out=out)
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: diffdrive.rollout(U, np.zeros(3), np.zeros((1, 1, 2)), np.array([0.01])), "dt"),
+        (lambda: diffdrive.Chassis(mass="2", yaw_inertia=1, wheel_radius=0.1, half_track=0.2), "mass"),
+        (lambda: U.step((0, 0, 0), (1, 0), "0.1"), "dt"),
+        (lambda: diffdrive.HandPoint(offset=[0.1]), "offset"),
+    ],
+)
+def test_a_bad_scalar_names_its_parameter(call: Any, name: str) -> None:
+    with pytest.raises(TypeError, match=rf"`{name}` must be a real number"):
+        call()
+
+
+def test_inadmissible_control_names_the_argument_control() -> None:
+    drive = diffdrive.PwmMotor(motor=diffdrive.DcMotor.illustrative_soccer(), supply_voltage=6.0)
+    with pytest.raises(ValueError) as error:
+        diffdrive.rollout(drive, np.zeros(1), np.full((1, 3, 1), 500.0), 0.001)
+    assert "`control`" in str(error.value) and "`controls`" not in str(error.value)
+
+
+def test_shapes_of_one_dimensional_logs_print_like_numpy() -> None:
+    times = np.linspace(0, 3, 300)
+    with pytest.raises(ValueError, match=re.escape("(300,)")) as error:
+        diffdrive.identify_motor(times, np.ones(299), np.zeros(300))
+    assert "(300)" not in str(error.value) and "(299,)" in str(error.value)
+
+
+def test_state_integer_beyond_float64_is_refused_not_inf() -> None:
+    with pytest.raises(OverflowError, match=r"`state` holds an integer too large"):
+        U.step((10**400, 0, 0), (1, 0), 0.1)
+    # A float infinity is an IEEE value the caller chose, not a conversion.
+    assert U.step((float("inf"), 0, 0), (1, 0), 0.1)[0] == float("inf")
+
+
+# --------------------------------------------------------------------------------
+# Item 9: every public class pickles, copies and compares
+# --------------------------------------------------------------------------------
+
+
+def _public_classes() -> list[type]:
+    return sorted(
+        (
+            value
+            for name, value in vars(diffdrive).items()
+            if inspect.isclass(value)
+            and not name.startswith("_")
+            and not issubclass(value, BaseException)
+            and getattr(value, "__module__", "").startswith("diffdrive")
+        ),
+        key=lambda cls: cls.__name__,
+    )
+
+
+def _instances() -> dict[str, Any]:
+    """One instance of every public class, built through the public API."""
+    motor = diffdrive.DcMotor.illustrative_soccer()
+    pwm = diffdrive.PwmMotor(motor=motor, supply_voltage=12.0)
+    waveform = diffdrive.SwitchedPwm(command_period=0.01, switching_period=0.001)
+    battery = diffdrive.Battery(voltage=12.0, capacity_amp_hours=2.0)
+    loss = diffdrive.RollingResistance(rolling_resistance=0.02, mass=1.5)
+    times = np.linspace(0.0, 2.0, 60)
+    voltages = np.where(times < 1.0, 6.0, 3.0)
+    speeds = diffdrive.rollout(
+        motor, np.zeros(1), voltages[:-1].reshape(1, -1, 1), times[1] - times[0]
+    )[0, :, 0]
+    fit = diffdrive.identify_motor(times, voltages, speeds, fit_bias=True)
+    duties = np.linspace(-100, 100, 41)
+    calibration = diffdrive.calibrate_speed_map(
+        duties, np.where(np.abs(duties) <= 5, 0.0, np.clip(duties, -80, 80) * 0.3),
+        speed_tolerance=0.1,
+    )
+    drive = w2_model()
+    n = 50
+    t = np.linspace(0, 1, n)
+    states = diffdrive.rollout(drive, np.zeros(5), np.full((1, n - 1, 2), 4.0), t[1] - t[0])[0]
+    energy = diffdrive.trajectory_energy(
+        right_motor=motor, left_motor=motor, wheel_radius=0.03, loss=loss,
+        times=t, states=states, inputs=np.full((n - 1, 2), 4.0),
+    )
+    driver = diffdrive.PwmDriver.for_motor(motor, supply_voltage=6.0)
+    _, _, report = driver.duty_cycles(np.array([1.0, 9.0]), 0.0)
+    found: dict[str, Any] = {
+        "MotorFit": fit,
+        "Estimate": fit.k1,
+        "SpeedCalibration": calibration,
+        "DeadBand": calibration.dead_band,
+        "SpeedSaturation": calibration.positive_saturation,
+        "WheelPower": diffdrive.wheel_power(motor, np.array([1.0, 2.0]), 3.0),
+        "WheelEnergy": energy.right,
+        "TrajectoryEnergy": energy,
+        "EnergyComparison": energy.compare(battery),
+        "BatteryLife": diffdrive.battery_life(battery, 100.0, 60.0),
+        "PwmComparison": diffdrive.compare_pwm(pwm, waveform, 0.0, [50.0, 20.0]),
+        "PwmCheck": diffdrive.check_pwm(pwm, waveform, 0.0, [50.0, 20.0]),
+        "SaturationReport": report,
+    }
+    # Model classes: the model suite's instances, one of each.
+    for model in all_models():
+        found.setdefault(type(model).__name__, model)
+    return found
+
+
+def _same(a: Any, b: Any) -> bool:
+    return type(a) is type(b) and a == b and repr(a) == repr(b)
+
+
+def test_every_public_class_pickles_copies_and_compares() -> None:
+    instances = _instances()
+    classes = _public_classes()
+    missing = [cls.__name__ for cls in classes if cls.__name__ not in instances]
+    assert not missing, f"no example instance for {missing}: add one to _instances"
+    for cls in classes:
+        value = instances[cls.__name__]
+        assert type(value) is cls
+        assert cls.__eq__ is not object.__eq__, f"{cls.__name__} does not compare"
+        assert value == value, cls.__name__
+        for other in (
+            pickle.loads(pickle.dumps(value)),
+            pickle.loads(pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)),
+            copy.copy(value),
+            copy.deepcopy(value),
+        ):
+            assert _same(other, value), (cls.__name__, other, value)
+
+
+def test_unpickled_results_keep_their_behaviour() -> None:
+    fit = _instances()["MotorFit"]
+    again = pickle.loads(pickle.dumps(fit))
+    times = np.linspace(0, 1, 11)
+    np.testing.assert_array_equal(again.predict(times, np.ones(11)), fit.predict(times, np.ones(11)))
+    np.testing.assert_array_equal(again.covariance, fit.covariance)
+    power = _instances()["WheelPower"]
+    deep = copy.deepcopy(power)
+    assert deep.current is not power.current and deep == power
+    assert not (deep != power)
+
+
+def test_restore_refuses_unknown_classes() -> None:
+    with pytest.raises(ValueError, match="not a diffdrive result class"):
+        ext._restore_result("Unicycle", ())
+
+
+# --------------------------------------------------------------------------------
+# Item 10: threads=
+# --------------------------------------------------------------------------------
+
+
+def test_rollouts_are_bit_identical_for_every_thread_count() -> None:
+    rng = np.random.default_rng(7)
+    n, t = 257, 64
+    x0 = rng.normal(size=(n, 3))
+    u = rng.normal(size=(n, t, 2))
+    drive = w2_model()
+    tracker = diffdrive.HandTracker(
+        hand=diffdrive.HandPoint(offset=0.1), gain=2.0,
+        reference=diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=0.5, robots=n),
+    )
+    runs = {
+        "unicycle": lambda k: diffdrive.rollout(U, x0, u, 0.01, threads=k),
+        "euler": lambda k: diffdrive.rollout(U, x0, u, 0.01, method="euler", threads=k),
+        "coupled": lambda k: diffdrive.rollout(drive, np.zeros(5), 3 * u, 0.001, threads=k),
+        "tracker": lambda k: diffdrive.rollout_closed_loop(U, tracker, x0, t, 0.01, threads=k),
+    }
+    for name, run in runs.items():
+        reference = run(None)
+        for k in (1, 2, 3, 8):
+            got = run(k)
+            assert got.tobytes() == reference.tobytes(), (name, k)
+
+
+@pytest.mark.parametrize("threads, error", [
+    (0, diffdrive.ParameterError), (-1, diffdrive.ParameterError),
+    (10**6, diffdrive.ParameterError), (1.5, TypeError), ("2", TypeError), (True, TypeError),
+])
+def test_threads_is_validated_by_name(threads: Any, error: type) -> None:
+    with pytest.raises(error, match="`threads`"):
+        diffdrive.rollout(U, np.zeros(3), np.zeros((1, 1, 2)), 0.01, threads=threads)
+
+
+def test_threads_and_environment_are_documented() -> None:
+    for function in (diffdrive.rollout, diffdrive.rollout_closed_loop):
+        doc = function.__doc__ or ""
+        assert "threads" in doc and "RAYON_NUM_THREADS" in doc and "DIFFDRIVE_SIMD" in doc
+    readme = (
+        __import__("pathlib").Path(__file__).resolve().parents[3] / "README.md"
+    ).read_text()
+    assert "RAYON_NUM_THREADS" in readme and "DIFFDRIVE_SIMD" in readme
+
+
+# --------------------------------------------------------------------------------
+# Item 5: parameters whose derived quantities are not finite
+# --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: diffdrive.HandPoint(offset=5e-324), "offset"),
+    (lambda: diffdrive.HandPoint(offset=1e308), "offset"),
+    (lambda: diffdrive.CircleReference(center=(0, 0), radius=1e308, angular_rate=0.5, robots=1),
+     "radius"),
+    (lambda: diffdrive.DcMotor(resistance=5e-324, torque_constant=0.01, speed_constant=0.01,
+                               gear_ratio=19.0, rotor_inertia=1e-6, load_inertia=4.6e-4),
+     "resistance"),
+    (lambda: diffdrive.Chassis(mass=5e-324, yaw_inertia=0.004, wheel_radius=0.03, half_track=0.06),
+     "mass"),
+])
+def test_constructors_refuse_values_whose_derived_quantities_overflow(call: Any, name: str) -> None:
+    with pytest.raises(diffdrive.ParameterError, match=rf"`{name}`"):
+        call()
