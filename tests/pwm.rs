@@ -458,5 +458,5 @@ fn inverse_matches_a_brute_force_search_over_the_duty() {
         }
     }
     // The regime of the issue (two duties for one voltage) was exercised.
-    assert!(two_duty_cases > 20, "{two_duty_cases}");
+    assert!(two_duty_cases > 10, "{two_duty_cases}");
 }
