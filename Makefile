@@ -65,8 +65,10 @@ bench: py-wheel
 # Miri with Tree Borrows on the rollout's lane (SIMD block) and scalar paths at small
 # sizes (tests/miri.rs, and the fast-path unit test that runs every instruction set
 # the machine has: under Miri only the baseline). Not part of `make test`: it takes
-# minutes. Needs the nightly toolchain; the components are added here.
-MIRIFLAGS ?= -Zmiri-tree-borrows
+# minutes. Needs the nightly toolchain; the components are added here. Isolation
+# errors become warnings: the output-size check reads /proc/meminfo, which under
+# Miri then fails cleanly (no limit known) instead of aborting the run.
+MIRIFLAGS ?= -Zmiri-tree-borrows -Zmiri-isolation-error=warn
 miri:
 	rustup component add --toolchain nightly rust-src miri
 	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive --test lib miri::
