@@ -33,7 +33,7 @@
 use nalgebra::Matrix2;
 
 use crate::battery::STANDARD_GRAVITY;
-use crate::error::{Error, Result, check};
+use crate::error::{Result, check};
 use crate::integrate::{Dynamics, Input, State};
 use crate::kinematics::WheelGeometry;
 use crate::motor::DcMotor;
@@ -216,7 +216,7 @@ impl WheelDrive {
         ];
         let inertia = wheel + kg * kg * motor.rotor_inertia();
         if !inertia.is_finite() {
-            return Err(Error::Invalid {
+            return Err(crate::Error::Invalid {
                 name: "hub_and_wheel_inertia",
                 value: wheel,
                 rule: format!(
