@@ -1243,14 +1243,14 @@ impl Pickle for PyPwmComparison {
 /// Rebuild a result object from `__reduce__`'s `(class, state)`: what `pickle`,
 /// `copy.copy` and `copy.deepcopy` call. Not meant to be called directly.
 #[pyfunction]
-fn _restore_result(py: Python<'_>, class: &str, state: &Bound<'_, PyTuple>) -> PyResult<Py<PyAny>> {
+fn _restore_result(py: Python<'_>, name: &str, state: &Bound<'_, PyTuple>) -> PyResult<Py<PyAny>> {
     fn new<T: Pickle + pyo3::PyClass + Into<pyo3::PyClassInitializer<T>>>(
         py: Python<'_>,
         state: &Bound<'_, PyTuple>,
     ) -> PyResult<Py<PyAny>> {
         Ok(Bound::new(py, T::restore(state)?)?.into_any().unbind())
     }
-    match class {
+    match name {
         "Estimate" => new::<PyEstimate>(py, state),
         "MotorFit" => new::<PyMotorFit>(py, state),
         "DeadBand" => new::<PyDeadBand>(py, state),
@@ -1274,7 +1274,7 @@ fn _restore_result(py: Python<'_>, class: &str, state: &Bound<'_, PyTuple>) -> P
                 .unbind())
         }
         _ => Err(PyValueError::new_err(format!(
-            "`class`: {class:?} is not a diffdrive result class"
+            "`name`: {name:?} is not a diffdrive result class"
         ))),
     }
 }

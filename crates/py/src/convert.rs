@@ -6,8 +6,8 @@
 //! float64; complex, object, string, bytes, datetime and structured arrays are refused
 //! with `TypeError`, since converting them would silently drop information or guess.
 //! Nested sequences of Python ints too large for int64 (which NumPy turns into an
-//! object array) are converted like ints; an int beyond float64 is an
-//! `OverflowError` naming the argument.
+//! object array) are converted like ints; an int beyond float64 is a
+//! `ParameterError` naming the argument.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -15,7 +15,7 @@ use numpy::ndarray::{ArrayViewD, IxDyn};
 use numpy::{
     PyArray, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyMemoryError, PyOverflowError, PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyFloat, PyInt, PyList, PyTuple};
@@ -131,7 +131,7 @@ pub fn float_array<'py>(
 /// rather than rounded to infinity.
 ///
 /// # Errors
-/// `OverflowError` naming `name` for an int too large for float64; the dtype
+/// `ParameterError` naming `name` for an int too large for float64; the dtype
 /// `TypeError` when an element is anything but a bool, int or float.
 fn object_array<'py>(
     array: &Bound<'py, PyUntypedArray>,
@@ -161,7 +161,7 @@ fn object_array<'py>(
 /// The error for a Python int beyond float64's range in argument `name`.
 fn int_overflow(name: &str, item: &Bound<'_, PyAny>) -> PyErr {
     let digits = item.str().map(|s| s.to_string().len()).unwrap_or(0);
-    PyOverflowError::new_err(format!(
+    crate::error::ParameterError::new_err(format!(
         "`{name}` holds an integer too large for float64 ({digits} digits; float64 ends \
          near 1.8e308)"
     ))

@@ -111,7 +111,7 @@ def test_integers_beyond_int64_convert_and_beyond_float64_are_named() -> None:
     # 2**70 is an integer like any other: converted to float64 (it fits).
     got = diffdrive.rollout(U, np.zeros(3), [[[2**70, 0]]], 1e-30, final_only=True)
     assert np.isfinite(got).all()
-    with pytest.raises(OverflowError, match=r"`control` holds an integer too large for float64"):
+    with pytest.raises(diffdrive.ParameterError, match=r"`control` holds an integer too large for float64"):
         diffdrive.rollout(U, np.zeros(3), [[[10**400, 0]]], 0.01)
     # Objects that are not numbers keep the dtype message.
     with pytest.raises(TypeError, match=r"`control` has dtype object"):
@@ -153,7 +153,7 @@ def test_shapes_of_one_dimensional_logs_print_like_numpy() -> None:
 
 
 def test_state_integer_beyond_float64_is_refused_not_inf() -> None:
-    with pytest.raises(OverflowError, match=r"`state` holds an integer too large"):
+    with pytest.raises(diffdrive.ParameterError, match=r"`state` holds an integer too large"):
         U.step((10**400, 0, 0), (1, 0), 0.1)
     # A float infinity is an IEEE value the caller chose, not a conversion.
     assert U.step((float("inf"), 0, 0), (1, 0), 0.1)[0] == float("inf")

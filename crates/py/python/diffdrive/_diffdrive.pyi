@@ -896,6 +896,9 @@ _RolloutModel: TypeAlias = (
 _Controller: TypeAlias = HandTracker | GuidedUav
 """A controller ``rollout_closed_loop`` accepts."""
 
+def _restore_result(name: str, state: tuple[Any, ...]) -> Any:
+    """Rebuild a result object from its pickled state (what pickle and copy call)."""
+
 def rollout(
     model: _RolloutModel | Sequence[_RolloutModel],
     initial_state: ArrayLike,
@@ -980,6 +983,7 @@ __all__ += [
     "compare_pwm",
     "check_pwm",
     "largest_switching_period",
+    "_restore_result",
 ]
 
 @final
