@@ -22,7 +22,7 @@ SDIST_CHECK_DIR ?= target/sdist-check
 DOCS_OUT ?= docs/_build/html
 
 .PHONY: demo demo-rust test rust-test py-test py-venv py-wheel lint doc bench \
-	package-check wheel sdist-check docs docs-html docs-test chromium
+	package-check wheel sdist-check docs docs-html docs-test chromium miri
 
 # The main demo, from nothing: venv (dev group, with matplotlib), wheel, run.
 demo: py-wheel
@@ -149,3 +149,15 @@ docs-test: chromium
 chromium:
 	command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
 		{ apt-get update && apt-get install -y chromium; }
+
+# Miri with Tree Borrows on the rollout's lane (SIMD block) and scalar paths at small
+# sizes (tests/miri.rs, and the fast-path unit test that runs every instruction set
+# the machine has: under Miri only the baseline). Not part of `make test`: it takes
+# minutes. Needs the nightly toolchain; the components are added here. Isolation
+# errors become warnings: the output-size check reads /proc/meminfo, which under
+# Miri then fails cleanly (no limit known) instead of aborting the run.
+MIRIFLAGS ?= -Zmiri-tree-borrows -Zmiri-isolation-error=warn
+miri:
+	rustup component add --toolchain nightly rust-src miri
+	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive --test lib miri::
+	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive-core --lib rollout::fast::tests

@@ -33,7 +33,7 @@ impl Fields for PyHandPoint {
 frozen_class!(PyHandPoint {
     #[new]
     #[pyo3(signature = (*, offset))]
-    fn new(#[pyo3(from_py_with = crate::convert::real)] offset: f64) -> PyResult<Self> {
+    fn new(#[pyo3(from_py_with = crate::convert::named::offset)] offset: f64) -> PyResult<Self> {
         Ok(Self(HandPoint::new(offset).map_err(CoreError)?))
     }
     /// The offset L, m.
@@ -112,7 +112,7 @@ frozen_class!(PyHandPoint {
     fn input_matrix<'py>(
         &self,
         py: Python<'py>,
-        #[pyo3(from_py_with = crate::convert::real)] heading: f64,
+        #[pyo3(from_py_with = crate::convert::named::heading)] heading: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.input_matrix(heading))
     }
@@ -121,7 +121,7 @@ frozen_class!(PyHandPoint {
     fn input_matrix_inverse<'py>(
         &self,
         py: Python<'py>,
-        #[pyo3(from_py_with = crate::convert::real)] heading: f64,
+        #[pyo3(from_py_with = crate::convert::named::heading)] heading: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.input_matrix_inverse(heading))
     }
@@ -199,8 +199,8 @@ frozen_class!(PyCircleReference {
     #[pyo3(signature = (*, center, radius, angular_rate, robots, first_robot = 0))]
     fn new(
         center: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] radius: f64,
-        #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::radius)] radius: f64,
+        #[pyo3(from_py_with = crate::convert::named::angular_rate)] angular_rate: f64,
         #[pyo3(from_py_with = crate::convert::robots)] robots: usize,
         #[pyo3(from_py_with = crate::convert::first_robot)] first_robot: usize,
     ) -> PyResult<Self> {
@@ -248,7 +248,7 @@ frozen_class!(PyCircleReference {
         &self,
         py: Python<'py>,
         #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
-        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        #[pyo3(from_py_with = crate::convert::named::t)] t: f64,
     ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
@@ -289,9 +289,9 @@ frozen_class!(PyFigureEightReference {
     #[pyo3(signature = (*, center, half_width, half_height, angular_rate, robots, first_robot = 0))]
     fn new(
         center: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::real)] half_width: f64,
-        #[pyo3(from_py_with = crate::convert::real)] half_height: f64,
-        #[pyo3(from_py_with = crate::convert::real)] angular_rate: f64,
+        #[pyo3(from_py_with = crate::convert::named::half_width)] half_width: f64,
+        #[pyo3(from_py_with = crate::convert::named::half_height)] half_height: f64,
+        #[pyo3(from_py_with = crate::convert::named::angular_rate)] angular_rate: f64,
         #[pyo3(from_py_with = crate::convert::robots)] robots: usize,
         #[pyo3(from_py_with = crate::convert::first_robot)] first_robot: usize,
     ) -> PyResult<Self> {
@@ -349,7 +349,7 @@ frozen_class!(PyFigureEightReference {
         &self,
         py: Python<'py>,
         #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
-        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        #[pyo3(from_py_with = crate::convert::named::t)] t: f64,
     ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyTuple>)> {
         reference_tuple(py, self.0.reference(robot, t))
     }
@@ -455,7 +455,7 @@ frozen_class!(PyHandTracker {
         &self,
         py: Python<'py>,
         #[pyo3(from_py_with = crate::convert::robot)] robot: usize,
-        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        #[pyo3(from_py_with = crate::convert::named::t)] t: f64,
         state: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let x = State::<3>::from(vector::<3>(state, "state")?);

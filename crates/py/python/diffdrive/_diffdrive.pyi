@@ -1554,6 +1554,9 @@ _RolloutModel: TypeAlias = (
 _Controller: TypeAlias = HandTracker | GuidedUav
 """A controller ``rollout_closed_loop`` accepts."""
 
+def _restore_result(name: str, state: tuple[Any, ...]) -> Any:
+    """Rebuild a result object from its pickled state (what pickle and copy call)."""
+
 def rollout(
     model: _RolloutModel | Sequence[_RolloutModel],
     initial_state: ArrayLike,
@@ -1565,6 +1568,7 @@ def rollout(
     out: _FloatArray | None = None,
     steps: int | None = None,
     check_finite: bool = False,
+    threads: int | None = None,
 ) -> _FloatArray:
     """Batched open-loop rollout of N robots over T fixed steps of ``dt`` seconds.
 
@@ -1626,6 +1630,7 @@ def rollout_closed_loop(
     out: _FloatArray | None = None,
     check_finite: bool = False,
     robots: int | None = None,
+    threads: int | None = None,
 ) -> _FloatArray:
     """Batched closed-loop rollout: the controller runs in Rust at the start of each of
     ``steps`` steps of ``dt`` seconds, and its output is held over the step.
@@ -1701,6 +1706,7 @@ __all__ += [
     "compare_pwm",
     "check_pwm",
     "largest_switching_period",
+    "_restore_result",
 ]
 
 @final
@@ -1772,6 +1778,8 @@ class MotorFit:
         """The viscous-friction rate ``β/J = k2 - k1 K_s k_g`` (1/s) for a motor of known
         ``back_emf_per_speed`` K_s k_g (V·s/rad, > 0).
         """
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class DeadBand:
@@ -1827,6 +1835,8 @@ class SpeedCalibration:
     @property
     def negative_saturation(self) -> SpeedSaturation | None:
         """Saturation towards d = -100, or ``None``."""
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class WheelPower:
@@ -1846,6 +1856,8 @@ class WheelPower:
     @property
     def back_emf(self) -> Any:
         """Power converted at the back-EMF K_s k_g omega i, W."""
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class WheelEnergy:
@@ -1956,6 +1968,8 @@ class PwmComparison:
     @property
     def averaged(self) -> _FloatArray:
         """The averaged model's speed at the same times, rad/s."""
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
 
 @final
 class PwmCheck:
