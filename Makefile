@@ -151,7 +151,7 @@ chromium:
 		{ apt-get update && apt-get install -y chromium; }
 
 # Miri with Tree Borrows on the rollout's lane (SIMD block) and scalar paths at small
-# sizes (tests/miri.rs, and the fast-path unit test that runs every instruction set
+# sizes (tests/miri.rs, and the engine unit test that runs every instruction set and lane width
 # the machine has: under Miri only the baseline). Not part of `make test`: it takes
 # minutes. Needs the nightly toolchain; the components are added here. Isolation
 # errors become warnings: the output-size check reads /proc/meminfo, which under
@@ -160,4 +160,4 @@ MIRIFLAGS ?= -Zmiri-tree-borrows -Zmiri-isolation-error=warn
 miri:
 	rustup component add --toolchain nightly rust-src miri
 	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive --test lib miri::
-	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive-core --lib rollout::fast::tests
+	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive-core --lib rollout::tests

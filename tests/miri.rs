@@ -1,7 +1,7 @@
-//! Small rollouts for Miri (`make miri`, Tree Borrows): the lane (SIMD block) path of
-//! every fast kernel and the scalar generic path, at sizes that exercise a full block
-//! of lanes plus a padded remainder block and a full tile of steps plus a partial one.
-//! They also run in `cargo test`, where they check fast against generic.
+//! Small rollouts for Miri (`make miri`, Tree Borrows): the lane (SIMD block) path
+//! and the scalar path of the one engine, at sizes that exercise a full block of lanes
+//! plus a padded remainder block and a full tile of steps plus a partial one. They
+//! also run in `cargo test`, where they check lanes against scalar.
 //!
 //! Under Miri the run-time instruction-set detection finds only the baseline, so the
 //! lane code runs without `target_feature` (the same source the AVX2/AVX-512 entry
@@ -13,7 +13,7 @@ use diffdrive::hand_point::{CircleReference, HandPoint, HandTracker};
 use diffdrive::kinematics::Unicycle;
 use diffdrive::rollout::{
     Batch, Controls, InitialStates, Output, rollout, rollout_closed_loop,
-    rollout_closed_loop_generic, rollout_generic,
+    rollout_closed_loop_scalar, rollout_scalar,
 };
 use diffdrive::{Euler, Rk4};
 use nalgebra::Vector2;
@@ -27,7 +27,7 @@ fn close(fast: &[f64], generic: &[f64]) {
     for (i, (a, b)) in fast.iter().zip(generic).enumerate() {
         assert!(
             (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
-            "output[{i}]: fast {a} vs generic {b}"
+            "output[{i}]: lanes {a} vs scalar {b}"
         );
     }
 }
@@ -47,11 +47,11 @@ fn miri_unicycle_lanes_and_scalar_agree() {
         let init = InitialStates::new(&x0, ROBOTS);
         let ctrl = Controls::new(&u, ROBOTS, STEPS);
         rollout(Rk4, &[Unicycle], init, ctrl, &batch, &mut fast).unwrap();
-        rollout_generic(Rk4, &[Unicycle], init, ctrl, &batch, &mut generic).unwrap();
+        rollout_scalar(Rk4, &[Unicycle], init, ctrl, &batch, &mut generic).unwrap();
         close(&fast, &generic);
         // Euler has no fast kernel: the router's fallback to the generic path.
         rollout(Euler, &[Unicycle], init, ctrl, &batch, &mut fast).unwrap();
-        rollout_generic(Euler, &[Unicycle], init, ctrl, &batch, &mut generic).unwrap();
+        rollout_scalar(Euler, &[Unicycle], init, ctrl, &batch, &mut generic).unwrap();
         close(&fast, &generic);
     }
 }
@@ -77,7 +77,7 @@ fn miri_coupled_drive_lanes_and_scalar_agree() {
     let init = InitialStates::new(&x0, 1);
     let ctrl = Controls::new(&u, 1, 1);
     rollout(Rk4, &models, init, ctrl, &batch, &mut fast).unwrap();
-    rollout_generic(Rk4, &models, init, ctrl, &batch, &mut generic).unwrap();
+    rollout_scalar(Rk4, &models, init, ctrl, &batch, &mut generic).unwrap();
     close(&fast, &generic);
 }
 
@@ -97,6 +97,6 @@ fn miri_hand_tracker_lanes_and_scalar_agree() {
     );
     let init = InitialStates::new(&x0, 1);
     rollout_closed_loop(Rk4, &[Unicycle], &tracker, init, &batch, &mut fast).unwrap();
-    rollout_closed_loop_generic(Rk4, &[Unicycle], &tracker, init, &batch, &mut generic).unwrap();
+    rollout_closed_loop_scalar(Rk4, &[Unicycle], &tracker, init, &batch, &mut generic).unwrap();
     close(&fast, &generic);
 }

@@ -1118,9 +1118,9 @@ fn run_open<M, const NX: usize, const NU: usize>(
     let path = if strict && fast.is_ok() {
         generic_path(batch, NX, |traj, out| {
             if euler {
-                rollout_generic(Euler, models, init, ctrl, traj, out).is_ok()
+                rollout_scalar(Euler, models, init, ctrl, traj, out).is_ok()
             } else {
-                rollout_generic(Rk4, models, init, ctrl, traj, out).is_ok()
+                rollout_scalar(Rk4, models, init, ctrl, traj, out).is_ok()
             }
         })
     } else {
@@ -1363,7 +1363,7 @@ impl Closed<'_> {
         }
         let path = if resolved {
             generic_path(batch, 3, |traj, out| {
-                rollout_closed_loop_generic(Rk4, models, controller, init, traj, out).is_ok()
+                rollout_closed_loop_scalar(Rk4, models, controller, init, traj, out).is_ok()
             })
         } else {
             0.0

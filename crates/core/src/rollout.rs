@@ -1048,41 +1048,71 @@ pub fn simd_level() -> &'static str {
 mod tests {
     use super::*;
     use crate::Rk4;
-    use crate::dynamics::{Chassis, CoupledDrive, WheelDrive};
-    use crate::hand_point::{CircleReference, HandPoint, HandTracker};
-    use crate::kinematics::Unicycle;
+    use crate::integrate::Controller;
+    use crate::lanes::{Gather, SinCos};
+
+    /// A test model of the engine's own (the engine imports no library model): a
+    /// unicycle whose speed follows its command with a per-robot lag, so it has a
+    /// heading, parameters gathered into lanes and a select.
+    struct Lagged {
+        lag: f64,
+    }
+
+    impl Dynamics<4, 2> for Lagged {
+        type Params<'a, R: Real> = R;
+        const HEADING: Option<usize> = Some(2);
+        fn params<'a, R: Real>(g: &Gather<'a, Self>) -> R {
+            g.get(|m| 1.0 / m.lag)
+        }
+        fn eval<R: Real>(rate: &R, x: &[R; 4], u: &[R; 2], h: &SinCos<R>) -> [R; 4] {
+            let brake = R::select(x[3].gt(R::splat(1.0)), R::splat(0.5), R::splat(0.0));
+            [
+                x[3] * h.cos,
+                x[3] * h.sin,
+                u[1],
+                (u[0] - x[3]) * *rate - brake,
+            ]
+        }
+    }
+
+    /// Steer towards a per-robot heading, with a speed set by the time.
+    struct Steer;
+
+    impl Controller<4, 2> for Steer {
+        type Params<'a, R: Real> = R;
+        const HEADING: Option<usize> = Some(2);
+        fn params<R: Real>(&self, robots: &[usize]) -> R {
+            R::from_fn(|l| 0.1 * robots[l] as f64)
+        }
+        fn eval<R: Real>(&self, goal: &R, t: f64, x: &[R; 4], h: &SinCos<R>) -> [R; 2] {
+            [
+                R::splat(0.5 + 0.1 * t.sin()),
+                (*goal - x[2]) * 2.0 + h.sin * 0.01,
+            ]
+        }
+        fn closed_loop_rate(&self) -> Option<f64> {
+            Some(2.0)
+        }
+    }
 
     /// Every instruction set and lane width computes the same bits (the lanes use no
     /// fused multiply-add), here open and closed loop with a remainder block.
     #[test]
     fn every_instruction_set_and_width_gives_the_same_bits() {
         let (n, t) = (13, 70);
-        let x0: Vec<f64> = (0..5 * n).map(|i| 0.01 * i as f64).collect();
+        let x0: Vec<f64> = (0..4 * n).map(|i| 0.3 * (0.7 * i as f64).sin()).collect();
         let u: Vec<f64> = (0..2 * n * t)
-            .map(|i| 3.0 + (0.37 * i as f64).sin())
+            .map(|i| 1.0 + (0.37 * i as f64).sin())
+            .collect();
+        let models: Vec<Lagged> = (0..n)
+            .map(|k| Lagged {
+                lag: 0.1 + 0.01 * k as f64,
+            })
             .collect();
         let batch = Batch::new(n, t, 0.01, Output::Trajectory).unwrap();
-        let drive = CoupledDrive::new(
-            Chassis::new(1.5, 0.004, 0.03, 0.06).unwrap(),
-            WheelDrive::new(2e-5, 0.3, 0.02).unwrap(),
-            WheelDrive::new(3e-5, 0.25, 0.03).unwrap(),
-        )
-        .with_rolling_resistance(0.01, 9.81)
-        .unwrap();
-        let tracker = HandTracker::new(
-            HandPoint::new(0.1).unwrap(),
-            nalgebra::Vector2::new(2.0, 1.5),
-            CircleReference::new(nalgebra::Vector2::zeros(), 1.0, 0.5, n).unwrap(),
-        )
-        .unwrap();
-        fn go<
-            R: Real,
-            const NX: usize,
-            const NU: usize,
-            M: Dynamics<NX, NU>,
-            C: Controller<NX, NU>,
-        >(
-            models: &[M],
+        let len = batch.output_len(4).unwrap();
+        fn go<R: Real, C: Controller<4, 2>>(
+            models: &[Lagged],
             inputs: Inputs<'_, C>,
             plan: &Plan<'_>,
             level: dispatch::Level,
@@ -1095,62 +1125,52 @@ mod tests {
                 plan,
                 method: PhantomData::<Rk4>,
             };
-            engine::run_with::<M, Rk4, C, R, NX, NU>(&job, &mut out, level).unwrap();
+            engine::run_with::<Lagged, Rk4, C, R, 4, 2>(&job, &mut out, level).unwrap();
             out
         }
+        let open = validate(
+            &batch,
+            4,
+            2,
+            n,
+            InitialStates::new(&x0, n),
+            Some(Controls::new(&u, n, t)),
+            len,
+        )
+        .unwrap();
+        let closed = validate(&batch, 4, 2, n, InitialStates::new(&x0, n), None, len).unwrap();
         let mut results = Vec::new();
         for level in dispatch::Level::available() {
-            let p5 = validate(
-                &batch,
-                5,
-                2,
-                1,
-                InitialStates::new(&x0, n),
-                Some(Controls::new(&u, n, t)),
-                batch.output_len(5).unwrap(),
-            )
-            .unwrap();
-            let p3 = validate(
-                &batch,
-                3,
-                2,
-                1,
-                InitialStates::new(&x0[..3 * n], n),
-                None,
-                batch.output_len(3).unwrap(),
-            )
-            .unwrap();
-            let len5 = batch.output_len(5).unwrap();
-            let len3 = batch.output_len(3).unwrap();
-            let coupled8 =
-                go::<Lanes<8>, 5, 2, _, NoController>(&[drive], Inputs::Open, &p5, level, len5);
-            let coupled16 =
-                go::<Lanes<16>, 5, 2, _, NoController>(&[drive], Inputs::Open, &p5, level, len5);
-            let tracked8 =
-                go::<Lanes<8>, 3, 2, _, _>(&[Unicycle], Inputs::Closed(&tracker), &p3, level, len3);
-            let tracked16 = go::<Lanes<16>, 3, 2, _, _>(
-                &[Unicycle],
-                Inputs::Closed(&tracker),
-                &p3,
-                level,
-                len3,
-            );
-            assert!(
-                coupled8 == coupled16,
-                "{level:?}: 16 lanes differ from 8 (coupled)"
-            );
-            assert!(
-                tracked8 == tracked16,
-                "{level:?}: 16 lanes differ from 8 (tracker)"
-            );
-            results.push((level, coupled8, tracked8));
+            let o8 = go::<Lanes<8>, NoController>(&models, Inputs::Open, &open, level, len);
+            let o16 = go::<Lanes<16>, NoController>(&models, Inputs::Open, &open, level, len);
+            let c8 = go::<Lanes<8>, _>(&models, Inputs::Closed(&Steer), &closed, level, len);
+            let c16 = go::<Lanes<16>, _>(&models, Inputs::Closed(&Steer), &closed, level, len);
+            assert!(o8 == o16, "{level:?}: 16 lanes differ from 8 (open loop)");
+            assert!(c8 == c16, "{level:?}: 16 lanes differ from 8 (closed loop)");
+            assert!(o8.iter().all(|v| v.is_finite()) && o8 != c8);
+            results.push((level, o8, c8));
         }
-        for (level, c, h) in &results[1..] {
+        for (level, o, c) in &results[1..] {
             assert!(
-                c == &results[0].1 && h == &results[0].2,
+                o == &results[0].1 && c == &results[0].2,
                 "{level:?} differs from {:?}",
                 results[0].0
             );
         }
+        // The scalar path agrees to rounding.
+        let mut scalar = vec![0.0; len];
+        let job = Job {
+            models: &models[..],
+            inputs: Inputs::<NoController>::Open,
+            plan: &open,
+            method: PhantomData::<Rk4>,
+        };
+        engine::run_scalar::<Lagged, Rk4, NoController, 4, 2>(&job, &mut scalar).unwrap();
+        let worst = scalar
+            .iter()
+            .zip(&results[0].1)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-12, "{worst:e}");
     }
 }

@@ -466,14 +466,17 @@ where
         .with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
     let (x0, controls) = (unaliased(&out, x0)?, unaliased(&out, controls)?);
-    let x0_read = x0.try_readonly()?;
-    let c_read = controls.try_readonly()?;
-    let x0_slice = x0_read.as_slice()?;
-    let c_slice = c_read.as_slice()?;
+    // Held until the rollout returns: no rust-numpy borrow may write these meanwhile.
+    let (_x0_read, _c_read) = (x0.try_readonly()?, controls.try_readonly()?);
+    // SAFETY: `float_array` returned aligned, C-contiguous float64 arrays, kept alive
+    // by `x0` and `controls` (and their buffers in place) until the rollout returns.
+    // Another Python thread may write them while the GIL is released, with whole
+    // aligned 8-byte stores, which `shared` views read atomically (never as a slice).
+    let initial = unsafe { InitialStates::shared(x0.data(), x0.len(), x0_rows) };
+    // SAFETY: as above.
+    let controls = unsafe { Controls::shared(controls.data(), controls.len(), c_rows, c_steps) };
     let pool = crate::convert::thread_pool(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
-        let initial = InitialStates::new(x0_slice, x0_rows);
-        let controls = Controls::new(c_slice, c_rows, c_steps);
         crate::convert::install(pool.as_ref(), || match method {
             Method::Rk4 => core_rollout::rollout(Rk4, &models, initial, controls, &batch, buffer),
             Method::Euler => {
@@ -519,11 +522,11 @@ where
         .with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
     let x0 = unaliased(&out, x0)?;
-    let x0_read = x0.try_readonly()?;
-    let x0_slice = x0_read.as_slice()?;
+    let _x0_read = x0.try_readonly()?;
+    // SAFETY: as in `open_loop`.
+    let initial = unsafe { InitialStates::shared(x0.data(), x0.len(), x0_rows) };
     let pool = crate::convert::thread_pool(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
-        let initial = InitialStates::new(x0_slice, x0_rows);
         crate::convert::install(pool.as_ref(), || match method {
             Method::Rk4 => {
                 core_rollout::rollout_closed_loop(Rk4, &models, controller, initial, &batch, buffer)

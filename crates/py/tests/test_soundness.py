@@ -333,3 +333,86 @@ def test_threads_and_environment_are_documented() -> None:
 def test_constructors_refuse_values_whose_derived_quantities_overflow(call: Any, name: str) -> None:
     with pytest.raises(diffdrive.ParameterError, match=rf"`{name}`"):
         call()
+
+
+# --------------------------------------------------------------------------------
+# Issue 11, items 2, 4 and 6: what the engine reads, checks and leaves behind
+# --------------------------------------------------------------------------------
+
+
+def _pwm_motor() -> diffdrive.PwmMotor:
+    return diffdrive.PwmMotor(motor=diffdrive.DcMotor.illustrative_soccer(), supply_voltage=6.0)
+
+
+def test_a_closed_loop_gain_the_step_cannot_follow_is_refused_up_front() -> None:
+    """K dt = 3 is beyond RK4's 2.785: refused before any step, naming the rate (it
+    returned all-NaN silently)."""
+    tracker = diffdrive.HandTracker(
+        hand=diffdrive.HandPoint(offset=0.1),
+        gain=300.0,
+        reference=diffdrive.CircleReference(center=(0.0, 0.0), radius=1.0, angular_rate=0.5, robots=4),
+    )
+    out = np.full((4, 11, 3), 7.0)
+    with pytest.raises(diffdrive.ParameterError, match="closed-loop rate is 300"):
+        diffdrive.rollout_closed_loop(U, tracker, np.zeros(3), 10, 0.01, robots=4, out=out)
+    assert np.all(out == 7.0), "a refusal before the first step must leave out= as it was"
+    ok = diffdrive.rollout_closed_loop(U, tracker, np.zeros(3), 10, 0.009, robots=4)
+    assert np.all(np.isfinite(ok))
+
+
+def test_divergence_is_reported_by_default_with_step_component_and_cause() -> None:
+    u = np.ones((N, T, 2))
+    u[5, 17, 0] = 1e300
+    with pytest.raises(diffdrive.NonFiniteStateError) as e:
+        diffdrive.rollout(U, np.zeros(3), u, 0.01)
+    message = str(e.value)
+    assert "robot 5" in message and "step 17" in message and "likely causes" in message, message
+    # Off, the robot's rows simply fill with huge values or NaN.
+    quiet = diffdrive.rollout(U, np.zeros(3), u, 0.01, check_finite=False)
+    assert not np.all(np.isfinite(quiet[5]))
+
+
+def test_validation_errors_leave_out_untouched_and_run_errors_fill_it_with_nan() -> None:
+    motor = _pwm_motor()
+    duties = np.full((N, T, 1), 50.0)
+    out = np.full((N, T + 1, 1), 7.0)
+    too_large = 10.0 * motor.motor.rk4_stability_limit
+    with pytest.raises(diffdrive.ParameterError):
+        diffdrive.rollout(motor, np.zeros(1), duties, too_large, out=out)
+    assert np.all(out == 7.0)
+    # A duty beyond ±100 % is found when the engine reads it, during the run.
+    duties[3, 30, 0] = 150.0
+    with pytest.raises(diffdrive.ParameterError, match=r"\[3, 30\]"):
+        diffdrive.rollout(motor, np.zeros(1), duties, 0.001, out=out)
+    assert np.all(np.isnan(out))
+
+
+def test_a_concurrent_writer_cannot_smuggle_in_an_inadmissible_duty() -> None:
+    """Another thread sets every duty to 500 % while the rollout runs with the GIL
+    released: whatever the rollout reads after that is checked as it is read, so it
+    either finishes with only admissible duties read or refuses the row it read."""
+    import threading
+
+    motor = _pwm_motor()
+    robots, steps = 4096, 4000
+    duties = np.full((robots, steps, 1), 40.0)
+    started = threading.Event()
+
+    def write() -> None:
+        started.wait()
+        duties[:, steps // 2 :, 0] = 500.0
+
+    writer = threading.Thread(target=write)
+    writer.start()
+    try:
+        started.set()
+        result = diffdrive.rollout(motor, np.zeros(1), duties, 0.001, final_only=True)
+    except diffdrive.ParameterError as e:
+        assert "not admissible" in str(e) and "500" in str(e), str(e)
+    else:
+        # The rollout read every row before the writer reached it: the result is the
+        # one of the admissible duties.
+        reference = diffdrive.rollout(motor, np.zeros(1), np.full((1, steps, 1), 40.0), 0.001, final_only=True)
+        assert np.array_equal(result, np.broadcast_to(reference, result.shape))
+    finally:
+        writer.join()
