@@ -690,7 +690,6 @@ pub mod named {
         mission_energy,
         offset,
         outer_radius,
-        psi,
         radius,
         ratio,
         resistance,
