@@ -130,7 +130,7 @@ pub enum Error {
     /// A simulation diverged: a state became NaN, infinite or larger than the
     /// rollout's state limit.
     #[error(
-        "the state of robot {robot} diverged at step {step}: component {component} = {value} ({cause})"
+        "state diverged for robot {robot} at step {step}: component {component} = {value} ({cause})"
     )]
     NonFiniteState {
         /// Robot index (0-based).

@@ -806,7 +806,7 @@ fn divergence_cause(
     );
     if let Some(rate) = controller_rate {
         cause += &format!(
-            "the closed loop is too fast for dt = {} s with {method} (controller rate              {rate} 1/s, rate·dt = {:.3}), or ",
+            "the closed loop is too fast for dt = {} s with {method} (controller rate {rate} 1/s, rate·dt = {:.3}), or ",
             plan.dt,
             rate * plan.dt
         );

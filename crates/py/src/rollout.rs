@@ -721,7 +721,9 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
 ///         rate (e.g. a tracker's gain K) times ``dt`` beyond the method's bound.
 ///     KeyboardInterrupt: Ctrl-C during a long rollout.
 ///
-/// ``out=`` and ``threads`` as for ``rollout``.
+/// ``out=`` and ``threads`` as for ``rollout`` (``RAYON_NUM_THREADS`` sizes the
+/// default pool; ``DIFFDRIVE_SIMD=avx2|portable`` lowers the instruction set, with
+/// the same bits).
 #[pyfunction]
 #[pyo3(signature = (
     model,

@@ -189,8 +189,10 @@ def test_check_finite_names_robot_and_step() -> None:
     u[2, 4, 0] = np.inf
     with pytest.raises(diffdrive.NonFiniteStateError, match="robot 2 at step 4"):
         diffdrive.rollout(U, np.zeros(3), u, 0.1, check_finite=True)
-    # Without the check the non-finite values are simply propagated.
-    assert not np.isfinite(diffdrive.rollout(U, np.zeros(3), u, 0.1)[2, -1]).all()
+    # The check is on by default; without it the non-finite values are propagated.
+    with pytest.raises(diffdrive.NonFiniteStateError, match="robot 2 at step 4"):
+        diffdrive.rollout(U, np.zeros(3), u, 0.1)
+    assert not np.isfinite(diffdrive.rollout(U, np.zeros(3), u, 0.1, check_finite=False)[2, -1]).all()
 
 
 def test_huge_output_fails_up_front() -> None:

@@ -202,6 +202,11 @@ def moderate(low: float = 1e-3, high: float = 1e3) -> st.SearchStrategy[float]:
 positive = st.floats(min_value=0.0, exclude_min=True, allow_infinity=False)
 non_negative = st.floats(min_value=0.0, allow_infinity=False)
 finite = st.floats(allow_nan=False, allow_infinity=False)
+# Lengths and rates a constructor accepts (issue 11, item 5): within 2^-100 .. 2^100 in
+# magnitude their squares, reciprocals and products stay finite; beyond, a constructor
+# may refuse them (naming the parameter), so they are not "valid" here.
+bounded = st.floats(2.0**-100, 2.0**100)
+bounded_signed = bounded | bounded.map(lambda v: -v)
 moderate_signed = st.floats(-1e3, 1e3)
 
 
@@ -383,7 +388,7 @@ class Param:
 
 def chassis_params() -> list[Param]:
     return [
-        Param(n, positive, moderate())
+        Param(n, bounded, moderate())
         for n in ("mass", "yaw_inertia", "wheel_radius", "half_track")
     ]
 
@@ -532,7 +537,7 @@ ENTRIES: dict[str, Entry] = dict(
         ),
         (
             "HandPoint",
-            Entry([Param("offset", finite.filter(lambda o: o != 0), moderate(1e-2, 10.0))]),
+            Entry([Param("offset", bounded_signed, moderate(1e-2, 10.0))]),
         ),
         prop("HandPoint", "offset"),
         method("HandPoint", "position", *map(elementwise_param, ("x", "y", "heading"))),
@@ -544,8 +549,8 @@ ENTRIES: dict[str, Entry] = dict(
             Entry(
                 [
                     Param("center", vectors(2, finite), vectors(2, moderate_signed)),
-                    Param("radius", positive, moderate(1e-2, 1e2)),
-                    Param("angular_rate", finite, st.floats(-10, 10)),
+                    Param("radius", bounded, moderate(1e-2, 1e2)),
+                    Param("angular_rate", bounded_signed | st.just(0.0), st.floats(-10, 10)),
                     Param("robots", st.integers(1, 2**64 - 1), st.integers(1, 1000)),
                 ]
             ),

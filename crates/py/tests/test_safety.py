@@ -80,12 +80,12 @@ def test_non_finite_initial_state_is_step_zero() -> None:
 
 
 def test_without_the_check_nan_stays_in_its_robot() -> None:
-    """Off by default: the NaN robot's rows turn NaN from its step on, and the other
-    robots are exactly what they would be without it."""
+    """With the check off (it is on by default): the NaN robot's rows turn NaN from its
+    step on, and the other robots are exactly what they would be without it."""
     x0, controls = w1_inputs(4, 10)
-    clean = diffdrive.rollout(diffdrive.Unicycle(), x0, controls, 0.01)
+    clean = diffdrive.rollout(diffdrive.Unicycle(), x0, controls, 0.01, check_finite=False)
     controls[1, 6, 0] = math.nan
-    dirty = diffdrive.rollout(diffdrive.Unicycle(), x0, controls, 0.01)
+    dirty = diffdrive.rollout(diffdrive.Unicycle(), x0, controls, 0.01, check_finite=False)
     np.testing.assert_array_equal(np.delete(dirty, 1, axis=0), np.delete(clean, 1, axis=0))
     np.testing.assert_array_equal(dirty[1, :7], clean[1, :7])
     assert np.all(np.isnan(dirty[1, 7:, :2]))

@@ -367,9 +367,9 @@ def test_divergence_is_reported_by_default_with_step_component_and_cause() -> No
         diffdrive.rollout(U, np.zeros(3), u, 0.01)
     message = str(e.value)
     assert "robot 5" in message and "step 17" in message and "likely causes" in message, message
-    # Off, the robot's rows simply fill with huge values or NaN.
+    # Off, the robot's rows simply carry the huge values on.
     quiet = diffdrive.rollout(U, np.zeros(3), u, 0.01, check_finite=False)
-    assert not np.all(np.isfinite(quiet[5]))
+    assert np.max(np.abs(quiet[5])) > 1e10
 
 
 def test_validation_errors_leave_out_untouched_and_run_errors_fill_it_with_nan() -> None:

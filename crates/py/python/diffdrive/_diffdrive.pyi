@@ -548,9 +548,11 @@ class DcMotor:
     def step_response(self, *, voltage: float, time: float, initial_speed: float | None = None) -> float: ...
     @overload
     def step_response(self, *, voltage: ArrayLike, time: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
-        """Output speed (rad/s) at ``time`` t (s, ≥ 0) after a ``voltage`` (V) step
+        """Output speed (rad/s) after a ``voltage`` (V) step, at ``time`` t (s, ≥ 0),
         from ``initial_speed`` (rad/s, default 0): the exact solution
         ``omega(t) = a omega0 + (k1/λ)(1 - a) e``, ``a = exp(-λ t)``, λ = k2 + β/J.
+        Keyword arguments only (``step_response(voltage=6.0, time=0.1)``), in the
+        order of the Rust method.
         """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
@@ -607,9 +609,11 @@ class FirstOrderMotor:
     def step_response(self, *, voltage: float, time: float, initial_speed: float | None = None) -> float: ...
     @overload
     def step_response(self, *, voltage: ArrayLike, time: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
-        """Speed (rad/s) at ``time`` t (s, ≥ 0) after a ``voltage`` (V) step from
+        """Speed (rad/s) after a ``voltage`` (V) step, at ``time`` t (s, ≥ 0), from
         ``initial_speed`` (rad/s, default 0), exactly:
         ``omega(t) = a omega0 + (k1/k2)(1 - a) e``, ``a = exp(-k2 t)``.
+        Keyword arguments only (``step_response(voltage=6.0, time=0.1)``), in the
+        order of the Rust method.
         """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
@@ -665,11 +669,12 @@ class CurrentDrivenMotor:
     def step_response(self, *, current: float, time: float, initial_speed: float | None = None) -> float: ...
     @overload
     def step_response(self, *, current: ArrayLike, time: ArrayLike, initial_speed: ArrayLike | None = None) -> _FloatArray:
-        """Output speed (rad/s) at ``time`` t (s, ≥ 0) after a ``current`` (A) step
+        """Output speed (rad/s) after a ``current`` (A) step, at ``time`` t (s, ≥ 0),
         from ``initial_speed`` (rad/s, default 0), exactly: the ramp
         ``omega0 + current_gain i t`` without friction, else
         ``a omega0 + (current_gain/friction_rate)(1 - a) i``,
-        ``a = exp(-friction_rate t)``.
+        ``a = exp(-friction_rate t)``. Keyword arguments only
+        (``step_response(current=0.5, time=0.1)``), in the order of the Rust method.
         """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
@@ -749,7 +754,7 @@ class PwmDriver:
         """Back-EMF constant K_s k_g, V per rad/s of output-shaft speed."""
     @staticmethod
     def for_motor(motor: DcMotor, *, supply_voltage: float) -> PwmDriver:
-        """A driver on ``supply_voltage`` (V, > 0) for ``motor`` (its K_s k_g)."""
+        """A driver for ``motor`` (its K_s k_g) on ``supply_voltage`` (V, > 0)."""
     @overload
     def average_voltage(self, duty: float, speed: float) -> float: ...
     @overload
@@ -1080,14 +1085,14 @@ class HandPoint:
     def position(self, x: float, y: float, heading: float) -> tuple[float, float]: ...
     @overload
     def position(self, x: ArrayLike, y: ArrayLike, heading: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """Hand position ``(z1, z2)`` (m) of a robot at ``x``, ``y`` (m) with heading
-        ``psi`` (rad).
+        """Hand position ``(z1, z2)`` (m) of a robot at ``x``, ``y`` (m) with
+        ``heading`` psi (rad).
         """
     @overload
     def hand_velocity(self, heading: float, v: float, omega: float) -> tuple[float, float]: ...
     @overload
     def hand_velocity(self, heading: ArrayLike, v: ArrayLike, omega: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
-        """Hand velocity ``(dz1, dz2) = T(psi) (v, omega)`` (m/s) at heading ``psi``
+        """Hand velocity ``(dz1, dz2) = T(psi) (v, omega)`` (m/s) at ``heading`` psi
         (rad) for body velocity ``v`` (m/s), ``omega`` (rad/s).
         """
     @overload
@@ -1095,19 +1100,21 @@ class HandPoint:
     @overload
     def unicycle_input(self, heading: ArrayLike, u1: ArrayLike, u2: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
         """``(v, omega) = T(psi)⁻¹ u`` (m/s, rad/s) that moves the hand at ``u = (u1,
-        u2)`` (m/s) from heading ``psi`` (rad).
+        u2)`` (m/s) from ``heading`` psi (rad).
         """
     @overload
     def heading_rate(self, heading: float, u1: float, u2: float) -> float: ...
     @overload
     def heading_rate(self, heading: ArrayLike, u1: ArrayLike, u2: ArrayLike) -> _FloatArray:
         """The internal dynamics ``dpsi/dt = (-sin psi u1 + cos psi u2)/L`` (rad/s) at
-        heading ``psi`` (rad) under hand velocity ``(u1, u2)`` (m/s).
+        ``heading`` psi (rad) under hand velocity ``(u1, u2)`` (m/s).
         """
     def input_matrix(self, heading: float) -> _FloatArray:
-        """``T(psi)`` (2×2 array) at heading ``psi`` (rad)."""
+        """``T(psi)`` (2×2 array) at ``heading`` psi (rad)."""
     def input_matrix_inverse(self, heading: float) -> _FloatArray:
-        """``T(psi)⁻¹ = [[cos psi, sin psi], [-sin psi/L, cos psi/L]]`` (2×2 array)."""
+        """``T(psi)⁻¹ = [[cos psi, sin psi], [-sin psi/L, cos psi/L]]`` (2×2 array) at
+        ``heading`` psi (rad).
+        """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
@@ -1597,8 +1604,10 @@ def rollout(
             to write into (no allocation); it is returned.
         steps: T, the number of steps; by default the length of the control's step
             axis. When given, that axis must be T or 1 (one input held for all T).
-        check_finite: stop at the first NaN or infinity and raise
-            ``NonFiniteStateError`` naming the robot and the step.
+        check_finite: (default on) stop when a state becomes NaN, infinite or larger
+            than 1e10 in magnitude and raise ``NonFiniteStateError`` naming the
+            robot, the step, the component, its value and the likely cause
+            (checked every 32 steps, then replayed to find the step: under 1 %).
 
     Returns:
         float64 array of shape (N, T + 1, nx), row 0 the initial states (mode A),
@@ -1613,9 +1622,22 @@ def rollout(
             integer, or an output too large to allocate.
         TypeError: a ``model`` that is not (a sequence of) one of the model
             classes above, or arrays of a dtype that is not real.
-        NonFiniteStateError: with ``check_finite``, a state became NaN or infinite.
-        KeyboardInterrupt: Ctrl-C during a long rollout (the output is then
-            unspecified).
+        NonFiniteStateError: with ``check_finite``, a state diverged.
+        ParameterError: a control row the model refuses (e.g. a duty beyond
+            ±100 %), found when the rollout reads it, naming ``controls[n, k]``.
+        KeyboardInterrupt: Ctrl-C during a long rollout.
+
+    An error raised before the first step leaves ``out=`` as it was; one raised
+    during the run (divergence, an inadmissible control, Ctrl-C) fills it with NaN.
+    Every model takes the SIMD path (blocks of 8 robots in lock-step, AVX-512, AVX2
+    or SSE2 chosen at run time; ``DIFFDRIVE_SIMD=avx2|portable`` lowers it), with
+    results identical for every instruction set and thread count.
+
+    ``out=`` overlapping an input (through any view, memoryview or buffer) acts as
+    if the input had been copied (NumPy's rule for ufuncs). ``threads``: None uses
+    rayon's global pool (sized by the environment variable ``RAYON_NUM_THREADS``,
+    else one thread per core), an int 1..=1024 a pool of that many threads for this
+    call; results are bit-identical for every count.
     """
 
 def rollout_closed_loop(
@@ -1650,8 +1672,9 @@ def rollout_closed_loop(
         final_only: return only the final states, shape (N, 3).
         out: a C-contiguous, writeable float64 array of exactly the result's shape
             to write into; it is returned.
-        check_finite: stop at the first NaN or infinity and raise
-            ``NonFiniteStateError``.
+        check_finite: (default on) stop when a state becomes NaN, infinite or larger
+            than 1e10 in magnitude and raise ``NonFiniteStateError`` naming the
+            robot, the step, the component, its value and the likely cause.
         robots: N, when neither ``model`` nor ``initial_state`` gives it (they
             must agree with it when they do).
 
@@ -1665,8 +1688,12 @@ def rollout_closed_loop(
             a non-negative integer.
         TypeError: a controller or model the library does not know, or arrays of
             a dtype that is not real.
-        NonFiniteStateError: with ``check_finite``, a state became NaN or infinite.
+        NonFiniteStateError: with ``check_finite``, a state diverged.
+        ParameterError: also a step the closed loop cannot follow: the controller's
+            rate (e.g. a tracker's gain K) times ``dt`` beyond the method's bound.
         KeyboardInterrupt: Ctrl-C during a long rollout.
+
+    ``out=`` and ``threads`` as for ``rollout``.
     """
 
 def is_controllable(a: ArrayLike, b: ArrayLike, tolerance: float = 1e-9) -> bool:
