@@ -1693,7 +1693,9 @@ def rollout_closed_loop(
             rate (e.g. a tracker's gain K) times ``dt`` beyond the method's bound.
         KeyboardInterrupt: Ctrl-C during a long rollout.
 
-    ``out=`` and ``threads`` as for ``rollout``.
+    ``out=`` and ``threads`` as for ``rollout`` (``RAYON_NUM_THREADS`` sizes the
+    default pool; ``DIFFDRIVE_SIMD=avx2|portable`` lowers the instruction set, with
+    the same bits).
     """
 
 def is_controllable(a: ArrayLike, b: ArrayLike, tolerance: float = 1e-9) -> bool:
