@@ -121,8 +121,8 @@ pub trait Real:
     fn turn_to(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self>;
     /// As [`turn_to`](Real::turn_to), for angles expected to be within about `1e-5`
     /// rad of each other (e.g. RK4's last stage heading and the step's result): on
-    /// lanes, `sin ε ≈ ε`, `cos ε ≈ 1 − ε²/2` when every lane's `|ε| ≤ 2⁻¹⁷`
-    /// (the omitted terms below 2⁻⁵³), [`turn_to`](Real::turn_to) otherwise.
+    /// lanes, `sin ε ≈ ε`, `cos ε ≈ 1 − ε²/2` for each lane with `|ε| ≤ 2⁻¹⁷`
+    /// (the omitted terms below 2⁻⁵³), [`turn_to`](Real::turn_to) for the others.
     #[inline(always)]
     fn turn_to_near(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
         Self::turn_to(to, from, from_trig)
@@ -502,20 +502,26 @@ impl<const L: usize> Real for Lanes<L> {
     #[inline(always)]
     fn turn_to_near(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
         let e = to - from;
+        let mut s = [0.0; L];
+        let mut c = [0.0; L];
         let mut far = false;
         for l in 0..L {
             far |= beyond(e.0[l], NEAR_LIMIT);
-        }
-        if far {
-            return Self::turn_to(to, from, from_trig);
-        }
-        let mut s = [0.0; L];
-        let mut c = [0.0; L];
-        for l in 0..L {
             let (sd, cd) = (e.0[l], 1.0 - 0.5 * e.0[l] * e.0[l]);
             let (fs, fc) = (from_trig.sin.0[l], from_trig.cos.0[l]);
             s[l] = fs * cd + fc * sd;
             c[l] = fc * cd - fs * sd;
+        }
+        if far {
+            // Lane by lane, so that no lane's result depends on its neighbours (and so
+            // on how robots are grouped into blocks).
+            let full = Self::turn_to(to, from, from_trig);
+            for l in 0..L {
+                if beyond(e.0[l], NEAR_LIMIT) {
+                    s[l] = full.sin.0[l];
+                    c[l] = full.cos.0[l];
+                }
+            }
         }
         SinCos {
             sin: Self(s),
