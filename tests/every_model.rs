@@ -478,3 +478,35 @@ fn divergence_is_reported_at_its_step_with_a_cause() {
             .is_err()
     );
 }
+
+/// A robot's result does not depend on which robots share its block of lanes: the
+/// same robots rolled out from an offset that is not a multiple of the lane count
+/// (as one chunk of a distributed rollout would be) give the same bits, here with
+/// headings that turn fast enough for some lanes to leave the small-angle paths.
+#[test]
+fn lanes_do_not_depend_on_their_block_neighbours() {
+    let (x0, u) = (states(3, 1.0), inputs(2, -400.0, 400.0));
+    let hand = HandPointUnicycle::new(HandPoint::new(0.1).unwrap());
+    let batch = Batch::new(N, T, 0.01, Output::Final).unwrap();
+    let mut whole = batch.zeroed_output(3).unwrap();
+    rollout(
+        Rk4,
+        &[hand],
+        InitialStates::new(&x0, N),
+        Controls::new(&u, N, T),
+        &batch,
+        &mut whole,
+    )
+    .unwrap();
+    for skip in [1, 3, 5] {
+        let part = Batch::new(N - skip, T, 0.01, Output::Final).unwrap();
+        let mut out = part.zeroed_output(3).unwrap();
+        let (i, c) = (
+            InitialStates::new(&x0[3 * skip..], N - skip),
+            Controls::new(&u[2 * T * skip..], N - skip, T),
+        );
+        rollout(Rk4, &[hand], i, c, &part, &mut out).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&out), bits(&whole[3 * skip..]), "offset {skip}");
+    }
+}
