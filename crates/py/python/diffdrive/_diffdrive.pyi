@@ -1574,7 +1574,7 @@ def rollout(
     final_only: bool = False,
     out: _FloatArray | None = None,
     steps: int | None = None,
-    check_finite: bool = False,
+    check_finite: bool = True,
     threads: int | None = None,
 ) -> _FloatArray:
     """Batched open-loop rollout of N robots over T fixed steps of ``dt`` seconds.
@@ -1650,7 +1650,7 @@ def rollout_closed_loop(
     method: _Method = "rk4",
     final_only: bool = False,
     out: _FloatArray | None = None,
-    check_finite: bool = False,
+    check_finite: bool = True,
     robots: int | None = None,
     threads: int | None = None,
 ) -> _FloatArray:
