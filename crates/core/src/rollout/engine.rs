@@ -73,24 +73,7 @@ where
     S: FixedStep<M, NX, NU>,
     C: Controller<NX, NU>,
 {
-    for_each_chunk(job.plan, NX, output, |first, chunk| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if level.is_avx512() {
-                // SAFETY: a `Level` is only made by run-time detection, and
-                // `is_avx512` holds only after `Level::best` found every feature
-                // `chunk_avx512` is compiled with (AVX512F, AVX512DQ, AVX2, FMA; the
-                // test `target_features_match_the_detected_ones` keeps the lists equal).
-                return unsafe { chunk_avx512::<M, S, C, Lanes<8>, NX, NU>(job, first, chunk) };
-            }
-            if level.is_avx2() {
-                // SAFETY: as above, for AVX2 and FMA.
-                return unsafe { chunk_avx2::<M, S, C, Lanes<8>, NX, NU>(job, first, chunk) };
-            }
-        }
-        let _ = level;
-        drive::<M, S, C, Lanes<8>, NX, NU>(job, first, chunk)
-    })
+    run_with::<M, S, C, Lanes<8>, NX, NU>(job, output, level)
 }
 
 /// Run `job` on the scalar path (one robot per block, `f64`), in parallel over chunks.
@@ -109,8 +92,7 @@ where
 }
 
 /// Run `job` in blocks of `R::LANES` robots with the block loop compiled for `level`
-/// (for the tests that compare widths and instruction sets).
-#[cfg(test)]
+/// (the SIMD path, and the tests that compare widths and instruction sets).
 pub(super) fn run_with<M, S, C, R, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     output: &mut [f64],
@@ -126,11 +108,14 @@ where
         #[cfg(target_arch = "x86_64")]
         {
             if level.is_avx512() {
-                // SAFETY: as in `run_lanes`.
+                // SAFETY: a `Level` is only made by run-time detection, and
+                // `is_avx512` holds only after `Level::best` found every feature
+                // `chunk_avx512` is compiled with (AVX512F, AVX512DQ, AVX2, FMA; the
+                // test `target_features_match_the_detected_ones` keeps the lists equal).
                 return unsafe { chunk_avx512::<M, S, C, R, NX, NU>(job, first, chunk) };
             }
             if level.is_avx2() {
-                // SAFETY: as in `run_lanes`.
+                // SAFETY: as above, for AVX2 and FMA.
                 return unsafe { chunk_avx2::<M, S, C, R, NX, NU>(job, first, chunk) };
             }
         }
