@@ -579,6 +579,10 @@ fn coupled_eval<R: Real>(
 }
 
 impl Dynamics<5, 2> for CoupledDrive {
+    const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi", "omega_r", "omega_l"];
+    const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad", "rad/s", "rad/s"];
+    const INPUT_NAMES: &'static [&'static str] = &["e_r", "e_l"];
+    const INPUT_UNITS: &'static [&'static str] = &["V", "V"];
     type Params<'a, R: Real> = CoupledParams<R>;
     const HEADING: Option<usize> = Some(2);
 
@@ -730,6 +734,10 @@ fn pwm_voltages<R: Real>(p: &PwmCoupledParams<R>, right: R, left: R, d: [R; 2]) 
 }
 
 impl Dynamics<5, 2> for PwmCoupledDrive {
+    const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi", "omega_r", "omega_l"];
+    const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad", "rad/s", "rad/s"];
+    const INPUT_NAMES: &'static [&'static str] = &["d_r", "d_l"];
+    const INPUT_UNITS: &'static [&'static str] = &["%", "%"];
     type Params<'a, R: Real> = PwmCoupledParams<R>;
     const HEADING: Option<usize> = Some(2);
 

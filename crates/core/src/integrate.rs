@@ -79,6 +79,20 @@ pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync + Sized {
     /// and must not use it.
     const HEADING: Option<usize> = None;
 
+    /// Names of the state components in order (e.g. `["x", "y", "psi"]`), for
+    /// labels and plots; empty (the default) when the model does not name them.
+    /// Built-in models give all `NX`.
+    const STATE_NAMES: &'static [&'static str] = &[];
+    /// SI units of the state components in order (e.g. `["m", "m", "rad"]`; `"1"`
+    /// for a dimensionless one); empty (the default) when not given.
+    const STATE_UNITS: &'static [&'static str] = &[];
+    /// Names of the input components in order (e.g. `["v", "omega"]`); empty (the
+    /// default) when not given.
+    const INPUT_NAMES: &'static [&'static str] = &[];
+    /// SI units of the input components in order (e.g. `["m/s", "rad/s"]`, `"%"`
+    /// for a duty cycle); empty (the default) when not given.
+    const INPUT_UNITS: &'static [&'static str] = &[];
+
     /// The parameters of each lane's model (`models.model(l)`), gathered into lanes.
     fn params<'a, R: Real>(models: &Gather<'a, Self>) -> Self::Params<'a, R>;
 

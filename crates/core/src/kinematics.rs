@@ -55,6 +55,10 @@ impl Unicycle {
 }
 
 impl Dynamics<3, 2> for Unicycle {
+    const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi"];
+    const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad"];
+    const INPUT_NAMES: &'static [&'static str] = &["v", "omega"];
+    const INPUT_UNITS: &'static [&'static str] = &["m/s", "rad/s"];
     type Params<'a, R: Real> = ();
     const HEADING: Option<usize> = Some(2);
 

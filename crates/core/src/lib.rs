@@ -17,6 +17,7 @@
 //! | §9 UAV emulation | [`uav`] |
 //! | integrators | [`integrate`], [`adaptive`] |
 //! | one model body for one robot and for SIMD lanes | [`lanes`] |
+//! | discrete controllers of a whole batch, closed-loop through them | [`policy`] |
 //! | batched rollouts | [`rollout`]; their benchmark workloads: [`benchmarks`] |
 #![warn(missing_docs)]
 
@@ -32,6 +33,7 @@ pub mod kinematics;
 pub mod lanes;
 pub mod master_slave;
 pub mod motor;
+pub mod policy;
 pub mod pwm;
 pub mod pwm_check;
 pub mod rollout;

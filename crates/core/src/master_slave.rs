@@ -226,6 +226,10 @@ pub struct MasterSlaveParams<R> {
 }
 
 impl Dynamics<2, 1> for MasterSlaveDrive {
+    const STATE_NAMES: &'static [&'static str] = &["s", "omega_r"];
+    const STATE_UNITS: &'static [&'static str] = &["m", "rad/s"];
+    const INPUT_NAMES: &'static [&'static str] = &["e_r"];
+    const INPUT_UNITS: &'static [&'static str] = &["V"];
     type Params<'a, R: Real> = MasterSlaveParams<R>;
 
     #[inline(always)]

@@ -358,6 +358,10 @@ impl DcMotor {
 }
 
 impl Dynamics<1, 1> for DcMotor {
+    const STATE_NAMES: &'static [&'static str] = &["omega"];
+    const STATE_UNITS: &'static [&'static str] = &["rad/s"];
+    const INPUT_NAMES: &'static [&'static str] = &["e"];
+    const INPUT_UNITS: &'static [&'static str] = &["V"];
     /// `(k1, k2 + β/J)` of each lane.
     type Params<'a, R: Real> = (R, R);
 
@@ -493,6 +497,10 @@ impl FirstOrderMotor {
 }
 
 impl Dynamics<1, 1> for FirstOrderMotor {
+    const STATE_NAMES: &'static [&'static str] = &["omega"];
+    const STATE_UNITS: &'static [&'static str] = &["rad/s"];
+    const INPUT_NAMES: &'static [&'static str] = &["e"];
+    const INPUT_UNITS: &'static [&'static str] = &["V"];
     /// `(k1, k2)` of each lane.
     type Params<'a, R: Real> = (R, R);
 
@@ -606,6 +614,10 @@ impl CurrentDrivenMotor {
 }
 
 impl Dynamics<1, 1> for CurrentDrivenMotor {
+    const STATE_NAMES: &'static [&'static str] = &["omega"];
+    const STATE_UNITS: &'static [&'static str] = &["rad/s"];
+    const INPUT_NAMES: &'static [&'static str] = &["i"];
+    const INPUT_UNITS: &'static [&'static str] = &["A"];
     /// `(k_g K_i / J, β/J)` of each lane.
     type Params<'a, R: Real> = (R, R);
 

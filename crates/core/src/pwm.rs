@@ -407,6 +407,10 @@ fn averaged_rates<R: Real>(p: &PwmMotorParams<R>, duty: R) -> (R, R) {
 }
 
 impl Dynamics<1, 1> for PwmMotor {
+    const STATE_NAMES: &'static [&'static str] = &["omega"];
+    const STATE_UNITS: &'static [&'static str] = &["rad/s"];
+    const INPUT_NAMES: &'static [&'static str] = &["d"];
+    const INPUT_UNITS: &'static [&'static str] = &["%"];
     type Params<'a, R: Real> = PwmMotorParams<R>;
 
     #[inline(always)]

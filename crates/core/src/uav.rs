@@ -400,6 +400,10 @@ fn clip<R: Real>(p: &LimitParams<R>, u: &[R; 2]) -> [R; 2] {
 }
 
 impl Dynamics<3, 2> for ConstrainedUnicycle {
+    const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi"];
+    const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad"];
+    const INPUT_NAMES: &'static [&'static str] = &["v", "omega"];
+    const INPUT_UNITS: &'static [&'static str] = &["m/s", "rad/s"];
     type Params<'a, R: Real> = LimitParams<R>;
     const HEADING: Option<usize> = Some(2);
 
@@ -547,6 +551,10 @@ fn emulated_velocity<'a, R: Real>(
 }
 
 impl Dynamics<3, 1> for UavEmulator {
+    const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi"];
+    const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad"];
+    const INPUT_NAMES: &'static [&'static str] = &["omega_request"];
+    const INPUT_UNITS: &'static [&'static str] = &["rad/s"];
     /// The emulators of the lanes (a speed map is a table, used lane by lane).
     type Params<'a, R: Real> = Gather<'a, UavEmulator>;
     const HEADING: Option<usize> = Some(2);
