@@ -11,6 +11,7 @@ mod kinematics;
 mod master_slave;
 mod miri;
 mod motor;
+mod policy;
 mod pwm;
 mod pwm_check;
 mod rollout;

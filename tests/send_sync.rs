@@ -11,7 +11,10 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use diffdrive::adaptive::{DormandPrince, Solution};
+use diffdrive::batch::{Compiled, Method};
 use diffdrive::battery::{Battery, RollingResistance};
+use diffdrive::linearize::{Dual, Linearization};
+use diffdrive::policy::Sampled;
 use diffdrive::dynamics::{
     Chassis, CoupledDrive, CoupledParams, PwmCoupledDrive, PwmCoupledParams, WheelDrive,
 };
@@ -55,6 +58,14 @@ send_sync!(
     DormandPrince,
     Solution<3>,
     Solution<5>,
+    // batch
+    Compiled<'static, Unicycle, 3, 2>,
+    Method,
+    // linearize
+    Dual,
+    Linearization<3, 2>,
+    // policy
+    Sampled<'static, HandTracker<CircleReference>, 3, 2>,
     // battery
     Battery,
     RollingResistance,
@@ -178,6 +189,12 @@ const NOT_OBJECT_TYPES: &[&str] = &[
     "HandReference",
     "HeadingCommand",
     "Real",
+    // User code called on the caller's thread only (a Python callable must not move
+    // across threads without the GIL), so deliberately not `Send`: the policy and
+    // runtime-size model traits, and the input source that borrows a policy.
+    "Policy",
+    "BatchDynamics",
+    "Inputs",
 ];
 
 #[test]

@@ -17,6 +17,7 @@ impl Error {
             self,
             Error::Interrupted
                 | Error::NonFiniteState { .. }
+                | Error::Callback { .. }
                 | Error::Invalid {
                     name: "controls",
                     ..
@@ -165,6 +166,19 @@ pub enum Error {
     /// A long computation was cancelled by the caller (e.g. Ctrl-C from Python).
     #[error("computation was interrupted")]
     Interrupted,
+    /// A user's code called by a rollout (a [`Policy`](crate::policy::Policy) or a
+    /// [`BatchDynamics`](crate::batch::BatchDynamics) model) failed or returned
+    /// something the rollout cannot use.
+    #[error("the {what} failed at step {step}: {message}")]
+    Callback {
+        /// `"policy"` or `"model"`.
+        what: &'static str,
+        /// The step (0-based) at whose start (policy) or within which (model) it was
+        /// called.
+        step: usize,
+        /// What went wrong, as the user's code reported it or as the rollout found it.
+        message: String,
+    },
 }
 
 /// Validation helpers shared by every constructor.

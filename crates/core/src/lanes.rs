@@ -658,6 +658,11 @@ impl<'a, M> Gather<'a, M> {
     #[inline(always)]
     pub fn get<R: Real>(&self, f: impl Fn(&M) -> f64) -> R {
         assert_eq!(R::LANES, self.lanes, "lane count mismatch");
+        if R::LANES == 1 {
+            // A parameter is a constant (also for dual numbers, whose `from_fn`
+            // marks a lane-by-lane value as having no known derivative).
+            return R::splat(f(self.model(0)));
+        }
         R::from_fn(|l| f(self.model(l)))
     }
     /// A per-robot quantity `f(robot index)` of each lane (e.g. a reference phase).
@@ -667,6 +672,9 @@ impl<'a, M> Gather<'a, M> {
     #[inline(always)]
     pub fn by_robot<R: Real>(&self, f: impl Fn(usize) -> f64) -> R {
         assert_eq!(R::LANES, self.lanes, "lane count mismatch");
+        if R::LANES == 1 {
+            return R::splat(f(self.robot(0)));
+        }
         R::from_fn(|l| f(self.robot(l)))
     }
 }

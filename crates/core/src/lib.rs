@@ -22,6 +22,7 @@
 #![warn(missing_docs)]
 
 pub mod adaptive;
+pub mod batch;
 pub mod battery;
 pub mod dynamics;
 pub mod energy;
@@ -31,6 +32,7 @@ pub mod identification;
 pub mod integrate;
 pub mod kinematics;
 pub mod lanes;
+pub mod linearize;
 pub mod master_slave;
 pub mod motor;
 pub mod policy;

@@ -187,6 +187,7 @@ pub struct Batch<'a> {
     finite_check: bool,
     state_limit: f64,
     cancel: Option<&'a AtomicBool>,
+    control_period: usize,
 }
 
 impl<'a> Batch<'a> {
@@ -213,6 +214,7 @@ impl<'a> Batch<'a> {
             finite_check: true,
             state_limit: DEFAULT_STATE_LIMIT,
             cancel: None,
+            control_period: 1,
         })
     }
 
@@ -256,6 +258,53 @@ impl<'a> Batch<'a> {
     pub fn with_cancel(mut self, flag: &'a AtomicBool) -> Self {
         self.cancel = Some(flag);
         self
+    }
+
+    /// Closed loops only: evaluate the controller (or [`Policy`](crate::policy::Policy))
+    /// at the start of every `period`-th step (`k = 0, period, 2·period, …`) and hold
+    /// its input over the steps between, as a digital controller slower than the
+    /// integrator would (`period` ≥ 1; default 1, every step). Open-loop rollouts
+    /// ignore it.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming `control_period` for 0.
+    pub fn with_control_period(mut self, period: usize) -> Result<Self> {
+        if period == 0 {
+            return Err(Error::Invalid {
+                name: "control_period",
+                value: 0.0,
+                rule: "must be at least 1 (steps between controller evaluations)".into(),
+            });
+        }
+        self.control_period = period;
+        Ok(self)
+    }
+
+    /// Steps between two evaluations of a closed loop's controller
+    /// ([`with_control_period`](Self::with_control_period)).
+    pub fn control_period(&self) -> usize {
+        self.control_period
+    }
+
+    /// Length of the applied-controls buffer of a closed-loop rollout with `NU`
+    /// inputs ([`rollout_closed_loop_recorded`]): `N·T·NU` (mode A, shape
+    /// `(N, T, NU)`, row `k` the input held over step `k`) or `N·NU` (mode B, the
+    /// input of the last step).
+    pub fn controls_len(&self, input_dim: usize) -> usize {
+        match self.output {
+            Output::Trajectory => self.robots * self.steps * input_dim,
+            Output::Final => self.robots * input_dim,
+        }
+    }
+
+    /// Whether the cancellation flag ([`with_cancel`](Self::with_cancel)) is set.
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// The cancellation flag, if any ([`with_cancel`](Self::with_cancel)).
+    pub fn cancel_flag(&self) -> Option<&'a AtomicBool> {
+        self.cancel
     }
 
     /// Number of robots `N`.
@@ -424,6 +473,15 @@ impl<'a> Values<'a> {
         }
     }
 
+    /// Copy `out.len()` values starting at value `at`.
+    ///
+    /// # Panics
+    /// If the values reach beyond the buffer.
+    #[inline]
+    pub(crate) fn copy_flat(&self, at: usize, out: &mut [f64]) {
+        self.copy_rows::<1>(at, out.as_chunks_mut::<1>().0);
+    }
+
     /// Copy `rows.len()` rows of `N` values starting at value `at`.
     ///
     /// # Panics
@@ -496,6 +554,16 @@ impl<'a> InitialStates<'a> {
     pub fn rows(&self) -> usize {
         self.rows
     }
+    /// The `(robots, nx)` states, a shared single row repeated (shapes checked by
+    /// the caller).
+    pub(crate) fn broadcast(&self, robots: usize, nx: usize) -> Vec<f64> {
+        let mut x = vec![0.0; robots * nx];
+        for (n, row) in x.chunks_exact_mut(nx.max(1)).enumerate() {
+            let at = if self.rows == 1 { 0 } else { n * nx };
+            self.values.copy_flat(at, row);
+        }
+        x
+    }
 }
 
 /// Open-loop controls as a flat row-major `(rows, steps, NU)` buffer: `rows` = `N` or
@@ -506,6 +574,16 @@ pub struct Controls<'a> {
     values: Values<'a>,
     rows: usize,
     steps: usize,
+}
+
+impl Controls<'_> {
+    /// Copy the input of robot `n` for step `k` (`nu` values, broadcast axes read at
+    /// 0) into `out`.
+    pub(crate) fn copy_input(&self, n: usize, k: usize, nu: usize, out: &mut [f64]) {
+        let row = if self.rows == 1 { 0 } else { n };
+        let step = if self.steps == 1 { 0 } else { k };
+        self.values.copy_flat((row * self.steps + step) * nu, &mut out[..nu]);
+    }
 }
 
 impl<'a> Controls<'a> {
@@ -570,6 +648,8 @@ pub(crate) struct Plan<'a> {
     pub controls_shared_steps: bool,
     /// Values per control row (`T` or 1 steps times `NU`).
     pub control_row: usize,
+    /// Steps between two evaluations of a closed loop's controller.
+    pub control_period: usize,
 }
 
 impl Plan<'_> {
@@ -580,6 +660,15 @@ impl Plan<'_> {
             (self.steps + 1) * nx
         } else {
             nx
+        }
+    }
+    /// Recorded control values per robot: `T·NU` (mode A) or `NU` (mode B).
+    #[inline]
+    pub fn control_stride(&self, nu: usize) -> usize {
+        if self.trajectory {
+            self.steps * nu
+        } else {
+            nu
         }
     }
     #[inline]
@@ -695,6 +784,7 @@ fn validate<'a>(
         controls_shared_robots: shared_robots,
         controls_shared_steps: shared_steps,
         control_row,
+        control_period: batch.control_period,
     })
 }
 
@@ -731,20 +821,31 @@ pub fn check_output_fits(values: usize) -> Result<()> {
 pub(crate) fn for_each_chunk<F>(
     plan: &Plan<'_>,
     nx: usize,
+    nu: usize,
     output: &mut [f64],
+    controls: Option<&mut [f64]>,
     task: F,
 ) -> Result<()>
 where
-    F: Fn(usize, &mut [f64]) -> Result<()> + Sync,
+    F: Fn(usize, &mut [f64], Option<&mut [f64]>) -> Result<()> + Sync,
 {
     let stride = plan.out_stride(nx);
     if stride == 0 {
         return Ok(());
     }
-    let first = output
-        .par_chunks_mut(ROBOTS_PER_TASK * stride)
+    let chunks: Vec<&mut [f64]> = output.chunks_mut(ROBOTS_PER_TASK * stride).collect();
+    let recorded: Vec<Option<&mut [f64]>> = match controls {
+        Some(c) if plan.control_stride(nu) > 0 => c
+            .chunks_mut(ROBOTS_PER_TASK * plan.control_stride(nu))
+            .map(Some)
+            .collect(),
+        _ => (0..chunks.len()).map(|_| None).collect(),
+    };
+    let first = chunks
+        .into_par_iter()
+        .zip(recorded)
         .enumerate()
-        .map(|(i, chunk)| match task(i * ROBOTS_PER_TASK, chunk) {
+        .map(|(i, (chunk, rec))| match task(i * ROBOTS_PER_TASK, chunk, rec) {
             Ok(()) => None,
             Err(e) => Some((i, e)),
         })
@@ -855,7 +956,7 @@ fn fastest_model_rate<M: Dynamics<NX, NU>, const NX: usize, const NU: usize>(
 }
 
 /// Shapes, `dt`, memory, and every model stable at `dt` under `S`.
-fn prepare<'a, M, S, const NX: usize, const NU: usize>(
+pub(crate) fn prepare<'a, M, S, const NX: usize, const NU: usize>(
     models: &[M],
     batch: &Batch<'a>,
     initial: InitialStates<'a>,
@@ -943,9 +1044,14 @@ where
         method: PhantomData,
     };
     let result = if R::LANES == 1 {
-        engine::run_scalar::<M, S, NoController, NX, NU>(&job, output)
+        engine::run_scalar::<M, S, NoController, NX, NU>(&job, output, None)
     } else {
-        engine::run_lanes::<M, S, NoController, NX, NU>(&job, output, dispatch::Level::detect())
+        engine::run_lanes::<M, S, NoController, NX, NU>(
+            &job,
+            output,
+            None,
+            dispatch::Level::detect(),
+        )
     };
     with_cause(result, || {
         divergence_cause(&plan, S::NAME, fastest_model_rate(models), None)
@@ -975,7 +1081,60 @@ where
     S: FixedStep<M, NX, NU> + Default,
     C: Controller<NX, NU>,
 {
-    closed_loop::<M, S, C, Lanes<8>, NX, NU>(method, models, controller, initial, batch, output)
+    closed_loop::<M, S, C, Lanes<8>, NX, NU>(
+        method, models, controller, initial, batch, output, None,
+    )
+}
+
+/// [`rollout_closed_loop`] that also writes the inputs it applied into `controls`:
+/// shape `(N, T, NU)` in mode A (row `k` the input held over step `k`, in the
+/// model's input units), `(N, NU)` in mode B (the last step's input); length
+/// [`Batch::controls_len`]. They are the values the integrator used, bit for bit.
+///
+/// # Errors
+/// As [`rollout_closed_loop`]; [`Error::Shape`] naming `controls` for a buffer of
+/// the wrong length.
+pub fn rollout_closed_loop_recorded<M, S, C, const NX: usize, const NU: usize>(
+    method: S,
+    models: &[M],
+    controller: &C,
+    initial: InitialStates<'_>,
+    batch: &Batch<'_>,
+    output: &mut [f64],
+    controls: &mut [f64],
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU> + Default,
+    C: Controller<NX, NU>,
+{
+    check_controls_len(batch, NU, controls.len())?;
+    closed_loop::<M, S, C, Lanes<8>, NX, NU>(
+        method,
+        models,
+        controller,
+        initial,
+        batch,
+        output,
+        Some(controls),
+    )
+}
+
+/// The applied-controls buffer must hold [`Batch::controls_len`] values.
+pub(crate) fn check_controls_len(batch: &Batch<'_>, nu: usize, len: usize) -> Result<()> {
+    let expected = batch.controls_len(nu);
+    if len != expected {
+        let shape = match batch.output {
+            Output::Trajectory => format!("({}, {}, {nu})", batch.robots, batch.steps),
+            Output::Final => format!("({}, {nu})", batch.robots),
+        };
+        return Err(shape_error(
+            "controls",
+            format!("{shape} = {expected} values"),
+            format!("{len} values"),
+        ));
+    }
+    Ok(())
 }
 
 /// Closed-loop rollout on the scalar path (as [`rollout_scalar`]); arguments, layout
@@ -996,7 +1155,7 @@ where
     S: FixedStep<M, NX, NU> + Default,
     C: Controller<NX, NU>,
 {
-    closed_loop::<M, S, C, f64, NX, NU>(method, models, controller, initial, batch, output)
+    closed_loop::<M, S, C, f64, NX, NU>(method, models, controller, initial, batch, output, None)
 }
 
 fn closed_loop<M, S, C, R, const NX: usize, const NU: usize>(
@@ -1006,6 +1165,7 @@ fn closed_loop<M, S, C, R, const NX: usize, const NU: usize>(
     initial: InitialStates<'_>,
     batch: &Batch<'_>,
     output: &mut [f64],
+    controls: Option<&mut [f64]>,
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
@@ -1024,9 +1184,9 @@ where
         method: PhantomData::<S>,
     };
     let result = if R::LANES == 1 {
-        engine::run_scalar::<M, S, C, NX, NU>(&job, output)
+        engine::run_scalar::<M, S, C, NX, NU>(&job, output, controls)
     } else {
-        engine::run_lanes::<M, S, C, NX, NU>(&job, output, dispatch::Level::detect())
+        engine::run_lanes::<M, S, C, NX, NU>(&job, output, controls, dispatch::Level::detect())
     };
     with_cause(result, || {
         divergence_cause(
@@ -1125,7 +1285,7 @@ mod tests {
                 plan,
                 method: PhantomData::<Rk4>,
             };
-            engine::run_with::<Lagged, Rk4, C, R, 4, 2>(&job, &mut out, level).unwrap();
+            engine::run_with::<Lagged, Rk4, C, R, 4, 2>(&job, &mut out, None, level).unwrap();
             out
         }
         let open = validate(
@@ -1165,7 +1325,7 @@ mod tests {
             plan: &open,
             method: PhantomData::<Rk4>,
         };
-        engine::run_scalar::<Lagged, Rk4, NoController, 4, 2>(&job, &mut scalar).unwrap();
+        engine::run_scalar::<Lagged, Rk4, NoController, 4, 2>(&job, &mut scalar, None).unwrap();
         let worst = scalar
             .iter()
             .zip(&results[0].1)

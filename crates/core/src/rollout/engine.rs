@@ -66,6 +66,7 @@ pub(super) struct Job<'j, M, S, C> {
 pub(super) fn run_lanes<M, S, C, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     output: &mut [f64],
+    controls: Option<&mut [f64]>,
     level: Level,
 ) -> Result<()>
 where
@@ -73,21 +74,22 @@ where
     S: FixedStep<M, NX, NU>,
     C: Controller<NX, NU>,
 {
-    run_with::<M, S, C, Lanes<8>, NX, NU>(job, output, level)
+    run_with::<M, S, C, Lanes<8>, NX, NU>(job, output, controls, level)
 }
 
 /// Run `job` on the scalar path (one robot per block, `f64`), in parallel over chunks.
 pub(super) fn run_scalar<M, S, C, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     output: &mut [f64],
+    controls: Option<&mut [f64]>,
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
     S: FixedStep<M, NX, NU>,
     C: Controller<NX, NU>,
 {
-    for_each_chunk(job.plan, NX, output, |first, chunk| {
-        drive::<M, S, C, f64, NX, NU>(job, first, chunk)
+    for_each_chunk(job.plan, NX, NU, output, controls, |first, chunk, rec| {
+        drive::<M, S, C, f64, NX, NU>(job, first, chunk, rec)
     })
 }
 
@@ -96,6 +98,7 @@ where
 pub(super) fn run_with<M, S, C, R, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     output: &mut [f64],
+    controls: Option<&mut [f64]>,
     level: Level,
 ) -> Result<()>
 where
@@ -104,7 +107,7 @@ where
     C: Controller<NX, NU>,
     R: Real,
 {
-    for_each_chunk(job.plan, NX, output, |first, chunk| {
+    for_each_chunk(job.plan, NX, NU, output, controls, |first, chunk, rec| {
         #[cfg(target_arch = "x86_64")]
         {
             if level.is_avx512() {
@@ -112,15 +115,15 @@ where
                 // `is_avx512` holds only after `Level::best` found every feature
                 // `chunk_avx512` is compiled with (AVX512F, AVX512DQ, AVX2, FMA; the
                 // test `target_features_match_the_detected_ones` keeps the lists equal).
-                return unsafe { chunk_avx512::<M, S, C, R, NX, NU>(job, first, chunk) };
+                return unsafe { chunk_avx512::<M, S, C, R, NX, NU>(job, first, chunk, rec) };
             }
             if level.is_avx2() {
                 // SAFETY: as above, for AVX2 and FMA.
-                return unsafe { chunk_avx2::<M, S, C, R, NX, NU>(job, first, chunk) };
+                return unsafe { chunk_avx2::<M, S, C, R, NX, NU>(job, first, chunk, rec) };
             }
         }
         let _ = level;
-        drive::<M, S, C, R, NX, NU>(job, first, chunk)
+        drive::<M, S, C, R, NX, NU>(job, first, chunk, rec)
     })
 }
 
@@ -130,6 +133,7 @@ fn chunk_avx512<M, S, C, R, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     first: usize,
     chunk: &mut [f64],
+    rec: Option<&mut [f64]>,
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
@@ -137,7 +141,7 @@ where
     C: Controller<NX, NU>,
     R: Real,
 {
-    drive::<M, S, C, R, NX, NU>(job, first, chunk)
+    drive::<M, S, C, R, NX, NU>(job, first, chunk, rec)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -146,6 +150,7 @@ fn chunk_avx2<M, S, C, R, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     first: usize,
     chunk: &mut [f64],
+    rec: Option<&mut [f64]>,
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
@@ -153,7 +158,7 @@ where
     C: Controller<NX, NU>,
     R: Real,
 {
-    drive::<M, S, C, R, NX, NU>(job, first, chunk)
+    drive::<M, S, C, R, NX, NU>(job, first, chunk, rec)
 }
 
 /// The first step at which a lane's state left the admissible range, with the
@@ -179,7 +184,9 @@ fn bad_component<R: Real, const NX: usize>(x: &[R; NX], l: usize, limit: f64) ->
     (0..NX).find(|&j| out_of_range(x[j].lane(l), limit))
 }
 
-/// One step of every lane: the input (held or from the controller), then the method.
+/// One step of every lane: the input (held, or from the controller at the start of
+/// every control period, else the one it gave last, in `held`), then the method.
+/// `held` ends as the input applied over the step.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
@@ -190,7 +197,7 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
     k: usize,
     x: &mut [R; NX],
     heading: &mut SinCos<R>,
-    held: &[R; NU],
+    held: &mut [R; NU],
 ) where
     M: Dynamics<NX, NU> + 'p,
     S: FixedStep<M, NX, NU>,
@@ -204,21 +211,20 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
         *heading = SinCos::of(x[i]);
     }
     let dt = job.plan.dt;
-    let u = match (&job.inputs, control) {
-        (Inputs::Closed(c), Some(cp)) => {
-            let law_heading = if C::HEADING == M::HEADING {
-                *heading
-            } else {
-                match C::HEADING {
-                    Some(i) => SinCos::of(x[i]),
-                    None => SinCos::none(),
-                }
-            };
-            c.eval(cp, k as f64 * dt, x, &law_heading)
-        }
-        _ => *held,
-    };
-    S::advance(params, coefficients, x, heading, &u, dt);
+    if let (Inputs::Closed(c), Some(cp)) = (&job.inputs, control)
+        && k.is_multiple_of(job.plan.control_period)
+    {
+        let law_heading = if C::HEADING == M::HEADING {
+            *heading
+        } else {
+            match C::HEADING {
+                Some(i) => SinCos::of(x[i]),
+                None => SinCos::none(),
+            }
+        };
+        *held = c.eval(cp, k as f64 * dt, x, &law_heading);
+    }
+    S::advance(params, coefficients, x, heading, held, dt);
 }
 
 /// Read the controls of steps `k0 .. k0 + tile` of every lane into `u_tile`, each row
@@ -263,6 +269,7 @@ fn drive<M, S, C, R, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     first: usize,
     chunk: &mut [f64],
+    mut rec: Option<&mut [f64]>,
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
@@ -279,8 +286,10 @@ where
     let stride = plan.out_stride(NX);
     let count = chunk.len() / stride;
     let zero = R::splat(0.0);
+    let ustride = plan.control_stride(NU);
     let mut u_tile = [[zero; NU]; TILE];
     let mut x_tile = [[zero; NX]; TILE];
+    let mut held = [zero; NU];
     for block_start in (0..count).step_by(lanes) {
         let live = lanes.min(count - block_start);
         let mut robot_list = [0usize; MAX_LANES];
@@ -322,8 +331,12 @@ where
             if matches!(job.inputs, Inputs::Open) {
                 load_controls::<M, R, NX, NU>(plan, &gather, k0, tile, &mut u_tile)?;
             }
-            let (x_start, heading_start) = (x, heading);
+            let (x_start, heading_start, held_start) = (x, heading, held);
+            let open = matches!(job.inputs, Inputs::Open);
             for kk in 0..tile {
+                if open {
+                    held = u_tile[kk];
+                }
                 step::<M, S, C, R, NX, NU>(
                     job,
                     &params,
@@ -332,10 +345,13 @@ where
                     k0 + kk,
                     &mut x,
                     &mut heading,
-                    &u_tile[kk],
+                    &mut held,
                 );
                 if plan.trajectory {
                     x_tile[kk] = x;
+                }
+                if rec.is_some() {
+                    u_tile[kk] = held;
                 }
             }
             if plan.finite_check {
@@ -346,8 +362,11 @@ where
                     // Replay the tile from its start, step by step, to find the first
                     // bad step of each newly failed lane: the arithmetic is the same,
                     // so are the bits.
-                    let (mut xr, mut hr) = (x_start, heading_start);
+                    let (mut xr, mut hr, mut ur) = (x_start, heading_start, held_start);
                     for kk in 0..tile {
+                        if open {
+                            ur = u_tile[kk];
+                        }
                         step::<M, S, C, R, NX, NU>(
                             job,
                             &params,
@@ -356,7 +375,7 @@ where
                             k0 + kk,
                             &mut xr,
                             &mut hr,
-                            &u_tile[kk],
+                            &mut ur,
                         );
                         for l in 0..live {
                             if failed[l].is_none()
@@ -368,6 +387,23 @@ where
                                     value: xr[j].lane(l),
                                 });
                             }
+                        }
+                    }
+                }
+            }
+            if let Some(rec) = rec.as_deref_mut() {
+                for l in 0..live {
+                    let robot_rows = &mut rec[(block_start + l) * ustride..][..ustride];
+                    if plan.trajectory {
+                        let rows = &mut robot_rows[k0 * NU..(k0 + tile) * NU];
+                        for (kk, row) in rows.chunks_exact_mut(NU).enumerate() {
+                            for j in 0..NU {
+                                row[j] = u_tile[kk][j].lane(l);
+                            }
+                        }
+                    } else if k0 + tile == plan.steps {
+                        for j in 0..NU {
+                            robot_rows[j] = u_tile[tile - 1][j].lane(l);
                         }
                     }
                 }
