@@ -13,6 +13,7 @@ use std::path::Path;
 use diffdrive::adaptive::{DormandPrince, Solution};
 use diffdrive::batch::{Compiled, Method};
 use diffdrive::battery::{Battery, RollingResistance};
+use diffdrive::cascade::WheelSpeedCascade;
 use diffdrive::linearize::{Dual, Linearization};
 use diffdrive::policy::Sampled;
 use diffdrive::dynamics::{
@@ -66,6 +67,8 @@ send_sync!(
     Linearization<3, 2>,
     // policy
     Sampled<'static, HandTracker<CircleReference>, 3, 2>,
+    // cascade
+    WheelSpeedCascade<HandTracker<CircleReference>>,
     // battery
     Battery,
     RollingResistance,

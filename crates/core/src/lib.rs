@@ -24,6 +24,7 @@
 pub mod adaptive;
 pub mod batch;
 pub mod battery;
+pub mod cascade;
 pub mod dynamics;
 pub mod energy;
 pub mod error;
