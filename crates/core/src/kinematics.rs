@@ -220,3 +220,53 @@ pub fn is_controllable<const N: usize, const M: usize>(
     let threshold = tolerance * largest.max(1.0);
     Ok(sv.iter().filter(|&&s| s > threshold).count() == N)
 }
+
+/// The rank of the controllability matrix `[B, AB, …, A^(n−1) B]` of any `A` `(n, n)`
+/// and `B` `(n, m)` (sizes known at run time, e.g. from a user's model): the number
+/// of singular values `σ_i > tolerance · max(σ_max, 1)`, as [`is_controllable`]
+/// counts them. The pair is controllable when the rank is `n`.
+///
+/// # Errors
+/// [`Error::Shape`](crate::Error::Shape) naming `a` or `b` for sizes that do not
+/// fit (`a` not square, `b` without `n` rows, `n = 0`);
+/// [`Error::NotFinite`](crate::Error::NotFinite) or
+/// [`Error::Negative`](crate::Error::Negative) for a bad `tolerance`, or
+/// `controllability_matrix` not finite.
+pub fn controllability_rank(a: &DMatrix<f64>, b: &DMatrix<f64>, tolerance: f64) -> Result<usize> {
+    let tolerance = check::non_negative("tolerance", tolerance)?;
+    let n = a.nrows();
+    if n == 0 || a.ncols() != n {
+        return Err(crate::Error::Shape {
+            name: "a",
+            expected: "(n, n) with n >= 1".into(),
+            got: format!("({}, {})", a.nrows(), a.ncols()),
+        });
+    }
+    if b.nrows() != n {
+        return Err(crate::Error::Shape {
+            name: "b",
+            expected: format!("({n}, m)"),
+            got: format!("({}, {})", b.nrows(), b.ncols()),
+        });
+    }
+    let m = b.ncols();
+    let mut c = DMatrix::<f64>::zeros(n, n * m);
+    let mut block = b.clone();
+    for k in 0..n {
+        c.view_mut((0, k * m), (n, m)).copy_from(&block);
+        block = a * block;
+    }
+    if let Some(bad) = c.iter().find(|x| !x.is_finite()) {
+        return Err(crate::Error::NotFinite {
+            name: "controllability_matrix",
+            value: *bad,
+        });
+    }
+    if m == 0 {
+        return Ok(0);
+    }
+    let sv = c.singular_values();
+    let largest = sv.iter().copied().fold(0.0, f64::max);
+    let threshold = tolerance * largest.max(1.0);
+    Ok(sv.iter().filter(|&&s| s > threshold).count())
+}

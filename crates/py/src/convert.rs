@@ -665,6 +665,7 @@ pub mod named {
         effective_inertia,
         error_bound,
         friction_rate,
+        gain,
         gear_ratio,
         gravity,
         heading,
@@ -679,6 +680,7 @@ pub mod named {
         input_gain,
         k1,
         k2,
+        limit,
         linear_acceleration,
         load_inertia,
         mass,
@@ -868,4 +870,16 @@ pub fn zeros<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArr
     Ok(numpy(py)?
         .call_method1(intern!(py, "zeros"), (dims,))?
         .cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// [`count`] named `control_period`, at least 1.
+pub fn control_period(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let k = count(obj, "control_period")?;
+    if k == 0 {
+        return Err(crate::error::ParameterError::new_err(
+            "parameter `control_period` = 0 must be at least 1 (integrator steps between \
+             controller calls)",
+        ));
+    }
+    Ok(k)
 }

@@ -5,6 +5,7 @@ use diffdrive_core::error::check;
 use diffdrive_core::integrate::{Dynamics, Euler, ExactStep, FixedStep, Input, Rk4, State};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::types::PyTuple;
 
 use crate::convert::{tuple, vector};
@@ -115,4 +116,94 @@ fn step_arguments<const NX: usize, const NU: usize>(
     let x = State::<NX>::from(vector::<NX>(state, "state")?);
     let u = Input::<NU>::from(vector::<NU>(input, "input")?);
     Ok((x, u, dt))
+}
+
+/// Rows of a `(nx,)` or `(N, nx)` array argument, as `(values, rows, batched)`.
+pub fn rows_of(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    width: usize,
+) -> PyResult<(Vec<f64>, usize, bool)> {
+    let array = crate::convert::float_array(obj, name, true)?;
+    let shape = array.shape().to_vec();
+    let values = array.readonly().as_slice()?.to_vec();
+    match shape.as_slice() {
+        [w] if *w == width => Ok((values, 1, false)),
+        [n, w] if *w == width && *n >= 1 => Ok((values, *n, true)),
+        _ => Err(PyValueError::new_err(format!(
+            "`{name}` has shape {}, expected ({width},) or (N, {width})",
+            crate::convert::shape_str(&shape)
+        ))),
+    }
+}
+
+/// `(A, B)` as float64 arrays `(nx, nx)`, `(nx, nu)`, or stacked `(N, ·, ·)` when
+/// `batched`, from per-robot row-major blocks.
+pub fn jacobian_arrays<'py>(
+    py: Python<'py>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    rows: usize,
+    nx: usize,
+    nu: usize,
+    batched: bool,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let a = numpy::PyArray::from_vec(py, a);
+    let b = numpy::PyArray::from_vec(py, b);
+    if batched {
+        Ok((
+            a.reshape([rows, nx, nx])?.into_any(),
+            b.reshape([rows, nx, nu])?.into_any(),
+        ))
+    } else {
+        Ok((a.reshape([nx, nx])?.into_any(), b.reshape([nx, nu])?.into_any()))
+    }
+}
+
+/// `model.linearize(state, input)`: the exact Jacobians of a compiled model
+/// ([`diffdrive_core::linearize::linearize`]) at one `(nx,)` state or at each of
+/// `(N, nx)` states (the input `(nu,)` shared or `(N, nu)`).
+pub fn linearize<'py, M, const NX: usize, const NU: usize>(
+    py: Python<'py>,
+    model: &M,
+    state: &Bound<'py, PyAny>,
+    input: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)>
+where
+    M: Dynamics<NX, NU>,
+{
+    let (x, n, batched) = rows_of(state, "state", NX)?;
+    let (u, nu_rows, u_batched) = rows_of(input, "input", NU)?;
+    if nu_rows != n && nu_rows != 1 {
+        return Err(PyValueError::new_err(format!(
+            "`input` has {nu_rows} rows but `state` has {n}: give one input or one per state"
+        )));
+    }
+    check_finite_values("state", &x)?;
+    check_finite_values("input", &u)?;
+    let (mut a, mut b) = (Vec::with_capacity(n * NX * NX), Vec::with_capacity(n * NX * NU));
+    for row in 0..n {
+        let xr = State::<NX>::from_column_slice(&x[row * NX..][..NX]);
+        let ur_at = if nu_rows == 1 { 0 } else { row * NU };
+        let ur = Input::<NU>::from_column_slice(&u[ur_at..][..NU]);
+        let lin = diffdrive_core::linearize::linearize(model, &xr, &ur);
+        a.extend(lin.a.transpose().iter());
+        b.extend(lin.b.transpose().iter());
+    }
+    jacobian_arrays(py, a, b, n, NX, NU, batched || u_batched)
+}
+
+/// Every value finite, or a `ValueError` naming the argument and the first bad one.
+pub fn check_finite_values(name: &str, values: &[f64]) -> PyResult<()> {
+    if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "`{name}` must be finite: element {i} is {v}"
+        )));
+    }
+    Ok(())
+}
+
+/// A model's state or input names or units as a Python tuple of str.
+pub fn names<'py>(py: Python<'py>, names: &[&str]) -> PyResult<Bound<'py, PyTuple>> {
+    PyTuple::new(py, names)
 }

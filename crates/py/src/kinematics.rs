@@ -1,14 +1,13 @@
 //! `Unicycle`, `WheelGeometry` and the controllability test (notes §6, eq.
 //! (10)–(14)).
 
-use diffdrive_core::integrate::{Input, State};
 use diffdrive_core::kinematics::{self, Unicycle, WheelGeometry};
 use nalgebra::SMatrix;
-use numpy::{PyArrayMethods, PyUntypedArrayMethods};
+use numpy::PyArrayMethods;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::convert::{elementwise, float_array, matrix, shape_str, vector};
+use crate::convert::{elementwise, float_array, matrix, shape_str};
 use crate::error::CoreError;
 use crate::model::{self, Field, Fields, frozen_class};
 
@@ -34,26 +33,6 @@ frozen_class!(PyUnicycle, dynamics(3, 2, step_with_exact) {
     #[new]
     fn new() -> Self {
         Self(Unicycle)
-    }
-
-    /// The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` ``(x, y, psi)`` and
-    /// ``input`` ``(v, omega)`` (notes §6)::
-    ///
-    ///     A = [[0, 0, -v sin psi], [0, 0, v cos psi], [0, 0, 0]]
-    ///     B = [[cos psi, 0], [sin psi, 0], [0, 1]]
-    ///
-    /// as float64 arrays of shape (3, 3) and (3, 2); ``to_statespace(A, B)`` makes a
-    /// ``control.StateSpace`` of them.
-    fn linearize<'py>(
-        &self,
-        py: Python<'py>,
-        state: &Bound<'py, PyAny>,
-        input: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        let x = State::<3>::from(vector::<3>(state, "state")?);
-        let u = Input::<2>::from(vector::<2>(input, "input")?);
-        let (a, b) = Unicycle::linearize(&x, &u);
-        Ok((matrix_of(py, &a)?, matrix_of(py, &b)?))
     }
 });
 
@@ -142,38 +121,28 @@ frozen_class!(PyWheelGeometry {
     }
 });
 
-/// Fixed-size matrices from NumPy for the shapes the library's models produce.
-fn static_matrix<const R: usize, const C: usize>(
-    obj: &Bound<'_, PyAny>,
-    name: &str,
-) -> PyResult<SMatrix<f64, R, C>> {
+/// A 2-D float64 array as a matrix, or a `ValueError` naming it.
+fn dynamic_matrix(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<nalgebra::DMatrix<f64>> {
     let array = float_array(obj, name, false)?;
     let read = array.readonly();
     let view = read.as_array();
-    if view.shape() != [R, C] {
-        return Err(PyValueError::new_err(format!(
-            "`{name}` has shape {}, expected ({R}, {C})",
-            shape_str(view.shape())
-        )));
+    match view.shape() {
+        [r, c] => Ok(nalgebra::DMatrix::from_fn(*r, *c, |i, j| view[[i, j]])),
+        other => Err(PyValueError::new_err(format!(
+            "`{name}` has shape {}, expected a 2-D array",
+            shape_str(other)
+        ))),
     }
-    Ok(SMatrix::<f64, R, C>::from_fn(|i, j| view[[i, j]]))
-}
-
-fn controllable<const N: usize, const M: usize>(
-    a: &Bound<'_, PyAny>,
-    b: &Bound<'_, PyAny>,
-    tolerance: f64,
-) -> PyResult<bool> {
-    let a = static_matrix::<N, N>(a, "a")?;
-    let b = static_matrix::<N, M>(b, "b")?;
-    Ok(kinematics::is_controllable(&a, &b, tolerance).map_err(CoreError)?)
 }
 
 /// Whether ``dx/dt = A x + B u`` is controllable: the controllability matrix
 /// ``[B, AB, ..., A^(n-1) B]`` has full rank n (notes §6: the unicycle's
-/// linearisation is controllable iff v0 ≠ 0). Singular values below
-/// ``tolerance · max(sigma_max, 1)`` count as zero. Sizes (n, m) of the library's
-/// models: (1, 1), (2, 1), (2, 2), (3, 1), (3, 2), (5, 2).
+/// linearisation is controllable iff v0 ≠ 0), for any ``a`` (n, n) and ``b``
+/// (n, m). The rank counts the singular values above
+/// ``tolerance · max(sigma_max, 1)`` (relative to the largest, floored at an
+/// absolute ``tolerance`` so that a matrix of tiny entries is not full rank by
+/// noise; ``1e-9`` suits O(1) physical quantities). ``ValueError`` for shapes
+/// that do not fit; ``ParameterError`` for NaN or infinity in ``a`` or ``b``.
 #[pyfunction]
 #[pyo3(signature = (a, b, tolerance = 1e-9))]
 pub fn is_controllable(
@@ -181,22 +150,8 @@ pub fn is_controllable(
     b: &Bound<'_, PyAny>,
     #[pyo3(from_py_with = crate::convert::named::tolerance)] tolerance: f64,
 ) -> PyResult<bool> {
-    let shape_of = |obj: &Bound<'_, PyAny>, name: &str| -> PyResult<Vec<usize>> {
-        Ok(float_array(obj, name, false)?.shape().to_vec())
-    };
-    let (sa, sb) = (shape_of(a, "a")?, shape_of(b, "b")?);
-    match (sa.as_slice(), sb.as_slice()) {
-        ([1, 1], [1, 1]) => controllable::<1, 1>(a, b, tolerance),
-        ([2, 2], [2, 1]) => controllable::<2, 1>(a, b, tolerance),
-        ([2, 2], [2, 2]) => controllable::<2, 2>(a, b, tolerance),
-        ([3, 3], [3, 1]) => controllable::<3, 1>(a, b, tolerance),
-        ([3, 3], [3, 2]) => controllable::<3, 2>(a, b, tolerance),
-        ([5, 5], [5, 2]) => controllable::<5, 2>(a, b, tolerance),
-        _ => Err(PyValueError::new_err(format!(
-            "`a` has shape {} and `b` {}; supported (n, n) and (n, m) pairs: (1, 1), \
-             (2, 1), (2, 2), (3, 1), (3, 2), (5, 2)",
-            shape_str(&sa),
-            shape_str(&sb)
-        ))),
-    }
+    let (a, b) = (dynamic_matrix(a, "a")?, dynamic_matrix(b, "b")?);
+    let n = a.nrows();
+    let rank = kinematics::controllability_rank(&a, &b, tolerance).map_err(CoreError)?;
+    Ok(rank == n)
 }

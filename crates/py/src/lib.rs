@@ -7,6 +7,7 @@
 mod adaptive;
 mod analysis;
 mod battery;
+mod cascade;
 mod convert;
 mod dynamics;
 mod error;
@@ -19,6 +20,7 @@ mod motor;
 mod pwm;
 mod rollout;
 mod uav;
+mod user;
 
 use pyo3::prelude::*;
 
@@ -67,6 +69,8 @@ fn _diffdrive(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<uav::PyOrbitGuidance>()?;
     m.add_class::<uav::PyGuidedUav>()?;
     m.add_class::<adaptive::PyDormandPrince>()?;
+    m.add_class::<user::PyModel>()?;
+    m.add_class::<cascade::PyWheelSpeedCascade>()?;
     m.add_function(wrap_pyfunction!(kinematics::is_controllable, m)?)?;
     m.add_function(wrap_pyfunction!(battery::energy_of_power_profile, m)?)?;
     m.add_function(wrap_pyfunction!(rollout::rollout, m)?)?;

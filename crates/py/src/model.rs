@@ -47,6 +47,31 @@ pub trait Fields {
     fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>>;
 }
 
+/// The model's [`Dynamics::STATE_NAMES`](diffdrive_core::Dynamics::STATE_NAMES).
+pub fn state_names<M: diffdrive_core::Dynamics<NX, NU>, const NX: usize, const NU: usize>(
+    _: &M,
+) -> &'static [&'static str] {
+    M::STATE_NAMES
+}
+/// The model's state units.
+pub fn state_units<M: diffdrive_core::Dynamics<NX, NU>, const NX: usize, const NU: usize>(
+    _: &M,
+) -> &'static [&'static str] {
+    M::STATE_UNITS
+}
+/// The model's input names.
+pub fn input_names<M: diffdrive_core::Dynamics<NX, NU>, const NX: usize, const NU: usize>(
+    _: &M,
+) -> &'static [&'static str] {
+    M::INPUT_NAMES
+}
+/// The model's input units.
+pub fn input_units<M: diffdrive_core::Dynamics<NX, NU>, const NX: usize, const NU: usize>(
+    _: &M,
+) -> &'static [&'static str] {
+    M::INPUT_UNITS
+}
+
 /// A nested model as a field.
 pub fn object<'py, T: pyo3::PyClass + Into<pyo3::PyClassInitializer<T>>>(
     py: Python<'py>,
@@ -122,6 +147,40 @@ macro_rules! frozen_class {
                     dt,
                     method,
                 )
+            }
+            /// The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+            /// (forward-mode dual numbers through the same definition the rollouts
+            /// integrate; central differences only where the model reads a measured
+            /// table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+            /// (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+            /// ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+            fn linearize<'py>(
+                &self,
+                py: pyo3::Python<'py>,
+                state: &pyo3::Bound<'py, pyo3::PyAny>,
+                input: &pyo3::Bound<'py, pyo3::PyAny>,
+            ) -> pyo3::PyResult<(pyo3::Bound<'py, pyo3::PyAny>, pyo3::Bound<'py, pyo3::PyAny>)> {
+                $crate::integrate::linearize::<_, $nx, $nu>(py, &self.0, state, input)
+            }
+            /// Names of the state components, in order (e.g. ``("x", "y", "psi")``).
+            #[getter]
+            fn state_names<'py>(&self, py: pyo3::Python<'py>) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyTuple>> {
+                $crate::integrate::names(py, $crate::model::state_names::<_, $nx, $nu>(&self.0))
+            }
+            /// SI units of the state components, in order (e.g. ``("m", "m", "rad")``).
+            #[getter]
+            fn state_units<'py>(&self, py: pyo3::Python<'py>) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyTuple>> {
+                $crate::integrate::names(py, $crate::model::state_units::<_, $nx, $nu>(&self.0))
+            }
+            /// Names of the input components, in order (e.g. ``("v", "omega")``).
+            #[getter]
+            fn input_names<'py>(&self, py: pyo3::Python<'py>) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyTuple>> {
+                $crate::integrate::names(py, $crate::model::input_names::<_, $nx, $nu>(&self.0))
+            }
+            /// SI units of the input components, in order (``"%"`` for a duty cycle).
+            #[getter]
+            fn input_units<'py>(&self, py: pyo3::Python<'py>) -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyTuple>> {
+                $crate::integrate::names(py, $crate::model::input_units::<_, $nx, $nu>(&self.0))
             }
             /// Number of states nx: the length of ``state``.
             #[classattr]

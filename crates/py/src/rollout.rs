@@ -9,6 +9,7 @@ use diffdrive_core::integrate::{Dynamics, Euler, Rk4};
 use diffdrive_core::rollout::{
     self as core_rollout, Batch, Controller, Controls, InitialStates, Output,
 };
+use diffdrive_core::policy::{Policy, rollout_policy};
 use diffdrive_core::{Error, Result as CoreResult};
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -30,6 +31,9 @@ use crate::hand_point::{PyHandTracker, Tracker};
 use crate::integrate::Method;
 use crate::kinematics::PyUnicycle;
 use crate::uav::PyGuidedUav;
+use crate::user::{Call, CallPolicy, PyModel};
+use crate::cascade::PyWheelSpeedCascade;
+use diffdrive_core::batch;
 
 /// A model class whose Rust model can be rolled out with `NX` states and `NU` inputs.
 pub trait Rollable<const NX: usize, const NU: usize>:
@@ -48,14 +52,49 @@ pub trait Rollable<const NX: usize, const NU: usize>:
         batch: &Batch<'_>,
         output: &mut [f64],
     ) -> CoreResult<()>;
-    /// The closed-loop rollout under the closed-form step.
+    /// The closed-loop rollout under the closed-form step, recording the applied
+    /// inputs into `controls` when given.
     fn rollout_closed_loop_exact<C: Controller<NX, NU> + 'static>(
         models: &[Self],
         controller: &C,
         initial: InitialStates<'_>,
         batch: &Batch<'_>,
         output: &mut [f64],
+        controls: Option<&mut [f64]>,
     ) -> CoreResult<()>;
+    /// The rollout closed through a policy under the closed-form step.
+    fn rollout_policy_exact(
+        models: &[Self],
+        policy: &mut (dyn Policy + Send),
+        initial: InitialStates<'_>,
+        batch: &Batch<'_>,
+        output: &mut [f64],
+        controls: Option<&mut [f64]>,
+    ) -> CoreResult<()>;
+}
+
+/// [`core_rollout::rollout_closed_loop`], or its recorded form when `controls` is
+/// given.
+pub fn closed_any<M, S, C, const NX: usize, const NU: usize>(
+    method: S,
+    models: &[M],
+    controller: &C,
+    initial: InitialStates<'_>,
+    batch: &Batch<'_>,
+    output: &mut [f64],
+    controls: Option<&mut [f64]>,
+) -> CoreResult<()>
+where
+    M: Dynamics<NX, NU>,
+    S: diffdrive_core::FixedStep<M, NX, NU> + Default,
+    C: Controller<NX, NU>,
+{
+    match controls {
+        Some(c) => core_rollout::rollout_closed_loop_recorded(
+            method, models, controller, initial, batch, output, c,
+        ),
+        None => core_rollout::rollout_closed_loop(method, models, controller, initial, batch, output),
+    }
 }
 
 /// A Python model class wrapping a [`Rollable`] Rust model.
@@ -94,17 +133,37 @@ macro_rules! rollable_with_exact {
                 initial: diffdrive_core::rollout::InitialStates<'_>,
                 batch: &diffdrive_core::rollout::Batch<'_>,
                 output: &mut [f64],
+                controls: Option<&mut [f64]>,
             ) -> diffdrive_core::Result<()>
             where
                 C: diffdrive_core::rollout::Controller<$nx, $nu> + 'static,
             {
-                diffdrive_core::rollout::rollout_closed_loop(
+                $crate::rollout::closed_any(
                     diffdrive_core::Exact,
                     models,
                     controller,
                     initial,
                     batch,
                     output,
+                    controls,
+                )
+            }
+            fn rollout_policy_exact(
+                models: &[Self],
+                policy: &mut (dyn diffdrive_core::policy::Policy + Send),
+                initial: diffdrive_core::rollout::InitialStates<'_>,
+                batch: &diffdrive_core::rollout::Batch<'_>,
+                output: &mut [f64],
+                controls: Option<&mut [f64]>,
+            ) -> diffdrive_core::Result<()> {
+                diffdrive_core::policy::rollout_policy(
+                    diffdrive_core::Exact,
+                    models,
+                    policy,
+                    initial,
+                    batch,
+                    output,
+                    controls,
                 )
             }
         }
@@ -132,10 +191,21 @@ macro_rules! rollable {
                 _: diffdrive_core::rollout::InitialStates<'_>,
                 _: &diffdrive_core::rollout::Batch<'_>,
                 _: &mut [f64],
+                _: Option<&mut [f64]>,
             ) -> diffdrive_core::Result<()>
             where
                 C: diffdrive_core::rollout::Controller<$nx, $nu> + 'static,
             {
+                Err($crate::rollout::no_exact($name))
+            }
+            fn rollout_policy_exact(
+                _: &[Self],
+                _: &mut (dyn diffdrive_core::policy::Policy + Send),
+                _: diffdrive_core::rollout::InitialStates<'_>,
+                _: &diffdrive_core::rollout::Batch<'_>,
+                _: &mut [f64],
+                _: Option<&mut [f64]>,
+            ) -> diffdrive_core::Result<()> {
                 Err($crate::rollout::no_exact($name))
             }
         }
@@ -409,6 +479,169 @@ pub struct Options<'py> {
     pub robots: Option<usize>,
     /// Worker threads for this call (`None`: rayon's global pool).
     pub threads: Option<usize>,
+    /// Closed loop: steps between controller evaluations.
+    pub control_period: usize,
+    /// Also return the inputs applied.
+    pub return_controls: bool,
+}
+
+/// The states, or `(states, controls)` when the caller asked for the inputs.
+fn result<'py>(
+    states: Bound<'py, PyAny>,
+    controls: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    match controls {
+        None => Ok(states),
+        Some(c) => Ok(PyTuple::new(states.py(), [states, c])?.into_any()),
+    }
+}
+
+/// The applied-controls array of a closed loop: `(N, T, NU)` or `(N, NU)`.
+fn controls_array<'py>(
+    py: Python<'py>,
+    batch: &Batch<'_>,
+    nu: usize,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let shape = match batch.output() {
+        Output::Trajectory => vec![batch.robots(), batch.steps(), nu],
+        Output::Final => vec![batch.robots(), nu],
+    };
+    diffdrive_core::rollout::check_output_fits(batch.controls_len(nu)).map_err(CoreError)?;
+    zeros(py, &shape)
+}
+
+/// The `control` argument as the core reads it: broadcast axes (stride 0, as made by
+/// `numpy.broadcast_to`) cut to length 1 so that they are read in place, not copied.
+struct ControlArg<'py> {
+    /// C-contiguous float64 `(rows, steps, NU)`.
+    array: Bound<'py, PyArrayDyn<f64>>,
+    rows: usize,
+    steps: usize,
+    /// The robot and step axes as the caller's shape gives them.
+    declared_rows: usize,
+    declared_steps: usize,
+    /// One robot given as `initial_state (nx,)` with `control (T, nu)`.
+    single: bool,
+}
+
+fn control_arg<'py>(
+    control: &Bound<'py, PyAny>,
+    nu: usize,
+    one_robot: bool,
+) -> PyResult<ControlArg<'py>> {
+    let py = control.py();
+    let np = py.import("numpy")?;
+    let mut obj = control.clone();
+    let mut single = false;
+    if let Ok(untyped) = control.cast::<PyUntypedArray>() {
+        if untyped.ndim() == 2 && one_robot {
+            obj = np.call_method1("expand_dims", (control, 0))?;
+            single = true;
+        }
+    } else if one_robot {
+        let array = np.call_method1("asarray", (control,))?;
+        if array.cast::<PyUntypedArray>()?.ndim() == 2 {
+            obj = np.call_method1("expand_dims", (array, 0))?;
+            single = true;
+        }
+    }
+    let (mut declared_rows, mut declared_steps) = (0, 0);
+    if let Ok(untyped) = obj.cast::<PyUntypedArray>()
+        && untyped.ndim() == 3
+    {
+        let (shape, strides) = (untyped.shape().to_vec(), untyped.strides().to_vec());
+        (declared_rows, declared_steps) = (shape[0], shape[1]);
+        let all = pyo3::types::PySlice::full(py);
+        let first = pyo3::types::PySlice::new(py, 0, 1, 1);
+        if strides[0] == 0 && shape[0] > 1 {
+            obj = obj.get_item((first.clone(), all.clone()))?;
+        }
+        if strides[1] == 0 && shape[1] > 1 {
+            obj = obj.get_item((all, first))?;
+        }
+    }
+    let array = float_array(&obj, "control", true)?;
+    let shape = array.shape().to_vec();
+    let (rows, steps) = match shape.as_slice() {
+        [rows, t, n] if *n == nu => (*rows, *t),
+        _ => {
+            let got = shape_str(control.cast::<PyUntypedArray>().map(|a| a.shape().to_vec()).as_deref().unwrap_or(&shape));
+            return Err(PyValueError::new_err(format!(
+                "`control` has shape {got}, expected (N, T, {nu}), with N or T possibly 1 \
+                 (or (T, {nu}) with an initial state ({{nx}},) for one robot)"
+            )));
+        }
+    };
+    if declared_rows == 0 && declared_steps == 0 {
+        (declared_rows, declared_steps) = (rows, steps);
+    }
+    Ok(ControlArg {
+        array,
+        rows,
+        steps,
+        declared_rows,
+        declared_steps,
+        single,
+    })
+}
+
+/// The number of steps from `steps=` and the control's step axis.
+fn steps_of(arg: &ControlArg<'_>, steps: Option<usize>, shape: &str) -> PyResult<usize> {
+    match steps {
+        None if arg.declared_steps == 1 => Err(PyValueError::new_err(format!(
+            "`control` has shape {shape}, whose step axis of length 1 is broadcast: pass \
+             steps=T to hold it for T steps (steps=1 for a single step)"
+        ))),
+        None => Ok(arg.declared_steps),
+        Some(t) if arg.declared_steps == t || arg.declared_steps == 1 => Ok(t),
+        Some(t) => Err(PyValueError::new_err(format!(
+            "`control` has shape {shape}, which does not match steps={t}: its step axis \
+             must be {t} or 1"
+        ))),
+    }
+}
+
+/// The inputs an open-loop rollout applies: the controls broadcast to `(N, T, nu)`,
+/// or the last step's `(N, nu)` (NaN when `T = 0`).
+fn open_loop_controls<'py>(
+    py: Python<'py>,
+    arg: &ControlArg<'py>,
+    batch: &Batch<'_>,
+    nu: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    let np = py.import("numpy")?;
+    let (n, t) = (batch.robots(), batch.steps());
+    diffdrive_core::rollout::check_output_fits(n * t.max(1) * nu).map_err(CoreError)?;
+    let full = np
+        .call_method1("broadcast_to", (&arg.array, (n, t, nu)))?
+        .call_method1("copy", ("C",))?;
+    let controls = match batch.output() {
+        Output::Trajectory => full,
+        Output::Final if t == 0 => {
+            np.call_method1("full", ((n, nu), f64::NAN))?
+        }
+        Output::Final => full
+            .get_item((pyo3::types::PySlice::full(py), t - 1))?
+            .call_method1("copy", ("C",))?,
+    };
+    squeeze(controls, arg.single)
+}
+
+/// Row 0 of a one-robot result, given as `(T + 1, nx)`.
+fn squeeze<'py>(array: Bound<'py, PyAny>, single: bool) -> PyResult<Bound<'py, PyAny>> {
+    if single { array.get_item(0) } else { Ok(array) }
+}
+
+/// `out=` of a one-robot call, `(T + 1, nx)`, as the `(1, T + 1, nx)` view the
+/// batch writes.
+fn batched_out<'py>(out: Option<&Bound<'py, PyAny>>, single: bool) -> PyResult<Option<Bound<'py, PyAny>>> {
+    match out {
+        Some(o) if single => {
+            let np = o.py().import("numpy")?;
+            Ok(Some(np.call_method1("expand_dims", (o, 0))?))
+        }
+        other => Ok(other.cloned()),
+    }
 }
 
 /// Open-loop rollout for model type `M`.
@@ -421,38 +654,20 @@ pub fn open_loop<'py, M, const NX: usize, const NU: usize>(
     dt: f64,
     steps: Option<usize>,
     options: &Options<'py>,
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+) -> PyResult<Bound<'py, PyAny>>
 where
     M: Rollable<NX, NU>,
 {
     let method = Method::parse(&options.method, M::HAS_EXACT, M::NAME)?;
     let (x0, x0_rows) = initial_states::<NX>(initial_state)?;
-    let controls = float_array(control, "control", true)?;
-    let cshape = controls.shape().to_vec();
-    let (c_rows, c_steps) = match cshape.as_slice() {
-        [rows, t, nu] if *nu == NU => (*rows, *t),
-        _ => {
-            return Err(PyValueError::new_err(format!(
-                "`control` has shape {}, expected (N, T, {NU}), with N or T possibly 1",
-                shape_str(&cshape)
-            )));
-        }
-    };
-    let steps = match steps {
-        None => c_steps,
-        Some(t) if c_steps == t || c_steps == 1 => t,
-        Some(t) => {
-            return Err(PyValueError::new_err(format!(
-                "`control` has shape {}, which does not match steps={t}: its second axis \
-                 must be {t} or 1",
-                shape_str(&cshape)
-            )));
-        }
-    };
+    let one_robot = x0.ndim() == 1 && models.len() == 1;
+    let arg = control_arg(control, NU, one_robot)?;
+    let shape = shape_str(&[arg.declared_rows, arg.declared_steps, NU]);
+    let steps = steps_of(&arg, steps, &shape)?;
     let robots = robots_of(&[
         ("model", models.len()),
         ("initial_state", x0_rows),
-        ("control", c_rows),
+        ("control", arg.declared_rows),
     ])?;
     let output = if options.final_only {
         Output::Final
@@ -464,8 +679,9 @@ where
         .map_err(CoreError)?
         .with_finite_check(options.check_finite)
         .with_cancel(&cancel);
-    let out = output_array(py, options.out.as_ref(), &batch, NX)?;
-    let (x0, controls) = (unaliased(&out, x0)?, unaliased(&out, controls)?);
+    let user_out = batched_out(options.out.as_ref(), arg.single)?;
+    let out = output_array(py, user_out.as_ref(), &batch, NX)?;
+    let (x0, controls) = (unaliased(&out, x0)?, unaliased(&out, arg.array.clone())?);
     // Held until the rollout returns: no rust-numpy borrow may write these meanwhile.
     let (_x0_read, _c_read) = (x0.try_readonly()?, controls.try_readonly()?);
     // SAFETY: `float_array` returned aligned, C-contiguous float64 arrays, kept alive
@@ -474,18 +690,25 @@ where
     // aligned 8-byte stores, which `shared` views read atomically (never as a slice).
     let initial = unsafe { InitialStates::shared(x0.data(), x0.len(), x0_rows) };
     // SAFETY: as above.
-    let controls = unsafe { Controls::shared(controls.data(), controls.len(), c_rows, c_steps) };
+    let shared = unsafe { Controls::shared(controls.data(), controls.len(), arg.rows, arg.steps) };
     let pool = crate::convert::thread_pool(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
         crate::convert::install(pool.as_ref(), || match method {
-            Method::Rk4 => core_rollout::rollout(Rk4, &models, initial, controls, &batch, buffer),
-            Method::Euler => {
-                core_rollout::rollout(Euler, &models, initial, controls, &batch, buffer)
-            }
-            Method::Exact => M::rollout_exact(&models, initial, controls, &batch, buffer),
+            Method::Rk4 => core_rollout::rollout(Rk4, &models, initial, shared, &batch, buffer),
+            Method::Euler => core_rollout::rollout(Euler, &models, initial, shared, &batch, buffer),
+            Method::Exact => M::rollout_exact(&models, initial, shared, &batch, buffer),
         })
     })?;
-    Ok(out)
+    let applied = if options.return_controls {
+        Some(open_loop_controls(py, &arg, &batch, NU)?)
+    } else {
+        None
+    };
+    let states = match (&options.out, arg.single) {
+        (Some(o), true) => o.clone(),
+        _ => squeeze(out.into_any(), arg.single)?,
+    };
+    result(states, applied)
 }
 
 /// Closed-loop rollout for model type `M` under controller `C`.
@@ -498,7 +721,7 @@ pub fn closed_loop<'py, M, C, const NX: usize, const NU: usize>(
     steps: usize,
     dt: f64,
     options: &Options<'py>,
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+) -> PyResult<Bound<'py, PyAny>>
 where
     M: Rollable<NX, NU>,
     C: Controller<NX, NU> + 'static,
@@ -519,27 +742,263 @@ where
     let batch = Batch::new(robots, steps, dt, output)
         .map_err(CoreError)?
         .with_finite_check(options.check_finite)
+        .with_control_period(options.control_period)
+        .map_err(CoreError)?
         .with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
     let x0 = unaliased(&out, x0)?;
     let _x0_read = x0.try_readonly()?;
+    let applied = if options.return_controls {
+        Some(controls_array(py, &batch, NU)?)
+    } else {
+        None
+    };
+    let mut applied_write = applied.as_ref().map(|a| a.readwrite());
+    let mut recorded = match applied_write.as_mut() {
+        Some(w) => Some(w.as_slice_mut()?),
+        None => None,
+    };
     // SAFETY: as in `open_loop`.
     let initial = unsafe { InitialStates::shared(x0.data(), x0.len(), x0_rows) };
     let pool = crate::convert::thread_pool(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
+        let recorded = recorded.as_deref_mut();
         crate::convert::install(pool.as_ref(), || match method {
-            Method::Rk4 => {
-                core_rollout::rollout_closed_loop(Rk4, &models, controller, initial, &batch, buffer)
+            Method::Rk4 => closed_any(Rk4, &models, controller, initial, &batch, buffer, recorded),
+            Method::Euler => {
+                closed_any(Euler, &models, controller, initial, &batch, buffer, recorded)
             }
-            Method::Euler => core_rollout::rollout_closed_loop(
-                Euler, &models, controller, initial, &batch, buffer,
+            Method::Exact => M::rollout_closed_loop_exact(
+                &models, controller, initial, &batch, buffer, recorded,
             ),
-            Method::Exact => {
-                M::rollout_closed_loop_exact(&models, controller, initial, &batch, buffer)
-            }
         })
     })?;
-    Ok(out)
+    drop(applied_write);
+    result(out.into_any(), applied.map(Bound::into_any))
+}
+
+/// Closed loop of model type `M` through a Python callable (a [`CallPolicy`]),
+/// the models advancing with the GIL released between calls.
+#[allow(clippy::too_many_arguments)]
+pub fn policy_loop<'py, M, const NX: usize, const NU: usize>(
+    py: Python<'py>,
+    models: Vec<M>,
+    controller: &Bound<'py, PyAny>,
+    initial_state: &Bound<'py, PyAny>,
+    steps: usize,
+    dt: f64,
+    options: &Options<'py>,
+) -> PyResult<Bound<'py, PyAny>>
+where
+    M: Rollable<NX, NU>,
+{
+    let method = Method::parse(&options.method, M::HAS_EXACT, M::NAME)?;
+    let (x0, x0_rows) = initial_states::<NX>(initial_state)?;
+    let mut named = vec![("model", models.len()), ("initial_state", x0_rows)];
+    if let Some(n) = options.robots {
+        named.push(("robots", n));
+    }
+    let robots = robots_of(&named)?;
+    let output = if options.final_only {
+        Output::Final
+    } else {
+        Output::Trajectory
+    };
+    let cancel = AtomicBool::new(false);
+    let batch = Batch::new(robots, steps, dt, output)
+        .map_err(CoreError)?
+        .with_finite_check(options.check_finite)
+        .with_control_period(options.control_period)
+        .map_err(CoreError)?
+        .with_cancel(&cancel);
+    let out = output_array(py, options.out.as_ref(), &batch, NX)?;
+    let x0 = unaliased(&out, x0)?;
+    let initial_values = x0.readonly().as_slice()?.to_vec();
+    let applied = if options.return_controls {
+        Some(controls_array(py, &batch, NU)?)
+    } else {
+        None
+    };
+    let mut applied_write = applied.as_ref().map(|a| a.readwrite());
+    let mut recorded = match applied_write.as_mut() {
+        Some(w) => Some(w.as_slice_mut()?),
+        None => None,
+    };
+    let mut policy = CallPolicy::new(
+        controller.clone().unbind(),
+        NX,
+        NU,
+        options.control_period,
+    );
+    let pool = crate::convert::thread_pool(options.threads)?;
+    let outcome = run_detached(py, &out, &batch, &cancel, |buffer| {
+        let recorded = recorded.as_deref_mut();
+        let initial = InitialStates::new(&initial_values, x0_rows);
+        let policy: &mut (dyn Policy + Send) = &mut policy;
+        crate::convert::install(pool.as_ref(), || match method {
+            Method::Rk4 => {
+                rollout_policy(Rk4, &models, policy, initial, &batch, buffer, recorded)
+            }
+            Method::Euler => {
+                rollout_policy(Euler, &models, policy, initial, &batch, buffer, recorded)
+            }
+            Method::Exact => {
+                M::rollout_policy_exact(&models, policy, initial, &batch, buffer, recorded)
+            }
+        })
+    });
+    drop(applied_write);
+    if let Err(e) = outcome {
+        return Err(policy.take_error().unwrap_or(e));
+    }
+    result(out.into_any(), applied.map(Bound::into_any))
+}
+
+/// Open-loop rollout of a user [`PyModel`], with the GIL held (the model is
+/// Python).
+fn user_open_loop<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    initial_state: &Bound<'py, PyAny>,
+    control: &Bound<'py, PyAny>,
+    dt: f64,
+    steps: Option<usize>,
+    options: &Options<'py>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let method = crate::user::parse_method(&options.method)?;
+    let (nx, nu) = model.sizes();
+    let (x0, x0_rows) = dynamic_initial_states(initial_state, nx)?;
+    let one_robot = x0.ndim() == 1;
+    let arg = control_arg(control, nu, one_robot)?;
+    let shape = shape_str(&[arg.declared_rows, arg.declared_steps, nu]);
+    let steps = steps_of(&arg, steps, &shape)?;
+    let robots = robots_of(&[("initial_state", x0_rows), ("control", arg.declared_rows)])?;
+    let batch = user_batch(robots, steps, dt, options)?;
+    let user_out = batched_out(options.out.as_ref(), arg.single)?;
+    let out = output_array(py, user_out.as_ref(), &batch, nx)?;
+    let (x0, controls) = (unaliased(&out, x0)?, unaliased(&out, arg.array.clone())?);
+    let (x0v, cv) = (x0.readonly().as_slice()?.to_vec(), controls.readonly().as_slice()?.to_vec());
+    let mut call = Call::new(py, model);
+    let outcome = {
+        let mut writer = out.try_readwrite()?;
+        let buffer = writer.as_slice_mut()?;
+        let r = batch::rollout_batch(
+            method,
+            &mut call,
+            batch::Inputs::Open(Controls::new(&cv, arg.rows, arg.steps)),
+            InitialStates::new(&x0v, x0_rows),
+            &batch,
+            buffer,
+            None,
+        );
+        if r.as_ref().is_err_and(Error::arises_mid_run) {
+            buffer.fill(f64::NAN);
+        }
+        r
+    };
+    call.finish(outcome)?;
+    let applied = if options.return_controls {
+        Some(open_loop_controls(py, &arg, &batch, nu)?)
+    } else {
+        None
+    };
+    let states = match (&options.out, arg.single) {
+        (Some(o), true) => o.clone(),
+        _ => squeeze(out.into_any(), arg.single)?,
+    };
+    result(states, applied)
+}
+
+/// Closed loop of a user [`PyModel`] through a Python callable.
+#[allow(clippy::too_many_arguments)]
+fn user_closed_loop<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    controller: &Bound<'py, PyAny>,
+    initial_state: &Bound<'py, PyAny>,
+    steps: usize,
+    dt: f64,
+    options: &Options<'py>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let method = crate::user::parse_method(&options.method)?;
+    let (nx, nu) = model.sizes();
+    let (x0, x0_rows) = dynamic_initial_states(initial_state, nx)?;
+    let mut named = vec![("initial_state", x0_rows)];
+    if let Some(n) = options.robots {
+        named.push(("robots", n));
+    }
+    let robots = robots_of(&named)?;
+    let batch = user_batch(robots, steps, dt, options)?;
+    let out = output_array(py, options.out.as_ref(), &batch, nx)?;
+    let x0 = unaliased(&out, x0)?;
+    let x0v = x0.readonly().as_slice()?.to_vec();
+    let applied = if options.return_controls {
+        Some(controls_array(py, &batch, nu)?)
+    } else {
+        None
+    };
+    let mut call = Call::new(py, model);
+    let mut policy = CallPolicy::new(controller.clone().unbind(), nx, nu, options.control_period);
+    let outcome = {
+        let mut applied_write = applied.as_ref().map(|a| a.readwrite());
+        let recorded = match applied_write.as_mut() {
+            Some(w) => Some(w.as_slice_mut()?),
+            None => None,
+        };
+        let mut writer = out.try_readwrite()?;
+        let buffer = writer.as_slice_mut()?;
+        let r = batch::rollout_batch(
+            method,
+            &mut call,
+            batch::Inputs::Closed(&mut policy),
+            InitialStates::new(&x0v, x0_rows),
+            &batch,
+            buffer,
+            recorded,
+        );
+        if r.as_ref().is_err_and(Error::arises_mid_run) {
+            buffer.fill(f64::NAN);
+        }
+        r
+    };
+    if let Err(e) = outcome {
+        if let Some(err) = policy.take_error() {
+            return Err(err);
+        }
+        return Err(call.finish::<()>(Err(e)).unwrap_err());
+    }
+    result(out.into_any(), applied.map(Bound::into_any))
+}
+
+/// The batch of a user-model rollout (no thread pool: the model is Python).
+fn user_batch<'a>(robots: usize, steps: usize, dt: f64, options: &Options<'_>) -> PyResult<Batch<'a>> {
+    let output = if options.final_only {
+        Output::Final
+    } else {
+        Output::Trajectory
+    };
+    Ok(Batch::new(robots, steps, dt, output)
+        .map_err(CoreError)?
+        .with_finite_check(options.check_finite)
+        .with_control_period(options.control_period)
+        .map_err(CoreError)?)
+}
+
+/// `initial_state` for a model of runtime size `nx`: `(N, nx)`, `(1, nx)` or `(nx,)`.
+fn dynamic_initial_states<'py>(
+    obj: &Bound<'py, PyAny>,
+    nx: usize,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
+    let array = float_array(obj, "initial_state", true)?;
+    let shape = array.shape().to_vec();
+    match shape.as_slice() {
+        [n] if *n == nx => Ok((array, 1)),
+        [rows, n] if *n == nx => Ok((array, *rows)),
+        _ => Err(PyValueError::new_err(format!(
+            "`initial_state` has shape {}, expected (N, {nx}), (1, {nx}) or ({nx},)",
+            shape_str(&shape)
+        ))),
+    }
 }
 
 fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -630,6 +1089,7 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
     steps = None,
     check_finite = true,
     threads = None,
+    return_controls = false,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout<'py>(
@@ -644,6 +1104,7 @@ pub fn rollout<'py>(
     #[pyo3(from_py_with = crate::convert::optional_steps)] steps: Option<usize>,
     check_finite: bool,
     #[pyo3(from_py_with = crate::convert::optional_threads)] threads: Option<usize>,
+    return_controls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
         method: method.to_owned(),
@@ -652,8 +1113,13 @@ pub fn rollout<'py>(
         check_finite,
         robots: None,
         threads,
+        control_period: 1,
+        return_controls,
     };
     empty_models(model)?;
+    if let Ok(user) = model.cast::<PyModel>() {
+        return user_open_loop(py, user.get(), initial_state, control, dt, steps, &options);
+    }
     macro_rules! try_model {
         ($class:ty, $nx:literal, $nu:literal) => {
             if let Some(models) = models_of::<$class>(model)? {
@@ -666,7 +1132,7 @@ pub fn rollout<'py>(
                     steps,
                     &options,
                 )
-                .map(Bound::into_any);
+                ;
             }
         };
     }
@@ -738,6 +1204,8 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
     check_finite = true,
     robots = None,
     threads = None,
+    control_period = 1,
+    return_controls = false,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollout_closed_loop<'py>(
@@ -753,6 +1221,8 @@ pub fn rollout_closed_loop<'py>(
     check_finite: bool,
     #[pyo3(from_py_with = crate::convert::optional_robots)] robots: Option<usize>,
     #[pyo3(from_py_with = crate::convert::optional_threads)] threads: Option<usize>,
+    #[pyo3(from_py_with = crate::convert::control_period)] control_period: usize,
+    return_controls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let options = Options {
         method: method.to_owned(),
@@ -761,8 +1231,46 @@ pub fn rollout_closed_loop<'py>(
         check_finite,
         robots,
         threads,
+        control_period,
+        return_controls,
     };
     empty_models(model)?;
+    let builtin = controller.cast::<PyHandTracker>().is_ok()
+        || controller.cast::<PyGuidedUav>().is_ok()
+        || controller.cast::<PyWheelSpeedCascade>().is_ok();
+    if let Ok(user) = model.cast::<PyModel>() {
+        if builtin || !controller.is_callable() {
+            return Err(PyTypeError::new_err(format!(
+                "a user Model is closed with a callable controller(t, states) -> inputs, got \
+                 {} (call a built-in controller's control(robot, t, state) inside one)",
+                type_name(controller)
+            )));
+        }
+        return user_closed_loop(py, user.get(), controller, initial_state, steps, dt, &options);
+    }
+    if !builtin && controller.is_callable() {
+        macro_rules! try_policy {
+            ($class:ty, $nx:literal, $nu:literal) => {
+                if let Some(models) = models_of::<$class>(model)? {
+                    return policy_loop::<_, $nx, $nu>(
+                        py,
+                        models,
+                        controller,
+                        initial_state,
+                        steps,
+                        dt,
+                        &options,
+                    );
+                }
+            };
+        }
+        crate::rollout::for_each_model!(try_policy);
+        return Err(PyTypeError::new_err(format!(
+            "`model` must be a model with dynamics ({OPEN_LOOP_MODELS}), a Model, or a list \
+             of them, got {}",
+            type_name(model)
+        )));
+    }
     macro_rules! try_controller {
         ($controller:ty, $extract:expr, $class:ty, $nx:literal, $nu:literal) => {
             if let Ok(c) = controller.cast::<$controller>() {
@@ -783,8 +1291,7 @@ pub fn rollout_closed_loop<'py>(
                         steps,
                         dt,
                         &options,
-                    )
-                    .map(Bound::into_any);
+                    );
                 }
             }
         };
@@ -798,14 +1305,21 @@ pub fn rollout_closed_loop<'py>(
         3,
         2
     );
+    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.coupled_circle(), PyCoupledDrive, 5, 2);
+    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.coupled_eight(), PyCoupledDrive, 5, 2);
+    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.coupled_guided(), PyCoupledDrive, 5, 2);
+    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.pwm_circle(), crate::dynamics::PyPwmCoupledDrive, 5, 2);
+    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.pwm_eight(), crate::dynamics::PyPwmCoupledDrive, 5, 2);
+    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.pwm_guided(), crate::dynamics::PyPwmCoupledDrive, 5, 2);
     Err(PyTypeError::new_err(format!(
-        "`controller` must be one of the library's controllers ({CONTROLLERS}), got {}",
+        "`controller` must be a callable controller(t, states) -> inputs or one of the \
+         library's controllers ({CONTROLLERS}), got {}",
         type_name(controller)
     )))
 }
 
 /// The controllers `rollout_closed_loop` accepts, for its error message.
-const CONTROLLERS: &str = "HandTracker, GuidedUav";
+const CONTROLLERS: &str = "HandTracker, GuidedUav, WheelSpeedCascade";
 
 fn circle_tracker(t: &PyHandTracker) -> Option<HandTracker<CircleReference>> {
     match t.0 {

@@ -18,6 +18,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._diffdrive import (
+    Model,
+    WheelSpeedCascade,
     __version__,
     Battery,
     Chassis,
@@ -91,6 +93,7 @@ __all__ = [
     "is_controllable",
     "MasterSlave",
     "MasterSlaveDrive",
+    "Model",
     "MotorFit",
     "NonFiniteStateError",
     "OrbitGuidance",
@@ -113,6 +116,7 @@ __all__ = [
     "WheelAssembly",
     "WheelDrive",
     "WheelGeometry",
+    "WheelSpeedCascade",
 ]
 
 

@@ -1,0 +1,430 @@
+//! A user's own model (`diffdrive.Model`, a Python function vectorised over robots)
+//! and controller (any callable `controller(t, states) -> inputs`), seen by the core
+//! as a [`BatchDynamics`] and a [`Policy`]. The binding only moves arrays between
+//! NumPy and the core and keeps the Python exception raised inside; the integration,
+//! the hold, the checks and the recording are the core's.
+
+use diffdrive_core::batch::{self, BatchDynamics};
+use diffdrive_core::policy::Policy;
+use diffdrive_core::{Error, Result as CoreResult};
+use numpy::{PyArray, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+use crate::convert::{float_array, shape_str};
+use crate::error::CoreError;
+use crate::integrate::{jacobian_arrays, rows_of};
+
+/// A read-only `(rows, cols)` float64 array holding a copy of `values`.
+fn frozen_array<'py>(
+    py: Python<'py>,
+    values: &[f64],
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    let array = PyArray::from_slice(py, values).reshape([rows, cols])?;
+    array
+        .getattr(pyo3::intern!(py, "flags"))?
+        .setattr(pyo3::intern!(py, "writeable"), false)?;
+    Ok(array.into_any())
+}
+
+/// Copy a callable's result of shape `(rows, cols)` into `out`, or explain.
+fn take_result(
+    result: &Bound<'_, PyAny>,
+    what: &str,
+    rows: usize,
+    cols: usize,
+    out: &mut [f64],
+) -> PyResult<()> {
+    let array = float_array(result, what, true).map_err(|e| {
+        PyTypeError::new_err(format!(
+            "{what} must be array-like of float64 with shape ({rows}, {cols}): {e}"
+        ))
+    })?;
+    let shape = array.shape().to_vec();
+    let fits = match shape.as_slice() {
+        [r, c] => *r == rows && *c == cols,
+        [c] => rows == 1 && *c == cols,
+        _ => false,
+    };
+    if !fits {
+        return Err(PyValueError::new_err(format!(
+            "{what} has shape {}, expected ({rows}, {cols})",
+            shape_str(&shape)
+        )));
+    }
+    out.copy_from_slice(array.readonly().as_slice()?);
+    Ok(())
+}
+
+/// A model defined by a Python function of every robot's state and input,
+/// ``derivative(states, inputs) -> derivatives`` with ``states`` (N, nx),
+/// ``inputs`` (N, nu) and the result (N, nx) (state units per second), vectorised
+/// over robots with NumPy. It works wherever a built-in model does: ``rollout``,
+/// ``rollout_closed_loop``, ``step``, ``linearize``, with ``method="rk4"`` or
+/// ``"euler"`` (no closed form is known for it); the function is called once per
+/// integrator stage for all robots (4 calls per RK4 step).
+///
+/// Args:
+///     derivative: the callable. It receives read-only float64 arrays; a result of
+///         another shape, a non-numeric result or an exception stops the caller
+///         (the exception propagates with its traceback).
+///     state_size: nx (>= 1).
+///     input_size: nu (>= 0).
+///     state_names, input_names, state_units, input_units: optional sequences of
+///         str of lengths nx and nu (labels for plots); by default ``x0, x1, ...``,
+///         ``u0, ...`` and empty units.
+#[pyclass(frozen, module = "diffdrive", name = "Model")]
+pub struct PyModel {
+    derivative: Py<PyAny>,
+    nx: usize,
+    nu: usize,
+    state_names: Vec<String>,
+    input_names: Vec<String>,
+    state_units: Vec<String>,
+    input_units: Vec<String>,
+}
+
+fn labels(
+    given: Option<Vec<String>>,
+    len: usize,
+    name: &str,
+    default: impl Fn(usize) -> String,
+) -> PyResult<Vec<String>> {
+    match given {
+        None => Ok((0..len).map(default).collect()),
+        Some(v) if v.len() == len => Ok(v),
+        Some(v) => Err(PyValueError::new_err(format!(
+            "`{name}` has {} entries, expected {len}",
+            v.len()
+        ))),
+    }
+}
+
+#[pymethods]
+impl PyModel {
+    #[new]
+    #[pyo3(signature = (
+        derivative, state_size, input_size, *,
+        state_names = None, input_names = None, state_units = None, input_units = None,
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        derivative: Bound<'_, PyAny>,
+        state_size: i64,
+        input_size: i64,
+        state_names: Option<Vec<String>>,
+        input_names: Option<Vec<String>>,
+        state_units: Option<Vec<String>>,
+        input_units: Option<Vec<String>>,
+    ) -> PyResult<Self> {
+        if !derivative.is_callable() {
+            return Err(PyTypeError::new_err(format!(
+                "`derivative` must be callable as derivative(states, inputs), got {}",
+                crate::rollout::type_name(&derivative)
+            )));
+        }
+        if !(1..=1 << 20).contains(&state_size) {
+            return Err(PyValueError::new_err(format!(
+                "`state_size` = {state_size} must be an integer in [1, 2^20]"
+            )));
+        }
+        if !(0..=1 << 20).contains(&input_size) {
+            return Err(PyValueError::new_err(format!(
+                "`input_size` = {input_size} must be an integer in [0, 2^20]"
+            )));
+        }
+        let (nx, nu) = (state_size as usize, input_size as usize);
+        Ok(Self {
+            derivative: derivative.unbind(),
+            nx,
+            nu,
+            state_names: labels(state_names, nx, "state_names", |i| format!("x{i}"))?,
+            input_names: labels(input_names, nu, "input_names", |i| format!("u{i}"))?,
+            state_units: labels(state_units, nx, "state_units", |_| String::new())?,
+            input_units: labels(input_units, nu, "input_units", |_| String::new())?,
+        })
+    }
+
+    /// Number of states nx.
+    #[getter(STATE_SIZE)]
+    fn state_size(&self) -> usize {
+        self.nx
+    }
+    /// Number of inputs nu.
+    #[getter(INPUT_SIZE)]
+    fn input_size(&self) -> usize {
+        self.nu
+    }
+    /// Names of the state components.
+    #[getter]
+    fn state_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, &self.state_names)
+    }
+    /// Names of the input components.
+    #[getter]
+    fn input_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, &self.input_names)
+    }
+    /// Units of the state components (as given; empty strings by default).
+    #[getter]
+    fn state_units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, &self.state_units)
+    }
+    /// Units of the input components (as given; empty strings by default).
+    #[getter]
+    fn input_units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, &self.input_units)
+    }
+    /// The user's derivative function.
+    #[getter]
+    fn function(&self, py: Python<'_>) -> Py<PyAny> {
+        self.derivative.clone_ref(py)
+    }
+
+    /// ``f(state, input)``: float64 array (nx,) for a state (nx,), or (N, nx) for
+    /// states (N, nx) (the input (nu,) shared or (N, nu)).
+    fn derivative<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        input: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (x, u, n, batched) = self.arguments(state, input)?;
+        let mut out = vec![0.0; n * self.nx];
+        self.evaluate(py, &x, &u, &mut out)?;
+        shaped(py, out, n, self.nx, batched)
+    }
+
+    /// The state after ``dt`` seconds (> 0) with the input held, by ``method``
+    /// (``"rk4"``, default, or ``"euler"``): shapes as ``derivative``.
+    #[pyo3(signature = (state, input, dt, method = "rk4"))]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        input: &Bound<'py, PyAny>,
+        #[pyo3(from_py_with = crate::convert::named::dt)] dt: f64,
+        method: &str,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let method = parse_method(method)?;
+        let (mut x, u, n, batched) = self.arguments(state, input)?;
+        let mut call = Call::new(py, self);
+        let result = batch::step_batch(method, &mut call, &mut x, &u, dt);
+        call.finish(result)?;
+        shaped(py, x, n, self.nx, batched)
+    }
+
+    /// The Jacobians ``(A, B)`` at ``state`` and ``input`` by central differences
+    /// (relative step about 6e-6 per component, all robots perturbed together:
+    /// 2 (nx + nu) calls; good to about 1e-10 relative for a smooth function of unit
+    /// scale), shapes as for the built-in models' ``linearize``.
+    fn linearize<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        input: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let (x, u, n, batched) = self.arguments(state, input)?;
+        let mut call = Call::new(py, self);
+        let result = batch::linearize_batch(&mut call, &x, &u);
+        let (a, b) = call.finish(result)?;
+        let flat = |m: &[nalgebra::DMatrix<f64>]| -> Vec<f64> {
+            m.iter().flat_map(|m| m.transpose().iter().copied().collect::<Vec<_>>()).collect()
+        };
+        jacobian_arrays(py, flat(&a), flat(&b), n, self.nx, self.nu, batched)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
+            "Model({}, state_size={}, input_size={})",
+            self.derivative.bind(py).repr()?,
+            self.nx,
+            self.nu
+        ))
+    }
+}
+
+/// `(values, rows, cols)` back into a `(cols,)` or `(rows, cols)` array.
+fn shaped<'py>(
+    py: Python<'py>,
+    values: Vec<f64>,
+    rows: usize,
+    cols: usize,
+    batched: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let array = PyArray::from_vec(py, values);
+    if batched {
+        Ok(array.reshape([rows, cols])?.into_any())
+    } else {
+        Ok(array.into_any())
+    }
+}
+
+/// `"rk4"` or `"euler"`.
+pub fn parse_method(name: &str) -> PyResult<batch::Method> {
+    match name {
+        "rk4" => Ok(batch::Method::Rk4),
+        "euler" => Ok(batch::Method::Euler),
+        "exact" => Err(PyValueError::new_err(
+            "method \"exact\" is not available for a user Model (no closed form is known); \
+             use \"rk4\" or \"euler\"",
+        )),
+        other => Err(PyValueError::new_err(format!(
+            "unknown method {other:?}; expected \"rk4\" or \"euler\""
+        ))),
+    }
+}
+
+impl PyModel {
+    /// Number of states and inputs.
+    pub fn sizes(&self) -> (usize, usize) {
+        (self.nx, self.nu)
+    }
+
+    fn arguments(
+        &self,
+        state: &Bound<'_, PyAny>,
+        input: &Bound<'_, PyAny>,
+    ) -> PyResult<(Vec<f64>, Vec<f64>, usize, bool)> {
+        let (x, n, batched) = rows_of(state, "state", self.nx)?;
+        let (u, rows, u_batched) = rows_of(input, "input", self.nu)?;
+        let u = if rows == n {
+            u
+        } else if rows == 1 {
+            u.repeat(n)
+        } else {
+            return Err(PyValueError::new_err(format!(
+                "`input` has {rows} rows but `state` has {n}: give one input or one per state"
+            )));
+        };
+        Ok((x, u, n, batched || u_batched))
+    }
+
+    /// One call of the user's function on `N` robots.
+    fn evaluate(&self, py: Python<'_>, x: &[f64], u: &[f64], out: &mut [f64]) -> PyResult<()> {
+        let n = x.len() / self.nx;
+        let states = frozen_array(py, x, n, self.nx)?;
+        let inputs = frozen_array(py, u, n, self.nu)?;
+        let result = self.derivative.bind(py).call1((states, inputs))?;
+        take_result(&result, "the model's derivative", n, self.nx, out)
+    }
+}
+
+/// A [`PyModel`] as the core's [`BatchDynamics`], keeping the first Python
+/// exception for the caller.
+pub struct Call<'a, 'py> {
+    py: Python<'py>,
+    model: &'a PyModel,
+    error: Option<PyErr>,
+}
+
+impl<'a, 'py> Call<'a, 'py> {
+    /// The model, called with the GIL held (`py`).
+    pub fn new(py: Python<'py>, model: &'a PyModel) -> Self {
+        Self {
+            py,
+            model,
+            error: None,
+        }
+    }
+    /// The core's result, or the Python exception that caused its error.
+    pub fn finish<T>(self, result: CoreResult<T>) -> PyResult<T> {
+        match (result, self.error) {
+            (Ok(v), _) => Ok(v),
+            (Err(_), Some(e)) => Err(e),
+            (Err(e), None) => Err(CoreError(e).into()),
+        }
+    }
+}
+
+impl BatchDynamics for Call<'_, '_> {
+    fn state_size(&self) -> usize {
+        self.model.nx
+    }
+    fn input_size(&self) -> usize {
+        self.model.nu
+    }
+    fn derivatives(&mut self, x: &[f64], u: &[f64], out: &mut [f64]) -> CoreResult<()> {
+        self.model.evaluate(self.py, x, u, out).map_err(|e| {
+            let message = e.to_string();
+            self.error.get_or_insert(e);
+            Error::Callback {
+                what: "model",
+                step: 0,
+                message,
+            }
+        })
+    }
+}
+
+/// A Python callable ``controller(t, states) -> inputs`` as the core's [`Policy`]:
+/// ``states`` a read-only (N, nx) float64 array, the result (N, nu). The GIL is
+/// taken for the call only; pending signals (Ctrl-C) are checked before each call.
+pub struct CallPolicy {
+    callable: Py<PyAny>,
+    nx: usize,
+    nu: usize,
+    period: usize,
+    calls: usize,
+    error: Option<PyErr>,
+}
+
+impl CallPolicy {
+    /// `callable` for a model of `nx` states and `nu` inputs, called every `period`
+    /// steps.
+    pub fn new(callable: Py<PyAny>, nx: usize, nu: usize, period: usize) -> Self {
+        Self {
+            callable,
+            nx,
+            nu,
+            period,
+            calls: 0,
+            error: None,
+        }
+    }
+}
+
+impl CallPolicy {
+    /// The stored Python exception, if a call raised one.
+    pub fn take_error(&mut self) -> Option<PyErr> {
+        self.error.take()
+    }
+}
+
+impl Policy for CallPolicy {
+    fn control(&mut self, t: f64, states: &[f64], controls: &mut [f64]) -> CoreResult<()> {
+        let step = self.calls * self.period;
+        self.calls += 1;
+        let (nx, nu) = (self.nx, self.nu);
+        let n = states.len() / nx;
+        let outcome = Python::attach(|py| -> PyResult<()> {
+            py.check_signals()?;
+            let x = frozen_array(py, states, n, nx)?;
+            let result = self.callable.bind(py).call1((t, x))?;
+            take_result(
+                &result,
+                &format!("the controller's result at step {step} (t = {t} s)"),
+                n,
+                nu,
+                controls,
+            )
+        });
+        outcome.map_err(|e| {
+            let message = Python::attach(|py| {
+                e.value(py)
+                    .str()
+                    .map(|s| s.to_string())
+                    .unwrap_or_default()
+            });
+            self.error.get_or_insert(e);
+            Error::Callback {
+                what: "policy",
+                step,
+                message,
+            }
+        })
+    }
+}
