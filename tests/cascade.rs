@@ -16,7 +16,12 @@ const RATE: f64 = 0.5;
 
 fn tracker() -> HandTracker<CircleReference> {
     let reference = CircleReference::new(Vector2::zeros(), RADIUS, RATE, ROBOTS).unwrap();
-    HandTracker::new(HandPoint::new(0.1).unwrap(), Vector2::new(2.0, 2.0), reference).unwrap()
+    HandTracker::new(
+        HandPoint::new(0.1).unwrap(),
+        Vector2::new(2.0, 2.0),
+        reference,
+    )
+    .unwrap()
 }
 
 /// The worst distance, after `settle` s, between the hand point and the circle's
@@ -66,11 +71,18 @@ fn the_tracker_drives_the_coupled_model_around_the_circle_through_the_wheel_loop
     // acceleration torque), so the error decays to rounding, at the tracker's rate.
     let early = worst_tracking_error(&out, steps, dt, 5.0);
     let late = worst_tracking_error(&out, steps, dt, 15.0);
-    assert!(late < 1e-9 && late < 1e-3 * early, "hand error after 5 s {early} m, 15 s {late} m");
+    assert!(
+        late < 1e-9 && late < 1e-3 * early,
+        "hand error after 5 s {early} m, 15 s {late} m"
+    );
     assert!(volts.iter().all(|v| v.abs() <= limit));
     // The limit was reached during the transient: the test exercises it.
     assert!(volts.iter().any(|v| v.abs() == limit));
-    assert!(drive.check_input(&nalgebra::Vector2::new(volts[0], volts[1])).is_ok());
+    assert!(
+        drive
+            .check_input(&nalgebra::Vector2::new(volts[0], volts[1]))
+            .is_ok()
+    );
 }
 
 #[test]
@@ -78,8 +90,7 @@ fn the_same_cascade_drives_the_pwm_model_within_its_duty_limit() {
     let motor = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
     let chassis = Chassis::new(1.5, 0.004, 0.03, 0.06).unwrap();
     let drive = PwmCoupledDrive::from_motors(chassis, &motor, &motor, 2e-6, 7.2).unwrap();
-    let cascade =
-        WheelSpeedCascade::for_pwm_coupled_drive(tracker(), &drive, 2.0, 90.0).unwrap();
+    let cascade = WheelSpeedCascade::for_pwm_coupled_drive(tracker(), &drive, 2.0, 90.0).unwrap();
     let dt = (0.5 * 2.785 / drive.fastest_rate().unwrap()).min(0.005);
     let steps = (20.0 / dt) as usize;
     let batch = Batch::new(ROBOTS, steps, dt, Output::Trajectory).unwrap();
@@ -102,14 +113,21 @@ fn the_same_cascade_drives_the_pwm_model_within_its_duty_limit() {
         worst_tracking_error(&out, steps, dt, 10.0),
         worst_tracking_error(&out, steps, dt, 15.0),
     );
-    assert!(late < 0.03 && late <= mid, "hand error after 10 s {mid} m, 15 s {late} m");
+    assert!(
+        late < 0.03 && late <= mid,
+        "hand error after 10 s {mid} m, 15 s {late} m"
+    );
     assert!(duties.iter().all(|d| d.abs() <= 90.0));
 }
 
 #[test]
 fn bad_cascade_parameters_are_named() {
     let drive = coupled();
-    for (gain, limit, name) in [(0.0, 6.0, "gain"), (1.0, -1.0, "limit"), (f64::NAN, 1.0, "gain")] {
+    for (gain, limit, name) in [
+        (0.0, 6.0, "gain"),
+        (1.0, -1.0, "limit"),
+        (f64::NAN, 1.0, "gain"),
+    ] {
         let e = WheelSpeedCascade::for_coupled_drive(tracker(), &drive, gain, limit).unwrap_err();
         assert!(e.to_string().contains(name), "{e}");
     }

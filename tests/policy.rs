@@ -76,7 +76,10 @@ fn reference(period: usize) -> (Vec<f64>, Vec<f64>) {
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -191,7 +194,12 @@ fn a_runtime_size_model_reproduces_the_compiled_one() {
 
 fn tracker() -> HandTracker<CircleReference> {
     let reference = CircleReference::new(Vector2::new(0.2, -0.1), 1.0, 0.5, N).unwrap();
-    HandTracker::new(HandPoint::new(0.1).unwrap(), Vector2::new(2.0, 3.0), reference).unwrap()
+    HandTracker::new(
+        HandPoint::new(0.1).unwrap(),
+        Vector2::new(2.0, 3.0),
+        reference,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -281,7 +289,17 @@ fn policy_failures_and_bad_inputs_name_the_step() {
         None,
     )
     .unwrap_err();
-    assert!(matches!(e, Error::Callback { what: "policy", step: 4, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            Error::Callback {
+                what: "policy",
+                step: 4,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let mut nan = |_t: f64, _x: &[f64], u: &mut [f64]| {
         u.fill(0.0);
         u[7] = f64::NAN;
@@ -299,8 +317,11 @@ fn policy_failures_and_bad_inputs_name_the_step() {
     .unwrap_err();
     assert!(e.to_string().contains("robot 3"), "{e}");
     // A duty beyond 100 % is refused by the PWM motor's input check.
-    let motor = PwmMotor::new(DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap(), 7.2)
-        .unwrap();
+    let motor = PwmMotor::new(
+        DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap(),
+        7.2,
+    )
+    .unwrap();
     let mut over = |_t: f64, _x: &[f64], u: &mut [f64]| {
         u.fill(150.0);
         Ok(())
@@ -317,7 +338,16 @@ fn policy_failures_and_bad_inputs_name_the_step() {
         None,
     )
     .unwrap_err();
-    assert!(matches!(e, Error::Invalid { name: "controls", .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            Error::Invalid {
+                name: "controls",
+                ..
+            }
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -431,9 +461,27 @@ fn every_model_linearises_exactly_and_names_its_states() {
     check("unicycle", &Unicycle, &[0.3, -0.2, 0.7], &[1.2, -0.4], true);
     let m = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
     check("dc motor", &m, &[40.0], &[3.0], true);
-    check("first order", &FirstOrderMotor::new(400.0, 20.0).unwrap(), &[5.0], &[1.0], true);
-    check("current driven", &CurrentDrivenMotor::new(30.0, 0.1).unwrap(), &[5.0], &[1.0], true);
-    check("pwm motor", &PwmMotor::new(m, 7.2).unwrap(), &[40.0], &[35.0], true);
+    check(
+        "first order",
+        &FirstOrderMotor::new(400.0, 20.0).unwrap(),
+        &[5.0],
+        &[1.0],
+        true,
+    );
+    check(
+        "current driven",
+        &CurrentDrivenMotor::new(30.0, 0.1).unwrap(),
+        &[5.0],
+        &[1.0],
+        true,
+    );
+    check(
+        "pwm motor",
+        &PwmMotor::new(m, 7.2).unwrap(),
+        &[40.0],
+        &[35.0],
+        true,
+    );
     let chassis = Chassis::new(1.5, 0.004, 0.03, 0.06).unwrap();
     let wheel = WheelDrive::new(2e-5, 0.3, 0.02).unwrap();
     let coupled = CoupledDrive::new(chassis, wheel, wheel);
@@ -463,8 +511,18 @@ fn every_model_linearises_exactly_and_names_its_states() {
     let lin = linearize(&uav, &State::<3>::new(0.1, 0.2, 0.3), &Input::<1>::new(0.7));
     let (a, b) = numeric(&uav, &State::<3>::new(0.1, 0.2, 0.3), &Input::<1>::new(0.7));
     assert!(!lin.exact, "the table lookup has no dual-number derivative");
-    assert_close(&DMatrix::from_column_slice(3, 3, lin.a.as_slice()), &a, 1e-7, "uav");
-    assert_close(&DMatrix::from_column_slice(3, 1, lin.b.as_slice()), &b, 1e-6, "uav b");
+    assert_close(
+        &DMatrix::from_column_slice(3, 3, lin.a.as_slice()),
+        &a,
+        1e-7,
+        "uav",
+    );
+    assert_close(
+        &DMatrix::from_column_slice(3, 1, lin.b.as_slice()),
+        &b,
+        1e-6,
+        "uav b",
+    );
 }
 
 /// The unicycle written as a runtime-size model, as a user would.
@@ -478,7 +536,11 @@ impl BatchDynamics for UserUnicycle {
         2
     }
     fn derivatives(&mut self, x: &[f64], u: &[f64], d: &mut [f64]) -> diffdrive::Result<()> {
-        for ((x, u), d) in x.chunks_exact(3).zip(u.chunks_exact(2)).zip(d.chunks_exact_mut(3)) {
+        for ((x, u), d) in x
+            .chunks_exact(3)
+            .zip(u.chunks_exact(2))
+            .zip(d.chunks_exact_mut(3))
+        {
             d.copy_from_slice(&[u[0] * x[2].cos(), u[0] * x[2].sin(), u[1]]);
         }
         Ok(())
@@ -494,7 +556,17 @@ fn runtime_size_models_linearise_by_central_differences_to_1e_7() {
         let x = State::<3>::from_column_slice(&states[n * 3..][..3]);
         let u = Input::<2>::from_column_slice(&inputs[n * 2..][..2]);
         let (aa, bb) = Unicycle::linearize(&x, &u);
-        assert_close(&a[n], &DMatrix::from_column_slice(3, 3, aa.as_slice()), 1e-7, "A");
-        assert_close(&b[n], &DMatrix::from_column_slice(3, 2, bb.as_slice()), 1e-7, "B");
+        assert_close(
+            &a[n],
+            &DMatrix::from_column_slice(3, 3, aa.as_slice()),
+            1e-7,
+            "A",
+        );
+        assert_close(
+            &b[n],
+            &DMatrix::from_column_slice(3, 2, bb.as_slice()),
+            1e-7,
+            "B",
+        );
     }
 }

@@ -14,8 +14,6 @@ use diffdrive::adaptive::{DormandPrince, Solution};
 use diffdrive::batch::{Compiled, Method};
 use diffdrive::battery::{Battery, RollingResistance};
 use diffdrive::cascade::WheelSpeedCascade;
-use diffdrive::linearize::{Dual, Linearization};
-use diffdrive::policy::Sampled;
 use diffdrive::dynamics::{
     Chassis, CoupledDrive, CoupledParams, PwmCoupledDrive, PwmCoupledParams, WheelDrive,
 };
@@ -26,11 +24,13 @@ use diffdrive::hand_point::{
 use diffdrive::identification::{DeadBand, Estimate, MotorFit, SpeedCalibration, SpeedSaturation};
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::lanes::{Gather, LaneMask, Lanes, SinCos};
+use diffdrive::linearize::{Dual, Linearization};
 use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive, MasterSlaveParams};
 use diffdrive::motor::{
     CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor, TransferFunction, WheelAssembly,
     ZohCoefficients,
 };
+use diffdrive::policy::Sampled;
 use diffdrive::pwm::{
     DutyCommand, PwmDriver, PwmMotor, PwmMotorParams, SaturationReport, SwitchedPwm,
 };

@@ -30,8 +30,12 @@ pub trait BatchDynamics {
     /// # Errors
     /// Any error stops the computation and is returned (as [`Error::Callback`] with
     /// the step, in a rollout).
-    fn derivatives(&mut self, states: &[f64], inputs: &[f64], derivatives: &mut [f64])
-    -> Result<()>;
+    fn derivatives(
+        &mut self,
+        states: &[f64],
+        inputs: &[f64],
+        derivatives: &mut [f64],
+    ) -> Result<()>;
 }
 
 /// A compiled [`Dynamics`] model (one, or one per robot) seen as a [`BatchDynamics`]:
@@ -71,7 +75,11 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize> BatchDynamics
         let one = self.models.len() == 1;
         for (n, ((x, u), d)) in states
             .chunks_exact(NX)
-            .zip(inputs.chunks_exact(NU.max(1)).chain(std::iter::repeat(&[][..])))
+            .zip(
+                inputs
+                    .chunks_exact(NU.max(1))
+                    .chain(std::iter::repeat(&[][..])),
+            )
             .zip(out.chunks_exact_mut(NX))
             .enumerate()
         {

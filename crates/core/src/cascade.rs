@@ -159,7 +159,10 @@ impl<C: Controller<3, 2>> WheelSpeedCascade<C> {
 /// `k_p · max(a_r, a_l) · λ_max(M⁻¹)` (1/s), `gain` `k_p` in V per rad/s: the decay
 /// rate of a wheel-speed error under the proportional loop.
 fn wheel_loop_rate(drive: &CoupledDrive, gain: f64) -> f64 {
-    let a = drive.right().voltage_gain().max(drive.left().voltage_gain());
+    let a = drive
+        .right()
+        .voltage_gain()
+        .max(drive.left().voltage_gain());
     let inverse = drive.mass_matrix_inverse();
     let largest = inverse
         .symmetric_eigenvalues()

@@ -377,7 +377,7 @@ impl HandPointUnicycle {
 impl Dynamics<3, 2> for HandPointUnicycle {
     const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi"];
     const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad"];
-    const INPUT_NAMES: &'static [&'static str] = &["u_x", "u_y"];
+    const INPUT_NAMES: &'static [&'static str] = &["u_1", "u_2"];
     const INPUT_UNITS: &'static [&'static str] = &["m/s", "m/s"];
     /// The hand offset `L` of each lane, m.
     type Params<'a, R: Real> = R;

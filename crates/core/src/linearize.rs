@@ -74,10 +74,56 @@ macro_rules! dual_ops {
     };
 }
 
-dual_ops!(Add, add, AddAssign, add_assign, |a, b| Dual { v: a.v + b.v, d: a.d + b.d }, |x, c| Dual { v: x.v + c, d: x.d });
-dual_ops!(Sub, sub, SubAssign, sub_assign, |a, b| Dual { v: a.v - b.v, d: a.d - b.d }, |x, c| Dual { v: x.v - c, d: x.d });
-dual_ops!(Mul, mul, MulAssign, mul_assign, |a, b| Dual { v: a.v * b.v, d: prod(a.d, b.v) + prod(b.d, a.v) }, |x, c| Dual { v: x.v * c, d: prod(x.d, c) });
-dual_ops!(Div, div, DivAssign, div_assign, |a, b| Dual { v: a.v / b.v, d: (prod(a.d, b.v) - prod(b.d, a.v)) / (b.v * b.v) }, |x, c| Dual { v: x.v / c, d: x.d / c });
+dual_ops!(
+    Add,
+    add,
+    AddAssign,
+    add_assign,
+    |a, b| Dual {
+        v: a.v + b.v,
+        d: a.d + b.d
+    },
+    |x, c| Dual { v: x.v + c, d: x.d }
+);
+dual_ops!(
+    Sub,
+    sub,
+    SubAssign,
+    sub_assign,
+    |a, b| Dual {
+        v: a.v - b.v,
+        d: a.d - b.d
+    },
+    |x, c| Dual { v: x.v - c, d: x.d }
+);
+dual_ops!(
+    Mul,
+    mul,
+    MulAssign,
+    mul_assign,
+    |a, b| Dual {
+        v: a.v * b.v,
+        d: prod(a.d, b.v) + prod(b.d, a.v)
+    },
+    |x, c| Dual {
+        v: x.v * c,
+        d: prod(x.d, c)
+    }
+);
+dual_ops!(
+    Div,
+    div,
+    DivAssign,
+    div_assign,
+    |a, b| Dual {
+        v: a.v / b.v,
+        d: (prod(a.d, b.v) - prod(b.d, a.v)) / (b.v * b.v)
+    },
+    |x, c| Dual {
+        v: x.v / c,
+        d: x.d / c
+    }
+);
 
 /// `d·v` with a zero tangent staying zero whatever `v` is (a constant times an
 /// infinite or NaN value has no derivative to report).
@@ -107,7 +153,10 @@ impl Real for Dual {
     fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
         // A value computed lane by lane from plain `f64` (parameters come through
         // `splat`): its derivative is unknown.
-        Dual { v: f(0), d: f64::NAN }
+        Dual {
+            v: f(0),
+            d: f64::NAN,
+        }
     }
     fn lane(self, _: usize) -> f64 {
         self.v

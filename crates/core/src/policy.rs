@@ -1,7 +1,7 @@
 //! Discrete, stateful controllers of a whole batch of robots ([`Policy`]), and the
 //! rollouts that close the loop through them.
 //!
-//! A [`Controller`](crate::integrate::Controller) is a pure state-feedback law
+//! A [`Controller`] is a pure state-feedback law
 //! written against [`Real`](crate::lanes::Real), evaluated inside the SIMD loop. A
 //! [`Policy`] is the other kind a robot stack has: a digital controller that runs
 //! every `control_period` integrator steps, sees the states of every robot at once,
@@ -270,7 +270,11 @@ where
             .check_input(&Input::<NU>::from_column_slice(row))
             .map_err(|e| Error::Invalid {
                 name: "controls",
-                value: row.iter().copied().find(|v| !v.is_nan()).unwrap_or(f64::NAN),
+                value: row
+                    .iter()
+                    .copied()
+                    .find(|v| !v.is_nan())
+                    .unwrap_or(f64::NAN),
                 rule: format!(
                     "the policy's input for robot {robot} at step {k} is not admissible: {e}"
                 ),

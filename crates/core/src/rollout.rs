@@ -582,7 +582,8 @@ impl Controls<'_> {
     pub(crate) fn copy_input(&self, n: usize, k: usize, nu: usize, out: &mut [f64]) {
         let row = if self.rows == 1 { 0 } else { n };
         let step = if self.steps == 1 { 0 } else { k };
-        self.values.copy_flat((row * self.steps + step) * nu, &mut out[..nu]);
+        self.values
+            .copy_flat((row * self.steps + step) * nu, &mut out[..nu]);
     }
 }
 
@@ -665,11 +666,7 @@ impl Plan<'_> {
     /// Recorded control values per robot: `T·NU` (mode A) or `NU` (mode B).
     #[inline]
     pub fn control_stride(&self, nu: usize) -> usize {
-        if self.trajectory {
-            self.steps * nu
-        } else {
-            nu
-        }
+        if self.trajectory { self.steps * nu } else { nu }
     }
     #[inline]
     pub fn cancelled(&self) -> bool {
@@ -845,10 +842,12 @@ where
         .into_par_iter()
         .zip(recorded)
         .enumerate()
-        .map(|(i, (chunk, rec))| match task(i * ROBOTS_PER_TASK, chunk, rec) {
-            Ok(()) => None,
-            Err(e) => Some((i, e)),
-        })
+        .map(
+            |(i, (chunk, rec))| match task(i * ROBOTS_PER_TASK, chunk, rec) {
+                Ok(()) => None,
+                Err(e) => Some((i, e)),
+            },
+        )
         .reduce(
             || None,
             |a, b| match (a, b) {

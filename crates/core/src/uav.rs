@@ -553,7 +553,7 @@ fn emulated_velocity<'a, R: Real>(
 impl Dynamics<3, 1> for UavEmulator {
     const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi"];
     const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad"];
-    const INPUT_NAMES: &'static [&'static str] = &["omega_request"];
+    const INPUT_NAMES: &'static [&'static str] = &["omega"];
     const INPUT_UNITS: &'static [&'static str] = &["rad/s"];
     /// The emulators of the lanes (a speed map is a table, used lane by lane).
     type Params<'a, R: Real> = Gather<'a, UavEmulator>;

@@ -44,7 +44,15 @@ enum Law {
 ///
 /// Keyword arguments: ``controller``, ``drive``, ``gain`` (> 0), ``limit`` (> 0).
 #[pyclass(frozen, module = "diffdrive", name = "WheelSpeedCascade")]
-pub struct PyWheelSpeedCascade(Law);
+pub struct PyWheelSpeedCascade(Law, Spec);
+
+/// The constructor's arguments, for `==`, `repr` and pickling.
+struct Spec {
+    controller: Py<PyAny>,
+    drive: Py<PyAny>,
+    gain: f64,
+    limit: f64,
+}
 
 #[pymethods]
 impl PyWheelSpeedCascade {
@@ -58,8 +66,8 @@ impl PyWheelSpeedCascade {
     ) -> PyResult<Self> {
         let outer = if let Ok(t) = controller.cast::<PyHandTracker>() {
             match &t.get().0 {
-                Tracker::Circle(c) => Outer::Circle(c.clone()),
-                Tracker::FigureEight(c) => Outer::Eight(c.clone()),
+                Tracker::Circle(c) => Outer::Circle(*c),
+                Tracker::FigureEight(c) => Outer::Eight(*c),
             }
         } else if let Ok(g) = controller.cast::<PyGuidedUav>() {
             Outer::Guided(g.get().controller.clone())
@@ -104,7 +112,50 @@ impl PyWheelSpeedCascade {
                 type_name(drive)
             )));
         };
-        Ok(Self(law))
+        let spec = Spec {
+            controller: controller.clone().unbind(),
+            drive: drive.clone().unbind(),
+            gain,
+            limit,
+        };
+        Ok(Self(law, spec))
+    }
+
+    /// Equal when built from equal controllers, drives, gains and limits.
+    fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let Ok(other) = other.cast::<PyWheelSpeedCascade>() else {
+            return Ok(false);
+        };
+        let (a, b) = (&self.1, &other.get().1);
+        Ok(a.gain == b.gain
+            && a.limit == b.limit
+            && a.controller.bind(py).eq(b.controller.bind(py))?
+            && a.drive.bind(py).eq(b.drive.bind(py))?)
+    }
+
+    fn __hash__(&self, py: Python<'_>) -> PyResult<isize> {
+        PyTuple::new(
+            py,
+            [
+                self.1.controller.bind(py).clone(),
+                self.1.drive.bind(py).clone(),
+                self.1.gain.into_pyobject(py)?.into_any(),
+                self.1.limit.into_pyobject(py)?.into_any(),
+            ],
+        )?
+        .hash()
+    }
+
+    fn __getnewargs_ex__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, pyo3::types::PyDict>)> {
+        let kwargs = pyo3::types::PyDict::new(py);
+        kwargs.set_item("controller", self.1.controller.bind(py))?;
+        kwargs.set_item("drive", self.1.drive.bind(py))?;
+        kwargs.set_item("gain", self.1.gain)?;
+        kwargs.set_item("limit", self.1.limit)?;
+        Ok((PyTuple::empty(py), kwargs))
     }
 
     /// The wheel commands ``(u_r, u_l)`` (V or percent) for robot ``robot`` at time
@@ -125,40 +176,27 @@ impl PyWheelSpeedCascade {
         tuple(py, [u[0], u[1]])
     }
 
-    /// Proportional gain in the model's input units per rad/s.
+    /// Proportional gain as given, V per rad/s (for a ``PwmCoupledDrive`` turned into
+    /// duty by the supply).
     #[getter]
     fn gain(&self) -> f64 {
-        match &self.0 {
-            Law::CoupledCircle(c) | Law::PwmCircle(c) => c.gain(),
-            Law::CoupledEight(c) | Law::PwmEight(c) => c.gain(),
-            Law::CoupledGuided(c) | Law::PwmGuided(c) => c.gain(),
-        }
+        self.1.gain
     }
 
     /// Command limit in the model's input units (V or percent).
     #[getter]
     fn limit(&self) -> f64 {
-        match &self.0 {
-            Law::CoupledCircle(c) | Law::PwmCircle(c) => c.limit(),
-            Law::CoupledEight(c) | Law::PwmEight(c) => c.limit(),
-            Law::CoupledGuided(c) | Law::PwmGuided(c) => c.limit(),
-        }
+        self.1.limit
     }
 
-    fn __repr__(&self) -> String {
-        let (drive, outer) = match &self.0 {
-            Law::CoupledCircle(_) => ("CoupledDrive", "HandTracker(circle)"),
-            Law::CoupledEight(_) => ("CoupledDrive", "HandTracker(figure eight)"),
-            Law::CoupledGuided(_) => ("CoupledDrive", "GuidedUav"),
-            Law::PwmCircle(_) => ("PwmCoupledDrive", "HandTracker(circle)"),
-            Law::PwmEight(_) => ("PwmCoupledDrive", "HandTracker(figure eight)"),
-            Law::PwmGuided(_) => ("PwmCoupledDrive", "GuidedUav"),
-        };
-        format!(
-            "<WheelSpeedCascade of {outer} for a {drive}, gain={}, limit={}>",
-            self.gain(),
-            self.limit()
-        )
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
+            "WheelSpeedCascade(controller={}, drive={}, gain={:?}, limit={:?})",
+            self.1.controller.bind(py).repr()?,
+            self.1.drive.bind(py).repr()?,
+            self.1.gain,
+            self.1.limit
+        ))
     }
 }
 

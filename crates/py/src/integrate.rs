@@ -3,9 +3,9 @@
 
 use diffdrive_core::error::check;
 use diffdrive_core::integrate::{Dynamics, Euler, ExactStep, FixedStep, Input, Rk4, State};
+use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::types::PyTuple;
 
 use crate::convert::{tuple, vector};
@@ -156,7 +156,10 @@ pub fn jacobian_arrays<'py>(
             b.reshape([rows, nx, nu])?.into_any(),
         ))
     } else {
-        Ok((a.reshape([nx, nx])?.into_any(), b.reshape([nx, nu])?.into_any()))
+        Ok((
+            a.reshape([nx, nx])?.into_any(),
+            b.reshape([nx, nu])?.into_any(),
+        ))
     }
 }
 
@@ -181,7 +184,10 @@ where
     }
     check_finite_values("state", &x)?;
     check_finite_values("input", &u)?;
-    let (mut a, mut b) = (Vec::with_capacity(n * NX * NX), Vec::with_capacity(n * NX * NU));
+    let (mut a, mut b) = (
+        Vec::with_capacity(n * NX * NX),
+        Vec::with_capacity(n * NX * NU),
+    );
     for row in 0..n {
         let xr = State::<NX>::from_column_slice(&x[row * NX..][..NX]);
         let ur_at = if nu_rows == 1 { 0 } else { row * NU };

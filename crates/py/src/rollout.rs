@@ -6,10 +6,10 @@
 //! checks the caller's `out=`), and hands flat slices to the core.
 
 use diffdrive_core::integrate::{Dynamics, Euler, Rk4};
+use diffdrive_core::policy::{Policy, rollout_policy};
 use diffdrive_core::rollout::{
     self as core_rollout, Batch, Controller, Controls, InitialStates, Output,
 };
-use diffdrive_core::policy::{Policy, rollout_policy};
 use diffdrive_core::{Error, Result as CoreResult};
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -24,6 +24,7 @@ use diffdrive_core::dynamics::CoupledDrive;
 use diffdrive_core::hand_point::{CircleReference, FigureEightReference, HandTracker};
 use diffdrive_core::kinematics::Unicycle;
 
+use crate::cascade::PyWheelSpeedCascade;
 use crate::convert::{float_array, guarded, shape_str, unaliased, zeros};
 use crate::dynamics::PyCoupledDrive;
 use crate::error::CoreError;
@@ -32,7 +33,6 @@ use crate::integrate::Method;
 use crate::kinematics::PyUnicycle;
 use crate::uav::PyGuidedUav;
 use crate::user::{Call, CallPolicy, PyModel};
-use crate::cascade::PyWheelSpeedCascade;
 use diffdrive_core::batch;
 
 /// A model class whose Rust model can be rolled out with `NX` states and `NU` inputs.
@@ -93,7 +93,9 @@ where
         Some(c) => core_rollout::rollout_closed_loop_recorded(
             method, models, controller, initial, batch, output, c,
         ),
-        None => core_rollout::rollout_closed_loop(method, models, controller, initial, batch, output),
+        None => {
+            core_rollout::rollout_closed_loop(method, models, controller, initial, batch, output)
+        }
     }
 }
 
@@ -565,10 +567,15 @@ fn control_arg<'py>(
     let (rows, steps) = match shape.as_slice() {
         [rows, t, n] if *n == nu => (*rows, *t),
         _ => {
-            let got = shape_str(control.cast::<PyUntypedArray>().map(|a| a.shape().to_vec()).as_deref().unwrap_or(&shape));
+            let got = shape_str(
+                control
+                    .cast::<PyUntypedArray>()
+                    .map(|a| a.shape().to_vec())
+                    .as_deref()
+                    .unwrap_or(&shape),
+            );
             return Err(PyValueError::new_err(format!(
-                "`control` has shape {got}, expected (N, T, {nu}), with N or T possibly 1 \
-                 (or (T, {nu}) with an initial state ({{nx}},) for one robot)"
+                "`control` has shape {got}, expected (N, T, {nu}), with N or T possibly 1"
             )));
         }
     };
@@ -588,14 +595,16 @@ fn control_arg<'py>(
 /// The number of steps from `steps=` and the control's step axis.
 fn steps_of(arg: &ControlArg<'_>, steps: Option<usize>, shape: &str) -> PyResult<usize> {
     match steps {
-        None if arg.declared_steps == 1 => Err(PyValueError::new_err(format!(
-            "`control` has shape {shape}, whose step axis of length 1 is broadcast: pass \
-             steps=T to hold it for T steps (steps=1 for a single step)"
-        ))),
+        None if arg.declared_steps == 1 && arg.declared_rows == 1 => {
+            Err(PyValueError::new_err(format!(
+                "`control` has shape {shape}: one input for every robot and step is \
+                 broadcast over `steps`, so pass steps=T (steps=1 for a single step)"
+            )))
+        }
         None => Ok(arg.declared_steps),
         Some(t) if arg.declared_steps == t || arg.declared_steps == 1 => Ok(t),
         Some(t) => Err(PyValueError::new_err(format!(
-            "`control` has shape {shape}, which does not match steps={t}: its step axis \
+            "`control` has shape {shape}, which does not match steps={t}: its second axis \
              must be {t} or 1"
         ))),
     }
@@ -617,9 +626,7 @@ fn open_loop_controls<'py>(
         .call_method1("copy", ("C",))?;
     let controls = match batch.output() {
         Output::Trajectory => full,
-        Output::Final if t == 0 => {
-            np.call_method1("full", ((n, nu), f64::NAN))?
-        }
+        Output::Final if t == 0 => np.call_method1("full", ((n, nu), f64::NAN))?,
         Output::Final => full
             .get_item((pyo3::types::PySlice::full(py), t - 1))?
             .call_method1("copy", ("C",))?,
@@ -634,7 +641,10 @@ fn squeeze<'py>(array: Bound<'py, PyAny>, single: bool) -> PyResult<Bound<'py, P
 
 /// `out=` of a one-robot call, `(T + 1, nx)`, as the `(1, T + 1, nx)` view the
 /// batch writes.
-fn batched_out<'py>(out: Option<&Bound<'py, PyAny>>, single: bool) -> PyResult<Option<Bound<'py, PyAny>>> {
+fn batched_out<'py>(
+    out: Option<&Bound<'py, PyAny>>,
+    single: bool,
+) -> PyResult<Option<Bound<'py, PyAny>>> {
     match out {
         Some(o) if single => {
             let np = o.py().import("numpy")?;
@@ -754,7 +764,7 @@ where
         None
     };
     let mut applied_write = applied.as_ref().map(|a| a.readwrite());
-    let mut recorded = match applied_write.as_mut() {
+    let recorded = match applied_write.as_mut() {
         Some(w) => Some(w.as_slice_mut()?),
         None => None,
     };
@@ -762,15 +772,14 @@ where
     let initial = unsafe { InitialStates::shared(x0.data(), x0.len(), x0_rows) };
     let pool = crate::convert::thread_pool(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
-        let recorded = recorded.as_deref_mut();
         crate::convert::install(pool.as_ref(), || match method {
             Method::Rk4 => closed_any(Rk4, &models, controller, initial, &batch, buffer, recorded),
-            Method::Euler => {
-                closed_any(Euler, &models, controller, initial, &batch, buffer, recorded)
-            }
-            Method::Exact => M::rollout_closed_loop_exact(
-                &models, controller, initial, &batch, buffer, recorded,
+            Method::Euler => closed_any(
+                Euler, &models, controller, initial, &batch, buffer, recorded,
             ),
+            Method::Exact => {
+                M::rollout_closed_loop_exact(&models, controller, initial, &batch, buffer, recorded)
+            }
         })
     })?;
     drop(applied_write);
@@ -820,25 +829,17 @@ where
         None
     };
     let mut applied_write = applied.as_ref().map(|a| a.readwrite());
-    let mut recorded = match applied_write.as_mut() {
+    let recorded = match applied_write.as_mut() {
         Some(w) => Some(w.as_slice_mut()?),
         None => None,
     };
-    let mut policy = CallPolicy::new(
-        controller.clone().unbind(),
-        NX,
-        NU,
-        options.control_period,
-    );
+    let mut policy = CallPolicy::new(controller.clone().unbind(), NX, NU, options.control_period);
     let pool = crate::convert::thread_pool(options.threads)?;
     let outcome = run_detached(py, &out, &batch, &cancel, |buffer| {
-        let recorded = recorded.as_deref_mut();
         let initial = InitialStates::new(&initial_values, x0_rows);
         let policy: &mut (dyn Policy + Send) = &mut policy;
         crate::convert::install(pool.as_ref(), || match method {
-            Method::Rk4 => {
-                rollout_policy(Rk4, &models, policy, initial, &batch, buffer, recorded)
-            }
+            Method::Rk4 => rollout_policy(Rk4, &models, policy, initial, &batch, buffer, recorded),
             Method::Euler => {
                 rollout_policy(Euler, &models, policy, initial, &batch, buffer, recorded)
             }
@@ -877,7 +878,10 @@ fn user_open_loop<'py>(
     let user_out = batched_out(options.out.as_ref(), arg.single)?;
     let out = output_array(py, user_out.as_ref(), &batch, nx)?;
     let (x0, controls) = (unaliased(&out, x0)?, unaliased(&out, arg.array.clone())?);
-    let (x0v, cv) = (x0.readonly().as_slice()?.to_vec(), controls.readonly().as_slice()?.to_vec());
+    let (x0v, cv) = (
+        x0.readonly().as_slice()?.to_vec(),
+        controls.readonly().as_slice()?.to_vec(),
+    );
     let mut call = Call::new(py, model);
     let outcome = {
         let mut writer = out.try_readwrite()?;
@@ -971,7 +975,12 @@ fn user_closed_loop<'py>(
 }
 
 /// The batch of a user-model rollout (no thread pool: the model is Python).
-fn user_batch<'a>(robots: usize, steps: usize, dt: f64, options: &Options<'_>) -> PyResult<Batch<'a>> {
+fn user_batch<'a>(
+    robots: usize,
+    steps: usize,
+    dt: f64,
+    options: &Options<'_>,
+) -> PyResult<Batch<'a>> {
     let output = if options.final_only {
         Output::Final
     } else {
@@ -1018,20 +1027,25 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 /// Batched open-loop rollout of N robots over T fixed steps of ``dt`` seconds.
 ///
 /// Each step holds its input constant (zero-order hold) and advances every robot
-/// inside Rust, on all cores, with the GIL released.
+/// inside Rust, on all cores, with the GIL released (a user ``Model`` is called
+/// once per integrator stage for all robots, with the GIL held).
 ///
 /// Args:
 ///     model: one model with dynamics (``Unicycle``, ``CoupledDrive``,
 ///         ``PwmCoupledDrive``, ``DcMotor``, ``FirstOrderMotor``,
 ///         ``CurrentDrivenMotor``, ``PwmMotor``, ``MasterSlaveDrive``,
 ///         ``HandPointUnicycle``, ``ConstrainedUnicycle``, ``UavEmulator``) shared by
-///         every robot, or a sequence of N models of one class (per-robot
-///         parameters). Its class docstring gives the state (nx) and input (nu).
+///         every robot, a sequence of N models of one class (per-robot
+///         parameters), or a user ``Model``. Its ``state_names`` and
+///         ``input_names`` give the state (nx) and input (nu).
 ///     initial_state: shape (N, nx), (1, nx) or (nx,), in the model's state units;
 ///         a single row is shared by every robot.
 ///     control: shape (N, T, nu), with N or T possibly 1 (broadcast: one control
-///         for every robot, or one input held for every step), in the model's
-///         input units; ``control[n, k]`` is held over step k.
+///         for every robot, or one input held for every step; a (1, 1, nu) control
+///         needs ``steps=``), in the model's input units; ``control[n, k]`` is held over step
+///         k. One robot: ``initial_state`` (nx,) with ``control`` (T, nu) returns
+///         (T + 1, nx). Axes of stride 0 (``numpy.broadcast_to``) are read in
+///         place, never copied.
 ///     dt: step, s (finite, > 0).
 ///     method: ``"rk4"`` (classic Runge–Kutta, default), ``"euler"`` (forward
 ///         Euler) or ``"exact"`` (the closed-form step; only for ``Unicycle``,
@@ -1041,17 +1055,20 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 ///     out: a C-contiguous, writeable float64 array of exactly the result's shape
 ///         to write into (no allocation); it is returned.
 ///     steps: T, the number of steps; by default the length of the control's step
-///         axis. When given, that axis must be T or 1 (one input held for all T).
+///         axis (required for a (1, 1, nu) control). When given, that axis must be
+///         T or 1 (one input held for all T).
 ///     check_finite: (default on) stop when a state becomes NaN, infinite or larger
 ///         than 1e10 in magnitude and raise ``NonFiniteStateError`` naming the
 ///         robot, the step, the component, its value and the likely cause
 ///         (checked every 32 steps, then replayed to find the step: under 1 %).
+///     return_controls: also return the inputs applied, (N, T, nu) (the control
+///         as broadcast), or (N, nu) of the last step with ``final_only``.
 ///
 /// Returns:
 ///     float64 array of shape (N, T + 1, nx), row 0 the initial states (mode A),
-///     or (N, nx) with ``final_only`` (mode B). N is the common length of the
-///     non-singleton axes of ``model``, ``initial_state`` and ``control`` (1 if
-///     all are single).
+///     or (N, nx) with ``final_only`` (mode B); ``(states, controls)`` with
+///     ``return_controls``. N is the common length of the non-singleton axes of
+///     ``model``, ``initial_state`` and ``control`` (1 if all are single).
 ///
 /// Raises:
 ///     ValueError: shapes that do not match (the message gives the expected and
@@ -1064,12 +1081,13 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 ///     ParameterError: a control row the model refuses (e.g. a duty beyond
 ///         ±100 %), found when the rollout reads it, naming ``controls[n, k]``.
 ///     KeyboardInterrupt: Ctrl-C during a long rollout.
+///     Any exception a user ``Model`` raises, with its traceback.
 ///
 /// An error raised before the first step leaves ``out=`` as it was; one raised
 /// during the run (divergence, an inadmissible control, Ctrl-C) fills it with NaN.
-/// Every model takes the SIMD path (blocks of 8 robots in lock-step, AVX-512, AVX2
-/// or SSE2 chosen at run time; ``DIFFDRIVE_SIMD=avx2|portable`` lowers it), with
-/// results identical for every instruction set and thread count.
+/// Every built-in model takes the SIMD path (blocks of 8 robots in lock-step,
+/// AVX-512, AVX2 or SSE2 chosen at run time; ``DIFFDRIVE_SIMD=avx2|portable``
+/// lowers it), with results identical for every instruction set and thread count.
 ///
 /// ``out=`` overlapping an input (through any view, memoryview or buffer) acts as
 /// if the input had been copied (NumPy's rule for ufuncs). ``threads``: None uses
@@ -1131,8 +1149,7 @@ pub fn rollout<'py>(
                     dt,
                     steps,
                     &options,
-                )
-                ;
+                );
             }
         };
     }
@@ -1148,22 +1165,32 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
                                 FirstOrderMotor, CurrentDrivenMotor, PwmMotor, MasterSlaveDrive, HandPointUnicycle, \
                                 ConstrainedUnicycle, UavEmulator";
 
-/// Batched closed-loop rollout: the controller runs in Rust at the start of each of
-/// ``steps`` steps of ``dt`` seconds, and its output is held over the step.
+/// Batched closed-loop rollout: the controller runs at the start of every
+/// ``control_period``-th of ``steps`` steps of ``dt`` seconds, and its output is
+/// held (zero-order hold) until it runs again.
 ///
 /// Args:
-///     model: a ``Unicycle`` shared by every robot, or a sequence of N of them.
-///     controller: ``HandTracker`` (hand-point tracking of a ``CircleReference``
-///         or ``FigureEightReference``; robot n follows the reference's robot n)
-///         or ``GuidedUav`` (a ``UavEmulator`` steered by ``OrbitGuidance``).
-///         Its ``control(robot, t, state)`` method gives the same input in Python.
-///     initial_state: shape (N, 3), (1, 3) or (3,): ``(x, y, psi)`` in m, m, rad;
+///     model: any model ``rollout`` accepts (one shared, N of one class, or a user
+///         ``Model``).
+///     controller: a callable ``controller(t, states) -> inputs`` (``t`` in s,
+///         ``states`` a read-only (N, nx) float64 array, the result array-like
+///         (N, nu) in the model's input units), called with the GIL for the call
+///         only; or a built-in law run in Rust inside the SIMD loop:
+///         ``HandTracker`` (hand-point tracking of a ``CircleReference`` or
+///         ``FigureEightReference``; robot n follows the reference's robot n) or
+///         ``GuidedUav`` (a ``UavEmulator`` steered by ``OrbitGuidance``), both for
+///         a ``Unicycle``, or ``WheelSpeedCascade`` (either of them driving a
+///         ``CoupledDrive`` or ``PwmCoupledDrive`` through wheel-speed loops).
+///         A built-in law's ``control(robot, t, state)`` gives the same input in
+///         Python.
+///     initial_state: shape (N, nx), (1, nx) or (nx,) in the model's state units;
 ///         a single row is shared by every robot.
 ///     steps: T, the number of steps (>= 1).
 ///     dt: step, s (finite, > 0).
-///     method: ``"rk4"`` (default), ``"euler"`` or ``"exact"`` (the unicycle's
-///         arc, with the controller's input held over the step).
-///     final_only: return only the final states, shape (N, 3).
+///     method: ``"rk4"`` (default), ``"euler"`` or ``"exact"`` (the closed-form
+///         step, where the model has one, with the controller's input held over
+///         the step).
+///     final_only: return only the final states, shape (N, nx).
 ///     out: a C-contiguous, writeable float64 array of exactly the result's shape
 ///         to write into; it is returned.
 ///     check_finite: (default on) stop when a state becomes NaN, infinite or larger
@@ -1171,21 +1198,29 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
 ///         robot, the step, the component, its value and the likely cause.
 ///     robots: N, when neither ``model`` nor ``initial_state`` gives it (they
 ///         must agree with it when they do).
+///     control_period: integrator steps per controller call (>= 1): a digital
+///         controller slower than the integrator.
+///     return_controls: also return the inputs applied, (N, T, nu), or (N, nu) of
+///         the last step with ``final_only``: the values the integrator used.
 ///
 /// Returns:
-///     float64 array of shape (N, T + 1, 3), row 0 the initial states, or (N, 3)
-///     with ``final_only``.
+///     float64 array of shape (N, T + 1, nx), row 0 the initial states, or (N, nx)
+///     with ``final_only``; ``(states, controls)`` with ``return_controls``.
 ///
 /// Raises:
-///     ValueError: shapes that do not match, or an unknown ``method``.
-///     ParameterError: ``dt`` not finite and > 0, or ``steps`` or ``robots`` not
-///         a non-negative integer.
-///     TypeError: a controller or model the library does not know, or arrays of
-///         a dtype that is not real.
+///     ValueError: shapes that do not match, an unknown ``method``, or a
+///         controller result of the wrong shape or not finite (naming the step).
+///     ParameterError: ``dt`` not finite and > 0, ``steps``, ``robots`` or
+///         ``control_period`` not a valid integer, or an input the model refuses.
+///     TypeError: a controller or model the library does not know, a built-in
+///         controller with a model it does not drive, or a controller result
+///         that is not numeric.
 ///     NonFiniteStateError: with ``check_finite``, a state diverged.
 ///     ParameterError: also a step the closed loop cannot follow: the controller's
 ///         rate (e.g. a tracker's gain K) times ``dt`` beyond the method's bound.
-///     KeyboardInterrupt: Ctrl-C during a long rollout.
+///     KeyboardInterrupt: Ctrl-C during a long rollout or inside the controller.
+///     Any exception the controller (or a user ``Model``) raises, with its
+///         traceback.
 ///
 /// ``out=`` and ``threads`` as for ``rollout`` (``RAYON_NUM_THREADS`` sizes the
 /// default pool; ``DIFFDRIVE_SIMD=avx2|portable`` lowers the instruction set, with
@@ -1246,7 +1281,15 @@ pub fn rollout_closed_loop<'py>(
                 type_name(controller)
             )));
         }
-        return user_closed_loop(py, user.get(), controller, initial_state, steps, dt, &options);
+        return user_closed_loop(
+            py,
+            user.get(),
+            controller,
+            initial_state,
+            steps,
+            dt,
+            &options,
+        );
     }
     if !builtin && controller.is_callable() {
         macro_rules! try_policy {
@@ -1305,12 +1348,48 @@ pub fn rollout_closed_loop<'py>(
         3,
         2
     );
-    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.coupled_circle(), PyCoupledDrive, 5, 2);
-    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.coupled_eight(), PyCoupledDrive, 5, 2);
-    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.coupled_guided(), PyCoupledDrive, 5, 2);
-    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.pwm_circle(), crate::dynamics::PyPwmCoupledDrive, 5, 2);
-    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.pwm_eight(), crate::dynamics::PyPwmCoupledDrive, 5, 2);
-    try_controller!(PyWheelSpeedCascade, |c: &PyWheelSpeedCascade| c.pwm_guided(), crate::dynamics::PyPwmCoupledDrive, 5, 2);
+    try_controller!(
+        PyWheelSpeedCascade,
+        |c: &PyWheelSpeedCascade| c.coupled_circle(),
+        PyCoupledDrive,
+        5,
+        2
+    );
+    try_controller!(
+        PyWheelSpeedCascade,
+        |c: &PyWheelSpeedCascade| c.coupled_eight(),
+        PyCoupledDrive,
+        5,
+        2
+    );
+    try_controller!(
+        PyWheelSpeedCascade,
+        |c: &PyWheelSpeedCascade| c.coupled_guided(),
+        PyCoupledDrive,
+        5,
+        2
+    );
+    try_controller!(
+        PyWheelSpeedCascade,
+        |c: &PyWheelSpeedCascade| c.pwm_circle(),
+        crate::dynamics::PyPwmCoupledDrive,
+        5,
+        2
+    );
+    try_controller!(
+        PyWheelSpeedCascade,
+        |c: &PyWheelSpeedCascade| c.pwm_eight(),
+        crate::dynamics::PyPwmCoupledDrive,
+        5,
+        2
+    );
+    try_controller!(
+        PyWheelSpeedCascade,
+        |c: &PyWheelSpeedCascade| c.pwm_guided(),
+        crate::dynamics::PyPwmCoupledDrive,
+        5,
+        2
+    );
     Err(PyTypeError::new_err(format!(
         "`controller` must be a callable controller(t, states) -> inputs or one of the \
          library's controllers ({CONTROLLERS}), got {}",

@@ -232,7 +232,9 @@ impl PyModel {
         let result = batch::linearize_batch(&mut call, &x, &u);
         let (a, b) = call.finish(result)?;
         let flat = |m: &[nalgebra::DMatrix<f64>]| -> Vec<f64> {
-            m.iter().flat_map(|m| m.transpose().iter().copied().collect::<Vec<_>>()).collect()
+            m.iter()
+                .flat_map(|m| m.transpose().iter().copied().collect::<Vec<_>>())
+                .collect()
         };
         jacobian_arrays(py, flat(&a), flat(&b), n, self.nx, self.nu, batched)
     }
@@ -244,6 +246,48 @@ impl PyModel {
             self.nx,
             self.nu
         ))
+    }
+
+    /// Equal when the functions are equal (usually: the same object) and the sizes,
+    /// names and units agree.
+    fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let Ok(other) = other.cast::<PyModel>() else {
+            return Ok(false);
+        };
+        let other = other.get();
+        Ok(self.nx == other.nx
+            && self.nu == other.nu
+            && self.state_names == other.state_names
+            && self.input_names == other.input_names
+            && self.state_units == other.state_units
+            && self.input_units == other.input_units
+            && self.derivative.bind(py).eq(other.derivative.bind(py))?)
+    }
+
+    fn __hash__(&self, py: Python<'_>) -> PyResult<isize> {
+        PyTuple::new(py, [self.derivative.bind(py).clone().into_any()])?.hash()
+    }
+
+    /// Pickling and copying rebuild the model from its function (which must itself
+    /// pickle, e.g. a module-level function) and its sizes and labels.
+    fn __getnewargs_ex__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, pyo3::types::PyDict>)> {
+        let args = PyTuple::new(
+            py,
+            [
+                self.derivative.bind(py).clone(),
+                self.nx.into_pyobject(py)?.into_any(),
+                self.nu.into_pyobject(py)?.into_any(),
+            ],
+        )?;
+        let kwargs = pyo3::types::PyDict::new(py);
+        kwargs.set_item("state_names", self.state_names.clone())?;
+        kwargs.set_item("input_names", self.input_names.clone())?;
+        kwargs.set_item("state_units", self.state_units.clone())?;
+        kwargs.set_item("input_units", self.input_units.clone())?;
+        Ok((args, kwargs))
     }
 }
 
@@ -413,12 +457,8 @@ impl Policy for CallPolicy {
             )
         });
         outcome.map_err(|e| {
-            let message = Python::attach(|py| {
-                e.value(py)
-                    .str()
-                    .map(|s| s.to_string())
-                    .unwrap_or_default()
-            });
+            let message =
+                Python::attach(|py| e.value(py).str().map(|s| s.to_string()).unwrap_or_default());
             self.error.get_or_insert(e);
             Error::Callback {
                 what: "policy",

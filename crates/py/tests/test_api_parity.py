@@ -52,12 +52,12 @@ DIFFERENCES: dict[tuple[str | None, str], tuple[list[str], list[str], str]] = {
     ),
     (None, "rollout"): (
         ["method", "models", "initial", "controls", "batch", "output"],
-        ["model", "initial_state", "control", "dt", "method", "final_only", "out", "steps", "check_finite", "threads"],
+        ["model", "initial_state", "control", "dt", "method", "final_only", "out", "steps", "check_finite", "threads", "return_controls"],
         "Rust takes a prepared Batch and output buffer; Python builds them from arrays",
     ),
     (None, "rollout_closed_loop"): (
         ["method", "models", "controller", "initial", "batch", "output"],
-        ["model", "controller", "initial_state", "steps", "dt", "method", "final_only", "out", "check_finite", "robots", "threads"],
+        ["model", "controller", "initial_state", "steps", "dt", "method", "final_only", "out", "check_finite", "robots", "threads", "control_period", "return_controls"],
         "Rust takes a prepared Batch and output buffer; Python builds them from arrays",
     ),
 }

@@ -101,5 +101,5 @@ def test_help_shows_the_rollout_contract() -> None:
         assert needed in text, needed
     assert "stubs" not in text
     closed = pydoc.render_doc(dd.rollout_closed_loop, renderer=pydoc.plaintext)
-    for needed in ("HandTracker", "GuidedUav", "(N, T + 1, 3)", "robots", "Raises"):
+    for needed in ("HandTracker", "GuidedUav", "WheelSpeedCascade", "callable", "(N, T + 1, nx)", "robots", "Raises"):
         assert needed in closed, needed

@@ -60,7 +60,7 @@ def test_bad_dt(dt: float) -> None:
     with pytest.raises(diffdrive.ParameterError, match=r"`dt` = .* (must be > 0|is not finite)"):
         U.step((0, 0, 0), (1, 0), dt)
     with pytest.raises(diffdrive.ParameterError, match=r"`dt`"):
-        diffdrive.rollout(U, np.zeros(3), np.zeros((1, 1, 2)), dt)
+        diffdrive.rollout(U, np.zeros(3), np.zeros((1, 2, 2)), dt)
 
 
 def test_step_shapes() -> None:
@@ -84,7 +84,7 @@ def test_exact_is_refused_where_there_is_no_closed_form() -> None:
     with pytest.raises(ValueError, match="method 'exact' is not available for CoupledDrive"):
         w2_model().step((0, 0, 0, 0, 0), (1, 1), 0.01, method="exact")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="method 'exact' is not available for CoupledDrive"):
-        diffdrive.rollout(w2_model(), np.zeros(5), np.zeros((1, 1, 2)), 0.01, method="exact")
+        diffdrive.rollout(w2_model(), np.zeros(5), np.zeros((1, 2, 2)), 0.01, method="exact")
 
 
 @pytest.mark.parametrize(
@@ -141,12 +141,12 @@ def test_unusable_dtypes_are_type_errors(bad: object, dtype: str) -> None:
     with pytest.raises(TypeError, match=rf"`control` has dtype {re.escape(dtype)}.*; expected real numbers"):
         diffdrive.rollout(U, np.zeros(3), bad, 0.1)  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="`initial_state` has dtype"):
-        diffdrive.rollout(U, np.asarray(bad).reshape(-1)[:1].repeat(3), np.zeros((1, 1, 2)), 0.1)
+        diffdrive.rollout(U, np.asarray(bad).reshape(-1)[:1].repeat(3), np.zeros((1, 2, 2)), 0.1)
 
 
 def test_ragged_input_is_a_value_error() -> None:
     with pytest.raises(ValueError):
-        diffdrive.rollout(U, [[0, 0, 0], [0, 0]], np.zeros((1, 1, 2)), 0.1)
+        diffdrive.rollout(U, [[0, 0, 0], [0, 0]], np.zeros((1, 2, 2)), 0.1)
 
 
 def test_bad_out() -> None:
@@ -173,14 +173,14 @@ def test_bad_out() -> None:
 
 def test_bad_model_and_controller() -> None:
     with pytest.raises(TypeError, match="`model` must be a model with dynamics .* got int"):
-        diffdrive.rollout(3, np.zeros(3), np.zeros((1, 1, 2)), 0.1)  # type: ignore[arg-type]
+        diffdrive.rollout(3, np.zeros(3), np.zeros((1, 2, 2)), 0.1)  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="item 1 is HandPoint"):
-        diffdrive.rollout([U, diffdrive.HandPoint(offset=1)], np.zeros(3), np.zeros((1, 1, 2)), 0.1)  # type: ignore[list-item]
+        diffdrive.rollout([U, diffdrive.HandPoint(offset=1)], np.zeros(3), np.zeros((1, 2, 2)), 0.1)  # type: ignore[list-item]
     with pytest.raises(TypeError, match="`model` must be a Unicycle .* for a HandTracker"):
         from conftest import w2_model
 
         diffdrive.rollout_closed_loop(w2_model(), _tracker(), np.zeros(5), 3, 0.1)  # type: ignore[arg-type]
-    with pytest.raises(TypeError, match="`controller` must be one of"):
+    with pytest.raises(TypeError, match="`controller` must be a callable .* or one of"):
         diffdrive.rollout_closed_loop(U, U, np.zeros(3), 3, 0.1)  # type: ignore[arg-type]
 
 

@@ -362,8 +362,9 @@ def test_linearisation_matches_finite_differences_and_controllability() -> None:
     np.testing.assert_allclose(b, fd_b, atol=1e-9)
     assert diffdrive.is_controllable(a, b)
     assert not diffdrive.is_controllable(*u.linearize(x0, (0.0, 0.2)))
-    with pytest.raises(ValueError, match=r"`a` has shape \(4, 4\)"):
-        diffdrive.is_controllable(np.eye(4), np.ones((4, 1)))
+    # Any shape: a 4-state system with one input along (1, 1, 1, 1) and A = I
+    # reaches only that direction.
+    assert not diffdrive.is_controllable(np.eye(4), np.ones((4, 1)))
 
 
 def test_to_statespace_with_and_without_python_control(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -78,7 +78,11 @@ def test_every_public_class_is_covered() -> None:
     }
     # Results of a computation, not models: no constructor, so no pickling either.
     results = {"MotorFit", "SaturationReport"} | set(diffdrive.analysis.__all__)
-    assert classes - results == covered
+    # Wrappers of a user's function (Model) or of other objects (WheelSpeedCascade):
+    # their repr shows the wrapped objects, which need not eval back; pickling,
+    # copying and == are checked in test_soundness.py.
+    wrappers = {"Model", "WheelSpeedCascade"}
+    assert classes - results - wrappers == covered
 
 
 @pytest.mark.parametrize("model", all_models(), ids=lambda m: type(m).__name__)

@@ -95,12 +95,25 @@ def test_time_series_takes_names_and_units_from_the_model() -> None:
 def test_the_signal_table_covers_every_model_with_dynamics() -> None:
     import diffdrive as dd
 
-    models = [getattr(dd, name) for name in dd.__all__ if hasattr(getattr(dd, name), "STATE_SIZE")]
+    models = [getattr(dd, name) for name in dd.__all__ if isinstance(getattr(getattr(dd, name), "STATE_SIZE", None), int)]
     assert len(models) >= 10
     for model in models:
         states, inputs = plot.SIGNALS[model.__name__]
         assert (len(states), len(inputs)) == (model.STATE_SIZE, model.INPUT_SIZE), model.__name__
         assert all(signal.unit for signal in states + inputs)
+    # The table agrees with the names and units every model reports itself.
+    from test_rollout import _rollable_models
+
+    for instance, _, _ in _rollable_models():
+        states, inputs = plot.SIGNALS[type(instance).__name__]
+        assert tuple(s.name for s in states) == instance.state_names
+        assert tuple(s.unit for s in states) == instance.state_units
+        assert tuple(s.name for s in inputs) == instance.input_names
+        assert tuple(s.unit for s in inputs) == instance.input_units
+    # A user Model is drawn with the names and units it was given.
+    user = dd.Model(lambda x, u: u, 2, 2, state_names=["p", "q"], state_units=["m", "m/s"])
+    assert [s.label for s in plot.state_signals(user)] == ["$p$ [m]", "$q$ [m/s]"]
+    assert [s.name for s in plot.input_signals(user)] == ["u0", "u1"]
     assert plot.state_signals(dd.Unicycle())[2].label == r"$\psi$ [rad]"
     assert [s.unit for s in plot.input_signals("CoupledDrive")] == ["V", "V"]
 

@@ -1208,7 +1208,26 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
     "GuidedUav": lambda: EXTENSION.GuidedUav(emulator=_emulator(), law=_orbit()),
     "DormandPrince": lambda: EXTENSION.DormandPrince(rtol=1e-6, atol=1e-9),
     "MotorFit": lambda: _motor_fit(),
+    "Model": lambda: EXTENSION.Model(_user_unicycle, 3, 2),
+    "WheelSpeedCascade": lambda: EXTENSION.WheelSpeedCascade(
+        controller=EXTENSION.HandTracker(
+            hand=diffdrive.HandPoint(offset=0.1),
+            gain=(2.0, 2.0),
+            reference=diffdrive.CircleReference(center=(0.0, 0.0), radius=1.0, angular_rate=0.5, robots=4),
+        ),
+        drive=diffdrive.CoupledDrive(
+            chassis=diffdrive.Chassis(mass=1.5, yaw_inertia=0.004, wheel_radius=0.03, half_track=0.06),
+            right=diffdrive.WheelDrive(effective_inertia=2e-5, voltage_gain=0.3, damping=0.02),
+        ),
+        gain=0.02,
+        limit=6.0,
+    ),
 }
+
+
+def _user_unicycle(x: Any, u: Any) -> Any:
+    """The unicycle as a user writes it, vectorised over robots."""
+    return np.stack([u[:, 0] * np.cos(x[:, 2]), u[:, 0] * np.sin(x[:, 2]), u[:, 1]], axis=1)
 
 
 def _motor_fit() -> Any:
@@ -1488,7 +1507,9 @@ def batches(draw: st.DrawFn) -> Batch:
 
 def rollout_of(b: Batch, **overrides: Any) -> Call:
     kwargs: dict[str, Any] = dict(method=b.method, final_only=b.final_only)
-    steps_needed = b.controls.shape[1] == 1 and b.steps != 1
+    # A step axis of length 1 is broadcast over `steps=`, which a (1, 1, nu) control
+    # must give (it would otherwise be a silent single step).
+    steps_needed = b.controls.shape[1] == 1
     if steps_needed:
         kwargs["steps"] = b.steps
     args = {"model": b.model, "initial_state": b.x0, "control": b.controls, "dt": b.dt}
@@ -1536,7 +1557,7 @@ def test_rollout_broadcasting_equals_explicit_copies(b: Batch) -> None:
     x0 = np.broadcast_to(b.x0.reshape(-1, b.nx), (n, b.nx)).copy()
     controls = np.ascontiguousarray(np.broadcast_to(b.controls, (n, t, 2)))
     models = b.model if isinstance(b.model, list) else [b.model] * n
-    ok, explicit = run(rollout_of(b, model=models, initial_state=x0, control=controls, steps=None))
+    ok, explicit = run(rollout_of(b, model=models, initial_state=x0, control=controls, steps=t))
     assert ok, message_of(explicit)
     np.testing.assert_array_equal(broadcast, explicit)
 

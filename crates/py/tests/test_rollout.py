@@ -244,7 +244,7 @@ def test_gil_is_released_and_threads_agree() -> None:
 @pytest.mark.parametrize("method", ["rk4", "euler"])
 def test_step_agrees_with_a_one_step_rollout(method: str, coupled: diffdrive.CoupledDrive) -> None:
     state, inputs = (0.1, 0.2, 0.3, 4.0, 5.0), (6.0, 3.0)
-    one = diffdrive.rollout(coupled, state, [[inputs]], 0.001, method=method, final_only=True)[0]
+    one = diffdrive.rollout(coupled, state, [[inputs]], 0.001, steps=1, method=method, final_only=True)[0]
     np.testing.assert_allclose(coupled.step(state, inputs, 0.001, method=method), one, rtol=0, atol=1e-13)
 
 

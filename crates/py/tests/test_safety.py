@@ -61,13 +61,13 @@ def test_non_finite_control_is_reported_with_robot_and_step(
     for r, k, j in bad:
         controls[r, k, j] = value
     if not bad:
-        result = diffdrive.rollout(model, x0, controls, 0.001, check_finite=True)
+        result = diffdrive.rollout(model, x0, controls, 0.001, check_finite=True, steps=steps)
         assert np.all(np.isfinite(result))
         return
     robot = min(r for r, _, _ in bad)
     step = min(k for r, k, _ in bad if r == robot)
     with pytest.raises(diffdrive.NonFiniteStateError) as caught:
-        diffdrive.rollout(model, x0, controls, 0.001, check_finite=True, final_only=final_only)
+        diffdrive.rollout(model, x0, controls, 0.001, check_finite=True, final_only=final_only, steps=steps)
     assert re.search(rf"\brobot {robot}\b.*\bstep {step}\b", str(caught.value)), (
         str(caught.value), robot, step)
 

@@ -109,7 +109,7 @@ def test_out_that_does_not_overlap_is_written_in_place_without_copies() -> None:
 
 def test_integers_beyond_int64_convert_and_beyond_float64_are_named() -> None:
     # 2**70 is an integer like any other: converted to float64 (it fits).
-    got = diffdrive.rollout(U, np.zeros(3), [[[2**70, 0]]], 1e-30, final_only=True)
+    got = diffdrive.rollout(U, np.zeros(3), [[[2**70, 0]]], 1e-30, steps=1, final_only=True)
     assert np.isfinite(got).all()
     with pytest.raises(diffdrive.ParameterError, match=r"`control` holds an integer too large for float64"):
         diffdrive.rollout(U, np.zeros(3), [[[10**400, 0]]], 0.01)
@@ -121,7 +121,7 @@ def test_integers_beyond_int64_convert_and_beyond_float64_are_named() -> None:
 def test_byte_swapped_out_is_named_as_such() -> None:
     out = np.zeros((1, 2, 3), dtype=">f8" if np.little_endian else "<f8")
     with pytest.raises(TypeError, match=r"non-native byte order"):
-        diffdrive.rollout(U, np.zeros(3), np.zeros((1, 1, 2)), 0.01, out=out)
+        diffdrive.rollout(U, np.zeros(3), np.zeros((1, 1, 2)), 0.01, steps=1, out=out)
 
 
 @pytest.mark.parametrize(
@@ -224,6 +224,11 @@ def _instances() -> dict[str, Any]:
     # Model classes: the model suite's instances, one of each.
     for model in all_models():
         found.setdefault(type(model).__name__, model)
+    # A user model pickles when its function does (a ufunc here: f(x, u) = x + u).
+    found["Model"] = diffdrive.Model(np.add, 2, 2, state_names=["a", "b"])
+    found["WheelSpeedCascade"] = diffdrive.WheelSpeedCascade(
+        controller=found["HandTracker"], drive=found["CoupledDrive"], gain=0.02, limit=6.0
+    )
     return found
 
 

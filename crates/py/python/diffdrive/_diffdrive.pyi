@@ -1,5 +1,5 @@
 # Hand-written stubs of the Rust extension module (crates/py/src). Units are SI.
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Final, Literal, SupportsFloat, SupportsIndex, TypeAlias, final, overload
 
 import numpy as np
@@ -50,6 +50,8 @@ __all__ = [
     "energy_of_power_profile",
     "rollout",
     "rollout_closed_loop",
+    "Model",
+    "WheelSpeedCascade",
 ]
 
 __version__: Final[str]
@@ -113,16 +115,26 @@ class Unicycle:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
-    def linearize(self, state: _Vector, input: _Vector) -> tuple[_FloatArray, _FloatArray]:
-        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` ``(x, y, psi)`` and
-        ``input`` ``(v, omega)`` (notes §6)::
-
-            A = [[0, 0, -v sin psi], [0, 0, v cos psi], [0, 0, 0]]
-            B = [[cos psi, 0], [sin psi, 0], [0, 1]]
-
-        as float64 arrays of shape (3, 3) and (3, 2); ``to_statespace(A, B)`` makes a
-        ``control.StateSpace`` of them.
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
         """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
@@ -323,6 +335,26 @@ class CoupledDrive:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     def body_velocity(self, state: _Vector) -> tuple[float, float]:
         """Body velocity ``(v, omega)`` (m/s, rad/s) at ``state``."""
     def wheel_accelerations(self, state: _Vector, input: _Vector) -> tuple[float, float]:
@@ -388,6 +420,26 @@ class PwmCoupledDrive:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     @staticmethod
     def from_motors(*, chassis: Chassis, right_motor: DcMotor, left_motor: DcMotor | None = None, hub_and_wheel_inertia: float, supply_voltage: float) -> PwmCoupledDrive:
         """Chassis, drives and drivers from two motors (``left_motor`` defaults to
@@ -489,6 +541,26 @@ class DcMotor:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     @staticmethod
     def illustrative_soccer() -> DcMotor:
         """A small robot-soccer motor with a 19:1 gear head. **Illustrative values**, not
@@ -599,6 +671,26 @@ class FirstOrderMotor:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     def transfer_function(self) -> tuple[list[float], list[float]]:
         """Transfer function ``k1 / (s + k2)`` as ``(numerator, denominator)``."""
     def zoh_coefficients(self, dt: float) -> tuple[float, float]:
@@ -658,6 +750,26 @@ class CurrentDrivenMotor:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     def zoh_coefficients(self, dt: float) -> tuple[float, float]:
         """Exact zero-order-hold coefficients ``(a, b)`` for step ``dt`` (s, > 0):
         ``omega[k+1] = a omega[k] + b i[k]`` (``a = 1``, ``b = current_gain dt``
@@ -851,6 +963,26 @@ class PwmMotor:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     @overload
     def steady_speed(self, duty: float) -> float: ...
     @overload
@@ -1047,6 +1179,26 @@ class MasterSlaveDrive:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     @staticmethod
     def from_motor(configuration: MasterSlave, motor: DcMotor) -> MasterSlaveDrive:
         """The reduced model with ``motor``'s k1 and total decay rate."""
@@ -1147,6 +1299,26 @@ class HandPointUnicycle:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
@@ -1385,6 +1557,26 @@ class ConstrainedUnicycle:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     def clip(self, input: _Vector) -> tuple[float, float]:
         """``input`` ``(v, omega)`` clipped to the limits."""
     def __eq__(self, value: object, /) -> bool: ...
@@ -1433,6 +1625,26 @@ class UavEmulator:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     def command(self, turn_rate: float) -> dict[str, float | bool]:
         """What the emulator does with a ``turn_rate`` request (rad/s): a dict with
         ``right_duty``, ``left_duty`` (percent), ``saturated``,
@@ -1557,15 +1769,115 @@ _RolloutModel: TypeAlias = (
     | ConstrainedUnicycle
     | UavEmulator
 )
-"""A model ``rollout`` accepts."""
-_Controller: TypeAlias = HandTracker | GuidedUav
-"""A controller ``rollout_closed_loop`` accepts."""
+"""A built-in model ``rollout`` accepts."""
+_Controller: TypeAlias = HandTracker | GuidedUav | WheelSpeedCascade
+"""A built-in controller ``rollout_closed_loop`` accepts."""
+_ControllerFunction: TypeAlias = Callable[[float, _FloatArray], ArrayLike]
+"""A user's controller: ``controller(t, states) -> inputs``, states (N, nx), inputs (N, nu)."""
+
+@final
+class Model:
+    """A model defined by a Python function of every robot's state and input,
+    ``derivative(states, inputs) -> derivatives`` with ``states`` (N, nx),
+    ``inputs`` (N, nu) and the result (N, nx) (state units per second), vectorised
+    over robots with NumPy. It works wherever a built-in model does: ``rollout``,
+    ``rollout_closed_loop``, ``step``, ``linearize``, with ``method="rk4"`` or
+    ``"euler"`` (no closed form is known for it); the function is called once per
+    integrator stage for all robots (4 calls per RK4 step).
+
+    Args:
+        derivative: the callable. It receives read-only float64 arrays; a result of
+            another shape, a non-numeric result or an exception stops the caller
+            (the exception propagates with its traceback).
+        state_size: nx (>= 1).
+        input_size: nu (>= 0).
+        state_names, input_names, state_units, input_units: optional sequences of
+            str of lengths nx and nu (labels for plots); by default ``x0, x1, ...``,
+            ``u0, ...`` and empty units.
+    """
+
+    def __new__(
+        cls,
+        derivative: Callable[[_FloatArray, _FloatArray], ArrayLike],
+        state_size: int,
+        input_size: int,
+        *,
+        state_names: Sequence[str] | None = None,
+        input_names: Sequence[str] | None = None,
+        state_units: Sequence[str] | None = None,
+        input_units: Sequence[str] | None = None,
+    ) -> Model: ...
+    @property
+    def STATE_SIZE(self) -> int:
+        """Number of states nx."""
+    @property
+    def INPUT_SIZE(self) -> int:
+        """Number of inputs nu."""
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """Units of the state components (as given; empty strings by default)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """Units of the input components (as given; empty strings by default)."""
+    @property
+    def function(self) -> Callable[[_FloatArray, _FloatArray], ArrayLike]:
+        """The user's derivative function."""
+    def derivative(self, state: ArrayLike, input: ArrayLike) -> _FloatArray:
+        """``f(state, input)``: float64 array (nx,) for a state (nx,), or (N, nx) for
+        states (N, nx) (the input (nu,) shared or (N, nu)).
+        """
+    def step(self, state: ArrayLike, input: ArrayLike, dt: float, method: Literal["rk4", "euler"] = "rk4") -> _FloatArray:
+        """The state after ``dt`` seconds (> 0) with the input held, by ``method``
+        (``"rk4"``, default, or ``"euler"``): shapes as ``derivative``.
+        """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B)`` at ``state`` and ``input`` by central differences
+        (relative step about 6e-6 per component, all robots perturbed together:
+        2 (nx + nu) calls; good to about 1e-10 relative for a smooth function of unit
+        scale), shapes as for the built-in models' ``linearize``.
+        """
+
+@final
+class WheelSpeedCascade:
+    """A robot's control stack as one closed loop for ``CoupledDrive`` or
+    ``PwmCoupledDrive``: the kinematic ``controller`` (``HandTracker`` or
+    ``GuidedUav``) gives ``(v, omega)`` from the pose, the wheel-speed set points are
+    ``(v ± b omega)/r`` (rad/s), and per wheel a proportional loop with feedforward,
+    ``clamp(k_ff w* + gain (w* - w), -limit, limit)``, gives the model's input: volts
+    for ``CoupledDrive`` (``limit`` in V), duty for ``PwmCoupledDrive`` (``limit`` in
+    percent, <= 100; volts turned into duty by the supply). ``gain`` is in V per
+    rad/s; the feedforward holds each unloaded wheel at its set point (damping over
+    voltage gain). Pass it to ``rollout_closed_loop`` with the drive it was built for.
+
+    Keyword arguments: ``controller``, ``drive``, ``gain`` (> 0), ``limit`` (> 0).
+    """
+
+    def __new__(
+        cls, *, controller: HandTracker | GuidedUav, drive: CoupledDrive | PwmCoupledDrive, gain: float, limit: float
+    ) -> WheelSpeedCascade: ...
+    def control(self, robot: int, t: float, state: _Vector) -> tuple[float, float]:
+        """The wheel commands ``(u_r, u_l)`` (V or percent) for robot ``robot`` at time
+        ``t`` (s) in ``state`` ``(x, y, psi, omega_r, omega_l)``.
+        """
+    @property
+    def gain(self) -> float:
+        """Proportional gain in the model's input units per rad/s."""
+    @property
+    def limit(self) -> float:
+        """Command limit in the model's input units (V or percent)."""
 
 def _restore_result(name: str, state: tuple[Any, ...]) -> Any:
     """Rebuild a result object from its pickled state (what pickle and copy call)."""
 
+@overload
 def rollout(
-    model: _RolloutModel | Sequence[_RolloutModel],
+    model: _RolloutModel | Sequence[_RolloutModel] | Model,
     initial_state: ArrayLike,
     control: ArrayLike,
     dt: float,
@@ -1576,24 +1888,45 @@ def rollout(
     steps: int | None = None,
     check_finite: bool = True,
     threads: int | None = None,
-) -> _FloatArray:
+    return_controls: Literal[False] = False,
+) -> _FloatArray: ...
+@overload
+def rollout(
+    model: _RolloutModel | Sequence[_RolloutModel] | Model,
+    initial_state: ArrayLike,
+    control: ArrayLike,
+    dt: float,
+    *,
+    method: _Method = "rk4",
+    final_only: bool = False,
+    out: _FloatArray | None = None,
+    steps: int | None = None,
+    check_finite: bool = True,
+    threads: int | None = None,
+    return_controls: Literal[True],
+) -> tuple[_FloatArray, _FloatArray]:
     """Batched open-loop rollout of N robots over T fixed steps of ``dt`` seconds.
 
     Each step holds its input constant (zero-order hold) and advances every robot
-    inside Rust, on all cores, with the GIL released.
+    inside Rust, on all cores, with the GIL released (a user ``Model`` is called
+    once per integrator stage for all robots, with the GIL held).
 
     Args:
         model: one model with dynamics (``Unicycle``, ``CoupledDrive``,
             ``PwmCoupledDrive``, ``DcMotor``, ``FirstOrderMotor``,
             ``CurrentDrivenMotor``, ``PwmMotor``, ``MasterSlaveDrive``,
             ``HandPointUnicycle``, ``ConstrainedUnicycle``, ``UavEmulator``) shared by
-            every robot, or a sequence of N models of one class (per-robot
-            parameters). Its class docstring gives the state (nx) and input (nu).
+            every robot, a sequence of N models of one class (per-robot
+            parameters), or a user ``Model``. Its ``state_names`` and
+            ``input_names`` give the state (nx) and input (nu).
         initial_state: shape (N, nx), (1, nx) or (nx,), in the model's state units;
             a single row is shared by every robot.
         control: shape (N, T, nu), with N or T possibly 1 (broadcast: one control
-            for every robot, or one input held for every step), in the model's
-            input units; ``control[n, k]`` is held over step k.
+            for every robot, or one input held for every step; a (1, 1, nu) control
+            needs ``steps=``), in the model's input units; ``control[n, k]`` is held over step
+            k. One robot: ``initial_state`` (nx,) with ``control`` (T, nu) returns
+            (T + 1, nx). Axes of stride 0 (``numpy.broadcast_to``) are read in
+            place, never copied.
         dt: step, s (finite, > 0).
         method: ``"rk4"`` (classic Runge–Kutta, default), ``"euler"`` (forward
             Euler) or ``"exact"`` (the closed-form step; only for ``Unicycle``,
@@ -1603,17 +1936,20 @@ def rollout(
         out: a C-contiguous, writeable float64 array of exactly the result's shape
             to write into (no allocation); it is returned.
         steps: T, the number of steps; by default the length of the control's step
-            axis. When given, that axis must be T or 1 (one input held for all T).
+            axis (required for a (1, 1, nu) control). When given, that axis must be
+            T or 1 (one input held for all T).
         check_finite: (default on) stop when a state becomes NaN, infinite or larger
             than 1e10 in magnitude and raise ``NonFiniteStateError`` naming the
             robot, the step, the component, its value and the likely cause
             (checked every 32 steps, then replayed to find the step: under 1 %).
+        return_controls: also return the inputs applied, (N, T, nu) (the control
+            as broadcast), or (N, nu) of the last step with ``final_only``.
 
     Returns:
         float64 array of shape (N, T + 1, nx), row 0 the initial states (mode A),
-        or (N, nx) with ``final_only`` (mode B). N is the common length of the
-        non-singleton axes of ``model``, ``initial_state`` and ``control`` (1 if
-        all are single).
+        or (N, nx) with ``final_only`` (mode B); ``(states, controls)`` with
+        ``return_controls``. N is the common length of the non-singleton axes of
+        ``model``, ``initial_state`` and ``control`` (1 if all are single).
 
     Raises:
         ValueError: shapes that do not match (the message gives the expected and
@@ -1626,12 +1962,13 @@ def rollout(
         ParameterError: a control row the model refuses (e.g. a duty beyond
             ±100 %), found when the rollout reads it, naming ``controls[n, k]``.
         KeyboardInterrupt: Ctrl-C during a long rollout.
+        Any exception a user ``Model`` raises, with its traceback.
 
     An error raised before the first step leaves ``out=`` as it was; one raised
     during the run (divergence, an inadmissible control, Ctrl-C) fills it with NaN.
-    Every model takes the SIMD path (blocks of 8 robots in lock-step, AVX-512, AVX2
-    or SSE2 chosen at run time; ``DIFFDRIVE_SIMD=avx2|portable`` lowers it), with
-    results identical for every instruction set and thread count.
+    Every built-in model takes the SIMD path (blocks of 8 robots in lock-step,
+    AVX-512, AVX2 or SSE2 chosen at run time; ``DIFFDRIVE_SIMD=avx2|portable``
+    lowers it), with results identical for every instruction set and thread count.
 
     ``out=`` overlapping an input (through any view, memoryview or buffer) acts as
     if the input had been copied (NumPy's rule for ufuncs). ``threads``: None uses
@@ -1640,9 +1977,10 @@ def rollout(
     call; results are bit-identical for every count.
     """
 
+@overload
 def rollout_closed_loop(
-    model: Unicycle | Sequence[Unicycle],
-    controller: _Controller,
+    model: _RolloutModel | Sequence[_RolloutModel] | Model,
+    controller: _Controller | _ControllerFunction,
     initial_state: ArrayLike,
     steps: int,
     dt: float,
@@ -1653,23 +1991,52 @@ def rollout_closed_loop(
     check_finite: bool = True,
     robots: int | None = None,
     threads: int | None = None,
-) -> _FloatArray:
-    """Batched closed-loop rollout: the controller runs in Rust at the start of each of
-    ``steps`` steps of ``dt`` seconds, and its output is held over the step.
+    control_period: int = 1,
+    return_controls: Literal[False] = False,
+) -> _FloatArray: ...
+@overload
+def rollout_closed_loop(
+    model: _RolloutModel | Sequence[_RolloutModel] | Model,
+    controller: _Controller | _ControllerFunction,
+    initial_state: ArrayLike,
+    steps: int,
+    dt: float,
+    *,
+    method: _Method = "rk4",
+    final_only: bool = False,
+    out: _FloatArray | None = None,
+    check_finite: bool = True,
+    robots: int | None = None,
+    threads: int | None = None,
+    control_period: int = 1,
+    return_controls: Literal[True],
+) -> tuple[_FloatArray, _FloatArray]:
+    """Batched closed-loop rollout: the controller runs at the start of every
+    ``control_period``-th of ``steps`` steps of ``dt`` seconds, and its output is
+    held (zero-order hold) until it runs again.
 
     Args:
-        model: a ``Unicycle`` shared by every robot, or a sequence of N of them.
-        controller: ``HandTracker`` (hand-point tracking of a ``CircleReference``
-            or ``FigureEightReference``; robot n follows the reference's robot n)
-            or ``GuidedUav`` (a ``UavEmulator`` steered by ``OrbitGuidance``).
-            Its ``control(robot, t, state)`` method gives the same input in Python.
-        initial_state: shape (N, 3), (1, 3) or (3,): ``(x, y, psi)`` in m, m, rad;
+        model: any model ``rollout`` accepts (one shared, N of one class, or a user
+            ``Model``).
+        controller: a callable ``controller(t, states) -> inputs`` (``t`` in s,
+            ``states`` a read-only (N, nx) float64 array, the result array-like
+            (N, nu) in the model's input units), called with the GIL for the call
+            only; or a built-in law run in Rust inside the SIMD loop:
+            ``HandTracker`` (hand-point tracking of a ``CircleReference`` or
+            ``FigureEightReference``; robot n follows the reference's robot n) or
+            ``GuidedUav`` (a ``UavEmulator`` steered by ``OrbitGuidance``), both for
+            a ``Unicycle``, or ``WheelSpeedCascade`` (either of them driving a
+            ``CoupledDrive`` or ``PwmCoupledDrive`` through wheel-speed loops).
+            A built-in law's ``control(robot, t, state)`` gives the same input in
+            Python.
+        initial_state: shape (N, nx), (1, nx) or (nx,) in the model's state units;
             a single row is shared by every robot.
         steps: T, the number of steps (>= 1).
         dt: step, s (finite, > 0).
-        method: ``"rk4"`` (default), ``"euler"`` or ``"exact"`` (the unicycle's
-            arc, with the controller's input held over the step).
-        final_only: return only the final states, shape (N, 3).
+        method: ``"rk4"`` (default), ``"euler"`` or ``"exact"`` (the closed-form
+            step, where the model has one, with the controller's input held over
+            the step).
+        final_only: return only the final states, shape (N, nx).
         out: a C-contiguous, writeable float64 array of exactly the result's shape
             to write into; it is returned.
         check_finite: (default on) stop when a state becomes NaN, infinite or larger
@@ -1677,21 +2044,29 @@ def rollout_closed_loop(
             robot, the step, the component, its value and the likely cause.
         robots: N, when neither ``model`` nor ``initial_state`` gives it (they
             must agree with it when they do).
+        control_period: integrator steps per controller call (>= 1): a digital
+            controller slower than the integrator.
+        return_controls: also return the inputs applied, (N, T, nu), or (N, nu) of
+            the last step with ``final_only``: the values the integrator used.
 
     Returns:
-        float64 array of shape (N, T + 1, 3), row 0 the initial states, or (N, 3)
-        with ``final_only``.
+        float64 array of shape (N, T + 1, nx), row 0 the initial states, or (N, nx)
+        with ``final_only``; ``(states, controls)`` with ``return_controls``.
 
     Raises:
-        ValueError: shapes that do not match, or an unknown ``method``.
-        ParameterError: ``dt`` not finite and > 0, or ``steps`` or ``robots`` not
-            a non-negative integer.
-        TypeError: a controller or model the library does not know, or arrays of
-            a dtype that is not real.
+        ValueError: shapes that do not match, an unknown ``method``, or a
+            controller result of the wrong shape or not finite (naming the step).
+        ParameterError: ``dt`` not finite and > 0, ``steps``, ``robots`` or
+            ``control_period`` not a valid integer, or an input the model refuses.
+        TypeError: a controller or model the library does not know, a built-in
+            controller with a model it does not drive, or a controller result
+            that is not numeric.
         NonFiniteStateError: with ``check_finite``, a state diverged.
         ParameterError: also a step the closed loop cannot follow: the controller's
             rate (e.g. a tracker's gain K) times ``dt`` beyond the method's bound.
-        KeyboardInterrupt: Ctrl-C during a long rollout.
+        KeyboardInterrupt: Ctrl-C during a long rollout or inside the controller.
+        Any exception the controller (or a user ``Model``) raises, with its
+            traceback.
 
     ``out=`` and ``threads`` as for ``rollout`` (``RAYON_NUM_THREADS`` sizes the
     default pool; ``DIFFDRIVE_SIMD=avx2|portable`` lowers the instruction set, with
@@ -1701,9 +2076,12 @@ def rollout_closed_loop(
 def is_controllable(a: ArrayLike, b: ArrayLike, tolerance: float = 1e-9) -> bool:
     """Whether ``dx/dt = A x + B u`` is controllable: the controllability matrix
     ``[B, AB, ..., A^(n-1) B]`` has full rank n (notes §6: the unicycle's
-    linearisation is controllable iff v0 ≠ 0). Singular values below
-    ``tolerance · max(sigma_max, 1)`` count as zero. Sizes (n, m) of the library's
-    models: (1, 1), (2, 1), (2, 2), (3, 1), (3, 2), (5, 2).
+    linearisation is controllable iff v0 ≠ 0), for any ``a`` (n, n) and ``b``
+    (n, m). The rank counts the singular values above
+    ``tolerance · max(sigma_max, 1)`` (relative to the largest, floored at an
+    absolute ``tolerance`` so that a matrix of tiny entries is not full rank by
+    noise; ``1e-9`` suits O(1) physical quantities). ``ValueError`` for shapes
+    that do not fit; ``ParameterError`` for NaN or infinity in ``a`` or ``b``.
     """
 
 def energy_of_power_profile(times: ArrayLike, powers: ArrayLike) -> float:

@@ -120,14 +120,34 @@ def _model_name(model: object | str) -> str:
     return name
 
 
+def _described(names: Sequence[str], units: Sequence[str]) -> tuple[Signal, ...]:
+    """Signals from a model's own ``state_names``/``state_units`` (a user ``Model``)."""
+    return tuple(Signal(n, f"${n}$" if n.replace("_", "").isalnum() else n, u or "1") for n, u in zip(names, units))
+
+
+def _metadata(model: object | str | None, kind: str) -> tuple[Signal, ...] | None:
+    """The signals of a model instance not in :data:`SIGNALS` that names its own
+    states and inputs (``diffdrive.Model``), else ``None``."""
+    if model is None or isinstance(model, str) or type(model).__name__ in SIGNALS:
+        return None
+    names, units = getattr(model, f"{kind}_names", None), getattr(model, f"{kind}_units", None)
+    if names is None or units is None:
+        return None
+    return _described(names, units)
+
+
 def state_signals(model: object | str) -> tuple[Signal, ...]:
-    """The state signals (name, symbol, unit) of a model instance or class name."""
-    return SIGNALS[_model_name(model)][0]
+    """The state signals (name, symbol, unit) of a model instance or class name; a
+    user ``Model``'s from its ``state_names`` and ``state_units``."""
+    own = _metadata(model, "state")
+    return own if own is not None else SIGNALS[_model_name(model)][0]
 
 
 def input_signals(model: object | str) -> tuple[Signal, ...]:
-    """The input signals (name, symbol, unit) of a model instance or class name."""
-    return SIGNALS[_model_name(model)][1]
+    """The input signals (name, symbol, unit) of a model instance or class name; a
+    user ``Model``'s from its ``input_names`` and ``input_units``."""
+    own = _metadata(model, "input")
+    return own if own is not None else SIGNALS[_model_name(model)][1]
 
 
 def _figure_class() -> type[Figure]:
@@ -357,8 +377,10 @@ def plot_time_series(
     t = _vector("times", times)
     x = _matrix("states", states)
     _same_length("states", x, "times", len(t))
-    name = _model_name(model) if model is not None else _DEFAULT_STATES.get(x.shape[1])
-    state_sig = _signals("state", state_labels, SIGNALS[name][0] if name else None, x.shape[1])
+    own = _metadata(model, "state")
+    name = None if own is not None else (_model_name(model) if model is not None else _DEFAULT_STATES.get(x.shape[1]))
+    model_states = own if own is not None else (SIGNALS[name][0] if name else None)
+    state_sig = _signals("state", state_labels, model_states, x.shape[1])
     panels: list[tuple[str, list[int], str]] = [(unit, cols, "state") for unit, cols in _group_by_unit(state_sig)]
     u: Array | None = None
     input_sig: list[Signal] = []
@@ -369,7 +391,8 @@ def plot_time_series(
                 f"`inputs` has {len(u)} samples, expected {len(t) - 1} (one per step) "
                 f"or {len(t)}"
             )
-        model_inputs = SIGNALS[name][1] if (name and model is not None) else None
+        own_inputs = _metadata(model, "input")
+        model_inputs = own_inputs if own_inputs is not None else (SIGNALS[name][1] if (name and model is not None) else None)
         input_sig = _signals("input", input_labels, model_inputs, u.shape[1])
         panels += [(unit, cols, "input") for unit, cols in _group_by_unit(input_sig)]
     size = figsize if figsize is not None else (7.0, 1.2 + 1.8 * len(panels))

@@ -1,0 +1,104 @@
+"""The cost of a user's Python code inside a rollout, per step, for N = 4096 robots.
+
+A closed loop through a Python controller ``controller(t, states) -> inputs`` pays,
+per controller call, the callable itself plus the library's hand-over: a read-only
+(N, nx) copy of the states, the conversion and check of the (N, nu) result, the GIL,
+and the segment of integration between calls. This script measures
+
+- **callback**: ``rollout_closed_loop(Unicycle(), law, ...)`` with a NumPy PD law
+  called every step, the time inside the law (timed from within), and the rest:
+  the overhead per step beyond the law's own time, minus the integration itself
+  (the open-loop rollout of the same size, measured alongside);
+- **built-in**: the same loop with the library's ``HandTracker`` run in Rust (no
+  Python per step), for comparison;
+- **user model**: ``rollout`` of a ``diffdrive.Model`` (the unicycle written in
+  NumPy, 4 calls per RK4 step) against the built-in ``Unicycle``.
+
+Throughput is in robot-steps/s. Usage:
+``python benches/python/bench_callbacks.py [--robots N] [--steps T] [--repeat K]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+import diffdrive as dd
+
+
+def timed(run: Callable[[], object], repeat: int) -> float:
+    """Median wall time of ``repeat`` calls, s."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--robots", type=int, default=4096)
+    parser.add_argument("--steps", type=int, default=500)
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    n, t, dt = args.robots, args.steps, 0.01
+    model = dd.Unicycle()
+    x0 = np.zeros((n, 3))
+    x0[:, 0] = np.linspace(-1, 1, n)
+    phase = 2 * np.pi * np.arange(n) / n
+    inside = [0.0]
+
+    def law(time_s: float, states: np.ndarray) -> np.ndarray:
+        start = time.perf_counter()
+        target = np.stack([np.cos(0.5 * time_s + phase), np.sin(0.5 * time_s + phase)], axis=1)
+        error = target - states[:, :2]
+        heading = np.arctan2(error[:, 1], error[:, 0]) - states[:, 2]
+        out = np.stack([np.hypot(error[:, 0], error[:, 1]), 2.0 * np.sin(heading)], axis=1)
+        inside[0] += time.perf_counter() - start
+        return out
+
+    def closed() -> object:
+        return dd.rollout_closed_loop(model, law, x0, t, dt, final_only=True)
+
+    closed()  # warm-up
+    inside[0] = 0.0
+    total = timed(closed, args.repeat)
+    in_law = inside[0] / args.repeat
+    held = np.broadcast_to(np.array([1.0, 0.3]), (n, t, 2))
+    integration = timed(lambda: dd.rollout(model, x0, held, dt, final_only=True), args.repeat)
+    overhead = (total - in_law - integration) / t
+    tracker = dd.HandTracker(
+        hand=dd.HandPoint(offset=0.1),
+        gain=(2.0, 2.0),
+        reference=dd.CircleReference(center=(0.0, 0.0), radius=1.0, angular_rate=0.5, robots=n),
+    )
+    builtin = timed(lambda: dd.rollout_closed_loop(model, tracker, x0, t, dt, final_only=True), args.repeat)
+
+    def user_f(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return np.stack([u[:, 0] * np.cos(x[:, 2]), u[:, 0] * np.sin(x[:, 2]), u[:, 1]], axis=1)
+
+    user = dd.Model(user_f, 3, 2)
+    controls = np.random.default_rng(0).normal(size=(n, t, 2))
+    user_time = timed(lambda: dd.rollout(user, x0, controls, dt, final_only=True), args.repeat)
+    compiled = timed(lambda: dd.rollout(model, x0, controls, dt, final_only=True), args.repeat)
+
+    rate = lambda seconds: n * t / seconds / 1e6  # noqa: E731 - M robot-steps/s
+    print(f"N = {n} robots, T = {t} steps, medians of {args.repeat} calls")
+    print(f"{'closed loop':34s} {'M robot-steps/s':>16s} {'us/step':>9s}")
+    print(f"{'Python controller, every step':34s} {rate(total):16.2f} {1e6 * total / t:9.1f}")
+    print(f"{'  of which inside the controller':34s} {'':16s} {1e6 * in_law / t:9.1f}")
+    print(f"{'  integration (open loop, same N)':34s} {rate(integration):16.2f} {1e6 * integration / t:9.1f}")
+    print(f"{'  library hand-over per call':34s} {'':16s} {1e6 * overhead:9.1f}   (goal < 20)")
+    print(f"{'built-in HandTracker (Rust)':34s} {rate(builtin):16.2f} {1e6 * builtin / t:9.1f}")
+    print(f"{'open loop':34s}")
+    print(f"{'user Model (NumPy, RK4)':34s} {rate(user_time):16.2f} {1e6 * user_time / t:9.1f}")
+    print(f"{'built-in Unicycle (RK4)':34s} {rate(compiled):16.2f} {1e6 * compiled / t:9.1f}")
+
+
+if __name__ == "__main__":
+    main()
