@@ -17,7 +17,10 @@
 //! | §9 UAV emulation | [`uav`] |
 //! | integrators | [`integrate`], [`adaptive`] |
 //! | one model body for one robot and for SIMD lanes | [`lanes`] |
-//! | discrete controllers of a whole batch, closed-loop through them | [`policy`] |
+//! | discrete controllers of a whole batch (a user's, e.g. from Python), closed-loop through them | [`policy`] |
+//! | models of runtime size evaluated for a whole batch (a user's vectorised function) | [`batch`] |
+//! | exact linearisation of every model (dual numbers on its generic definition) | [`linearize`] |
+//! | a kinematic controller driving the dynamic models through wheel-speed loops | [`cascade`] |
 //! | batched rollouts | [`rollout`]; their benchmark workloads: [`benchmarks`] |
 #![warn(missing_docs)]
 

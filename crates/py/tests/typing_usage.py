@@ -81,6 +81,24 @@ def families() -> float:
     )
 
 
+def user_code() -> float:
+    """A user's controller and model, as the README writes them; the tuple result of
+    ``return_controls=True`` is typed as such."""
+    import numpy as np
+
+    def steer(t: float, x: "np.ndarray") -> "np.ndarray":
+        return np.stack([np.full(len(x), 0.5), -np.sin(x[:, 2])], axis=1)
+
+    states, applied = diffdrive.rollout_closed_loop(
+        diffdrive.Unicycle(), steer, np.zeros((2, 3)), 10, 0.01, control_period=2, return_controls=True
+    )
+    model = diffdrive.Model(lambda x, u: np.concatenate([u, x[:, :1]], axis=1), 3, 2)
+    path = diffdrive.rollout(model, np.zeros(3), np.ones((5, 2)), 0.1)
+    a, b = model.linearize([0.0, 0.0, 0.0], [1.0, 0.0])
+    names: tuple[str, ...] = diffdrive.Unicycle().state_names
+    return float(states[0, -1, 0] + applied[0, 0, 0] + path[-1, 0] + a[0, 0] + b[0, 0]) + len(names)
+
+
 def errors() -> str:
     try:
         diffdrive.Chassis(mass=float("nan"), yaw_inertia=1.0, wheel_radius=1.0, half_track=1.0)
@@ -90,4 +108,4 @@ def errors() -> str:
 
 
 if __name__ == "__main__":
-    print(single_steps(), elementwise(), batched(), families(), errors())
+    print(single_steps(), elementwise(), batched(), families(), user_code(), errors())

@@ -1842,6 +1842,9 @@ class Model:
         2 (nx + nu) calls; good to about 1e-10 relative for a smooth function of unit
         scale), shapes as for the built-in models' ``linearize``.
         """
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[Any, ...], dict[str, Any]]: ...
 
 @final
 class WheelSpeedCascade:
@@ -1867,10 +1870,15 @@ class WheelSpeedCascade:
         """
     @property
     def gain(self) -> float:
-        """Proportional gain in the model's input units per rad/s."""
+        """Proportional gain as given, V per rad/s (for a ``PwmCoupledDrive`` turned into
+        duty by the supply).
+        """
     @property
     def limit(self) -> float:
         """Command limit in the model's input units (V or percent)."""
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
 def _restore_result(name: str, state: tuple[Any, ...]) -> Any:
     """Rebuild a result object from its pickled state (what pickle and copy call)."""

@@ -40,7 +40,7 @@ import re
 import uuid
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal, TypeAlias
+from typing import Any, Literal, TypeAlias, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -447,7 +447,7 @@ def _run_chunk(static: _Static, first: int, count: int, x0: Any, *rest: Any) -> 
                 x0,
                 static.steps,
                 static.dt,
-                method=static.method,  # type: ignore[arg-type]
+                method=cast(Any, static.method),
                 final_only=static.final_only,
                 check_finite=static.check_finite,
                 robots=count,
@@ -463,7 +463,7 @@ def _run_chunk(static: _Static, first: int, count: int, x0: Any, *rest: Any) -> 
             x0,
             control,
             static.dt,
-            method=static.method,  # type: ignore[arg-type]
+            method=cast(Any, static.method),
             final_only=static.final_only,
             steps=static.steps,
             check_finite=static.check_finite,
