@@ -498,18 +498,38 @@ fn result<'py>(
     }
 }
 
-/// The applied-controls array of a closed loop: `(N, T, NU)` or `(N, NU)`.
-fn controls_array<'py>(
+/// The applied-controls array of a closed loop, `(N, T, NU)` or `(N, NU)`, when the
+/// caller asked for it.
+fn applied_controls<'py>(
     py: Python<'py>,
     batch: &Batch<'_>,
     nu: usize,
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    options: &Options<'_>,
+) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
+    if !options.return_controls {
+        return Ok(None);
+    }
     let shape = match batch.output() {
         Output::Trajectory => vec![batch.robots(), batch.steps(), nu],
         Output::Final => vec![batch.robots(), nu],
     };
     diffdrive_core::rollout::check_output_fits(batch.controls_len(nu)).map_err(CoreError)?;
-    zeros(py, &shape)
+    zeros(py, &shape).map(Some)
+}
+
+/// The batch of a closed loop: `N` from the `named` row counts and `robots=`, the
+/// output mode, the finite check and the control period of `options`.
+fn closed_batch<'a>(
+    named: &[(&str, usize)],
+    steps: usize,
+    dt: f64,
+    options: &Options<'_>,
+) -> PyResult<Batch<'a>> {
+    let mut named = named.to_vec();
+    if let Some(n) = options.robots {
+        named.push(("robots", n));
+    }
+    batch_of(robots_of(&named)?, steps, dt, options)
 }
 
 /// The `control` argument as the core reads it: broadcast axes (stride 0, as made by
@@ -738,31 +758,13 @@ where
 {
     let method = Method::parse(&options.method, M::HAS_EXACT, M::NAME)?;
     let (x0, x0_rows) = initial_states::<NX>(initial_state)?;
-    let mut named = vec![("model", models.len()), ("initial_state", x0_rows)];
-    if let Some(n) = options.robots {
-        named.push(("robots", n));
-    }
-    let robots = robots_of(&named)?;
-    let output = if options.final_only {
-        Output::Final
-    } else {
-        Output::Trajectory
-    };
     let cancel = AtomicBool::new(false);
-    let batch = Batch::new(robots, steps, dt, output)
-        .map_err(CoreError)?
-        .with_finite_check(options.check_finite)
-        .with_control_period(options.control_period)
-        .map_err(CoreError)?
-        .with_cancel(&cancel);
+    let named = [("model", models.len()), ("initial_state", x0_rows)];
+    let batch = closed_batch(&named, steps, dt, options)?.with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
     let x0 = unaliased(&out, x0)?;
     let _x0_read = x0.try_readonly()?;
-    let applied = if options.return_controls {
-        Some(controls_array(py, &batch, NU)?)
-    } else {
-        None
-    };
+    let applied = applied_controls(py, &batch, NU, options)?;
     let mut applied_write = applied.as_ref().map(|a| a.readwrite());
     let recorded = match applied_write.as_mut() {
         Some(w) => Some(w.as_slice_mut()?),
@@ -803,31 +805,13 @@ where
 {
     let method = Method::parse(&options.method, M::HAS_EXACT, M::NAME)?;
     let (x0, x0_rows) = initial_states::<NX>(initial_state)?;
-    let mut named = vec![("model", models.len()), ("initial_state", x0_rows)];
-    if let Some(n) = options.robots {
-        named.push(("robots", n));
-    }
-    let robots = robots_of(&named)?;
-    let output = if options.final_only {
-        Output::Final
-    } else {
-        Output::Trajectory
-    };
     let cancel = AtomicBool::new(false);
-    let batch = Batch::new(robots, steps, dt, output)
-        .map_err(CoreError)?
-        .with_finite_check(options.check_finite)
-        .with_control_period(options.control_period)
-        .map_err(CoreError)?
-        .with_cancel(&cancel);
+    let named = [("model", models.len()), ("initial_state", x0_rows)];
+    let batch = closed_batch(&named, steps, dt, options)?.with_cancel(&cancel);
     let out = output_array(py, options.out.as_ref(), &batch, NX)?;
     let x0 = unaliased(&out, x0)?;
     let initial_values = x0.readonly().as_slice()?.to_vec();
-    let applied = if options.return_controls {
-        Some(controls_array(py, &batch, NU)?)
-    } else {
-        None
-    };
+    let applied = applied_controls(py, &batch, NU, options)?;
     let mut applied_write = applied.as_ref().map(|a| a.readwrite());
     let recorded = match applied_write.as_mut() {
         Some(w) => Some(w.as_slice_mut()?),
@@ -874,7 +858,7 @@ fn user_open_loop<'py>(
     let shape = shape_str(&[arg.declared_rows, arg.declared_steps, nu]);
     let steps = steps_of(&arg, steps, &shape)?;
     let robots = robots_of(&[("initial_state", x0_rows), ("control", arg.declared_rows)])?;
-    let batch = user_batch(robots, steps, dt, options)?;
+    let batch = batch_of(robots, steps, dt, options)?;
     let user_out = batched_out(options.out.as_ref(), arg.single)?;
     let out = output_array(py, user_out.as_ref(), &batch, nx)?;
     let (x0, controls) = (unaliased(&out, x0)?, unaliased(&out, arg.array.clone())?);
@@ -927,20 +911,11 @@ fn user_closed_loop<'py>(
     let method = crate::user::parse_method(&options.method)?;
     let (nx, nu) = model.sizes();
     let (x0, x0_rows) = dynamic_initial_states(initial_state, nx)?;
-    let mut named = vec![("initial_state", x0_rows)];
-    if let Some(n) = options.robots {
-        named.push(("robots", n));
-    }
-    let robots = robots_of(&named)?;
-    let batch = user_batch(robots, steps, dt, options)?;
+    let batch = closed_batch(&[("initial_state", x0_rows)], steps, dt, options)?;
     let out = output_array(py, options.out.as_ref(), &batch, nx)?;
     let x0 = unaliased(&out, x0)?;
     let x0v = x0.readonly().as_slice()?.to_vec();
-    let applied = if options.return_controls {
-        Some(controls_array(py, &batch, nu)?)
-    } else {
-        None
-    };
+    let applied = applied_controls(py, &batch, nu, options)?;
     let mut call = Call::new(py, model);
     let mut policy = CallPolicy::new(controller.clone().unbind(), nx, nu, options.control_period);
     let outcome = {
@@ -974,8 +949,9 @@ fn user_closed_loop<'py>(
     result(out.into_any(), applied.map(Bound::into_any))
 }
 
-/// The batch of a user-model rollout (no thread pool: the model is Python).
-fn user_batch<'a>(
+/// The batch of `robots` robots: the output mode, the finite check and the control
+/// period of `options`.
+fn batch_of<'a>(
     robots: usize,
     steps: usize,
     dt: f64,
