@@ -100,3 +100,44 @@ fn miri_hand_tracker_lanes_and_scalar_agree() {
     rollout_closed_loop_scalar(Rk4, &[Unicycle], &tracker, init, &batch, &mut generic).unwrap();
     close(&fast, &generic);
 }
+
+#[test]
+fn miri_recorded_controls_and_policy_segments() {
+    // Recording splits a second buffer into per-task chunks beside the output, and a
+    // policy rollout copies segments between its scratch and the output: both under
+    // Miri's eye, and both equal to the plain closed loop.
+    let reference = CircleReference::new(Vector2::zeros(), 1.0, 0.5, ROBOTS).unwrap();
+    let tracker =
+        HandTracker::new(HandPoint::new(0.1).unwrap(), Vector2::new(2.0, 2.0), reference).unwrap();
+    let x0 = [0.0; 3];
+    let batch = Batch::new(ROBOTS, STEPS, 0.01, Output::Trajectory)
+        .unwrap()
+        .with_control_period(4)
+        .unwrap();
+    let mut out = batch.zeroed_output(3).unwrap();
+    let mut applied = vec![0.0; batch.controls_len(2)];
+    diffdrive::rollout::rollout_closed_loop_recorded(
+        Rk4,
+        &[Unicycle],
+        &tracker,
+        InitialStates::new(&x0, 1),
+        &batch,
+        &mut out,
+        &mut applied,
+    )
+    .unwrap();
+    let mut through_policy = batch.zeroed_output(3).unwrap();
+    let mut recorded = vec![0.0; batch.controls_len(2)];
+    diffdrive::policy::rollout_policy(
+        Rk4,
+        &[Unicycle],
+        &mut diffdrive::policy::Sampled::new(&tracker),
+        InitialStates::new(&x0, 1),
+        &batch,
+        &mut through_policy,
+        Some(&mut recorded),
+    )
+    .unwrap();
+    close(&through_policy, &out);
+    close(&recorded, &applied);
+}
