@@ -156,7 +156,9 @@ chromium:
 # minutes. Needs the nightly toolchain; the components are added here. Isolation
 # errors become warnings: the output-size check reads /proc/meminfo, which under
 # Miri then fails cleanly (no limit known) instead of aborting the run.
-MIRIFLAGS ?= -Zmiri-tree-borrows -Zmiri-isolation-error=warn
+# -Zmiri-ignore-leaks: rayon's global pool keeps its worker threads for the life of
+# the process, which Miri otherwise reports when the test binary's main thread ends.
+MIRIFLAGS ?= -Zmiri-tree-borrows -Zmiri-isolation-error=warn -Zmiri-ignore-leaks
 miri:
 	rustup component add --toolchain nightly rust-src miri
 	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive --test lib miri::
