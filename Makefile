@@ -162,4 +162,4 @@ MIRIFLAGS ?= -Zmiri-tree-borrows -Zmiri-isolation-error=warn -Zmiri-ignore-leaks
 miri:
 	rustup component add --toolchain nightly rust-src miri
 	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive --test lib miri::
-	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive-core --lib rollout::tests
+	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive-core --lib rollout::
