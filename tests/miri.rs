@@ -107,8 +107,12 @@ fn miri_recorded_controls_and_policy_segments() {
     // policy rollout copies segments between its scratch and the output: both under
     // Miri's eye, and both equal to the plain closed loop.
     let reference = CircleReference::new(Vector2::zeros(), 1.0, 0.5, ROBOTS).unwrap();
-    let tracker =
-        HandTracker::new(HandPoint::new(0.1).unwrap(), Vector2::new(2.0, 2.0), reference).unwrap();
+    let tracker = HandTracker::new(
+        HandPoint::new(0.1).unwrap(),
+        Vector2::new(2.0, 2.0),
+        reference,
+    )
+    .unwrap();
     let x0 = [0.0; 3];
     let batch = Batch::new(ROBOTS, STEPS, 0.01, Output::Trajectory)
         .unwrap()

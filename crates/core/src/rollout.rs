@@ -1260,7 +1260,10 @@ mod tests {
     // random, so bit equality between two runs means nothing there; the memory
     // checks of these paths are the other tests' (and tests/miri.rs).
     #[test]
-    #[cfg_attr(miri, ignore = "Miri randomises libm rounding; bit equality is not testable")]
+    #[cfg_attr(
+        miri,
+        ignore = "Miri randomises libm rounding; bit equality is not testable"
+    )]
     fn every_instruction_set_and_width_gives_the_same_bits() {
         let (n, t) = (13, 70);
         let x0: Vec<f64> = (0..4 * n).map(|i| 0.3 * (0.7 * i as f64).sin()).collect();
