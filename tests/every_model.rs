@@ -6,6 +6,7 @@
 //! remainder tile, past a heading resynchronisation) exercise every edge of the
 //! block driver.
 
+use diffdrive::calibration::{WheelCalibration, WheelKinematics};
 use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
 use diffdrive::hand_point::{
     CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandTracker,
@@ -166,6 +167,39 @@ fn unicycle_under_every_method() {
         &[Unicycle],
         &x0,
         &fast,
+        0.01,
+    );
+}
+
+#[test]
+fn wheel_kinematics_shared_and_per_robot() {
+    let (x0, u) = (states(3, 1.0), inputs(2, -30.0, 40.0));
+    let shared = [WheelKinematics::new(
+        WheelCalibration::new(0.031, 0.029, 0.1).unwrap(),
+    )];
+    let per_robot: Vec<_> = (0..N)
+        .map(|n| {
+            let c = WheelCalibration::new(0.03 + 1e-4 * n as f64, 0.03, 0.1 + 1e-3 * n as f64);
+            WheelKinematics::new(c.unwrap())
+        })
+        .collect();
+    open("wheel kinematics euler", Euler, &shared, &x0, &u, 0.01);
+    open("wheel kinematics rk4", Rk4, &shared, &x0, &u, 0.01);
+    open("wheel kinematics exact", Exact, &shared, &x0, &u, 0.01);
+    open(
+        "wheel kinematics per-robot rk4",
+        Rk4,
+        &per_robot,
+        &x0,
+        &u,
+        0.01,
+    );
+    open(
+        "wheel kinematics per-robot exact",
+        Exact,
+        &per_robot,
+        &x0,
+        &u,
         0.01,
     );
 }

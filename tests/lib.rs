@@ -1,6 +1,7 @@
 //! Integration tests of the public API, one module per model family.
 mod adaptive;
 mod battery;
+mod calibration;
 mod cascade;
 mod dynamics;
 mod energy;
@@ -9,9 +10,11 @@ mod fuzz_regressions;
 mod hand_point;
 mod identification;
 mod kinematics;
+mod limits;
 mod master_slave;
 mod miri;
 mod motor;
+mod odometry;
 mod policy;
 mod pwm;
 mod pwm_check;

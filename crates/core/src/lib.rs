@@ -15,6 +15,9 @@
 //! | §7 master-slave wheels | [`master_slave`] |
 //! | §8 feedback linearisation of the hand point | [`hand_point`] |
 //! | §9 UAV emulation | [`uav`] |
+//! | wheel odometry, SE(2) exp/log | [`odometry`] |
+//! | command limits (ROS 2 semantics), wheel desaturation | [`limits`] |
+//! | unequal wheel radii, track multiplier, their estimation | [`calibration`] |
 //! | integrators | [`integrate`], [`adaptive`] |
 //! | one model body for one robot and for SIMD lanes | [`lanes`] |
 //! | discrete controllers of a whole batch (a user's, e.g. from Python), closed-loop through them | [`policy`] |
@@ -27,6 +30,7 @@
 pub mod adaptive;
 pub mod batch;
 pub mod battery;
+pub mod calibration;
 pub mod cascade;
 pub mod dynamics;
 pub mod energy;
@@ -36,9 +40,11 @@ pub mod identification;
 pub mod integrate;
 pub mod kinematics;
 pub mod lanes;
+pub mod limits;
 pub mod linearize;
 pub mod master_slave;
 pub mod motor;
+pub mod odometry;
 pub mod policy;
 pub mod pwm;
 pub mod pwm_check;
