@@ -387,10 +387,33 @@ impl CommandLimiter {
         Ok(())
     }
 
+    /// Set every robot's history: `previous[i]` was its last limited command and
+    /// `before[i]` the one before (m/s, rad/s).
+    ///
+    /// # Errors
+    /// [`Error::Shape`] or [`Error::NotFinite`] naming `previous` or `before`.
+    pub fn set_history(&mut self, previous: &[[f64; 2]], before: &[[f64; 2]]) -> Result<()> {
+        self.check_named("previous", previous)?;
+        self.check_named("before", before)?;
+        for ((h, p), b) in self.history.iter_mut().zip(previous).zip(before) {
+            *h = [*p, *b];
+        }
+        Ok(())
+    }
+
+    /// Each robot's command before its last one `(v, ω)` (m/s, rad/s).
+    pub fn before(&self) -> Vec<[f64; 2]> {
+        self.history.iter().map(|h| h[1]).collect()
+    }
+
     fn check_commands(&self, commands: &[[f64; 2]]) -> Result<()> {
+        self.check_named("commands", commands)
+    }
+
+    fn check_named(&self, name: &'static str, commands: &[[f64; 2]]) -> Result<()> {
         if commands.len() != self.robots() {
             return Err(Error::Shape {
-                name: "commands",
+                name,
                 expected: format!("({}, 2), one per robot", self.robots()),
                 got: format!("({}, 2)", commands.len()),
             });
@@ -398,10 +421,7 @@ impl CommandLimiter {
         for c in commands {
             for &x in c {
                 if !x.is_finite() {
-                    return Err(Error::NotFinite {
-                        name: "commands",
-                        value: x,
-                    });
+                    return Err(Error::NotFinite { name, value: x });
                 }
             }
         }

@@ -7,6 +7,7 @@
 mod adaptive;
 mod analysis;
 mod battery;
+mod calibration;
 mod cascade;
 mod convert;
 mod dynamics;
@@ -14,9 +15,11 @@ mod error;
 mod hand_point;
 mod integrate;
 mod kinematics;
+mod limits;
 mod master_slave;
 mod model;
 mod motor;
+mod odometry;
 mod pwm;
 mod rollout;
 mod uav;
@@ -76,5 +79,19 @@ fn _diffdrive(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rollout::rollout, m)?)?;
     m.add_function(wrap_pyfunction!(rollout::rollout_closed_loop, m)?)?;
     analysis::register(m)?;
+    // Odometry, command limits and wheel calibration.
+    m.add_class::<calibration::PyWheelCalibration>()?;
+    m.add_class::<calibration::PyWheelKinematics>()?;
+    m.add_class::<calibration::PyWheelFit>()?;
+    m.add_class::<limits::PyAxisLimits>()?;
+    m.add_function(wrap_pyfunction!(calibration::calibrate_wheels, m)?)?;
+    m.add_function(wrap_pyfunction!(calibration::_restore_wheel_fit, m)?)?;
+    m.add_function(wrap_pyfunction!(limits::desaturate, m)?)?;
+    m.add_function(wrap_pyfunction!(odometry::se2_exp, m)?)?;
+    m.add_function(wrap_pyfunction!(odometry::se2_log, m)?)?;
+    m.add_function(wrap_pyfunction!(odometry::odometry_path, m)?)?;
+    // The stateful classes live in `diffdrive.odometry` and `diffdrive.limits`.
+    m.add("_Odometry", py.get_type::<odometry::PyOdometry>())?;
+    m.add("_CommandLimiter", py.get_type::<limits::PyCommandLimiter>())?;
     Ok(())
 }

@@ -1404,6 +1404,7 @@ macro_rules! for_each_model {
         $callback!(crate::hand_point::PyHandPointUnicycle, 3, 2);
         $callback!(crate::uav::PyConstrainedUnicycle, 3, 2);
         $callback!(crate::uav::PyUavEmulator, 3, 1);
+        $callback!(crate::calibration::PyWheelKinematics, 3, 2);
     };
 }
 pub(crate) use for_each_model;
@@ -1490,3 +1491,13 @@ rollable_with_exact!(
 );
 model_class!(crate::uav::PyUavEmulator, diffdrive_core::uav::UavEmulator);
 rollable!(diffdrive_core::uav::UavEmulator, 3, 1, "UavEmulator");
+model_class!(
+    crate::calibration::PyWheelKinematics,
+    diffdrive_core::calibration::WheelKinematics
+);
+rollable_with_exact!(
+    diffdrive_core::calibration::WheelKinematics,
+    3,
+    2,
+    "WheelKinematics"
+);

@@ -50,6 +50,11 @@ DIFFERENCES: dict[tuple[str | None, str], tuple[list[str], list[str], str]] = {
         ["voltage", "speed"],
         "Rust fills a caller's slice; Python broadcasts like duty_cycle and returns arrays",
     ),
+    (None, "desaturate"): (
+        ["calibration", "max_wheel_speed", "command"],
+        ["calibration", "max_wheel_speed", "linear_speed", "angular_speed"],
+        "Python broadcasts the two command components separately",
+    ),
     (None, "rollout"): (
         ["method", "models", "initial", "controls", "batch", "output"],
         ["model", "initial_state", "control", "dt", "method", "final_only", "out", "steps", "check_finite", "threads", "return_controls"],

@@ -66,6 +66,12 @@ def all_models() -> list[Any]:
         orbit,
         diffdrive.GuidedUav(emulator=emulator, law=orbit),
         diffdrive.DormandPrince(rtol=1e-8, atol=1e-10, initial_step=1e-3),
+        wheels := diffdrive.WheelCalibration(right_radius=0.031, left_radius=0.029, half_track=0.1),
+        diffdrive.WheelKinematics(calibration=wheels),
+        diffdrive.AxisLimits(
+            min_velocity=-0.5, max_velocity=1.0, max_acceleration=2.0, max_deceleration=3.0,
+            max_acceleration_reverse=1.0, max_deceleration_reverse=2.5, max_jerk=30.0,
+        ),
     ]
 
 

@@ -849,6 +849,8 @@ pwm_duties = st.lists(st.floats(-100.0, 100.0), min_size=1, max_size=5)
 INSTANCES.update(
     {
         "MotorFit": motor_fits,
+        # Defined with the examples below; drawn lazily.
+        "WheelFit": st.deferred(lambda: st.builds(_wheel_fit)),
         "Estimate": motor_fits.map(lambda f: f.k1) | motor_fits.map(lambda f: f.time_constant),
         "SpeedCalibration": calibrations,
         "DeadBand": calibrations.filter(lambda c: c.dead_band is not None).map(
@@ -1222,12 +1224,25 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
         gain=0.02,
         limit=6.0,
     ),
+    "WheelCalibration": lambda: EXTENSION.WheelCalibration(right_radius=0.031, left_radius=0.029, half_track=0.1),
+    "WheelKinematics": lambda: EXTENSION.WheelKinematics(
+        calibration=EXTENSION.WheelCalibration(right_radius=0.031, left_radius=0.029, half_track=0.1)),
+    "AxisLimits": lambda: EXTENSION.AxisLimits(max_velocity=1.0, max_acceleration=2.0, max_jerk=30.0),
 }
 
 
 def _user_unicycle(x: Any, u: Any) -> Any:
     """The unicycle as a user writes it, vectorised over robots."""
     return np.stack([u[:, 0] * np.cos(x[:, 2]), u[:, 0] * np.sin(x[:, 2]), u[:, 1]], axis=1)
+
+
+def _wheel_fit() -> Any:
+    """A fit of noiseless runs (WheelFit has no constructor): a straight run, a spin."""
+    nominal = EXTENSION.WheelCalibration(right_radius=0.03, left_radius=0.03, half_track=0.1)
+    angles = np.linspace(0.0, 60.0, 31)
+    straight = (angles, angles, (0.0, 0.0, 0.0), (1.8, 0.0, 0.0))
+    spin = (angles, -angles, (0.0, 0.0, 0.0), (0.0, 0.0, 18.0 - 2 * math.pi * 3))
+    return EXTENSION.calibrate_wheels([straight, spin], nominal, 1e-3, 1e-3)
 
 
 def _motor_fit() -> Any:

@@ -216,3 +216,31 @@ __all__ += [
     "wheel_energy",
     "wheel_power",
 ]
+
+# Odometry, command limits and wheel calibration: the frozen classes and the
+# functions at the top level; the stateful `Odometry` and `CommandLimiter` in
+# `diffdrive.odometry` and `diffdrive.limits` (objects that change, unlike models).
+from ._diffdrive import (  # noqa: E402
+    AxisLimits,
+    WheelCalibration,
+    WheelFit,
+    WheelKinematics,
+    calibrate_wheels,
+    desaturate,
+    odometry_path,
+    se2_exp,
+    se2_log,
+)
+from . import limits, odometry  # noqa: E402
+
+__all__ += [
+    "AxisLimits",
+    "calibrate_wheels",
+    "desaturate",
+    "odometry_path",
+    "se2_exp",
+    "se2_log",
+    "WheelCalibration",
+    "WheelFit",
+    "WheelKinematics",
+]

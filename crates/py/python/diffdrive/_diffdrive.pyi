@@ -1768,6 +1768,7 @@ _RolloutModel: TypeAlias = (
     | HandPointUnicycle
     | ConstrainedUnicycle
     | UavEmulator
+    | WheelKinematics
 )
 """A built-in model ``rollout`` accepts."""
 _Controller: TypeAlias = HandTracker | GuidedUav | WheelSpeedCascade
@@ -2479,3 +2480,396 @@ def largest_switching_period(
     """The largest switching period ``T_2 = command_period / n`` (whole n ≥ 1) whose
     ``check_pwm`` error stays within ``error_bound`` (rad/s, > 0), with its check.
     """
+
+# Odometry, command limits and wheel calibration (crates/py/src/odometry.rs,
+# limits.rs, calibration.rs).
+__all__ += [
+    "WheelCalibration",
+    "WheelKinematics",
+    "WheelFit",
+    "AxisLimits",
+    "calibrate_wheels",
+    "_restore_wheel_fit",
+    "desaturate",
+    "se2_exp",
+    "se2_log",
+    "odometry_path",
+    "_Odometry",
+    "_CommandLimiter",
+]
+
+@final
+class WheelCalibration:
+    """Right and left wheel radii and the half track of a differential-drive robot:
+    the calibrated form of ``WheelGeometry``, with one radius per wheel.
+
+    Keyword arguments (m, finite, > 0): ``right_radius`` r_r, ``left_radius`` r_l,
+    ``half_track`` b (axle midpoint to each wheel). Wheel speeds (rad/s) map to body
+    velocity as ``v = (r_r omega_r + r_l omega_l)/2``,
+    ``omega = (r_r omega_r - r_l omega_l)/(2b)``; the maps broadcast like ufuncs.
+    """
+
+    def __new__(cls, *, right_radius: float, left_radius: float, half_track: float) -> WheelCalibration: ...
+    @staticmethod
+    def nominal(geometry: WheelGeometry) -> WheelCalibration:
+        """The nominal ``geometry`` (``WheelGeometry``): its radius for both wheels."""
+    @staticmethod
+    def scaled(geometry: WheelGeometry, right_scale: float, left_scale: float, track_scale: float) -> WheelCalibration:
+        """The nominal ``geometry`` with the right radius times ``right_scale``, the left
+        times ``left_scale`` and the track times ``track_scale`` (dimensionless,
+        > 0), e.g. ``right_scale=0.99`` for a right tyre worn by 1 %.
+        """
+    @property
+    def right_radius(self) -> float:
+        """Right wheel radius r_r, m."""
+    @property
+    def left_radius(self) -> float:
+        """Left wheel radius r_l, m."""
+    @property
+    def half_track(self) -> float:
+        """Half track b, m."""
+    @overload
+    def body_velocity(self, right_speed: float, left_speed: float) -> tuple[float, float]: ...
+    @overload
+    def body_velocity(self, right_speed: ArrayLike, left_speed: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """Body velocity ``(v, omega)`` (m/s, rad/s) from the wheel speeds
+        ``right_speed``, ``left_speed`` (rad/s).
+        """
+    @overload
+    def body_increment(self, right_angle: float, left_angle: float) -> tuple[float, float]: ...
+    @overload
+    def body_increment(self, right_angle: ArrayLike, left_angle: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """Arc length ``ds`` (m) and turn ``dpsi`` (rad) of the axle midpoint when the
+        wheels turn by ``right_angle``, ``left_angle`` (rad).
+        """
+    @overload
+    def wheel_speeds(self, linear_speed: float, angular_speed: float) -> tuple[float, float]: ...
+    @overload
+    def wheel_speeds(self, linear_speed: ArrayLike, angular_speed: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """Wheel speeds ``(omega_r, omega_l)`` (rad/s) for ``linear_speed`` (m/s) and
+        ``angular_speed`` (rad/s): ``((v + b omega)/r_r, (v - b omega)/r_l)``.
+        """
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
+@final
+class WheelKinematics:
+    """The unicycle driven by its wheel speeds through a ``WheelCalibration``.
+
+    State ``(x, y, psi)`` in (m, m, rad), input ``(omega_r, omega_l)`` in rad/s::
+
+        v = (r_r omega_r + r_l omega_l)/2,  omega = (r_r omega_r - r_l omega_l)/(2b)
+        dx/dt = v cos(psi),  dy/dt = v sin(psi),  dpsi/dt = omega
+
+    Keyword argument: ``calibration``. ``step`` and ``rollout`` support
+    ``method="exact"`` (the arc of constant wheel speeds).
+    """
+
+    STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
+    INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
+    def __new__(cls, *, calibration: WheelCalibration) -> WheelKinematics: ...
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float, float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
+    @property
+    def calibration(self) -> WheelCalibration:
+        """The wheel radii and half track."""
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
+@final
+class WheelFit:
+    """The result of ``calibrate_wheels``: the right and left wheel radii and the half
+    track with standard errors (m), the same as multiples of the nominal calibration
+    (dimensionless), the residuals and the fitted ``WheelCalibration``.
+    """
+
+    @property
+    def right_radius(self) -> Estimate:
+        """Right wheel radius r_r, m."""
+    @property
+    def left_radius(self) -> Estimate:
+        """Left wheel radius r_l, m."""
+    @property
+    def half_track(self) -> Estimate:
+        """Half track b, m."""
+    @property
+    def right_scale(self) -> Estimate:
+        """r_r over the nominal right radius (dimensionless)."""
+    @property
+    def left_scale(self) -> Estimate:
+        """r_l over the nominal left radius (dimensionless)."""
+    @property
+    def track_scale(self) -> Estimate:
+        """b over the nominal half track: the track-width multiplier (dimensionless)."""
+    @property
+    def position_rms(self) -> float:
+        """Root-mean-square end-position residual, m."""
+    @property
+    def heading_rms(self) -> float:
+        """Root-mean-square end-heading residual, rad."""
+    @property
+    def runs(self) -> int:
+        """Number of runs used."""
+    @property
+    def iterations(self) -> int:
+        """Gauss-Newton iterations taken."""
+    @property
+    def covariance(self) -> _FloatArray:
+        """Covariance of ``(right_radius, left_radius, half_track)``, shape (3, 3), m²."""
+    @property
+    def calibration(self) -> WheelCalibration:
+        """The fitted calibration."""
+    def __reduce__(self) -> tuple[Any, tuple[tuple[Any, ...]]]:
+        """..."""
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+def _restore_wheel_fit(state: tuple[Any, ...]) -> WheelFit:
+    """..."""
+
+def calibrate_wheels(
+    runs: Sequence[tuple[ArrayLike, ArrayLike, _Vector, _Vector]],
+    nominal: WheelCalibration,
+    position_sd: float,
+    heading_sd: float,
+) -> WheelFit:
+    """Fit the wheel radii and half track to logged runs (UMBmark-style: straight runs
+    and in-place spins), starting from ``nominal`` (``WheelCalibration``).
+
+    Args:
+        runs: a sequence of ``(right_angles, left_angles, start_pose, end_pose)``:
+            cumulative wheel angles (rad, 1-D, equal lengths >= 2) logged along the
+            run and the measured poses ``(x, y, psi)`` (m, m, rad) at its first and
+            last sample. At least two runs, with a straight run and a spin among
+            them.
+        nominal: the calibration the iterations start from and the scales refer to.
+        position_sd: end-position measurement noise, m (> 0).
+        heading_sd: end-heading measurement noise, rad (> 0).
+
+    The residuals are the measured end poses minus those odometry predicts from the
+    angle logs, weighted by the two noise levels; the fit is Gauss-Newton least
+    squares, standard errors from ``sigma² (JᵀJ)⁻¹``. Returns a ``WheelFit``.
+    """
+
+@final
+class AxisLimits:
+    """Velocity, acceleration and jerk limits of one axis of a command (the forward
+    speed v: m/s, m/s², m/s³; or the turn rate omega: rad/s, rad/s², rad/s³), with
+    the semantics of ROS 2's ``diff_drive_controller`` speed limiter.
+
+    Keyword arguments (``inf`` for no limit, the default): ``min_velocity`` (<= 0),
+    ``max_velocity`` (>= 0); ``max_acceleration`` (speeding up while moving forwards
+    or from rest) and ``max_deceleration`` (slowing down while moving forwards),
+    both > 0 magnitudes; ``max_acceleration_reverse`` and
+    ``max_deceleration_reverse`` (the same while moving backwards; default: the
+    forward values); ``max_jerk`` (> 0). ROS gives the deceleration and the reverse
+    acceleration as negative numbers: here all limits are magnitudes.
+
+    Per step, from the last two limited commands u0 and u1: the jerk limit clamps
+    the change of acceleration when the acceleration grows in the direction of the
+    change, then the acceleration limits clamp ``u - u0``, then the velocity limits
+    clamp ``u``.
+    """
+
+    def __new__(
+        cls,
+        *,
+        min_velocity: float = ...,
+        max_velocity: float = ...,
+        max_acceleration: float = ...,
+        max_deceleration: float = ...,
+        max_acceleration_reverse: float | None = None,
+        max_deceleration_reverse: float | None = None,
+        max_jerk: float = ...,
+    ) -> AxisLimits: ...
+    @property
+    def min_velocity(self) -> float:
+        """Lowest velocity, units of the axis."""
+    @property
+    def max_velocity(self) -> float:
+        """Highest velocity, units of the axis."""
+    @property
+    def max_acceleration(self) -> float:
+        """Forward acceleration limit, units per second."""
+    @property
+    def max_deceleration(self) -> float:
+        """Forward deceleration limit, units per second."""
+    @property
+    def max_acceleration_reverse(self) -> float:
+        """Reverse acceleration limit, units per second."""
+    @property
+    def max_deceleration_reverse(self) -> float:
+        """Reverse deceleration limit, units per second."""
+    @property
+    def max_jerk(self) -> float:
+        """Jerk limit, units per second squared."""
+    @overload
+    def limit(self, request: float, previous: float, before: float, dt: float) -> float: ...
+    @overload
+    def limit(self, request: ArrayLike, previous: ArrayLike, before: ArrayLike, dt: float) -> _FloatArray:
+        """The limited command for ``request`` given the last two limited commands
+        ``previous`` (u0) and ``before`` (u1), for a step of ``dt`` seconds (> 0);
+        units of the axis; broadcasts like a ufunc.
+        """
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
+@overload
+def desaturate(
+    calibration: WheelCalibration, max_wheel_speed: float, linear_speed: float, angular_speed: float
+) -> tuple[float, float, float]: ...
+@overload
+def desaturate(
+    calibration: WheelCalibration, max_wheel_speed: float, linear_speed: ArrayLike, angular_speed: ArrayLike
+) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+    """The command ``(linear_speed, angular_speed)`` (m/s, rad/s) scaled by one factor
+    ``s <= 1`` so that no wheel of ``calibration`` turns faster than
+    ``max_wheel_speed`` (rad/s, > 0): the curvature ``omega/v`` is kept. Returns
+    ``(v, omega, s)``; broadcasts like a ufunc.
+    """
+
+def se2_exp(pose: ArrayLike, twist: ArrayLike, dt: float) -> _FloatArray:
+    """The SE(2) exponential: the poses reached from ``pose`` (``(x, y, psi)``, m, m,
+    rad; shape (3,) or (n, 3)) by holding the body twist ``twist``
+    (``(v, v_lateral, omega)``: forward and leftward speed m/s, turn rate rad/s;
+    shape (3,) or (n, 3)) for ``dt`` seconds (> 0). The displacement is
+    ``dt sinc(omega dt/2) R(psi + omega dt/2) (v, v_lateral)``; with
+    ``v_lateral = 0`` this is ``Unicycle``'s exact step. Rows broadcast (one row
+    against many); returns shape (3,) or (n, 3).
+    """
+def se2_log(start: ArrayLike, end: ArrayLike, dt: float) -> _FloatArray:
+    """The SE(2) logarithm: the constant body twist ``(v, v_lateral, omega)`` (m/s,
+    m/s, rad/s) that takes ``start`` to ``end`` (poses ``(x, y, psi)``, shape (3,)
+    or (n, 3)) in ``dt`` seconds (> 0), the inverse of ``se2_exp``. The turn
+    ``omega dt`` is the heading change reduced into [-pi, pi]; ``v_lateral`` is 0 (to
+    rounding) for poses joined by a unicycle arc. Returns shape (3,) or (n, 3).
+    """
+def odometry_path(
+    calibration: WheelCalibration,
+    initial_pose: _Vector,
+    right_angles: ArrayLike,
+    left_angles: ArrayLike,
+    gyro_headings: ArrayLike | None = None,
+) -> _FloatArray:
+    """The poses ``(x, y, psi)`` (m, m, rad) of one robot along a log of cumulative
+    wheel angles ``right_angles``, ``left_angles`` (rad, 1-D, equal lengths >= 1),
+    from ``initial_pose`` at the first sample, by the exact arc between samples
+    (accurate to rounding for every turn, however small). With ``gyro_headings``
+    (rad, same length), each interval's heading change is the gyro's. Returns shape
+    (n, 3).
+    """
+
+@final
+class _Odometry:
+    """Wheel odometry of N robots, updated sample by sample (a stateful object).
+
+    Args:
+        calibration: a ``WheelCalibration`` shared by every robot, or a sequence of
+            N of them.
+        initial_poses: ``(x, y, psi)`` (m, m, rad) of each robot, shape (N, 3).
+
+    ``update(times, right_angles, left_angles, gyro_headings=None)`` takes one sample
+    per robot (arrays of shape (N,)): times (s, increasing per robot; they may differ
+    between robots and be irregular), cumulative wheel angles (rad) and optionally a
+    gyro heading (rad) that replaces the encoders' heading change. A robot's first
+    sample is its reference. ``update_increments(dts, right_increments,
+    left_increments, gyro_increments=None)`` takes the increments since the last call
+    instead. ``poses`` (N, 3) and ``velocities`` (N, 2: v in m/s, omega in rad/s, the
+    mean over the last interval) are copies of the state. Rejected arguments raise
+    and change nothing.
+    """
+
+    def __new__(cls, calibration: WheelCalibration | Sequence[WheelCalibration], initial_poses: ArrayLike) -> _Odometry: ...
+    @property
+    def robots(self) -> int:
+        """Number of robots N."""
+    @property
+    def poses(self) -> _FloatArray:
+        """Each robot's pose ``(x, y, psi)`` (m, m, rad), shape (N, 3), a copy."""
+    @property
+    def velocities(self) -> _FloatArray:
+        """Each robot's body velocity ``(v, omega)`` (m/s, rad/s) over its last
+        interval, shape (N, 2), a copy.
+        """
+    def update(
+        self, times: ArrayLike, right_angles: ArrayLike, left_angles: ArrayLike, gyro_headings: ArrayLike | None = None
+    ) -> None:
+        """One sample per robot (see the class docstring); arrays of shape (N,)."""
+    def update_increments(
+        self,
+        dts: ArrayLike,
+        right_increments: ArrayLike,
+        left_increments: ArrayLike,
+        gyro_increments: ArrayLike | None = None,
+    ) -> None:
+        """One interval per robot: durations ``dts`` (s, > 0), wheel angle increments
+        (rad) and optionally the gyro's heading change (rad); arrays of shape (N,).
+        """
+    def reset(self, poses: ArrayLike) -> None:
+        """Put every robot at ``poses`` (N, 3) with zero velocity and no reference
+        sample.
+        """
+
+@final
+class _CommandLimiter:
+    """Limits on the commands ``(v, omega)`` of N robots, each with its own history of
+    the last two limited commands (a stateful object).
+
+    Args:
+        linear: ``AxisLimits`` on v (m/s, m/s², m/s³).
+        angular: ``AxisLimits`` on omega (rad/s, rad/s², rad/s³).
+        robots: N (>= 1); every robot starts at rest.
+        calibration, max_wheel_speed: optionally, a ``WheelCalibration`` and a wheel
+            speed limit (rad/s, > 0) enforced last by ``desaturate`` (keeping the
+            curvature; the wheel limit wins over the deceleration limit).
+
+    ``limit(commands, dt)`` takes the requested commands, shape (N, 2), and returns
+    the limited ones (remembered as the new history). Between a controller and a
+    model, call it once per step and hold its result over the step.
+    """
+
+    def __new__(
+        cls,
+        linear: AxisLimits,
+        angular: AxisLimits,
+        robots: int = 1,
+        calibration: WheelCalibration | None = None,
+        max_wheel_speed: float | None = None,
+    ) -> _CommandLimiter: ...
+    @property
+    def robots(self) -> int:
+        """Number of robots N."""
+    @property
+    def linear(self) -> AxisLimits:
+        """The limits on v."""
+    @property
+    def angular(self) -> AxisLimits:
+        """The limits on omega."""
+    @property
+    def previous(self) -> _FloatArray:
+        """Each robot's last limited command ``(v, omega)``, shape (N, 2), a copy."""
+    def limit(self, commands: ArrayLike, dt: float) -> _FloatArray:
+        """Limit the requested ``commands`` ``(v, omega)`` (m/s, rad/s; shape (N, 2))
+        for a step of ``dt`` seconds (> 0); returns the limited commands, shape
+        (N, 2). Rejected arguments raise and change nothing.
+        """
+    def reset(self, commands: ArrayLike) -> None:
+        """Set every robot's history as if ``commands`` (shape (N, 2)) had been sent for
+        the last two steps (zero: at rest).
+        """

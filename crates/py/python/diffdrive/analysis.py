@@ -12,6 +12,8 @@
   notes' battery figure beside the motors' draw) and :func:`battery_life`.
 - PWM check: :func:`compare_pwm`, :func:`check_pwm` (a :class:`PwmCheck`) and
   :func:`largest_switching_period`.
+- Wheel calibration: :func:`calibrate_wheels` fits unequal wheel radii and the
+  track to straight runs and in-place spins (a :class:`WheelFit`).
 
 The work runs in Rust with the GIL released; the result classes are read-only. The
 functions are also available at the top level (``diffdrive.identify_motor``, ...).
@@ -68,3 +70,8 @@ __all__ = [
     "WheelEnergy",
     "WheelPower",
 ]
+
+# Wheel calibration from UMBmark-style runs.
+from ._diffdrive import calibrate_wheels, WheelFit  # noqa: E402
+
+__all__ += ["calibrate_wheels", "WheelFit"]

@@ -107,6 +107,7 @@ SIGNALS: dict[str, tuple[tuple[Signal, ...], tuple[Signal, ...]]] = {
         (Signal("s", "$s$", "m"), Signal("omega_r", r"$\omega_r$", "rad/s")),
         (Signal("e_r", "$e_r$", "V"),),
     ),
+    "WheelKinematics": (_POSE, _WHEELS),
 }
 
 # Without a model, the state columns are read by count: 3 a pose, 5 a coupled drive.
