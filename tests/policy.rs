@@ -4,6 +4,7 @@
 //! scalar methods (`FixedStep::step`), independent of the batch drivers.
 
 use diffdrive::batch::{self, BatchDynamics, Compiled, Inputs, linearize_batch, rollout_batch};
+use diffdrive::calibration::{WheelCalibration, WheelKinematics};
 use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
 use diffdrive::hand_point::{CircleReference, HandPoint, HandPointUnicycle, HandTracker};
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
@@ -503,6 +504,14 @@ fn every_model_linearises_exactly_and_names_its_states() {
     // Inside the limits the constrained unicycle is the unicycle.
     let limits = ConstrainedUnicycle::new(0.1, 0.8, 1.5).unwrap();
     check("constrained", &limits, &[0.1, 0.2, 0.3], &[0.5, 0.4], true);
+    let wheels = WheelCalibration::new(0.031, 0.029, 0.1).unwrap();
+    check(
+        "wheel kinematics",
+        &WheelKinematics::new(wheels),
+        &[0.1, 0.2, 0.3],
+        &[9.0, 7.0],
+        true,
+    );
     // The UAV emulator's command goes through a measured table lane by lane: no
     // dual-number derivative, so central differences, and it says so.
     let map = SpeedMap::from_gains(430.0, 28.8, 2.0, 7.2, 41).unwrap();

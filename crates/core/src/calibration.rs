@@ -179,6 +179,10 @@ pub struct WheelKinematicsParams<R> {
 }
 
 impl Dynamics<3, 2> for WheelKinematics {
+    const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi"];
+    const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad"];
+    const INPUT_NAMES: &'static [&'static str] = &["omega_r", "omega_l"];
+    const INPUT_UNITS: &'static [&'static str] = &["rad/s", "rad/s"];
     type Params<'a, R: Real> = WheelKinematicsParams<R>;
     const HEADING: Option<usize> = Some(2);
 

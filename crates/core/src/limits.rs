@@ -37,10 +37,12 @@
 //!
 //! Between a controller and a model in a closed-loop simulation, call
 //! [`CommandLimiter::limit`] on each step's batch of commands before holding them
-//! over the step.
+//! over the step; for [`rollout_policy`](crate::policy::rollout_policy), wrap the
+//! controller's [`Policy`] in [`Limited`], which does exactly that.
 
 use crate::calibration::WheelCalibration;
 use crate::error::{Error, Result};
+use crate::policy::Policy;
 
 /// A limit magnitude: not NaN, `> 0`, `+∞` for none.
 fn limit_magnitude(name: &'static str, value: f64) -> Result<f64> {
@@ -450,6 +452,102 @@ impl CommandLimiter {
             }
             *c = out;
             *h = [out, previous];
+        }
+        Ok(())
+    }
+}
+
+/// A [`Policy`] whose commands `(v, ω)` (m/s, rad/s) pass through a
+/// [`CommandLimiter`]: at each call the inner policy writes its commands, then the
+/// limiter limits them in place over one control period, so that a closed-loop
+/// [`rollout_policy`](crate::policy::rollout_policy) of a `(v, ω)`-driven model
+/// (e.g. [`Unicycle`](crate::kinematics::Unicycle)) sees the limited commands.
+///
+/// `period` (s) is the time between two calls: `control_period · dt` of the
+/// rollout's [`Batch`](crate::rollout::Batch).
+///
+/// ```
+/// use diffdrive_core::kinematics::Unicycle;
+/// use diffdrive_core::limits::{AxisLimits, CommandLimiter, Limited};
+/// use diffdrive_core::policy::rollout_policy;
+/// use diffdrive_core::rollout::{Batch, InitialStates, Output};
+/// use diffdrive_core::Exact;
+/// // A policy that asks for 2 m/s at once; the limiter allows 1 m/s².
+/// let jump = |_: f64, _: &[f64], u: &mut [f64]| {
+///     u.copy_from_slice(&[2.0, 0.0]);
+///     Ok(())
+/// };
+/// let v = AxisLimits::unlimited().with_acceleration(1.0, 1.0)?;
+/// let limiter = CommandLimiter::new(v, AxisLimits::unlimited(), 1)?;
+/// let mut policy = Limited::new(jump, limiter, 0.1)?;
+/// let batch = Batch::new(1, 10, 0.1, Output::Final)?;
+/// let mut out = [0.0; 3];
+/// let mut applied = [0.0; 2];
+/// rollout_policy(Exact, &[Unicycle], &mut policy, InitialStates::new(&[0.0; 3], 1),
+///                &batch, &mut out, Some(&mut applied))?;
+/// assert!((applied[0] - 1.0).abs() < 1e-12); // 10 steps of 0.1 m/s
+/// # Ok::<(), diffdrive_core::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Limited<P> {
+    policy: P,
+    limiter: CommandLimiter,
+    period: f64,
+    commands: Vec<[f64; 2]>,
+}
+
+impl<P: Policy> Limited<P> {
+    /// `policy` followed by `limiter`, called every `period` seconds (> 0).
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`] or [`Error::NotPositive`] naming `period`.
+    pub fn new(policy: P, limiter: CommandLimiter, period: f64) -> Result<Self> {
+        let period = crate::error::check::positive("period", period)?;
+        let robots = limiter.robots();
+        Ok(Self {
+            policy,
+            limiter,
+            period,
+            commands: vec![[0.0; 2]; robots],
+        })
+    }
+
+    /// The limiter (with each robot's last limited command).
+    pub fn limiter(&self) -> &CommandLimiter {
+        &self.limiter
+    }
+
+    /// The inner policy and the limiter, taken apart.
+    pub fn into_parts(self) -> (P, CommandLimiter) {
+        (self.policy, self.limiter)
+    }
+}
+
+impl<P: Policy> Policy for Limited<P> {
+    /// The inner policy's commands `(v, ω)`, limited.
+    ///
+    /// # Errors
+    /// The inner policy's errors; [`Error::Shape`] naming `controls` unless they are
+    /// `(robots, 2)` for the limiter's number of robots; the limiter's errors (e.g.
+    /// [`Error::NotFinite`] naming `commands` for a non-finite command).
+    fn control(&mut self, t: f64, states: &[f64], controls: &mut [f64]) -> Result<()> {
+        self.policy.control(t, states, controls)?;
+        if controls.len() != 2 * self.limiter.robots() {
+            return Err(Error::Shape {
+                name: "controls",
+                expected: format!(
+                    "({}, 2): (v, ω) for each robot of the limiter",
+                    self.limiter.robots()
+                ),
+                got: format!("{} values", controls.len()),
+            });
+        }
+        for (c, u) in self.commands.iter_mut().zip(controls.chunks_exact(2)) {
+            *c = [u[0], u[1]];
+        }
+        self.limiter.limit(&mut self.commands, self.period)?;
+        for (c, u) in self.commands.iter().zip(controls.chunks_exact_mut(2)) {
+            u.copy_from_slice(c);
         }
         Ok(())
     }
