@@ -270,6 +270,8 @@ def _rollable_models() -> list[tuple[object, int, int]]:
         (diffdrive.HandPointUnicycle(hand=diffdrive.HandPoint(offset=0.1)), 3, 2),
         (diffdrive.ConstrainedUnicycle(min_speed=0.1, max_speed=0.5, max_turn_rate=1.0), 3, 2),
         (diffdrive.UavEmulator(drive=diffdrive.UavDrive(speed_map=speed_map, geometry=geometry), speed_fraction=0.5), 3, 1),
+        (diffdrive.WheelKinematics(
+            calibration=diffdrive.WheelCalibration(right_radius=0.031, left_radius=0.029, half_track=0.1)), 3, 2),
     ]
 
 
