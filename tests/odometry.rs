@@ -374,7 +374,8 @@ fn bad_input_is_named_and_leaves_the_state_alone() {
     let e = odo
         .update(&[0.1, 0.0], &[1.0, 1.0], &[1.0, 1.0], None)
         .unwrap_err();
-    assert!(matches!(e, Error::NotMonotone { name: "times", .. }), "{e}");
+    assert!(matches!(e, Error::Invalid { name: "times", .. }), "{e}");
+    assert!(e.to_string().contains("robot 1"), "{e}");
     let e = odo.update(&[0.1], &[1.0], &[1.0], None).unwrap_err();
     assert!(matches!(e, Error::Shape { name: "times", .. }), "{e}");
     let e = odo

@@ -428,8 +428,8 @@ impl Odometry {
     ///
     /// # Errors
     /// [`Error::Shape`] naming the argument whose length is not the number of
-    /// robots; [`Error::NotFinite`] naming the argument; [`Error::NotMonotone`]
-    /// naming `times` when a robot's time does not exceed its previous sample's.
+    /// robots; [`Error::NotFinite`] naming the argument; [`Error::Invalid`] naming
+    /// `times` when a robot's time does not exceed its previous sample's.
     pub fn update(
         &mut self,
         times: &[f64],
@@ -446,11 +446,13 @@ impl Odometry {
             if let Some(last) = self.last[i]
                 && t <= last.time
             {
-                return Err(Error::NotMonotone {
+                return Err(Error::Invalid {
                     name: "times",
-                    index: 1,
                     value: t,
-                    previous: last.time,
+                    rule: format!(
+                        "robot {i}'s sample time must exceed its previous one, {} s",
+                        last.time
+                    ),
                 });
             }
         }
