@@ -13,6 +13,9 @@ use std::path::Path;
 use diffdrive::adaptive::{DormandPrince, Solution};
 use diffdrive::batch::{Compiled, Method};
 use diffdrive::battery::{Battery, RollingResistance};
+use diffdrive::calibration::{
+    CalibrationRun, WheelCalibration, WheelFit, WheelKinematics, WheelKinematicsParams,
+};
 use diffdrive::cascade::WheelSpeedCascade;
 use diffdrive::dynamics::{
     Chassis, CoupledDrive, CoupledParams, PwmCoupledDrive, PwmCoupledParams, WheelDrive,
@@ -24,12 +27,14 @@ use diffdrive::hand_point::{
 use diffdrive::identification::{DeadBand, Estimate, MotorFit, SpeedCalibration, SpeedSaturation};
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::lanes::{Gather, LaneMask, Lanes, SinCos};
+use diffdrive::limits::{AxisLimits, CommandLimiter, Limited};
 use diffdrive::linearize::{Dual, Linearization};
 use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive, MasterSlaveParams};
 use diffdrive::motor::{
     CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor, TransferFunction, WheelAssembly,
     ZohCoefficients,
 };
+use diffdrive::odometry::{Odometry, Twist};
 use diffdrive::policy::Sampled;
 use diffdrive::pwm::{
     DutyCommand, PwmDriver, PwmMotor, PwmMotorParams, SaturationReport, SwitchedPwm,
@@ -69,6 +74,17 @@ send_sync!(
     Sampled<'static, HandTracker<CircleReference>, 3, 2>,
     // cascade
     WheelSpeedCascade<HandTracker<CircleReference>>,
+    // calibration, limits, odometry
+    WheelCalibration,
+    WheelKinematics,
+    WheelKinematicsParams<Lanes<8>>,
+    CalibrationRun<'static>,
+    WheelFit,
+    AxisLimits,
+    CommandLimiter,
+    Limited<Sampled<'static, HandTracker<CircleReference>, 3, 2>>,
+    Twist,
+    Odometry,
     // battery
     Battery,
     RollingResistance,
