@@ -220,6 +220,12 @@ def _instances() -> dict[str, Any]:
         "PwmComparison": diffdrive.compare_pwm(pwm, waveform, 0.0, [50.0, 20.0]),
         "PwmCheck": diffdrive.check_pwm(pwm, waveform, 0.0, [50.0, 20.0]),
         "SaturationReport": report,
+        "WheelFit": diffdrive.calibrate_wheels(
+            [(angles := np.linspace(0.0, 60.0, 31), angles, (0, 0, 0), (1.8, 0.01, 0.0)),
+             (angles, -angles, (0, 0, 0), (0.0, 0.0, 18.0 - 6 * np.pi))],
+            diffdrive.WheelCalibration(right_radius=0.03, left_radius=0.03, half_track=0.1),
+            1e-3, 1e-3,
+        ),
     }
     # Model classes: the model suite's instances, one of each.
     for model in all_models():
