@@ -143,3 +143,26 @@ def test_bad_limits_and_commands_are_named() -> None:
         CommandLimiter(LINEAR, ANGULAR, calibration=wheels)
     with pytest.raises(ValueError, match="max_wheel_speed"):
         dd.desaturate(wheels, -1.0, 1.0, 1.0)
+
+
+def test_limiter_as_a_stage_of_a_closed_loop_rollout() -> None:
+    # A callable controller (t, states) -> inputs of N robots, its commands passed
+    # through the limiter once per control period; the recorded inputs obey every
+    # limit at that period and the robots reach the goal.
+    robots, dt, period = 3, 0.01, 5
+    limiter = CommandLimiter(LINEAR, ANGULAR, robots=robots)
+
+    def controller(t: float, states: np.ndarray) -> np.ndarray:
+        dx, dy = 2.0 - states[:, 0], 1.0 - states[:, 1]
+        e = np.arctan2(dy, dx) - states[:, 2]
+        e = np.arctan2(np.sin(e), np.cos(e))
+        return limiter.limit(np.column_stack([2.0 * np.hypot(dx, dy) * np.cos(e), 4.0 * e]), period * dt)
+
+    start = np.array([[0.0, 0.0, 0.0], [0.5, -0.5, 1.0], [-1.0, 0.2, -2.0]])
+    states, inputs = dd.rollout_closed_loop(dd.Unicycle(), controller, start, 1500, dt, method="exact",
+                                            control_period=period, return_controls=True)
+    held = inputs[:, ::period]                         # one command per control period
+    for r in range(robots):
+        check_axis(LINEAR, held[r, :, 0], period * dt)
+        check_axis(ANGULAR, held[r, :, 1], period * dt)
+    np.testing.assert_allclose(states[:, -1, :2], np.tile([2.0, 1.0], (robots, 1)), atol=0.02)
