@@ -1139,7 +1139,7 @@ pub fn rollout<'py>(
 /// The classes `rollout` accepts, for its error message.
 const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor, \
                                 FirstOrderMotor, CurrentDrivenMotor, PwmMotor, MasterSlaveDrive, HandPointUnicycle, \
-                                ConstrainedUnicycle, UavEmulator";
+                                ConstrainedUnicycle, UavEmulator, WheelKinematics";
 
 /// Batched closed-loop rollout: the controller runs at the start of every
 /// ``control_period``-th of ``steps`` steps of ``dt`` seconds, and its output is
