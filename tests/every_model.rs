@@ -510,3 +510,32 @@ fn lanes_do_not_depend_on_their_block_neighbours() {
         assert_eq!(bits(&out), bits(&whole[3 * skip..]), "offset {skip}");
     }
 }
+
+#[test]
+fn inductive_motors_under_every_method() {
+    use diffdrive::inductive_motor::InductiveMotor;
+    let stiff = InductiveMotor::new(DcMotorParams::illustrative_soccer(), 100e-6).unwrap();
+    let per_robot: Vec<InductiveMotor> = (0..N)
+        .map(|n| {
+            InductiveMotor::new(
+                DcMotorParams::illustrative_soccer(),
+                1e-4 * (1.0 + n as f64),
+            )
+            .unwrap()
+        })
+        .collect();
+    let (x0, volts) = (states(2, 2.0), inputs(1, -6.0, 6.0));
+    let dt = 0.5 * stiff.rk4_stability_limit();
+    open("inductive rk4", Rk4, &[stiff], &x0, &volts, dt);
+    open("inductive euler", Euler, &[stiff], &x0, &volts, 0.2 * dt);
+    open("inductive exact", Exact, &[stiff], &x0, &volts, 1e-3);
+    open("inductive per-robot rk4", Rk4, &per_robot, &x0, &volts, dt);
+    open(
+        "inductive per-robot exact",
+        Exact,
+        &per_robot,
+        &x0,
+        &volts,
+        1e-3,
+    );
+}

@@ -8,6 +8,7 @@ mod every_model;
 mod fuzz_regressions;
 mod hand_point;
 mod identification;
+mod inductive_motor;
 mod kinematics;
 mod master_slave;
 mod miri;

@@ -8,6 +8,7 @@
 //! | notes | module |
 //! |---|---|
 //! | §2 DC motor with gear head, wheel-load inertia | [`motor`] |
+//! | §2 without neglecting the armature inductance | [`inductive_motor`] |
 //! | §3 pulse-width modulation | [`pwm`] |
 //! | §4 batteries | [`battery`] |
 //! | §5 rigid-body dynamics | [`dynamics`] |
@@ -33,6 +34,7 @@ pub mod energy;
 pub mod error;
 pub mod hand_point;
 pub mod identification;
+pub mod inductive_motor;
 pub mod integrate;
 pub mod kinematics;
 pub mod lanes;
