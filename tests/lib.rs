@@ -1,6 +1,7 @@
 //! Integration tests of the public API, one module per model family.
 mod adaptive;
 mod battery;
+mod battery_load;
 mod cascade;
 mod dynamics;
 mod energy;

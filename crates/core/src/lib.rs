@@ -11,6 +11,7 @@
 //! | §2 without neglecting the armature inductance | [`inductive_motor`] |
 //! | §3 pulse-width modulation | [`pwm`] |
 //! | §4 batteries | [`battery`] |
+//! | §4 with internal resistance, a falling open-circuit voltage and brown-out | [`battery_load`] |
 //! | §5 rigid-body dynamics | [`dynamics`] |
 //! | §6 kinematics and linearisation | [`kinematics`] |
 //! | §7 master-slave wheels | [`master_slave`] |
@@ -28,6 +29,7 @@
 pub mod adaptive;
 pub mod batch;
 pub mod battery;
+pub mod battery_load;
 pub mod cascade;
 pub mod dynamics;
 pub mod energy;
