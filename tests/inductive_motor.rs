@@ -381,3 +381,27 @@ fn bad_parameters_are_refused_naming_them() {
         Err(Error::NotPositive { name: "dt", .. })
     ));
 }
+
+#[test]
+fn linearisation_is_the_circuit_matrix_and_states_are_named() {
+    let p = preset().with_viscous_friction(3e-4);
+    let (r, ke, kt, j, beta) = constants(&p);
+    let l = 2e-3;
+    let m = InductiveMotor::new(p, l).unwrap();
+    let lin =
+        diffdrive::linearize::linearize(&m, &State::<2>::new(0.4, 12.0), &Input::<1>::new(3.0));
+    let a = [[-r / l, -ke / l], [kt / j, -beta / j]];
+    for (row, expected) in a.iter().enumerate() {
+        for (col, &v) in expected.iter().enumerate() {
+            assert!(
+                (lin.a[(row, col)] - v).abs() <= 1e-12 * v.abs(),
+                "A[{row}, {col}]"
+            );
+        }
+    }
+    assert!((lin.b[(0, 0)] - 1.0 / l).abs() < 1e-12 && lin.b[(1, 0)] == 0.0 && lin.exact);
+    assert_eq!(InductiveMotor::STATE_NAMES, ["i", "omega"]);
+    assert_eq!(InductiveMotor::STATE_UNITS, ["A", "rad/s"]);
+    assert_eq!(InductiveMotor::INPUT_NAMES.len(), 1);
+    assert_eq!(InductiveMotor::INPUT_UNITS, ["V"]);
+}

@@ -476,6 +476,10 @@ impl<R: Real> InductiveParams<R> {
 }
 
 impl Dynamics<2, 1> for InductiveMotor {
+    const STATE_NAMES: &'static [&'static str] = &["i", "omega"];
+    const STATE_UNITS: &'static [&'static str] = &["A", "rad/s"];
+    const INPUT_NAMES: &'static [&'static str] = &["e"];
+    const INPUT_UNITS: &'static [&'static str] = &["V"];
     type Params<'a, R: Real> = InductiveParams<R>;
 
     #[inline(always)]
