@@ -428,3 +428,129 @@ fn drain_refuses_bad_shapes_and_values_naming_them() {
         })
     ));
 }
+
+fn chassis() -> diffdrive::dynamics::Chassis {
+    diffdrive::dynamics::Chassis::new(1.5, 0.004, 0.03, 0.06).unwrap()
+}
+
+#[test]
+fn battery_drive_derivative_is_the_coupled_drive_at_the_sagging_supply() {
+    use diffdrive::Dynamics;
+    use diffdrive::battery_load::BatteryPwmDrive;
+    use diffdrive::dynamics::CoupledDrive;
+    let m = motor();
+    let battery = LoadedBattery::illustrative_two_cell();
+    let model = BatteryPwmDrive::from_motors(chassis(), &m, &m, 2e-6, battery.clone()).unwrap();
+    let drive: &CoupledDrive = model.drive();
+    for k in 0..20 {
+        let f = k as f64;
+        let x = [
+            0.1 * f,
+            -0.2,
+            0.3 * f,
+            40.0 * (0.7 * f).sin(),
+            25.0 * (0.3 * f).cos(),
+            0.05 * f,
+        ];
+        let u = [100.0 * (0.9 * f).sin(), 80.0 * (1.3 * f).cos()];
+        let loads = [
+            PwmLoad::new(&m, u[0], x[3]).unwrap(),
+            PwmLoad::new(&m, u[1], x[4]).unwrap(),
+        ];
+        let supply = battery.pwm_supply(x[5], &loads).unwrap();
+        // The notes' averaged voltage f(d, ω) at that supply.
+        let f_of = |d: f64, w: f64| {
+            supply.supply_voltage * d / 100.0 + m.back_emf(w) * (1.0 - d.abs() / 100.0)
+        };
+        let e = diffdrive::Input::<2>::new(f_of(u[0], x[3]), f_of(u[1], x[4]));
+        let pose = diffdrive::State::<5>::from_column_slice(&x[..5]);
+        let expected = drive.derivative(&pose, &e);
+        let got = model.derivative(
+            &diffdrive::State::<6>::from_column_slice(&x),
+            &diffdrive::Input::<2>::new(u[0], u[1]),
+        );
+        for c in 0..5 {
+            assert!(
+                (got[c] - expected[c]).abs() <= 1e-12 * expected[c].abs().max(1.0),
+                "component {c}: {} vs {}",
+                got[c],
+                expected[c]
+            );
+        }
+        let ds = -supply.current / (3600.0 * battery.capacity_amp_hours());
+        assert!((got[5] - ds).abs() <= 1e-12 * ds.abs());
+        let s = model.supply(&x, &u);
+        assert!((s.supply_voltage - supply.supply_voltage).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn lossless_flat_battery_drive_is_the_pwm_coupled_drive_plus_its_charge() {
+    use diffdrive::battery_load::BatteryPwmDrive;
+    use diffdrive::dynamics::PwmCoupledDrive;
+    use diffdrive::rollout::{Batch, Controls, InitialStates, Output, rollout};
+    let m = motor();
+    let battery = LoadedBattery::flat(7.2, 0.01, 0.0).unwrap();
+    let with_battery =
+        BatteryPwmDrive::from_motors(chassis(), &m, &m, 2e-6, battery.clone()).unwrap();
+    let stiff = PwmCoupledDrive::from_motors(chassis(), &m, &m, 2e-6, 7.2).unwrap();
+    let (steps, dt) = (2000, 1e-3);
+    let duties: Vec<f64> = (0..steps)
+        .flat_map(|k| {
+            let t = k as f64 * dt;
+            [60.0 + 40.0 * (3.0 * t).sin(), 50.0 - 30.0 * (2.0 * t).cos()]
+        })
+        .collect();
+    let batch = Batch::new(1, steps, dt, Output::Trajectory).unwrap();
+    let mut six = batch.zeroed_output(6).unwrap();
+    let mut five = batch.zeroed_output(5).unwrap();
+    let c = Controls::new(&duties, 1, steps);
+    rollout(
+        diffdrive::Rk4,
+        &[with_battery],
+        InitialStates::new(&[0.0, 0.0, 0.0, 0.0, 0.0, 1.0], 1),
+        c,
+        &batch,
+        &mut six,
+    )
+    .unwrap();
+    rollout(
+        diffdrive::Rk4,
+        &[stiff],
+        InitialStates::new(&[0.0; 5], 1),
+        c,
+        &batch,
+        &mut five,
+    )
+    .unwrap();
+    let rows = six.len() / 6;
+    for k in 0..rows {
+        for j in 0..5 {
+            let (a, b) = (six[k * 6 + j], five[k * 5 + j]);
+            assert!(
+                (a - b).abs() <= 1e-11 * b.abs().max(1.0),
+                "step {k}, state {j}"
+            );
+        }
+    }
+    // The charge against drain() over the same speeds (trapezoid against RK4: the
+    // difference is second order in dt, a part in 1e3 of the charge drawn here).
+    let times: Vec<f64> = (0..rows).map(|k| k as f64 * dt).collect();
+    let speeds: Vec<[f64; 2]> = (0..rows)
+        .map(|k| [six[k * 6 + 3], six[k * 6 + 4]])
+        .collect();
+    let held: Vec<[f64; 2]> = duties
+        .chunks(2)
+        .take(rows - 1)
+        .map(|d| [d[0], d[1]])
+        .collect();
+    let drain = battery
+        .drain(&m, &m, &times, &speeds, &held, 1.0, 0.0)
+        .unwrap();
+    let (by_model, by_drain) = (1.0 - six[rows * 6 - 1], 1.0 - drain.soc[rows - 1]);
+    assert!(by_model > 1e-3, "the mission draws charge: {by_model}");
+    assert!(
+        (by_model - by_drain).abs() < 1e-3 * by_drain,
+        "{by_model} vs {by_drain}"
+    );
+}

@@ -539,3 +539,58 @@ fn inductive_motors_under_every_method() {
         1e-3,
     );
 }
+
+#[test]
+fn battery_pwm_drives_shared_and_per_robot() {
+    use diffdrive::battery_load::{BatteryPwmDrive, LoadedBattery, OcvCurve};
+    let m = motor();
+    let shared = BatteryPwmDrive::from_motors(
+        chassis(1.5),
+        &m,
+        &m,
+        2e-6,
+        LoadedBattery::illustrative_two_cell(),
+    )
+    .unwrap();
+    let per_robot: Vec<BatteryPwmDrive> = (0..N)
+        .map(|n| {
+            let curve =
+                OcvCurve::new(&[0.0, 0.3, 1.0], &[5.0, 6.5 + 0.01 * n as f64, 8.0]).unwrap();
+            let battery =
+                LoadedBattery::new(curve, 0.01 + 0.001 * n as f64, 0.05 * n as f64).unwrap();
+            BatteryPwmDrive::from_motors(chassis(1.0 + 0.1 * n as f64), &m, &m, 2e-6, battery)
+                .unwrap()
+        })
+        .collect();
+    // Charges spread over [0, 1] (some lanes on different segments of their curves).
+    let x0: Vec<f64> = (0..N)
+        .flat_map(|n| {
+            let mut x = [0.0; 6];
+            x[..5].copy_from_slice(&states(5, 0.5)[n * 5..][..5]);
+            x[5] = n as f64 / (N - 1) as f64;
+            x
+        })
+        .collect();
+    let u: Vec<f64> = inputs(2, -140.0, 140.0)
+        .into_iter()
+        .map(|d| d.clamp(-100.0, 100.0))
+        .collect();
+    let dt = 0.5 * m.rk4_stability_limit().min(1e-3);
+    open(
+        "battery pwm rk4",
+        Rk4,
+        std::slice::from_ref(&shared),
+        &x0,
+        &u,
+        dt,
+    );
+    open(
+        "battery pwm euler",
+        Euler,
+        std::slice::from_ref(&shared),
+        &x0,
+        &u,
+        dt.min(1e-4),
+    );
+    open("battery pwm per-robot rk4", Rk4, &per_robot, &x0, &u, dt);
+}

@@ -57,14 +57,21 @@
 //! by side with the notes' constant-power figure `V · Ah / P̄` and the stiff-supply
 //! electrical figure of [`crate::energy`].
 //!
+//! [`BatteryPwmDrive`] is the same circuit inside the dynamics: the coupled PWM drive
+//! of notes §3 + §5 whose drivers switch the sagging `V_s`, with the state of charge
+//! as a sixth state, so a batched rollout integrates the battery with the robot.
+//!
 //! At a constant power `P` (W) the current is the smaller root of `R_b I² − V_oc I +
 //! P = 0`, so the terminal voltage is `V_t = (V_oc + √(V_oc² − 4 R_b P))/2` and the
 //! life is `T = (Q/P) ∫ V_t ds` hours ([`LoadedBattery::life_hours_at_power`]): the
 //! notes' `V · Ah / P` when `R_b = 0` and the curve is flat.
 
 use crate::battery::Battery;
+use crate::dynamics::{Chassis, CoupledDrive, CoupledParams, WheelDrive};
 use crate::error::{Error, Result, check};
 use crate::identification::strictly_increasing;
+use crate::integrate::{Dynamics, Input};
+use crate::lanes::{Gather, Real, SinCos};
 use crate::motor::DcMotor;
 
 /// Seconds per hour.
@@ -654,5 +661,174 @@ impl LoadedBattery {
             stiff_supply_energy: stiff_energy,
             brown_out,
         })
+    }
+}
+
+/// The coupled PWM drive (notes §3 + §5, as
+/// [`PwmCoupledDrive`](crate::dynamics::PwmCoupledDrive)) fed by a [`LoadedBattery`]:
+/// state `(x, y, ψ, ω_r, ω_l, s)` (m, m, rad, rad/s, rad/s, state of charge),
+/// input `(d_r, d_l)` (percent, in `[−100, 100]`).
+///
+/// At every evaluation the drivers' supply is the `V_s` of the
+/// [module docs](self#the-supply-the-pwm-drivers-see) at the current charge and wheel
+/// speeds, each wheel sees the notes' averaged voltage
+/// `f(d, ω) = V_s d/100 + K_s k_g ω (1 − |d|/100)` of that `V_s`, and
+/// `ṡ = −I/(3600 Q)`. With `R_b = 0` and a flat curve it is `PwmCoupledDrive` on a
+/// constant supply, plus the charge. Below `s = 0` the battery is past empty and the
+/// curve's first voltage holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatteryPwmDrive {
+    drive: CoupledDrive,
+    battery: LoadedBattery,
+    /// `K_s k_g` of the right and left motors, V·s/rad.
+    back_emf_per_speed: [f64; 2],
+    /// Armature resistances of the right and left motors, Ω.
+    resistance: [f64; 2],
+}
+
+impl BatteryPwmDrive {
+    /// Chassis, wheels and drivers from two motors (which may differ), each turning a
+    /// wheel of own inertia `hub_and_wheel_inertia` `J_hub + J_wheel` (kg·m², ≥ 0), both
+    /// drivers on `battery`.
+    ///
+    /// # Errors
+    /// As [`WheelDrive::from_motor`].
+    pub fn from_motors(
+        chassis: Chassis,
+        right_motor: &DcMotor,
+        left_motor: &DcMotor,
+        hub_and_wheel_inertia: f64,
+        battery: LoadedBattery,
+    ) -> Result<Self> {
+        let drive = CoupledDrive::new(
+            chassis,
+            WheelDrive::from_motor(right_motor, hub_and_wheel_inertia)?,
+            WheelDrive::from_motor(left_motor, hub_and_wheel_inertia)?,
+        );
+        Ok(Self {
+            drive,
+            battery,
+            back_emf_per_speed: [
+                right_motor.back_emf_per_speed(),
+                left_motor.back_emf_per_speed(),
+            ],
+            resistance: [right_motor.resistance(), left_motor.resistance()],
+        })
+    }
+    /// The voltage-driven model underneath.
+    pub fn drive(&self) -> &CoupledDrive {
+        &self.drive
+    }
+    /// The battery.
+    pub fn battery(&self) -> &LoadedBattery {
+        &self.battery
+    }
+    /// The supply at `state` (its wheel speeds and charge, clamped to `[0, 1]`) for
+    /// duties `input` (percent, clamped to ±100).
+    pub fn supply(&self, state: &[f64; 6], input: &[f64; 2]) -> Supply {
+        let p = Self::params::<f64>(&Gather::one(self));
+        let (supply, _) = sagging_supply(&p, state, input);
+        Supply {
+            open_circuit_voltage: self.battery.open_circuit_voltage(state[5]),
+            supply_voltage: supply[0],
+            current: supply[1],
+        }
+    }
+}
+
+/// Per-lane constants of [`BatteryPwmDrive`].
+#[derive(Debug, Clone, Copy)]
+pub struct BatteryPwmParams<'a, R> {
+    drive: CoupledParams<R>,
+    back_emf_per_speed: [R; 2],
+    conductance: [R; 2],
+    internal_resistance: R,
+    /// `1/(3600 Q)`, per A·s.
+    charge_rate: R,
+    /// The batteries of the lanes, whose curves are looked up lane by lane.
+    batteries: Gather<'a, BatteryPwmDrive>,
+}
+
+/// `([V_s, I], [e_r, e_l])` at the state's speeds and charge for duties `u`.
+#[inline(always)]
+fn sagging_supply<R: Real>(
+    p: &BatteryPwmParams<'_, R>,
+    x: &[R; 6],
+    u: &[R; 2],
+) -> ([R; 2], [R; 2]) {
+    let mut ocv = x[5];
+    for l in 0..R::LANES {
+        let s = x[5].lane(l);
+        ocv.set_lane(l, p.batteries.model(l).battery.ocv.voltage(s));
+    }
+    let speeds = [x[3], x[4]];
+    let mut duty = *u;
+    let mut emf = *u;
+    let (mut conductance, mut forcing) = (R::splat(0.0), R::splat(0.0));
+    for w in 0..2 {
+        duty[w] = u[w].clamp(-100.0, 100.0) / 100.0;
+        emf[w] = p.back_emf_per_speed[w] * speeds[w];
+        conductance += duty[w].abs() * p.conductance[w];
+        forcing += duty[w] * emf[w] * p.conductance[w];
+    }
+    let rb = p.internal_resistance;
+    let supply = (ocv + rb * forcing) / (R::splat(1.0) + rb * conductance);
+    let current = conductance * supply - forcing;
+    let mut e = emf;
+    for w in 0..2 {
+        e[w] = supply * duty[w] + emf[w] * (R::splat(1.0) - duty[w].abs());
+    }
+    ([supply, current], e)
+}
+
+impl Dynamics<6, 2> for BatteryPwmDrive {
+    const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi", "omega_r", "omega_l", "soc"];
+    const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad", "rad/s", "rad/s", "1"];
+    const INPUT_NAMES: &'static [&'static str] = &["d_r", "d_l"];
+    const INPUT_UNITS: &'static [&'static str] = &["%", "%"];
+    type Params<'a, R: Real> = BatteryPwmParams<'a, R>;
+    const HEADING: Option<usize> = Some(2);
+
+    #[inline(always)]
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> BatteryPwmParams<'a, R> {
+        BatteryPwmParams {
+            drive: CoupledDrive::params(&g.map(|m| &m.drive)),
+            back_emf_per_speed: [
+                g.get(|m| m.back_emf_per_speed[0]),
+                g.get(|m| m.back_emf_per_speed[1]),
+            ],
+            conductance: [
+                g.get(|m| 1.0 / m.resistance[0]),
+                g.get(|m| 1.0 / m.resistance[1]),
+            ],
+            internal_resistance: g.get(|m| m.battery.internal_resistance),
+            charge_rate: g.get(|m| 1.0 / (SECONDS_PER_HOUR * m.battery.capacity_amp_hours)),
+            batteries: *g,
+        }
+    }
+    /// The coupled derivative at the averaged voltages of the sagging supply, and
+    /// `ṡ = −I/(3600 Q)` (1/s).
+    #[inline(always)]
+    fn eval<R: Real>(
+        p: &BatteryPwmParams<'_, R>,
+        x: &[R; 6],
+        u: &[R; 2],
+        heading: &SinCos<R>,
+    ) -> [R; 6] {
+        let ([_, current], e) = sagging_supply(p, x, u);
+        let pose = [x[0], x[1], x[2], x[3], x[4]];
+        let d = CoupledDrive::eval(&p.drive, &pose, &e, heading);
+        [d[0], d[1], d[2], d[3], d[4], -current * p.charge_rate]
+    }
+    /// The drive's [`fastest_wheel_rate`](CoupledDrive::fastest_wheel_rate): as for
+    /// the stiff supply, full duty is the worst case, and the sag only lowers each
+    /// wheel's effective damping (the supply rises with the back-EMF it carries).
+    fn fastest_rate(&self) -> Option<f64> {
+        Some(self.drive.fastest_wheel_rate())
+    }
+    /// Both duty cycles must lie in `[−100, 100]` % (notes §3).
+    fn check_input(&self, input: &Input<2>) -> Result<()> {
+        check::in_range("right_duty", input[0], -100.0, 100.0)?;
+        check::in_range("left_duty", input[1], -100.0, 100.0).map(drop)
     }
 }
