@@ -680,6 +680,9 @@ impl LoadedBattery {
 pub struct BatteryPwmDrive {
     drive: CoupledDrive,
     battery: LoadedBattery,
+    chassis: Chassis,
+    motors: [DcMotor; 2],
+    hub_and_wheel_inertia: f64,
     /// `K_s k_g` of the right and left motors, V·s/rad.
     back_emf_per_speed: [f64; 2],
     /// Armature resistances of the right and left motors, Ω.
@@ -708,6 +711,9 @@ impl BatteryPwmDrive {
         Ok(Self {
             drive,
             battery,
+            chassis,
+            motors: [*right_motor, *left_motor],
+            hub_and_wheel_inertia,
             back_emf_per_speed: [
                 right_motor.back_emf_per_speed(),
                 left_motor.back_emf_per_speed(),
@@ -722,6 +728,22 @@ impl BatteryPwmDrive {
     /// The battery.
     pub fn battery(&self) -> &LoadedBattery {
         &self.battery
+    }
+    /// The chassis.
+    pub fn chassis(&self) -> &Chassis {
+        &self.chassis
+    }
+    /// The right wheel's motor.
+    pub fn right_motor(&self) -> &DcMotor {
+        &self.motors[0]
+    }
+    /// The left wheel's motor.
+    pub fn left_motor(&self) -> &DcMotor {
+        &self.motors[1]
+    }
+    /// Each wheel's own inertia `J_hub + J_wheel`, kg·m².
+    pub fn hub_and_wheel_inertia(&self) -> f64 {
+        self.hub_and_wheel_inertia
     }
     /// The supply at `state` (its wheel speeds and charge, clamped to `[0, 1]`) for
     /// duties `input` (percent, clamped to ±100).

@@ -17,6 +17,7 @@ mod kinematics;
 mod master_slave;
 mod model;
 mod motor;
+mod power;
 mod pwm;
 mod rollout;
 mod uav;
@@ -76,5 +77,6 @@ fn _diffdrive(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rollout::rollout, m)?)?;
     m.add_function(wrap_pyfunction!(rollout::rollout_closed_loop, m)?)?;
     analysis::register(m)?;
+    power::register(m)?;
     Ok(())
 }

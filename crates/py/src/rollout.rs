@@ -1404,6 +1404,8 @@ macro_rules! for_each_model {
         $callback!(crate::hand_point::PyHandPointUnicycle, 3, 2);
         $callback!(crate::uav::PyConstrainedUnicycle, 3, 2);
         $callback!(crate::uav::PyUavEmulator, 3, 1);
+        $callback!(crate::power::PyInductiveMotor, 2, 1);
+        $callback!(crate::power::PyBatteryPwmDrive, 6, 2);
     };
 }
 pub(crate) use for_each_model;
@@ -1490,3 +1492,23 @@ rollable_with_exact!(
 );
 model_class!(crate::uav::PyUavEmulator, diffdrive_core::uav::UavEmulator);
 rollable!(diffdrive_core::uav::UavEmulator, 3, 1, "UavEmulator");
+model_class!(
+    crate::power::PyInductiveMotor,
+    diffdrive_core::inductive_motor::InductiveMotor
+);
+rollable_with_exact!(
+    diffdrive_core::inductive_motor::InductiveMotor,
+    2,
+    1,
+    "InductiveMotor"
+);
+model_class!(
+    crate::power::PyBatteryPwmDrive,
+    diffdrive_core::battery_load::BatteryPwmDrive
+);
+rollable!(
+    diffdrive_core::battery_load::BatteryPwmDrive,
+    6,
+    2,
+    "BatteryPwmDrive"
+);

@@ -66,6 +66,13 @@ def all_models() -> list[Any]:
         orbit,
         diffdrive.GuidedUav(emulator=emulator, law=orbit),
         diffdrive.DormandPrince(rtol=1e-8, atol=1e-10, initial_step=1e-3),
+        diffdrive.InductiveMotor(motor=friction, inductance=1e-4),
+        diffdrive.OcvCurve.lithium_ion_cell(),
+        diffdrive.LoadedBattery.illustrative_two_cell(),
+        diffdrive.BatteryPwmDrive(
+            chassis=w2_model().chassis, right_motor=motor, left_motor=friction, hub_and_wheel_inertia=1e-5,
+            battery=diffdrive.LoadedBattery.flat(voltage=7.2, capacity_amp_hours=1.5, internal_resistance=0.1),
+        ),
     ]
 
 
@@ -82,6 +89,7 @@ def test_every_public_class_is_covered() -> None:
     # their repr shows the wrapped objects, which need not eval back; pickling,
     # copying and == are checked in test_soundness.py.
     wrappers = {"Model", "WheelSpeedCascade"}
+    results |= {"PwmRipple", "Supply", "BatteryDrain", "LifeComparison"}
     assert classes - results - wrappers == covered
 
 

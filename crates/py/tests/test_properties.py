@@ -1222,6 +1222,24 @@ EXAMPLES: dict[str, Callable[[], Any]] = {
         gain=0.02,
         limit=6.0,
     ),
+    "InductiveMotor": lambda: EXTENSION.InductiveMotor(motor=_motor(), inductance=1e-4),
+    "PwmRipple": lambda: EXTENSION.InductiveMotor(motor=_motor(), inductance=1e-4).pwm_ripple(
+        supply_voltage=7.2, duty=50.0, speed=3.0, switching_period=5e-5),
+    "OcvCurve": lambda: EXTENSION.OcvCurve.lithium_ion_cell(),
+    "LoadedBattery": lambda: EXTENSION.LoadedBattery.illustrative_two_cell(),
+    "Supply": lambda: EXTENSION.LoadedBattery.illustrative_two_cell().pwm_supply(
+        0.5, [(_motor(), 60.0, 10.0)]),
+    "BatteryDrain": lambda: EXTENSION.LoadedBattery.illustrative_two_cell().drain(
+        _motor(), _motor(), [0.0, 0.1], [[0.0, 0.0], [1.0, 1.0]], [[50.0, 40.0]]),
+    "LifeComparison": lambda: EXTENSION.LoadedBattery.illustrative_two_cell().drain(
+        _motor(), _motor(), [0.0, 0.1], [[0.0, 0.0], [1.0, 1.0]], [[50.0, 40.0]]
+    ).life(EXTENSION.Battery(voltage=7.4, capacity_amp_hours=1.5)),
+    "BatteryPwmDrive": lambda: EXTENSION.BatteryPwmDrive(
+        chassis=diffdrive.Chassis(mass=1.5, yaw_inertia=0.004, wheel_radius=0.03,
+                                  half_track=0.06),
+        right_motor=_motor(), hub_and_wheel_inertia=1e-5,
+        battery=EXTENSION.LoadedBattery.illustrative_two_cell(),
+    ),
 }
 
 

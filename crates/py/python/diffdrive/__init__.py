@@ -66,6 +66,18 @@ from ._diffdrive import (
     WheelGeometry,
 )
 
+# The inductive motor and the battery under load.
+from ._diffdrive import (
+    BatteryDrain,
+    BatteryPwmDrive,
+    InductiveMotor,
+    LifeComparison,
+    LoadedBattery,
+    OcvCurve,
+    PwmRipple,
+    Supply,
+)
+
 if TYPE_CHECKING:
     import control
 
@@ -117,6 +129,17 @@ __all__ = [
     "WheelDrive",
     "WheelGeometry",
     "WheelSpeedCascade",
+]
+
+__all__ += [
+    "BatteryDrain",
+    "BatteryPwmDrive",
+    "InductiveMotor",
+    "LifeComparison",
+    "LoadedBattery",
+    "OcvCurve",
+    "PwmRipple",
+    "Supply",
 ]
 
 

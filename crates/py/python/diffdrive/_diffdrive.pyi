@@ -1768,6 +1768,8 @@ _RolloutModel: TypeAlias = (
     | HandPointUnicycle
     | ConstrainedUnicycle
     | UavEmulator
+    | InductiveMotor
+    | BatteryPwmDrive
 )
 """A built-in model ``rollout`` accepts."""
 _Controller: TypeAlias = HandTracker | GuidedUav | WheelSpeedCascade
@@ -2479,3 +2481,404 @@ def largest_switching_period(
     """The largest switching period ``T_2 = command_period / n`` (whole n ≥ 1) whose
     ``check_pwm`` error stays within ``error_bound`` (rad/s, > 0), with its check.
     """
+
+# The inductive motor and the battery under load (crates/py/src/power.rs).
+__all__ += [
+    "InductiveMotor",
+    "PwmRipple",
+    "OcvCurve",
+    "LoadedBattery",
+    "Supply",
+    "BatteryDrain",
+    "LifeComparison",
+    "BatteryPwmDrive",
+]
+
+@final
+class InductiveMotor:
+    """A DC motor with gear head and armature inductance L: the second-order model the
+    notes drop in §2. State ``(i, omega)``: the armature current (A) and the
+    output-shaft speed (rad/s); input e, the terminal voltage (V)::
+
+        L di/dt = e - R i - K_e omega,   J domega/dt = K_t i - β omega
+
+    with K_e = K_s k_g (V·s/rad) and K_t = k_g K_i (N·m/A) at the output shaft and
+    J, β of ``motor``. Keyword arguments: ``motor`` (``DcMotor``: R, K_i, K_s, k_g,
+    inertias, friction) and ``inductance`` L (H, > 0; L = 0 is ``motor`` itself).
+    The electrical pole makes it stiff: RK4 needs dt below about 2.785 L/R.
+    """
+
+    STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
+    INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
+    def __new__(cls, *, motor: DcMotor, inductance: float) -> InductiveMotor: ...
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(self, state: _Vector, input: _Vector, dt: float, method: _Method = "rk4") -> tuple[float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
+    def first_order(self) -> DcMotor:
+        """The first-order motor (L = 0, notes eq. (8)) with the same constants."""
+    @property
+    def inductance(self) -> float:
+        """Armature inductance L, H."""
+    @property
+    def electrical_time_constant(self) -> float:
+        """Electrical time constant tau_e = L/R, s."""
+    @property
+    def mechanical_time_constant(self) -> float:
+        """Mechanical time constant tau_m = 1/(k2 + β/J), s (the first-order model's)."""
+    @property
+    def time_constant_ratio(self) -> float:
+        """tau_e / tau_m (dimensionless): the first-order model's step response is off by
+        about this fraction of the final speed; the poles are real below 1/4 (no
+        friction).
+        """
+    @property
+    def poles(self) -> tuple[complex, complex]:
+        """The two poles (1/s) as complex numbers, fastest first."""
+    @property
+    def has_real_poles(self) -> bool:
+        """Whether the poles are real (no overshoot from rest)."""
+    @property
+    def stiffness_ratio(self) -> float:
+        """|fast pole| / |slow pole| (dimensionless): about 1/time_constant_ratio."""
+    @property
+    def rk4_stability_limit(self) -> float:
+        """The largest stable RK4 step, s (set by the electrical pole)."""
+    def check_rk4_step(self, dt: float) -> float:
+        """``dt`` (s) if RK4 is stable at that step, else ``ParameterError``."""
+    def steady_state(self, voltage: float) -> tuple[float, float]:
+        """Steady ``(i, omega)`` (A, rad/s) at a constant terminal ``voltage`` (V)."""
+    def step_response(
+        self, *, voltage: float, time: float, initial_state: _Vector | None = None
+    ) -> tuple[float, float]:
+        """``(i, omega)`` (A, rad/s) at ``time`` (s, ≥ 0) after a step to ``voltage`` (V)
+        from ``initial_state`` ``(i0, omega0)`` (A, rad/s; ``None``, the default: at
+        rest): the closed form (2×2 matrix exponential). Keywords only.
+        """
+    def zoh_matrices(self, dt: float) -> tuple[_FloatArray, _FloatArray]:
+        """The exact zero-order-hold step ``x[k+1] = Phi x[k] + Gamma e[k]`` at ``dt`` (s):
+        ``(Phi, Gamma)`` as a 2×2 and a length-2 float64 array.
+        """
+    def pwm_ripple(self, *, supply_voltage: float, duty: float, speed: float, switching_period: float) -> PwmRipple:
+        """The armature current of switched PWM in its periodic steady state (the off
+        part shorts the winding; the back-EMF is frozen at ``speed``): supply
+        ``supply_voltage`` (V, > 0), ``duty`` (percent, in [-100, 100]), output-shaft
+        ``speed`` (rad/s) and ``switching_period`` T2 (s, > 0). Keywords only.
+        """
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
+@final
+class PwmRipple:
+    """The armature current of switched PWM in its periodic steady state (from
+    ``InductiveMotor.pwm_ripple``), A.
+    """
+
+    @property
+    def end_of_on(self) -> float:
+        """The current at the end of the on part of each period, A."""
+    @property
+    def end_of_off(self) -> float:
+        """The current at the end of the off part, A."""
+    @property
+    def peak_to_peak(self) -> float:
+        """Largest minus smallest current over a period, A."""
+    @property
+    def mean(self) -> float:
+        """The current averaged over a period, (d V_s/100 - K_e omega)/R, A."""
+    @property
+    def small_period_estimate(self) -> float:
+        """The small-period approximation V_s D (1 - D) T2 / L of the peak-to-peak, A."""
+
+@final
+class OcvCurve:
+    """Open-circuit voltage against state of charge: piecewise linear through points
+    ``soc`` (strictly increasing from exactly 0, empty, to exactly 1, full) and
+    ``voltage`` (V, > 0, non-decreasing: the voltage falls as the battery drains).
+    ``OcvCurve.lithium_ion_cell()`` is the published fit of Chen and Rincón-Mora
+    (IEEE Trans. Energy Conversion 21(2), 2006) for one lithium-ion cell.
+    """
+
+    def __new__(cls, *, soc: ArrayLike, voltage: ArrayLike) -> OcvCurve: ...
+    @staticmethod
+    def flat(voltage: float) -> OcvCurve:
+        """A flat curve at ``voltage`` (V, > 0): the notes' constant-voltage battery."""
+    @staticmethod
+    def lithium_ion_cell() -> OcvCurve:
+        """One lithium-ion cell (Chen and Rincón-Mora, 2006), sampled at 41 points within
+        5 mV of the published fit: 2.654 V empty, 4.103 V full.
+        """
+    def in_series(self, cells: float) -> OcvCurve:
+        """The curve of ``cells`` (> 0) identical cells in series."""
+    @property
+    def soc(self) -> tuple[float, ...]:
+        """The points' states of charge (dimensionless), a tuple."""
+    @property
+    def voltages(self) -> tuple[float, ...]:
+        """The points' open-circuit voltages (V), a tuple."""
+    @overload
+    def voltage(self, soc: float) -> float: ...
+    @overload
+    def voltage(self, soc: ArrayLike) -> float | _FloatArray:
+        """V_oc at state of charge ``soc`` (clamped to [0, 1]), V; element-wise."""
+    @property
+    def mean_voltage(self) -> float:
+        """The mean open-circuit voltage over a full discharge, V (times 3600 Q: the
+        stored energy in J).
+        """
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
+@final
+class LoadedBattery:
+    """A battery with internal resistance R_b and an open-circuit voltage V_oc(s) that
+    falls with the state of charge s (0 empty, 1 full)::
+
+        V_t = V_oc(s) - R_b I,   ds/dt = -I / (3600 Q)
+
+    Keyword arguments: ``ocv`` (``OcvCurve``), ``capacity_amp_hours`` Q (A·h, > 0),
+    ``internal_resistance`` R_b (Ω, ≥ 0; default 0).
+    """
+
+    def __new__(cls, *, ocv: OcvCurve, capacity_amp_hours: float, internal_resistance: float = 0.0) -> LoadedBattery: ...
+    @staticmethod
+    def flat(*, voltage: float, capacity_amp_hours: float, internal_resistance: float = 0.0) -> LoadedBattery:
+        """The notes' battery of rated ``voltage`` (V, > 0) and ``capacity_amp_hours``
+        (A·h, > 0), flat, with ``internal_resistance`` (Ω, ≥ 0).
+        """
+    @staticmethod
+    def illustrative_two_cell() -> LoadedBattery:
+        """Two lithium-ion cells in series (5.3–8.2 V), 1.5 A·h, R_b = 0.15 Ω.
+        **Illustrative**: a pack of its kind, not a datasheet.
+        """
+    @property
+    def ocv(self) -> OcvCurve:
+        """The open-circuit curve."""
+    @property
+    def capacity_amp_hours(self) -> float:
+        """Capacity Q, A·h."""
+    @property
+    def internal_resistance(self) -> float:
+        """Internal resistance R_b, Ω."""
+    @overload
+    def open_circuit_voltage(self, soc: float) -> float: ...
+    @overload
+    def open_circuit_voltage(self, soc: ArrayLike) -> float | _FloatArray:
+        """V_oc at state of charge ``soc`` (clamped to [0, 1]), V; element-wise."""
+    @overload
+    def terminal_voltage(self, soc: float, current: float) -> float: ...
+    @overload
+    def terminal_voltage(self, soc: ArrayLike, current: ArrayLike) -> float | _FloatArray:
+        """Terminal voltage V_oc(soc) - R_b current (V) at state of charge ``soc`` while
+        drawing ``current`` (A); element-wise.
+        """
+    def pwm_supply(self, soc: float, loads: Sequence[tuple[DcMotor, float, float]]) -> Supply:
+        """The supply V_s the PWM drivers see and the battery current at state of charge
+        ``soc`` (in [0, 1]) with ``loads``, a sequence of ``(motor, duty, speed)``
+        (``DcMotor``, percent, rad/s)::
+
+            V_s = (V_oc + R_b Σ d_k e_k / R_k) / (1 + R_b Σ |d_k| / R_k)
+
+        with d_k = duty/100 and e_k = K_s k_g omega_k.
+        """
+    def current_for_power(self, soc: float, power_watts: float) -> float:
+        """The current (A) that delivers ``power_watts`` (W, ≥ 0) at the terminals at
+        state of charge ``soc``: the smaller root of R_b I² - V_oc I + P = 0.
+        """
+    def life_hours_at_power(self, power_watts: float, cutoff_voltage: float = 0.0) -> float:
+        """Life (hours) from full charge at a constant terminal power ``power_watts``
+        (W, > 0) until the terminal voltage falls below ``cutoff_voltage`` (V, ≥ 0;
+        default 0) or the power can no longer be delivered. Flat and without
+        resistance: the notes' V · Ah / P.
+        """
+    def drain(
+        self,
+        right_motor: DcMotor,
+        left_motor: DcMotor,
+        times: ArrayLike,
+        speeds: ArrayLike,
+        duties: ArrayLike,
+        initial_soc: float = 1.0,
+        brown_out_voltage: float = 0.0,
+    ) -> BatteryDrain:
+        """The battery along a trajectory of a PWM-driven robot: ``times`` (s, strictly
+        increasing, n ≥ 2), output-shaft ``speeds`` (n, 2) ``(omega_r, omega_l)``
+        (rad/s), ``duties`` (n - 1, 2) (percent, held over each step), the motors
+        ``right_motor`` and ``left_motor``, ``initial_soc`` (in [0, 1]; default 1) and
+        ``brown_out_voltage`` (V, ≥ 0; default 0): the supply along the way, the charge
+        used and the first sample below the brown-out voltage.
+        """
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
+@final
+class Supply:
+    """The supply of the PWM drivers at one instant (from ``LoadedBattery.pwm_supply``
+    and ``BatteryPwmDrive.supply``).
+    """
+
+    @property
+    def open_circuit_voltage(self) -> float:
+        """Open-circuit voltage V_oc(s), V."""
+    @property
+    def supply_voltage(self) -> float:
+        """The terminal voltage the drivers switch, V_s, V."""
+    @property
+    def current(self) -> float:
+        """Battery current, A (negative when the wheels return energy)."""
+    @property
+    def sag(self) -> float:
+        """The sag V_oc - V_s = R_b I, V."""
+    @property
+    def power(self) -> float:
+        """Power at the terminals V_s I, W."""
+
+@final
+class BatteryDrain:
+    """A battery's state along a trajectory (from ``LoadedBattery.drain``): arrays over
+    the n samples (``soc``) or the n - 1 steps (``supply_start``, ``supply_end``,
+    ``current_start``, ``current_end``, each with that step's duties held).
+    """
+
+    @property
+    def times(self) -> _FloatArray:
+        """Sample times, s (n)."""
+    @property
+    def soc(self) -> _FloatArray:
+        """State of charge at each sample (n)."""
+    @property
+    def supply_start(self) -> _FloatArray:
+        """Supply voltage V_s at the start of each step, V (n - 1)."""
+    @property
+    def supply_end(self) -> _FloatArray:
+        """Supply voltage V_s at the end of each step, V (n - 1)."""
+    @property
+    def current_start(self) -> _FloatArray:
+        """Battery current at the start of each step, A (n - 1)."""
+    @property
+    def current_end(self) -> _FloatArray:
+        """Battery current at the end of each step, A (n - 1)."""
+    @property
+    def charge_amp_hours(self) -> float:
+        """Charge drawn, A·h."""
+    @property
+    def energy(self) -> float:
+        """Energy delivered at the terminals, J."""
+    @property
+    def stiff_supply_energy(self) -> float:
+        """Energy the same duties would draw from a stiff supply at the starting V_oc, J."""
+    @property
+    def min_supply_voltage(self) -> float:
+        """Lowest supply voltage along the trajectory, V."""
+    @property
+    def mean_current(self) -> float:
+        """Mean battery current, A."""
+    @property
+    def brown_out_index(self) -> int | None:
+        """Index of the first sample whose supply fell below the brown-out voltage, or
+        ``None``.
+        """
+    @property
+    def brown_out_time(self) -> float | None:
+        """Time of that sample, s, or ``None``."""
+    def life(self, rated: Battery) -> LifeComparison:
+        """Battery life (hours) of the mission repeated, three ways: the notes'
+        V · Ah / P̄ with ``rated`` (``Battery``), the stiff-supply figure, and the
+        charge with the supply sagging.
+        """
+
+@final
+class LifeComparison:
+    """Battery life of a repeated mission, hours, three ways (from
+    ``BatteryDrain.life``).
+    """
+
+    @property
+    def constant_power(self) -> float:
+        """The notes' V · Ah / P̄ with the mission's mean terminal power, h."""
+    @property
+    def stiff_supply(self) -> float:
+        """The same with the power the duties draw from a stiff supply (no sag), h."""
+    @property
+    def charge(self) -> float:
+        """From the charge, with the supply sagging, h."""
+
+@final
+class BatteryPwmDrive:
+    """The coupled PWM drive (as ``PwmCoupledDrive``) fed by a ``LoadedBattery``: state
+    ``(x, y, psi, omega_r, omega_l, soc)`` (m, m, rad, rad/s, rad/s, state of charge),
+    input the duty cycles ``(d_r, d_l)`` (percent, in [-100, 100]). The drivers
+    switch the sagging supply V_s of ``LoadedBattery.pwm_supply`` and
+    dsoc/dt = -I / (3600 Q). Keyword arguments: ``chassis``, ``right_motor``,
+    ``left_motor`` (default ``right_motor``), ``hub_and_wheel_inertia`` (kg·m², ≥ 0)
+    and ``battery``.
+    """
+
+    STATE_SIZE: Final[int]
+    """Number of states nx: the length of ``state``."""
+    INPUT_SIZE: Final[int]
+    """Number of inputs nu: the length of ``input``."""
+    def __new__(
+        cls,
+        *,
+        chassis: Chassis,
+        right_motor: DcMotor,
+        left_motor: DcMotor | None = None,
+        hub_and_wheel_inertia: float,
+        battery: LoadedBattery,
+    ) -> BatteryPwmDrive: ...
+    def derivative(self, state: _Vector, input: _Vector) -> tuple[float, float, float, float, float, float]:
+        """Time derivative ``f(state, input)`` of the state: ``state`` and ``input``
+        are sequences of ``STATE_SIZE`` and ``INPUT_SIZE`` reals in the units
+        the class docstring gives; returns a tuple of ``STATE_SIZE`` floats,
+        state units per second.
+        """
+    def step(
+        self, state: _Vector, input: _Vector, dt: float, method: Literal["rk4", "euler"] = "rk4"
+    ) -> tuple[float, float, float, float, float, float]:
+        """The state after ``dt`` seconds (> 0) with ``input`` held constant
+        (zero-order hold), as a tuple of ``STATE_SIZE`` floats, by ``method``:
+        ``"rk4"`` (default), ``"euler"``, or ``"exact"`` (the closed form, where
+        the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
+        for a wrong length or an unknown or unavailable ``method``.
+        """
+    @property
+    def drive(self) -> CoupledDrive:
+        """The voltage-driven model underneath."""
+    @property
+    def battery(self) -> LoadedBattery:
+        """The battery."""
+    @property
+    def chassis(self) -> Chassis:
+        """The chassis."""
+    @property
+    def right_motor(self) -> DcMotor:
+        """The right wheel's motor."""
+    @property
+    def left_motor(self) -> DcMotor:
+        """The left wheel's motor."""
+    @property
+    def hub_and_wheel_inertia(self) -> float:
+        """Each wheel's own inertia J_hub + J_wheel, kg·m²."""
+    def supply(self, state: _Vector, input: _Vector) -> Supply:
+        """The supply at ``state`` (6 values; the charge clamped to [0, 1]) for duties
+        ``input`` (percent, clamped to ±100).
+        """
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
+
