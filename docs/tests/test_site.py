@@ -163,7 +163,8 @@ def test_landing_page_renders(browser: Browser, tmp_path: Path) -> None:
     assert browser.evaluate("document.querySelector('h1').textContent").startswith("diffdrive")
     # The table of contents links every guide, and the rustdoc link resolves.
     links = browser.evaluate("Array.from(document.querySelectorAll('a')).map(a => a.getAttribute('href'))")
-    for guide in ("motor", "pwm", "battery", "dynamics", "kinematics", "master-slave", "hand-point", "uav"):
+    for guide in ("motor", "pwm", "battery", "dynamics", "kinematics", "master-slave", "hand-point", "uav",
+                  "inductive-motor", "battery-load"):
         assert f"guide/{guide}.html" in links, guide
     assert "rustdoc/diffdrive/index.html" in links
     assert (SITE / "rustdoc" / "diffdrive" / "index.html").exists()
