@@ -36,8 +36,9 @@
 //!   and the largest gap between the two speeds is `ε` of the final speed to leading
 //!   order (the tests check the gap against `ε` and its first-order convergence as
 //!   `L → 0`). So the first-order model is adequate when `ε` is below the accuracy
-//!   wanted (`ε ≈ 10⁻³` for the preset: 0.1 %), and it is wrong in kind when
-//!   `ε > 1/4` (the speed then overshoots; no first-order model does).
+//!   wanted (`ε ≈ 1.1·10⁻³` for the preset motor with 100 µH: 0.1 %), and it is
+//!   wrong in kind when `ε > 1/4` (the speed then overshoots; no first-order model
+//!   does).
 //!
 //! # Stiffness and the RK4 step
 //! The stiffness ratio, fast pole over slow, is about `1/ε`. An explicit method must
