@@ -13,6 +13,11 @@ use std::path::Path;
 use diffdrive::adaptive::{DormandPrince, Solution};
 use diffdrive::batch::{Compiled, Method};
 use diffdrive::battery::{Battery, RollingResistance};
+use diffdrive::battery_load::{
+    BatteryDrain, BatteryPwmDrive, BatteryPwmParams, BrownOut, LifeComparison, LoadedBattery,
+    OcvCurve, PwmLoad, Supply,
+};
+use diffdrive::inductive_motor::{InductiveMotor, InductiveParams, PwmRipple};
 use diffdrive::cascade::WheelSpeedCascade;
 use diffdrive::dynamics::{
     Chassis, CoupledDrive, CoupledParams, PwmCoupledDrive, PwmCoupledParams, WheelDrive,
@@ -72,6 +77,20 @@ send_sync!(
     // battery
     Battery,
     RollingResistance,
+    // battery_load
+    BatteryDrain,
+    BatteryPwmDrive,
+    BatteryPwmParams<'static, Lanes<8>>,
+    BrownOut,
+    LifeComparison,
+    LoadedBattery,
+    OcvCurve,
+    PwmLoad,
+    Supply,
+    // inductive_motor
+    InductiveMotor,
+    InductiveParams<Lanes<8>>,
+    PwmRipple,
     // dynamics
     Chassis,
     CoupledDrive,
