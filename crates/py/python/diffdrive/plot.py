@@ -107,6 +107,11 @@ SIGNALS: dict[str, tuple[tuple[Signal, ...], tuple[Signal, ...]]] = {
         (Signal("s", "$s$", "m"), Signal("omega_r", r"$\omega_r$", "rad/s")),
         (Signal("e_r", "$e_r$", "V"),),
     ),
+    "InductiveMotor": ((Signal("i", "$i$", "A"),) + _OMEGA, (Signal("e", "$e$", "V"),)),
+    "BatteryPwmDrive": (
+        _POSE + _WHEELS + (Signal("soc", "$s$", "1"),),
+        (Signal("d_r", "$d_r$", "%"), Signal("d_l", "$d_l$", "%")),
+    ),
 }
 
 # Without a model, the state columns are read by count: 3 a pose, 5 a coupled drive.
