@@ -2,7 +2,8 @@
 //! `OcvCurve`, `LoadedBattery`, `BatteryPwmDrive` and their result objects.
 
 use diffdrive_core::battery_load::{
-    BatteryDrain, BatteryPwmDrive, LifeComparison, LoadedBattery, OcvCurve, PwmLoad, Supply,
+    BatteryDrain, BatteryPwmDrive, BrownOut, LifeComparison, LoadedBattery, OcvCurve, PwmLoad,
+    Supply,
 };
 use diffdrive_core::inductive_motor::{InductiveMotor, PwmRipple};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
@@ -29,7 +30,117 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyBatteryDrain>()?;
     m.add_class::<PyLifeComparison>()?;
     m.add_class::<PyBatteryPwmDrive>()?;
+    m.add_function(wrap_pyfunction!(_restore_power_result, m)?)?;
     Ok(())
+}
+
+/// `(restore, (class name, state))` for `__reduce__`: what `pickle` and `copy` call
+/// to rebuild a result object of this module.
+fn reduce<'py>(
+    py: Python<'py>,
+    name: &'static str,
+    state: Bound<'py, PyTuple>,
+) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+    let restore = py
+        .import(pyo3::intern!(py, "diffdrive._diffdrive"))?
+        .getattr(pyo3::intern!(py, "_restore_power_result"))?;
+    Ok((restore, (name, state)))
+}
+
+type SupplyState = (f64, f64, f64);
+
+fn supply_state(s: &Supply) -> SupplyState {
+    (s.open_circuit_voltage, s.supply_voltage, s.current)
+}
+
+fn supply_from((open_circuit_voltage, supply_voltage, current): SupplyState) -> Supply {
+    Supply {
+        open_circuit_voltage,
+        supply_voltage,
+        current,
+    }
+}
+
+type DrainState = (
+    Vec<f64>,
+    f64,
+    Vec<f64>,
+    Vec<SupplyState>,
+    Vec<SupplyState>,
+    f64,
+    f64,
+    f64,
+    Option<(usize, f64, f64)>,
+);
+
+/// Rebuild a result object of the inductive-motor and battery classes from
+/// `__reduce__`'s `(class, state)`: what `pickle`, `copy.copy` and `copy.deepcopy`
+/// call. Not meant to be called directly.
+#[pyfunction]
+fn _restore_power_result(
+    py: Python<'_>,
+    name: &str,
+    state: &Bound<'_, PyTuple>,
+) -> PyResult<Py<PyAny>> {
+    let object = match name {
+        "PwmRipple" => {
+            let (end_of_on, end_of_off, peak_to_peak, mean, small_period_estimate) =
+                state.extract()?;
+            Bound::new(
+                py,
+                PyPwmRipple(PwmRipple {
+                    end_of_on,
+                    end_of_off,
+                    peak_to_peak,
+                    mean,
+                    small_period_estimate,
+                }),
+            )?
+            .into_any()
+        }
+        "Supply" => Bound::new(py, PySupply(supply_from(state.extract()?)))?.into_any(),
+        "LifeComparison" => {
+            let (constant_power, stiff_supply, charge) = state.extract()?;
+            Bound::new(
+                py,
+                PyLifeComparison(LifeComparison {
+                    constant_power,
+                    stiff_supply,
+                    charge,
+                }),
+            )?
+            .into_any()
+        }
+        "BatteryDrain" => {
+            let (times, capacity, soc, start, end, charge, energy, stiff, brown_out): DrainState =
+                state.extract()?;
+            Bound::new(
+                py,
+                PyBatteryDrain(BatteryDrain {
+                    times,
+                    capacity_amp_hours: capacity,
+                    soc,
+                    start: start.into_iter().map(supply_from).collect(),
+                    end: end.into_iter().map(supply_from).collect(),
+                    charge_amp_hours: charge,
+                    energy,
+                    stiff_supply_energy: stiff,
+                    brown_out: brown_out.map(|(index, time, supply_voltage)| BrownOut {
+                        index,
+                        time,
+                        supply_voltage,
+                    }),
+                }),
+            )?
+            .into_any()
+        }
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "`name`: {name:?} is not a diffdrive power result class"
+            )));
+        }
+    };
+    Ok(object.unbind())
 }
 
 /// A real argument named `name` (its errors name it).
@@ -258,8 +369,8 @@ frozen_class!(PyInductiveMotor, dynamics(2, 1, step_with_exact) {
 
 /// The armature current of switched PWM in its periodic steady state (from
 /// ``InductiveMotor.pwm_ripple``), A.
-#[pyclass(frozen, module = "diffdrive", name = "PwmRipple")]
-#[derive(Debug, Clone, Copy)]
+#[pyclass(frozen, eq, module = "diffdrive", name = "PwmRipple")]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyPwmRipple(pub PwmRipple);
 
 #[pymethods]
@@ -288,6 +399,18 @@ impl PyPwmRipple {
     #[getter]
     fn small_period_estimate(&self) -> f64 {
         self.0.small_period_estimate
+    }
+    /// Pickling (and `copy`): rebuilt from its fields.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+        let r = &self.0;
+        let state = PyTuple::new(
+            py,
+            [r.end_of_on, r.end_of_off, r.peak_to_peak, r.mean, r.small_period_estimate],
+        )?;
+        reduce(py, "PwmRipple", state)
     }
     fn __repr__(&self) -> String {
         let r = &self.0;
@@ -561,8 +684,8 @@ frozen_class!(PyLoadedBattery {
 
 /// The supply of the PWM drivers at one instant (from ``LoadedBattery.pwm_supply``
 /// and ``BatteryPwmDrive.supply``).
-#[pyclass(frozen, module = "diffdrive", name = "Supply")]
-#[derive(Debug, Clone, Copy)]
+#[pyclass(frozen, eq, module = "diffdrive", name = "Supply")]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PySupply(pub Supply);
 
 #[pymethods]
@@ -592,6 +715,14 @@ impl PySupply {
     fn power(&self) -> f64 {
         self.0.power()
     }
+    /// Pickling (and `copy`): rebuilt from its fields.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+        let (a, b, c) = supply_state(&self.0);
+        reduce(py, "Supply", PyTuple::new(py, [a, b, c])?)
+    }
     fn __repr__(&self) -> String {
         format!(
             "Supply(open_circuit_voltage={}, supply_voltage={}, current={})",
@@ -603,8 +734,8 @@ impl PySupply {
 /// A battery's state along a trajectory (from ``LoadedBattery.drain``): arrays over
 /// the n samples (``soc``) or the n - 1 steps (``supply_start``, ``supply_end``,
 /// ``current_start``, ``current_end``, each with that step's duties held).
-#[pyclass(frozen, module = "diffdrive", name = "BatteryDrain")]
-#[derive(Debug, Clone)]
+#[pyclass(frozen, eq, module = "diffdrive", name = "BatteryDrain")]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PyBatteryDrain(pub BatteryDrain);
 
 impl PyBatteryDrain {
@@ -694,6 +825,26 @@ impl PyBatteryDrain {
             self.0.life(&rated.get().0).map_err(CoreError)?,
         ))
     }
+    /// Pickling (and `copy`): rebuilt from its fields.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+        let d = &self.0;
+        let state: DrainState = (
+            d.times.clone(),
+            d.capacity_amp_hours,
+            d.soc.clone(),
+            d.start.iter().map(supply_state).collect(),
+            d.end.iter().map(supply_state).collect(),
+            d.charge_amp_hours,
+            d.energy,
+            d.stiff_supply_energy,
+            d.brown_out.map(|b| (b.index, b.time, b.supply_voltage)),
+        );
+        let state = state.into_pyobject(py)?;
+        reduce(py, "BatteryDrain", state)
+    }
     fn __repr__(&self) -> String {
         format!(
             "BatteryDrain(samples={}, charge_amp_hours={}, min_supply_voltage={}, \
@@ -708,8 +859,8 @@ impl PyBatteryDrain {
 
 /// Battery life of a repeated mission, hours, three ways (from
 /// ``BatteryDrain.life``).
-#[pyclass(frozen, module = "diffdrive", name = "LifeComparison")]
-#[derive(Debug, Clone, Copy)]
+#[pyclass(frozen, eq, module = "diffdrive", name = "LifeComparison")]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyLifeComparison(pub LifeComparison);
 
 #[pymethods]
@@ -728,6 +879,15 @@ impl PyLifeComparison {
     #[getter]
     fn charge(&self) -> f64 {
         self.0.charge
+    }
+    /// Pickling (and `copy`): rebuilt from its fields.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+        let l = &self.0;
+        let state = PyTuple::new(py, [l.constant_power, l.stiff_supply, l.charge])?;
+        reduce(py, "LifeComparison", state)
     }
     fn __repr__(&self) -> String {
         format!(

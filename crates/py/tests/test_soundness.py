@@ -220,7 +220,15 @@ def _instances() -> dict[str, Any]:
         "PwmComparison": diffdrive.compare_pwm(pwm, waveform, 0.0, [50.0, 20.0]),
         "PwmCheck": diffdrive.check_pwm(pwm, waveform, 0.0, [50.0, 20.0]),
         "SaturationReport": report,
+        "PwmRipple": diffdrive.InductiveMotor(motor=motor, inductance=1e-4).pwm_ripple(
+            supply_voltage=7.2, duty=50.0, speed=3.0, switching_period=5e-5),
+        "Supply": diffdrive.LoadedBattery.illustrative_two_cell().pwm_supply(0.5, [(motor, 60.0, 10.0)]),
     }
+    drain = diffdrive.LoadedBattery.illustrative_two_cell().drain(
+        motor, motor, t, 0.2 * states[:, 3:5], np.full((n - 1, 2), 60.0), brown_out_voltage=7.9)
+    assert drain.brown_out_index is not None, "the instance carries a brown-out to round-trip"
+    found["BatteryDrain"] = drain
+    found["LifeComparison"] = drain.life(battery)
     # Model classes: the model suite's instances, one of each.
     for model in all_models():
         found.setdefault(type(model).__name__, model)

@@ -2492,6 +2492,7 @@ __all__ += [
     "BatteryDrain",
     "LifeComparison",
     "BatteryPwmDrive",
+    "_restore_power_result",
 ]
 
 @final
@@ -2601,6 +2602,7 @@ class PwmRipple:
     @property
     def small_period_estimate(self) -> float:
         """The small-period approximation V_s D (1 - D) T2 / L of the peak-to-peak, A."""
+    def __eq__(self, value: object, /) -> bool: ...
 
 @final
 class OcvCurve:
@@ -2746,6 +2748,7 @@ class Supply:
     @property
     def power(self) -> float:
         """Power at the terminals V_s I, W."""
+    def __eq__(self, value: object, /) -> bool: ...
 
 @final
 class BatteryDrain:
@@ -2800,6 +2803,7 @@ class BatteryDrain:
         V · Ah / P̄ with ``rated`` (``Battery``), the stiff-supply figure, and the
         charge with the supply sagging.
         """
+    def __eq__(self, value: object, /) -> bool: ...
 
 @final
 class LifeComparison:
@@ -2816,6 +2820,7 @@ class LifeComparison:
     @property
     def charge(self) -> float:
         """From the charge, with the supply sagging, h."""
+    def __eq__(self, value: object, /) -> bool: ...
 
 @final
 class BatteryPwmDrive:
@@ -2882,3 +2887,8 @@ class BatteryPwmDrive:
     def __hash__(self) -> int: ...
     def __getnewargs_ex__(self) -> tuple[tuple[()], dict[str, Any]]: ...
 
+def _restore_power_result(name: str, state: tuple[Any, ...]) -> Any:
+    """Rebuild a result object of the inductive-motor and battery classes from
+    `__reduce__`'s `(class, state)`: what `pickle`, `copy.copy` and `copy.deepcopy`
+    call. Not meant to be called directly.
+    """
