@@ -408,7 +408,13 @@ impl PyPwmRipple {
         let r = &self.0;
         let state = PyTuple::new(
             py,
-            [r.end_of_on, r.end_of_off, r.peak_to_peak, r.mean, r.small_period_estimate],
+            [
+                r.end_of_on,
+                r.end_of_off,
+                r.peak_to_peak,
+                r.mean,
+                r.small_period_estimate,
+            ],
         )?;
         reduce(py, "PwmRipple", state)
     }
