@@ -2527,6 +2527,26 @@ class InductiveMotor:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     def first_order(self) -> DcMotor:
         """The first-order motor (L = 0, notes eq. (8)) with the same constants."""
     @property
@@ -2861,6 +2881,26 @@ class BatteryPwmDrive:
         the model has one). ``ParameterError`` for a bad ``dt``; ``ValueError``
         for a wrong length or an unknown or unavailable ``method``.
         """
+    def linearize(self, state: ArrayLike, input: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The Jacobians ``(A, B) = (df/dx, df/du)`` at ``state`` and ``input``, exact
+        (forward-mode dual numbers through the same definition the rollouts
+        integrate; central differences only where the model reads a measured
+        table): float64 arrays (nx, nx) and (nx, nu), or (N, nx, nx) and
+        (N, nx, nu) for states (N, nx) (the input (nu,) shared or (N, nu)).
+        ``to_statespace(A, B)`` makes a ``control.StateSpace`` of them.
+        """
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components, in order (e.g. ``("x", "y", "psi")``)."""
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """SI units of the state components, in order (e.g. ``("m", "m", "rad")``)."""
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the input components, in order (e.g. ``("v", "omega")``)."""
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     @property
     def drive(self) -> CoupledDrive:
         """The voltage-driven model underneath."""
