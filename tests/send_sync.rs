@@ -17,7 +17,6 @@ use diffdrive::battery_load::{
     BatteryDrain, BatteryPwmDrive, BatteryPwmParams, BrownOut, LifeComparison, LoadedBattery,
     OcvCurve, PwmLoad, Supply,
 };
-use diffdrive::inductive_motor::{InductiveMotor, InductiveParams, PwmRipple};
 use diffdrive::cascade::WheelSpeedCascade;
 use diffdrive::dynamics::{
     Chassis, CoupledDrive, CoupledParams, PwmCoupledDrive, PwmCoupledParams, WheelDrive,
@@ -27,6 +26,7 @@ use diffdrive::hand_point::{
     CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandTracker,
 };
 use diffdrive::identification::{DeadBand, Estimate, MotorFit, SpeedCalibration, SpeedSaturation};
+use diffdrive::inductive_motor::{InductiveMotor, InductiveParams, PwmRipple};
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::lanes::{Gather, LaneMask, Lanes, SinCos};
 use diffdrive::linearize::{Dual, Linearization};
