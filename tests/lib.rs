@@ -1,6 +1,7 @@
 //! Integration tests of the public API, one module per model family.
 mod adaptive;
 mod battery;
+mod battery_load;
 mod calibration;
 mod cascade;
 mod dynamics;
@@ -9,6 +10,7 @@ mod every_model;
 mod fuzz_regressions;
 mod hand_point;
 mod identification;
+mod inductive_motor;
 mod kinematics;
 mod limits;
 mod master_slave;

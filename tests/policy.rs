@@ -512,6 +512,30 @@ fn every_model_linearises_exactly_and_names_its_states() {
         &[9.0, 7.0],
         true,
     );
+    let inductive =
+        diffdrive::inductive_motor::InductiveMotor::new(DcMotorParams::illustrative_soccer(), 1e-4)
+            .unwrap();
+    check("inductive motor", &inductive, &[0.3, 40.0], &[3.0], true);
+    let on_battery = diffdrive::battery_load::BatteryPwmDrive::from_motors(
+        chassis,
+        &m,
+        &m,
+        2e-6,
+        diffdrive::battery_load::LoadedBattery::illustrative_two_cell(),
+    )
+    .unwrap();
+    check(
+        "battery pwm drive",
+        &on_battery,
+        &[0.1, 0.2, 0.3, 20.0, 15.0, 0.8],
+        &[40.0, -20.0],
+        diffdrive::linearize::linearize(
+            &on_battery,
+            &State::<6>::from_column_slice(&[0.1, 0.2, 0.3, 20.0, 15.0, 0.8]),
+            &Input::<2>::new(40.0, -20.0),
+        )
+        .exact,
+    );
     // The UAV emulator's command goes through a measured table lane by lane: no
     // dual-number derivative, so central differences, and it says so.
     let map = SpeedMap::from_gains(430.0, 28.8, 2.0, 7.2, 41).unwrap();

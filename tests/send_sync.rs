@@ -13,6 +13,10 @@ use std::path::Path;
 use diffdrive::adaptive::{DormandPrince, Solution};
 use diffdrive::batch::{Compiled, Method};
 use diffdrive::battery::{Battery, RollingResistance};
+use diffdrive::battery_load::{
+    BatteryDrain, BatteryPwmDrive, BatteryPwmParams, BrownOut, LifeComparison, LoadedBattery,
+    OcvCurve, PwmLoad, Supply,
+};
 use diffdrive::calibration::{
     CalibrationRun, WheelCalibration, WheelFit, WheelKinematics, WheelKinematicsParams,
 };
@@ -25,6 +29,7 @@ use diffdrive::hand_point::{
     CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandTracker,
 };
 use diffdrive::identification::{DeadBand, Estimate, MotorFit, SpeedCalibration, SpeedSaturation};
+use diffdrive::inductive_motor::{InductiveMotor, InductiveParams, PwmRipple};
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::lanes::{Gather, LaneMask, Lanes, SinCos};
 use diffdrive::limits::{AxisLimits, CommandLimiter, Limited};
@@ -88,6 +93,20 @@ send_sync!(
     // battery
     Battery,
     RollingResistance,
+    // battery_load
+    BatteryDrain,
+    BatteryPwmDrive,
+    BatteryPwmParams<'static, Lanes<8>>,
+    BrownOut,
+    LifeComparison,
+    LoadedBattery,
+    OcvCurve,
+    PwmLoad,
+    Supply,
+    // inductive_motor
+    InductiveMotor,
+    InductiveParams<Lanes<8>>,
+    PwmRipple,
     // dynamics
     Chassis,
     CoupledDrive,

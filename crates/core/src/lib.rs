@@ -8,8 +8,10 @@
 //! | notes | module |
 //! |---|---|
 //! | §2 DC motor with gear head, wheel-load inertia | [`motor`] |
+//! | §2 without neglecting the armature inductance | [`inductive_motor`] |
 //! | §3 pulse-width modulation | [`pwm`] |
 //! | §4 batteries | [`battery`] |
+//! | §4 with internal resistance, a falling open-circuit voltage and brown-out | [`battery_load`] |
 //! | §5 rigid-body dynamics | [`dynamics`] |
 //! | §6 kinematics and linearisation | [`kinematics`] |
 //! | §7 master-slave wheels | [`master_slave`] |
@@ -30,6 +32,7 @@
 pub mod adaptive;
 pub mod batch;
 pub mod battery;
+pub mod battery_load;
 pub mod calibration;
 pub mod cascade;
 pub mod dynamics;
@@ -37,6 +40,7 @@ pub mod energy;
 pub mod error;
 pub mod hand_point;
 pub mod identification;
+pub mod inductive_motor;
 pub mod integrate;
 pub mod kinematics;
 pub mod lanes;

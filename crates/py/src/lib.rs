@@ -20,6 +20,7 @@ mod master_slave;
 mod model;
 mod motor;
 mod odometry;
+mod power;
 mod pwm;
 mod rollout;
 mod uav;
@@ -93,5 +94,6 @@ fn _diffdrive(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // The stateful classes live in `diffdrive.odometry` and `diffdrive.limits`.
     m.add("_Odometry", py.get_type::<odometry::PyOdometry>())?;
     m.add("_CommandLimiter", py.get_type::<limits::PyCommandLimiter>())?;
+    power::register(m)?;
     Ok(())
 }

@@ -1139,7 +1139,8 @@ pub fn rollout<'py>(
 /// The classes `rollout` accepts, for its error message.
 const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor, \
                                 FirstOrderMotor, CurrentDrivenMotor, PwmMotor, MasterSlaveDrive, HandPointUnicycle, \
-                                ConstrainedUnicycle, UavEmulator, WheelKinematics";
+                                ConstrainedUnicycle, UavEmulator, WheelKinematics, InductiveMotor, \
+                                BatteryPwmDrive";
 
 /// Batched closed-loop rollout: the controller runs at the start of every
 /// ``control_period``-th of ``steps`` steps of ``dt`` seconds, and its output is
@@ -1405,6 +1406,8 @@ macro_rules! for_each_model {
         $callback!(crate::uav::PyConstrainedUnicycle, 3, 2);
         $callback!(crate::uav::PyUavEmulator, 3, 1);
         $callback!(crate::calibration::PyWheelKinematics, 3, 2);
+        $callback!(crate::power::PyInductiveMotor, 2, 1);
+        $callback!(crate::power::PyBatteryPwmDrive, 6, 2);
     };
 }
 pub(crate) use for_each_model;
@@ -1500,4 +1503,24 @@ rollable_with_exact!(
     3,
     2,
     "WheelKinematics"
+);
+model_class!(
+    crate::power::PyInductiveMotor,
+    diffdrive_core::inductive_motor::InductiveMotor
+);
+rollable_with_exact!(
+    diffdrive_core::inductive_motor::InductiveMotor,
+    2,
+    1,
+    "InductiveMotor"
+);
+model_class!(
+    crate::power::PyBatteryPwmDrive,
+    diffdrive_core::battery_load::BatteryPwmDrive
+);
+rollable!(
+    diffdrive_core::battery_load::BatteryPwmDrive,
+    6,
+    2,
+    "BatteryPwmDrive"
 );

@@ -72,6 +72,13 @@ def all_models() -> list[Any]:
             min_velocity=-0.5, max_velocity=1.0, max_acceleration=2.0, max_deceleration=3.0,
             max_acceleration_reverse=1.0, max_deceleration_reverse=2.5, max_jerk=30.0,
         ),
+        diffdrive.InductiveMotor(motor=friction, inductance=1e-4),
+        diffdrive.OcvCurve.lithium_ion_cell(),
+        diffdrive.LoadedBattery.illustrative_two_cell(),
+        diffdrive.BatteryPwmDrive(
+            chassis=w2_model().chassis, right_motor=motor, left_motor=friction, hub_and_wheel_inertia=1e-5,
+            battery=diffdrive.LoadedBattery.flat(voltage=7.2, capacity_amp_hours=1.5, internal_resistance=0.1),
+        ),
     ]
 
 
@@ -88,6 +95,7 @@ def test_every_public_class_is_covered() -> None:
     # their repr shows the wrapped objects, which need not eval back; pickling,
     # copying and == are checked in test_soundness.py.
     wrappers = {"Model", "WheelSpeedCascade"}
+    results |= {"PwmRipple", "Supply", "BatteryDrain", "LifeComparison"}
     assert classes - results - wrappers == covered
 
 

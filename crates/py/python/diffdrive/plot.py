@@ -108,6 +108,11 @@ SIGNALS: dict[str, tuple[tuple[Signal, ...], tuple[Signal, ...]]] = {
         (Signal("e_r", "$e_r$", "V"),),
     ),
     "WheelKinematics": (_POSE, _WHEELS),
+    "InductiveMotor": ((Signal("i", "$i$", "A"),) + _OMEGA, (Signal("e", "$e$", "V"),)),
+    "BatteryPwmDrive": (
+        _POSE + _WHEELS + (Signal("soc", "$s$", "1"),),
+        (Signal("d_r", "$d_r$", "%"), Signal("d_l", "$d_l$", "%")),
+    ),
 }
 
 # Without a model, the state columns are read by count: 3 a pose, 5 a coupled drive.
