@@ -162,4 +162,6 @@ MIRIFLAGS ?= -Zmiri-tree-borrows -Zmiri-isolation-error=warn -Zmiri-ignore-leaks
 miri:
 	rustup component add --toolchain nightly rust-src miri
 	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive --test lib miri::
-	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive-core --lib rollout::
+	# The output buffer's test maps large regions (huge pages through libc), which
+	# Miri does not model; its unsafe code is the mmap wrapper, not the engine's.
+	MIRIFLAGS="$(MIRIFLAGS)" $(CARGO) +nightly miri test -p diffdrive-core --lib rollout:: -- --skip buffers_are_zero

@@ -20,6 +20,9 @@ use crate::error::CoreError;
 use crate::model::{self, Field, Fields, frozen_class};
 use crate::motor::PyDcMotor;
 
+/// What `__reduce__` returns: the restoring function and its arguments.
+type Reduced<'py> = (Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>));
+
 /// Register the classes of this module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyInductiveMotor>()?;
@@ -40,7 +43,7 @@ fn reduce<'py>(
     py: Python<'py>,
     name: &'static str,
     state: Bound<'py, PyTuple>,
-) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+) -> PyResult<Reduced<'py>> {
     let restore = py
         .import(pyo3::intern!(py, "diffdrive._diffdrive"))?
         .getattr(pyo3::intern!(py, "_restore_power_result"))?;
@@ -401,10 +404,7 @@ impl PyPwmRipple {
         self.0.small_period_estimate
     }
     /// Pickling (and `copy`): rebuilt from its fields.
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         let r = &self.0;
         let state = PyTuple::new(
             py,
@@ -722,10 +722,7 @@ impl PySupply {
         self.0.power()
     }
     /// Pickling (and `copy`): rebuilt from its fields.
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         let (a, b, c) = supply_state(&self.0);
         reduce(py, "Supply", PyTuple::new(py, [a, b, c])?)
     }
@@ -832,10 +829,7 @@ impl PyBatteryDrain {
         ))
     }
     /// Pickling (and `copy`): rebuilt from its fields.
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         let d = &self.0;
         let state: DrainState = (
             d.times.clone(),
@@ -887,10 +881,7 @@ impl PyLifeComparison {
         self.0.charge
     }
     /// Pickling (and `copy`): rebuilt from its fields.
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (&'static str, Bound<'py, PyTuple>))> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         let l = &self.0;
         let state = PyTuple::new(py, [l.constant_power, l.stiff_supply, l.charge])?;
         reduce(py, "LifeComparison", state)
