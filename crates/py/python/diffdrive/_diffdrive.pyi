@@ -1973,7 +1973,8 @@ def rollout(
         ParameterError: a control row the model refuses (e.g. a duty beyond
             ±100 %), found when the rollout reads it, naming ``controls[n, k]``.
         KeyboardInterrupt: Ctrl-C during a long rollout.
-        Any exception a user ``Model`` raises, with its traceback.
+
+    Exceptions a user ``Model`` raises propagate with their traceback.
 
     An error raised before the first step leaves ``out=`` as it was; one raised
     during the run (divergence, an inadmissible control, Ctrl-C) fills it with NaN.
@@ -2076,8 +2077,9 @@ def rollout_closed_loop(
         ParameterError: also a step the closed loop cannot follow: the controller's
             rate (e.g. a tracker's gain K) times ``dt`` beyond the method's bound.
         KeyboardInterrupt: Ctrl-C during a long rollout or inside the controller.
-        Any exception the controller (or a user ``Model``) raises, with its
-            traceback.
+
+    Exceptions the controller (or a user ``Model``) raises propagate with their
+    traceback.
 
     ``out=`` and ``threads`` as for ``rollout`` (``RAYON_NUM_THREADS`` sizes the
     default pool; ``DIFFDRIVE_SIMD=avx2|portable`` lowers the instruction set, with
