@@ -524,17 +524,14 @@ fn every_model_linearises_exactly_and_names_its_states() {
         diffdrive::battery_load::LoadedBattery::illustrative_two_cell(),
     )
     .unwrap();
+    // Its open-circuit voltage is a table read lane by lane (`set_lane`): central
+    // differences, and it says so.
     check(
         "battery pwm drive",
         &on_battery,
         &[0.1, 0.2, 0.3, 20.0, 15.0, 0.8],
         &[40.0, -20.0],
-        diffdrive::linearize::linearize(
-            &on_battery,
-            &State::<6>::from_column_slice(&[0.1, 0.2, 0.3, 20.0, 15.0, 0.8]),
-            &Input::<2>::new(40.0, -20.0),
-        )
-        .exact,
+        false,
     );
     // The UAV emulator's command goes through a measured table lane by lane: no
     // dual-number derivative, so central differences, and it says so.

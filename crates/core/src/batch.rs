@@ -73,20 +73,16 @@ impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize> BatchDynamics
     }
     fn derivatives(&mut self, states: &[f64], inputs: &[f64], out: &mut [f64]) -> Result<()> {
         let one = self.models.len() == 1;
-        for (n, ((x, u), d)) in states
+        for (n, (x, d)) in states
             .chunks_exact(NX)
-            .zip(
-                inputs
-                    .chunks_exact(NU.max(1))
-                    .chain(std::iter::repeat(&[][..])),
-            )
             .zip(out.chunks_exact_mut(NX))
             .enumerate()
         {
             let model = &self.models[if one { 0 } else { n }];
+            let u = &inputs[n * NU..(n + 1) * NU];
             let f = model.derivative(
                 &State::<NX>::from_column_slice(x),
-                &Input::<NU>::from_column_slice(&u[..NU]),
+                &Input::<NU>::from_column_slice(u),
             );
             d.copy_from_slice(f.as_slice());
         }

@@ -862,10 +862,14 @@ fn user_open_loop<'py>(
     let user_out = batched_out(options.out.as_ref(), arg.single)?;
     let out = output_array(py, user_out.as_ref(), &batch, nx)?;
     let (x0, controls) = (unaliased(&out, x0)?, unaliased(&out, arg.array.clone())?);
-    let (x0v, cv) = (
-        x0.readonly().as_slice()?.to_vec(),
-        controls.readonly().as_slice()?.to_vec(),
-    );
+    let (_x0_read, _c_read) = (x0.try_readonly()?, controls.try_readonly()?);
+    // SAFETY: as in `open_loop`: aligned, C-contiguous float64 arrays kept alive (and
+    // their buffers in place) by `x0` and `controls` until the rollout returns. The
+    // user's function, called meanwhile, may write them through Python with whole
+    // aligned 8-byte stores, which `shared` views read atomically.
+    let initial = unsafe { InitialStates::shared(x0.data(), x0.len(), x0_rows) };
+    // SAFETY: as above.
+    let shared = unsafe { Controls::shared(controls.data(), controls.len(), arg.rows, arg.steps) };
     let mut call = Call::new(py, model);
     let outcome = {
         let mut writer = out.try_readwrite()?;
@@ -873,8 +877,8 @@ fn user_open_loop<'py>(
         let r = batch::rollout_batch(
             method,
             &mut call,
-            batch::Inputs::Open(Controls::new(&cv, arg.rows, arg.steps)),
-            InitialStates::new(&x0v, x0_rows),
+            batch::Inputs::Open(shared),
+            initial,
             &batch,
             buffer,
             None,
