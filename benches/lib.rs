@@ -12,6 +12,13 @@
 //! `DIFFDRIVE_SIMD=avx2` or `=portable` lowers the instruction set for comparison;
 //! `RAYON_NUM_THREADS` sets the thread count. Select workloads with criterion's
 //! filter, e.g. `cargo bench -- W2-pwm`.
+//!
+//! The `policy` group closes the loop through a [`Policy`] (a discrete controller of
+//! the whole batch, as a user's own or foreign code is) called every step and every
+//! 10 steps, side by side with the open-loop rollout of the same size: `constant`
+//! only copies the open loop's inputs, so its difference from `open-loop` is what a
+//! call costs the library; `homing` is a small law of its own (a bearing and a
+//! distance per robot).
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -20,6 +27,7 @@ use diffdrive::hand_point::{CircleReference, FigureEightReference, HandPoint, Ha
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
 use diffdrive::motor::{DcMotor, DcMotorParams};
+use diffdrive::policy::{Policy, rollout_policy};
 use diffdrive::rollout::{
     Batch, Controller, Controls, InitialStates, Output, rollout, rollout_closed_loop,
     rollout_closed_loop_scalar, rollout_scalar,
@@ -342,5 +350,79 @@ fn rollouts(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, rollouts);
+/// A cheap homing law toward one point per robot, as a policy of the whole batch.
+struct Homing;
+
+impl Policy for Homing {
+    fn control(&mut self, t: f64, states: &[f64], controls: &mut [f64]) -> diffdrive::Result<()> {
+        for (x, u) in states.chunks_exact(3).zip(controls.chunks_exact_mut(2)) {
+            let (dx, dy) = ((0.5 * t).cos() - x[0], (0.5 * t).sin() - x[1]);
+            u[0] = dx.hypot(dy);
+            u[1] = 2.0 * (dy.atan2(dx) - x[2]).sin();
+        }
+        Ok(())
+    }
+}
+
+fn policies(c: &mut Criterion) {
+    let (robots, steps) = size();
+    let x0 = initial(3, |n, j| [1e-3 * n, 0.0, 0.0][j]);
+    let held = [1.0, 0.3];
+    let mut group = c.benchmark_group("policy/B");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2))
+        .throughput(Throughput::Elements((robots * steps) as u64));
+    let batch = Batch::new(robots, steps, 0.01, Output::Final).expect("batch");
+    let mut out = batch.zeroed_output(3).expect("size");
+    group.bench_function(BenchmarkId::new("open-loop", robots), |b| {
+        b.iter(|| {
+            let i = InitialStates::new(&x0, robots);
+            rollout(
+                Rk4,
+                &[Unicycle],
+                i,
+                Controls::new(&held, 1, 1),
+                &batch,
+                &mut out,
+            )
+            .expect("rollout")
+        })
+    });
+    // The open loop's own inputs through a policy that only copies them: what is
+    // left beyond the open loop is the library's cost per call.
+    let mut constant = |_t: f64, _x: &[f64], u: &mut [f64]| {
+        for row in u.chunks_exact_mut(2) {
+            row.copy_from_slice(&held);
+        }
+        Ok(())
+    };
+    for period in [1, 10] {
+        let batch = batch.with_control_period(period).expect("period");
+        group.bench_function(
+            BenchmarkId::new(format!("constant-every-{period}"), robots),
+            |b| {
+                b.iter(|| {
+                    let i = InitialStates::new(&x0, robots);
+                    rollout_policy(Rk4, &[Unicycle], &mut constant, i, &batch, &mut out, None)
+                        .expect("rollout")
+                })
+            },
+        );
+        group.bench_function(
+            BenchmarkId::new(format!("homing-every-{period}"), robots),
+            |b| {
+                b.iter(|| {
+                    let i = InitialStates::new(&x0, robots);
+                    rollout_policy(Rk4, &[Unicycle], &mut Homing, i, &batch, &mut out, None)
+                        .expect("rollout")
+                })
+            },
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, rollouts, policies);
 criterion_main!(benches);

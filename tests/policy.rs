@@ -104,8 +104,16 @@ fn a_policy_closes_the_loop_as_the_step_by_step_reference_for_every_period() {
             Some(&mut applied),
         )
         .unwrap();
-        assert!(max_diff(&out, &want) < 1e-12, "period {period}");
-        assert!(max_diff(&applied, &want_u) < 1e-15, "period {period}");
+        assert!(
+            max_diff(&out, &want) < 1e-12,
+            "period {period}: {}",
+            max_diff(&out, &want)
+        );
+        // The law reads states that agree to 1e-12 (lanes round their sines and carry
+        // the heading), so its inputs agree to that order too; one step off would
+        // differ by ~1e-2.
+        let du = max_diff(&applied, &want_u);
+        assert!(du < 1e-12, "period {period}: {du}");
         // Held for `period` steps: a change only at multiples of the period.
         for n in 0..N {
             for k in 1..T {
@@ -599,4 +607,141 @@ fn runtime_size_models_linearise_by_central_differences_to_1e_7() {
             "B",
         );
     }
+}
+
+/// The robots stay resident in lanes between the policy's calls and continue one
+/// step count, so the states are bit for bit those of the open-loop rollout of the
+/// recorded inputs: on the calling thread (short segments) and on the pool (long
+/// ones), in both modes, with shared and per-robot models.
+#[test]
+fn a_policy_rollout_is_the_open_loop_rollout_of_its_inputs_bit_for_bit() {
+    fn check<M: Dynamics<NX, 2>, const NX: usize>(models: &[M], x0: &[f64], n: usize) {
+        let t = 40;
+        for period in [1, 7, 40] {
+            let mut law = |time: f64, x: &[f64], u: &mut [f64]| {
+                for (i, (x, u)) in x.chunks_exact(NX).zip(u.chunks_exact_mut(2)).enumerate() {
+                    u[0] = 0.4 * (x[0] - 1.0).tanh() + 0.1 * (time + i as f64).sin();
+                    u[1] = 0.3 * (x[1] * 2.0 + time).cos();
+                }
+                Ok(())
+            };
+            let batch = Batch::new(n, t, DT, Output::Trajectory)
+                .unwrap()
+                .with_control_period(period)
+                .unwrap();
+            let mut closed = batch.zeroed_output(NX).unwrap();
+            let mut applied = vec![0.0; batch.controls_len(2)];
+            let initial = InitialStates::new(x0, x0.len() / NX);
+            rollout_policy(
+                Rk4,
+                models,
+                &mut law,
+                initial,
+                &batch,
+                &mut closed,
+                Some(&mut applied),
+            )
+            .unwrap();
+            let mut open = batch.zeroed_output(NX).unwrap();
+            rollout(
+                Rk4,
+                models,
+                initial,
+                Controls::new(&applied, n, t),
+                &batch,
+                &mut open,
+            )
+            .unwrap();
+            assert!(
+                closed
+                    .iter()
+                    .zip(open.iter())
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "period {period}: differs by {}",
+                max_diff(&closed, &open)
+            );
+            let batch_b = Batch::new(n, t, DT, Output::Final)
+                .unwrap()
+                .with_control_period(period)
+                .unwrap();
+            let mut fin = batch_b.zeroed_output(NX).unwrap();
+            rollout_policy(Rk4, models, &mut law, initial, &batch_b, &mut fin, None).unwrap();
+            for robot in 0..n {
+                let last = &open[(robot * (t + 1) + t) * NX..][..NX];
+                assert_eq!(
+                    &fin[robot * NX..][..NX],
+                    last,
+                    "period {period}, robot {robot}"
+                );
+            }
+        }
+    }
+    // 300 robots: 37 full blocks of 8 and one of 4; 300·7 robot-steps per segment
+    // run on the pool, 300·1 on the calling thread.
+    let n = 300;
+    let x0: Vec<f64> = (0..n * 3).map(|i| (0.37 * i as f64).sin()).collect();
+    check(&[Unicycle], &x0, n);
+    let wheel = WheelDrive::new(2e-5, 0.3, 0.02).unwrap();
+    let drives: Vec<CoupledDrive> = (0..n)
+        .map(|i| {
+            let chassis = Chassis::new(1.0 + 0.01 * i as f64, 0.004, 0.03, 0.06).unwrap();
+            CoupledDrive::new(chassis, wheel, wheel)
+        })
+        .collect();
+    check(&drives, &[0.0; 5], n);
+}
+
+/// A divergence on the pool names the lowest robot that diverged in the segment,
+/// at its own first bad step, whichever thread found it first.
+#[test]
+fn a_divergence_among_many_robots_names_the_lowest_one_at_its_first_step() {
+    let n = 600;
+    let motor = FirstOrderMotor::new(100.0, 10.0).unwrap();
+    // From step 200 on, robot 503 (task 15) is driven toward 1e10 rad/s, robot 417
+    // (task 13) to 4e6: both cross the limit 1e6 within the segment 200..210,
+    // robot 503 first.
+    let input = |robot: usize, k: usize| match (robot, k >= 200) {
+        (503, true) => 1e9,
+        (417, true) => 4e5,
+        _ => 0.0,
+    };
+    let mut step_inputs = |t: f64, _x: &[f64], u: &mut [f64]| {
+        let k = (t / 0.005).round() as usize;
+        for (robot, u) in u.iter_mut().enumerate() {
+            *u = input(robot, k);
+        }
+        Ok(())
+    };
+    let batch = Batch::new(n, 500, 0.005, Output::Trajectory)
+        .unwrap()
+        .with_control_period(10)
+        .unwrap()
+        .with_state_limit(1e6)
+        .unwrap();
+    let mut out = batch.zeroed_output(1).unwrap();
+    let e = rollout_policy(
+        Rk4,
+        &[motor],
+        &mut step_inputs,
+        InitialStates::new(&[0.0], 1),
+        &batch,
+        &mut out,
+        None,
+    )
+    .unwrap_err();
+    let Error::NonFiniteState { robot, step, .. } = e else {
+        panic!("{e}")
+    };
+    let first_bad = |robot: usize| {
+        let mut w = State::<1>::zeros();
+        (0..500)
+            .find(|&k| {
+                w = Rk4.step(&motor, &w, &Input::<1>::new(input(robot, k)), 0.005);
+                w[0].abs() > 1e6
+            })
+            .unwrap()
+    };
+    let (k503, k417) = (first_bad(503), first_bad(417));
+    assert!(200 <= k503 && k503 < k417 && k417 < 210, "{k503} {k417}");
+    assert_eq!((robot, step), (417, k417));
 }

@@ -13,7 +13,7 @@ use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
 use crate::integrate::{Dynamics, Input, State};
-use crate::policy::{Policy, callback_error, check_finite_row, record};
+use crate::policy::{Policy, callback_error, check_finite_inputs, record};
 use crate::rollout::{Batch, Controls, InitialStates, Output, check_controls_len};
 
 /// A continuous-time model `ẋ = f(x, u)` of `nx` states and `nu` inputs known at run
@@ -281,9 +281,7 @@ pub fn rollout_batch(
                     policy
                         .control(k as f64 * dt, &x, &mut u)
                         .map_err(|e| callback_error(k, e))?;
-                    for (robot, row) in u.chunks_exact(nu.max(1)).enumerate() {
-                        check_finite_row(row, robot, k)?;
-                    }
+                    check_finite_inputs(&u, nu, k)?;
                 }
             }
         }

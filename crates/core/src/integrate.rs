@@ -68,8 +68,10 @@ pub type Input<const N: usize> = SVector<f64, N>;
 pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync + Sized {
     /// The parameters [`eval`](Self::eval) reads, one value per lane (e.g. `R` for
     /// one constant, a struct of `R` for several). It may borrow from the models
-    /// (lifetime `'a`) when a parameter is a table.
-    type Params<'a, R: Real>: Copy
+    /// (lifetime `'a`) when a parameter is a table. It is `Send + Sync` because a
+    /// closed loop through a [`Policy`](crate::policy::Policy) keeps each block's
+    /// gathered parameters between the policy's calls, on any worker thread.
+    type Params<'a, R: Real>: Copy + Send + Sync
     where
         Self: 'a;
 
@@ -157,7 +159,7 @@ where
 pub trait ExactStep<const NX: usize, const NU: usize>: Dynamics<NX, NU> {
     /// Per-lane constants of the step that depend on the parameters and `dt` only
     /// (e.g. `a = exp(−k2 dt)`), computed once per block of robots.
-    type Coefficients<R: Real>: Copy;
+    type Coefficients<R: Real>: Copy + Send + Sync;
 
     /// The step's constants for step `dt` (s).
     fn exact_coefficients<R: Real>(params: &Self::Params<'_, R>, dt: f64) -> Self::Coefficients<R>;
@@ -247,7 +249,7 @@ where
 
     /// Per-lane constants of the method for the model and `dt` (the exact step's
     /// `exp(−λ dt)`; nothing for Euler and RK4), computed once per block.
-    type Coefficients<R: Real>: Copy;
+    type Coefficients<R: Real>: Copy + Send + Sync;
 
     /// The constants for step `dt` (s).
     fn coefficients<R: Real>(params: &M::Params<'_, R>, dt: f64) -> Self::Coefficients<R>;

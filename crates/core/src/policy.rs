@@ -39,7 +39,7 @@ where
 
 use crate::error::Error;
 use crate::integrate::{Controller, Dynamics, FixedStep, Input, State};
-use crate::rollout::{self, Batch, Controls, InitialStates, Output, check_controls_len};
+use crate::rollout::{Batch, InitialStates, Output, Stepper, check_controls_len};
 
 /// A [`Controller`] run as a [`Policy`] of `NX` states and `NU` inputs: each
 /// robot's input is the law's [`control`](Controller::control) at its state (the
@@ -78,11 +78,18 @@ where
 /// Closed-loop rollout of `N` robots under a [`Policy`]: at the start of step
 /// `k = 0, p, 2p, …` (`p` = [`Batch::control_period`], time `t = k·dt`, s) the
 /// policy gets every robot's state and gives every robot's input, which is held
-/// (zero-order hold) for the next `p` steps; in between, the models advance on the
-/// SIMD path ([`rollout::rollout`]) with `method`.
+/// (zero-order hold) for the next `p` steps; in between, the models advance with
+/// `method` on the SIMD path of [`rollout`](crate::rollout::rollout).
+///
+/// The robots stay resident in lanes between the policy's calls (state, carried
+/// heading, gathered parameters), so a call costs the policy, the hand-over of the
+/// `(N, NX)` states and the `(N, NU)` inputs, and the steps themselves; short
+/// segments run on the calling thread, long ones on the thread pool. The steps are
+/// those of one open-loop rollout: [`rollout`](crate::rollout::rollout) of the
+/// recorded inputs reproduces the states bit for bit.
 ///
 /// - `models` `[M; N | 1]`, `initial` `(N | 1, NX)`, `output` as in
-///   [`rollout::rollout`] (`(N, T + 1, NX)` or `(N, NX)`).
+///   [`rollout`](crate::rollout::rollout) (`(N, T + 1, NX)` or `(N, NX)`).
 /// - `controls`: where to write the inputs applied, `(N, T, NU)` (mode A) or the last
 ///   step's `(N, NU)` (mode B) ([`Batch::controls_len`]), or `None`.
 ///
@@ -90,12 +97,13 @@ where
 /// cancellation flag is read before each call.
 ///
 /// # Errors
-/// As [`rollout::rollout`] (the divergence's step counted from the rollout's start);
+/// As [`rollout`](crate::rollout::rollout) (the divergence's step counted from the
+/// rollout's start);
 /// [`Error::Callback`] when the policy fails (its error's message, with the step) or
 /// gives a non-finite input; [`Error::Invalid`] naming `controls` for an input the
 /// model refuses ([`Dynamics::check_input`]).
 pub fn rollout_policy<M, S, P, const NX: usize, const NU: usize>(
-    method: S,
+    _method: S,
     models: &[M],
     policy: &mut P,
     initial: InitialStates<'_>,
@@ -108,16 +116,17 @@ where
     S: FixedStep<M, NX, NU> + Default,
     P: Policy + ?Sized,
 {
-    rollout::prepare::<M, S, NX, NU>(models, batch, initial, None, output.len())?;
+    let mut stepper = Stepper::<M, S, NX, NU>::new(models, batch, initial, output.len())?;
     if let Some(c) = controls.as_deref() {
         check_controls_len(batch, NU, c.len())?;
     }
     let (n, steps, dt) = (batch.robots(), batch.steps(), batch.dt());
     let period = batch.control_period();
     let trajectory = batch.output() == Output::Trajectory;
+    // The states the policy sees, `(N, NX)`, updated by each segment in place.
     let mut x = initial.broadcast(n, NX);
-    let stride = (steps + 1) * NX;
     if trajectory {
+        let stride = (steps + 1) * NX;
         for (robot, row) in x.chunks_exact(NX).enumerate() {
             output[robot * stride..][..NX].copy_from_slice(row);
         }
@@ -127,18 +136,8 @@ where
         c.fill(f64::NAN);
     }
     let mut u = vec![0.0; n * NU];
-    let segment_len = period.min(steps.max(1));
-    let mut scratch = vec![
-        0.0;
-        if trajectory {
-            n * (segment_len + 1) * NX
-        } else {
-            n * NX
-        }
-    ];
-    let cancelled = || batch.is_cancelled();
     for k0 in (0..steps).step_by(period) {
-        if cancelled() {
+        if batch.is_cancelled() {
             return Err(Error::Interrupted);
         }
         policy
@@ -149,42 +148,11 @@ where
         if let Some(c) = controls.as_deref_mut() {
             record(c, &u, n, steps, k0, seg, trajectory, NU);
         }
-        let mode = if trajectory {
-            Output::Trajectory
-        } else {
-            Output::Final
-        };
-        let mut sub = Batch::new(n, seg, dt, mode)?
-            .with_finite_check(batch.finite_check())
-            .with_state_limit(batch.state_limit())?;
-        if let Some(flag) = batch.cancel_flag() {
-            sub = sub.with_cancel(flag);
-        }
-        let len = sub.output_len(NX)?;
-        rollout::rollout(
-            S::default(),
-            models,
-            InitialStates::new(&x, n),
-            Controls::new(&u, n, 1),
-            &sub,
-            &mut scratch[..len],
-        )
-        .map_err(|e| offset_step(e, k0))?;
-        if trajectory {
-            let seg_stride = (seg + 1) * NX;
-            for robot in 0..n {
-                let from = &scratch[robot * seg_stride + NX..][..seg * NX];
-                output[robot * stride + (k0 + 1) * NX..][..seg * NX].copy_from_slice(from);
-                x[robot * NX..][..NX].copy_from_slice(&from[(seg - 1) * NX..]);
-            }
-        } else {
-            x.copy_from_slice(&scratch[..n * NX]);
-        }
+        stepper.advance(&u, k0, seg, &mut x, output)?;
     }
     if !trajectory {
         output.copy_from_slice(&x);
     }
-    let _ = method;
     Ok(())
 }
 
@@ -225,35 +193,6 @@ pub(crate) fn callback_error(k: usize, e: Error) -> Error {
     }
 }
 
-/// A divergence found in a segment starting at step `k0`, counted from the start.
-pub(crate) fn offset_step(e: Error, k0: usize) -> Error {
-    match e {
-        Error::NonFiniteState {
-            robot,
-            step,
-            component,
-            value,
-            cause,
-        } => Error::NonFiniteState {
-            robot,
-            step: step + k0,
-            component,
-            value,
-            cause,
-        },
-        Error::Callback {
-            what,
-            step,
-            message,
-        } => Error::Callback {
-            what,
-            step: step + k0,
-            message,
-        },
-        other => other,
-    }
-}
-
 /// Every input finite and admissible for its robot's model.
 fn check_inputs<M, const NX: usize, const NU: usize>(
     models: &[M],
@@ -263,8 +202,8 @@ fn check_inputs<M, const NX: usize, const NU: usize>(
 where
     M: Dynamics<NX, NU>,
 {
+    check_finite_inputs(u, NU, k)?;
     for (robot, row) in u.chunks_exact(NU).enumerate() {
-        check_finite_row(row, robot, k)?;
         let model = &models[if models.len() == 1 { 0 } else { robot }];
         model
             .check_input(&Input::<NU>::from_column_slice(row))
@@ -283,8 +222,30 @@ where
     Ok(())
 }
 
+/// A policy's inputs `(N, nu)` at step `k` must be finite: one branch-free
+/// (vectorised) pass over every value; the robot is looked for only when one is not.
+pub(crate) fn check_finite_inputs(u: &[f64], nu: usize, k: usize) -> Result<()> {
+    // `v · 0` is ±0 for a finite `v` and NaN otherwise; eight partial sums keep the
+    // pass vectorised.
+    let mut sums = [0.0f64; 8];
+    let chunks = u.chunks_exact(8);
+    let tail = chunks.remainder();
+    for chunk in chunks {
+        for (s, v) in sums.iter_mut().zip(chunk) {
+            *s += v * 0.0;
+        }
+    }
+    if sums.iter().chain(tail).all(|v| (v * 0.0) == 0.0) {
+        return Ok(());
+    }
+    for (robot, row) in u.chunks_exact(nu.max(1)).enumerate() {
+        check_finite_row(row, robot, k)?;
+    }
+    Ok(())
+}
+
 /// A policy's input row must be finite.
-pub(crate) fn check_finite_row(row: &[f64], robot: usize, k: usize) -> Result<()> {
+fn check_finite_row(row: &[f64], robot: usize, k: usize) -> Result<()> {
     if let Some((j, v)) = row.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(Error::Callback {
             what: "policy",

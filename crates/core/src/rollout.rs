@@ -848,24 +848,31 @@ where
                 Err(e) => Some((i, e)),
             },
         )
-        .reduce(
-            || None,
-            |a, b| match (a, b) {
-                (None, x) | (x, None) => x,
-                (Some(a), Some(b)) => {
-                    let a_int = matches!(a.1, Error::Interrupted);
-                    let b_int = matches!(b.1, Error::Interrupted);
-                    Some(if a_int != b_int {
-                        if a_int { a } else { b }
-                    } else if a.0 <= b.0 {
-                        a
-                    } else {
-                        b
-                    })
-                }
-            },
-        );
+        .reduce(|| None, earliest);
     first.map_or(Ok(()), |(_, e)| Err(e))
+}
+
+/// The error to report of two chunks' (chunk index, error): an interruption first,
+/// else the lower chunk's (the lower robots'), so the result does not depend on
+/// which thread finished first.
+pub(crate) fn earliest(
+    a: Option<(usize, Error)>,
+    b: Option<(usize, Error)>,
+) -> Option<(usize, Error)> {
+    match (a, b) {
+        (None, x) | (x, None) => x,
+        (Some(a), Some(b)) => {
+            let a_int = matches!(a.1, Error::Interrupted);
+            let b_int = matches!(b.1, Error::Interrupted);
+            Some(if a_int != b_int {
+                if a_int { a } else { b }
+            } else if a.0 <= b.0 {
+                a
+            } else {
+                b
+            })
+        }
+    }
 }
 
 /// The error for control `(robot, step)` refused by the model's
@@ -1055,6 +1062,69 @@ where
     with_cause(result, || {
         divergence_cause(&plan, S::NAME, fastest_model_rate(models), None)
     })
+}
+
+/// A batch's robots kept in lanes between the calls of a
+/// [`Policy`](crate::policy::Policy) (see [`crate::policy::rollout_policy`]): built
+/// once, with every up-front check of [`rollout`], then advanced one held-input
+/// segment at a time on the SIMD path.
+pub(crate) struct Stepper<'m, 'a, M, S, const NX: usize, const NU: usize>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+{
+    plan: Plan<'a>,
+    models: &'m [M],
+    resident: engine::Resident<'m, M, S, Lanes<8>, NX, NU>,
+}
+
+impl<'m, 'a, M, S, const NX: usize, const NU: usize> Stepper<'m, 'a, M, S, NX, NU>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU> + Default,
+{
+    /// Validate as [`rollout`] does (without controls) and gather every block.
+    ///
+    /// # Errors
+    /// As [`rollout`]'s up-front checks.
+    pub(crate) fn new(
+        models: &'m [M],
+        batch: &Batch<'a>,
+        initial: InitialStates<'a>,
+        output: usize,
+    ) -> Result<Self> {
+        let plan = prepare::<M, S, NX, NU>(models, batch, initial, None, output)?;
+        let resident =
+            engine::Resident::new(models, &plan, batch.robots, dispatch::Level::detect());
+        Ok(Self {
+            plan,
+            models,
+            resident,
+        })
+    }
+
+    /// Advance every robot over steps `k0 .. k0 + seg` with `inputs` `(N, NU)` held;
+    /// the new states go to `states` `(N, NX)` and, in mode A, to rows
+    /// `k0 + 1 ..= k0 + seg` of `output` `(N, T + 1, NX)`.
+    ///
+    /// # Errors
+    /// [`Error::Interrupted`]; [`Error::NonFiniteState`] with its likely cause.
+    pub(crate) fn advance(
+        &mut self,
+        inputs: &[f64],
+        k0: usize,
+        seg: usize,
+        states: &mut [f64],
+        output: &mut [f64],
+    ) -> Result<()> {
+        let trajectory = self.plan.trajectory.then_some(output);
+        let result = self
+            .resident
+            .advance(&self.plan, inputs, k0, seg, states, trajectory);
+        with_cause(result, || {
+            divergence_cause(&self.plan, S::NAME, fastest_model_rate(self.models), None)
+        })
+    }
 }
 
 /// Closed-loop rollout: at the start of step `k` (time `t = k·dt`, s) robot `n`'s

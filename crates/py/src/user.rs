@@ -7,7 +7,7 @@
 use diffdrive_core::batch::{self, BatchDynamics};
 use diffdrive_core::policy::Policy;
 use diffdrive_core::{Error, Result as CoreResult};
-use numpy::{PyArray, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -23,10 +23,13 @@ fn frozen_array<'py>(
     rows: usize,
     cols: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let array = PyArray::from_slice(py, values).reshape([rows, cols])?;
-    array
-        .getattr(pyo3::intern!(py, "flags"))?
-        .setattr(pyo3::intern!(py, "writeable"), false)?;
+    // SAFETY: every element of the new (uninitialised) array is written below,
+    // before anything can read it.
+    let array = unsafe { PyArray2::<f64>::new(py, [rows, cols], false) };
+    let mut writer = array.readwrite();
+    writer.as_slice_mut()?.copy_from_slice(values);
+    // Cleared through the C struct's flags: no Python attribute lookups per call.
+    drop(writer.make_nonwriteable());
     Ok(array.into_any())
 }
 

@@ -20,7 +20,9 @@
 use std::marker::PhantomData;
 
 use super::dispatch::Level;
-use super::{CANCEL_CHECK_STEPS, Plan, for_each_chunk};
+use rayon::prelude::*;
+
+use super::{CANCEL_CHECK_STEPS, Plan, ROBOTS_PER_TASK, earliest, for_each_chunk};
 use crate::error::{Error, Result};
 use crate::integrate::{Controller, Dynamics, FixedStep, Input, heading_of};
 use crate::lanes::{Gather, Lanes, MAX_LANES, Real, SinCos};
@@ -108,57 +110,80 @@ where
     R: Real,
 {
     for_each_chunk(job.plan, NX, NU, output, controls, |first, chunk, rec| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if level.is_avx512() {
-                // SAFETY: a `Level` is only made by run-time detection, and
-                // `is_avx512` holds only after `Level::best` found every feature
-                // `chunk_avx512` is compiled with (AVX512F, AVX512DQ, AVX2, FMA; the
-                // test `target_features_match_the_detected_ones` keeps the lists equal).
-                return unsafe { chunk_avx512::<M, S, C, R, NX, NU>(job, first, chunk, rec) };
-            }
-            if level.is_avx2() {
-                // SAFETY: as above, for AVX2 and FMA.
-                return unsafe { chunk_avx2::<M, S, C, R, NX, NU>(job, first, chunk, rec) };
-            }
-        }
-        let _ = level;
-        drive::<M, S, C, R, NX, NU>(job, first, chunk, rec)
+        on_level(
+            level,
+            Chunk::<M, S, C, R, NX, NU> {
+                job,
+                first,
+                chunk,
+                rec,
+                lanes: PhantomData,
+            },
+        )
     })
+}
+
+/// Work compiled into the block loop of every instruction set ([`on_level`]): a
+/// chunk of an ordinary rollout ([`Chunk`]) or a segment of resident blocks
+/// ([`Segment`]). `run` is `#[inline(always)]` in every implementation, so its body
+/// is compiled with the caller's target features.
+trait Kernel {
+    fn run(self) -> Result<()>;
+}
+
+/// Run `kernel` compiled for `level`.
+#[inline(always)]
+fn on_level<K: Kernel>(level: Level, kernel: K) -> Result<()> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if level.is_avx512() {
+            // SAFETY: a `Level` is only made by run-time detection, and `is_avx512`
+            // holds only after `Level::best` found every feature `on_avx512` is
+            // compiled with (AVX512F, AVX512DQ, AVX2, FMA; the test
+            // `target_features_match_the_detected_ones` keeps the lists equal).
+            return unsafe { on_avx512(kernel) };
+        }
+        if level.is_avx2() {
+            // SAFETY: as above, for AVX2 and FMA.
+            return unsafe { on_avx2(kernel) };
+        }
+    }
+    let _ = level;
+    kernel.run()
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx2,fma")]
-fn chunk_avx512<M, S, C, R, const NX: usize, const NU: usize>(
-    job: &Job<'_, M, S, C>,
-    first: usize,
-    chunk: &mut [f64],
-    rec: Option<&mut [f64]>,
-) -> Result<()>
-where
-    M: Dynamics<NX, NU>,
-    S: FixedStep<M, NX, NU>,
-    C: Controller<NX, NU>,
-    R: Real,
-{
-    drive::<M, S, C, R, NX, NU>(job, first, chunk, rec)
+fn on_avx512<K: Kernel>(kernel: K) -> Result<()> {
+    kernel.run()
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn chunk_avx2<M, S, C, R, const NX: usize, const NU: usize>(
-    job: &Job<'_, M, S, C>,
+fn on_avx2<K: Kernel>(kernel: K) -> Result<()> {
+    kernel.run()
+}
+
+/// The robots `first ..` of a rollout whose output rows are `chunk` ([`drive`]).
+struct Chunk<'a, 'j, M, S, C, R, const NX: usize, const NU: usize> {
+    job: &'a Job<'j, M, S, C>,
     first: usize,
-    chunk: &mut [f64],
-    rec: Option<&mut [f64]>,
-) -> Result<()>
+    chunk: &'a mut [f64],
+    rec: Option<&'a mut [f64]>,
+    lanes: PhantomData<R>,
+}
+
+impl<M, S, C, R, const NX: usize, const NU: usize> Kernel for Chunk<'_, '_, M, S, C, R, NX, NU>
 where
     M: Dynamics<NX, NU>,
     S: FixedStep<M, NX, NU>,
     C: Controller<NX, NU>,
     R: Real,
 {
-    drive::<M, S, C, R, NX, NU>(job, first, chunk, rec)
+    #[inline(always)]
+    fn run(self) -> Result<()> {
+        drive::<M, S, C, R, NX, NU>(self.job, self.first, self.chunk, self.rec)
+    }
 }
 
 /// The first step at which a lane's state left the admissible range, with the
@@ -178,10 +203,40 @@ fn out_of_range(v: f64, limit: f64) -> bool {
     !(v.abs() <= limit)
 }
 
+/// Whether every lane of `x` is within range, in one branch-free pass (padded lanes
+/// included: they repeat a live lane's arithmetic, so they are in range with it).
+#[inline(always)]
+fn all_in_range<R: Real, const NX: usize>(x: &[R; NX], limit: f64) -> bool {
+    let mut ok = true;
+    for j in 0..NX {
+        for l in 0..R::LANES {
+            ok &= x[j].lane(l).abs() <= limit;
+        }
+    }
+    ok
+}
+
 /// The first component of lane `l` of `x` that is out of range.
 #[inline(always)]
 fn bad_component<R: Real, const NX: usize>(x: &[R; NX], l: usize, limit: f64) -> Option<usize> {
     (0..NX).find(|&j| out_of_range(x[j].lane(l), limit))
+}
+
+/// Recompute a carried heading's `(sin, cos)` from the state at every
+/// [`RESYNC_STEPS`]-th step `k` (counted from the rollout's start), bounding the
+/// drift of the small rotations that carry it.
+#[inline(always)]
+fn resync<M, R, const NX: usize, const NU: usize>(k: usize, x: &[R; NX], heading: &mut SinCos<R>)
+where
+    M: Dynamics<NX, NU>,
+    R: Real,
+{
+    if let Some(i) = M::HEADING
+        && k.is_multiple_of(RESYNC_STEPS)
+        && k > 0
+    {
+        *heading = SinCos::of(x[i]);
+    }
 }
 
 /// One step of every lane: the input (held, or from the controller at the start of
@@ -204,12 +259,7 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
     C: Controller<NX, NU> + 'p,
     R: Real,
 {
-    if let Some(i) = M::HEADING
-        && k.is_multiple_of(RESYNC_STEPS)
-        && k > 0
-    {
-        *heading = SinCos::of(x[i]);
-    }
+    resync::<M, R, NX, NU>(k, x, heading);
     let dt = job.plan.dt;
     if let (Inputs::Closed(c), Some(cp)) = (&job.inputs, control)
         && k.is_multiple_of(job.plan.control_period)
@@ -437,6 +487,291 @@ where
                 for j in 0..NX {
                     row[l * NX + j] = x[j].lane(l);
                 }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One block of lanes kept between the segments of a policy loop ([`Resident`]):
+/// its live lane count, state, carried heading, and the parameters and method
+/// constants gathered once.
+struct Block<'m, M, S, R, const NX: usize, const NU: usize>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
+    live: usize,
+    x: [R; NX],
+    heading: SinCos<R>,
+    params: M::Params<'m, R>,
+    coefficients: S::Coefficients<R>,
+}
+
+/// Below this many robot-steps a segment runs on the calling thread: waking the
+/// thread pool costs more than the work (measured with 4096 unicycles, RK4).
+const SERIAL_WORK: usize = 2048;
+
+/// Every robot of a batch in blocks of `R::LANES` lanes, resident between calls: a
+/// closed loop through a [`Policy`](crate::policy::Policy) advances them one
+/// segment (control period) at a time without gathering parameters, reading
+/// initial states or recomputing headings again, so a segment costs its steps and
+/// nothing else. Segments continue the step count, so the heading resynchronises
+/// at the same steps as in one open-loop rollout: a policy rollout and the
+/// open-loop rollout of the inputs it applied give the same bits.
+pub(crate) struct Resident<'m, M, S, R, const NX: usize, const NU: usize>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
+    blocks: Vec<Block<'m, M, S, R, NX, NU>>,
+    robots: usize,
+    level: Level,
+}
+
+impl<'m, M, S, R, const NX: usize, const NU: usize> Resident<'m, M, S, R, NX, NU>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
+    /// The `robots` robots of `plan` (initial states, step) with models `models`
+    /// (one per robot or one shared), their block loop compiled for `level`.
+    pub(crate) fn new(models: &'m [M], plan: &Plan<'_>, robots: usize, level: Level) -> Self {
+        let lanes = R::LANES;
+        assert!(
+            lanes <= MAX_LANES && ROBOTS_PER_TASK.is_multiple_of(lanes),
+            "a block holds at most {MAX_LANES} lanes and divides a task"
+        );
+        let blocks = (0..robots.div_ceil(lanes))
+            .map(|b| {
+                let start = b * lanes;
+                let live = lanes.min(robots - start);
+                let mut list = [0usize; MAX_LANES];
+                for (l, robot) in list[..lanes].iter_mut().enumerate() {
+                    *robot = start + l.min(live - 1);
+                }
+                let mut x = [R::splat(0.0); NX];
+                for (l, &robot) in list[..lanes].iter().enumerate() {
+                    let mut x0 = [[0.0; NX]];
+                    plan.initial
+                        .copy_rows(plan.initial_offset(robot, NX), &mut x0);
+                    for j in 0..NX {
+                        x[j].set_lane(l, x0[0][j]);
+                    }
+                }
+                let params = M::params::<R>(&Gather::new(models, &list[..lanes]));
+                Block {
+                    live,
+                    x,
+                    heading: heading_of::<M, R, NX, NU>(&x),
+                    params,
+                    coefficients: S::coefficients(&params, plan.dt),
+                }
+            })
+            .collect();
+        Self {
+            blocks,
+            robots,
+            level,
+        }
+    }
+
+    /// Advance every robot over steps `k0 .. k0 + seg` with `inputs` `(N, NU)` held,
+    /// writing the new states into `states` `(N, NX)` and, given `trajectory` (the
+    /// rollout's whole `(N, T + 1, NX)` output), rows `k0 + 1 ..= k0 + seg` of it.
+    /// On entry `states` must hold the states at `k0` as the previous call left them
+    /// (or the initial states): a divergence is replayed from there.
+    ///
+    /// # Errors
+    /// [`Error::Interrupted`] (checked every [`CANCEL_CHECK_STEPS`] steps of a long
+    /// segment); [`Error::NonFiniteState`] (without its cause) for the lowest robot
+    /// out of range at the segment's end, at its first bad step.
+    pub(crate) fn advance(
+        &mut self,
+        plan: &Plan<'_>,
+        inputs: &[f64],
+        k0: usize,
+        seg: usize,
+        states: &mut [f64],
+        trajectory: Option<&mut [f64]>,
+    ) -> Result<()> {
+        let level = self.level;
+        let run = |first, blocks, states, trajectory| {
+            on_level(
+                level,
+                Segment::<M, S, R, NX, NU> {
+                    blocks,
+                    first,
+                    plan,
+                    inputs,
+                    k0,
+                    seg,
+                    states,
+                    trajectory,
+                },
+            )
+        };
+        if self.robots.saturating_mul(seg) <= SERIAL_WORK {
+            return run(0, &mut self.blocks[..], states, trajectory);
+        }
+        let per_task = ROBOTS_PER_TASK / R::LANES;
+        let stride = plan.out_stride(NX);
+        let blocks = self.blocks.par_chunks_mut(per_task);
+        let rows = states.par_chunks_mut(ROBOTS_PER_TASK * NX);
+        let failure = match trajectory {
+            Some(out) => blocks
+                .zip(rows)
+                .zip(out.par_chunks_mut(ROBOTS_PER_TASK * stride))
+                .enumerate()
+                .map(|(i, ((b, s), o))| {
+                    run(i * ROBOTS_PER_TASK, b, s, Some(o))
+                        .err()
+                        .map(|e| (i, e))
+                })
+                .reduce(|| None, earliest),
+            None => blocks
+                .zip(rows)
+                .enumerate()
+                .map(|(i, (b, s))| run(i * ROBOTS_PER_TASK, b, s, None).err().map(|e| (i, e)))
+                .reduce(|| None, earliest),
+        };
+        failure.map_or(Ok(()), |(_, e)| Err(e))
+    }
+}
+
+/// A segment of resident blocks whose first robot is `first` ([`advance_blocks`]).
+struct Segment<'a, 'm, M, S, R, const NX: usize, const NU: usize>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
+    blocks: &'a mut [Block<'m, M, S, R, NX, NU>],
+    first: usize,
+    plan: &'a Plan<'a>,
+    inputs: &'a [f64],
+    k0: usize,
+    seg: usize,
+    states: &'a mut [f64],
+    trajectory: Option<&'a mut [f64]>,
+}
+
+impl<M, S, R, const NX: usize, const NU: usize> Kernel for Segment<'_, '_, M, S, R, NX, NU>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
+    #[inline(always)]
+    fn run(self) -> Result<()> {
+        advance_blocks(self)
+    }
+}
+
+/// The resident block loop: each block's inputs are read once into lanes, its steps
+/// run with [`resync`] and the method as in [`step`] (same arithmetic, same bits),
+/// and its rows are written as they are computed.
+#[inline(always)]
+fn advance_blocks<M, S, R, const NX: usize, const NU: usize>(
+    mut s: Segment<'_, '_, M, S, R, NX, NU>,
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
+    let plan = s.plan;
+    let (lanes, dt) = (R::LANES, plan.dt);
+    let stride = plan.out_stride(NX);
+    let end = s.k0 + s.seg;
+    for (b, block) in s.blocks.iter_mut().enumerate() {
+        let base = b * lanes;
+        let live = block.live;
+        let mut held = [R::splat(0.0); NU];
+        let rows = &s.inputs[(s.first + base) * NU..][..live * NU];
+        for l in 0..lanes {
+            let row = &rows[l.min(live - 1) * NU..][..NU];
+            for j in 0..NU {
+                held[j].set_lane(l, row[j]);
+            }
+        }
+        // The state at `k0` is also in `states` (not yet overwritten), so only the
+        // carried heading is kept for a replay.
+        let heading_start = block.heading;
+        for k in s.k0..end {
+            if k > s.k0 && (k - s.k0).is_multiple_of(CANCEL_CHECK_STEPS) && plan.cancelled() {
+                return Err(Error::Interrupted);
+            }
+            resync::<M, R, NX, NU>(k, &block.x, &mut block.heading);
+            S::advance(
+                &block.params,
+                &block.coefficients,
+                &mut block.x,
+                &mut block.heading,
+                &held,
+                dt,
+            );
+            if let Some(out) = s.trajectory.as_deref_mut() {
+                for l in 0..live {
+                    let row = &mut out[(base + l) * stride + (k + 1) * NX..][..NX];
+                    for j in 0..NX {
+                        row[j] = block.x[j].lane(l);
+                    }
+                }
+            }
+        }
+        if plan.finite_check && !all_in_range(&block.x, plan.state_limit) {
+            // Replay the segment step by step from its start (same arithmetic, same
+            // bits) to find each lane's first bad step; report the lowest lane.
+            let mut x = [R::splat(0.0); NX];
+            let start = &s.states[base * NX..][..live * NX];
+            for l in 0..lanes {
+                let row = &start[l.min(live - 1) * NX..][..NX];
+                for j in 0..NX {
+                    x[j].set_lane(l, row[j]);
+                }
+            }
+            let mut heading = heading_start;
+            let mut failed: [Option<Failure>; MAX_LANES] = [None; MAX_LANES];
+            for k in s.k0..end {
+                resync::<M, R, NX, NU>(k, &x, &mut heading);
+                S::advance(
+                    &block.params,
+                    &block.coefficients,
+                    &mut x,
+                    &mut heading,
+                    &held,
+                    dt,
+                );
+                for l in 0..live {
+                    if failed[l].is_none()
+                        && let Some(j) = bad_component(&x, l, plan.state_limit)
+                    {
+                        failed[l] = Some(Failure {
+                            step: k,
+                            component: j,
+                            value: x[j].lane(l),
+                        });
+                    }
+                }
+            }
+            if let Some((l, f)) = (0..live).find_map(|l| failed[l].map(|f| (l, f))) {
+                return Err(Error::NonFiniteState {
+                    robot: s.first + base + l,
+                    step: f.step,
+                    component: f.component,
+                    value: f.value,
+                    cause: String::new(),
+                });
+            }
+        }
+        let rows = &mut s.states[base * NX..][..live * NX];
+        for (l, row) in rows.chunks_exact_mut(NX).enumerate() {
+            for j in 0..NX {
+                row[j] = block.x[j].lane(l);
             }
         }
     }
