@@ -289,6 +289,40 @@ pub mod check {
         if value.is_finite() && value > 0.0 {
             return Ok(value);
         }
+        Err(derived_error(
+            quantity,
+            formula,
+            value,
+            inputs,
+            "finite and > 0",
+        ))
+    }
+
+    /// As [`derived_positive`] for a derived quantity of either sign, or zero (an
+    /// off-diagonal entry, a rate that vanishes without damping): it must be finite.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the most extreme of `inputs`, as
+    /// [`derived_positive`].
+    pub fn derived_finite(
+        quantity: &str,
+        formula: &str,
+        value: f64,
+        inputs: &[(&'static str, f64)],
+    ) -> Result<f64> {
+        if value.is_finite() {
+            return Ok(value);
+        }
+        Err(derived_error(quantity, formula, value, inputs, "finite"))
+    }
+
+    fn derived_error(
+        quantity: &str,
+        formula: &str,
+        value: f64,
+        inputs: &[(&'static str, f64)],
+        must_be: &str,
+    ) -> Error {
         let extreme = |x: f64| {
             let l = x.abs().ln().abs();
             if l.is_nan() { 0.0 } else { l }
@@ -299,14 +333,13 @@ pub mod check {
             .filter(|&(_, x)| x != 0.0)
             .max_by(|a, b| extreme(a.1).total_cmp(&extreme(b.1)))
             .unwrap_or(("parameters", f64::NAN));
-        Err(Error::Invalid {
+        Error::Invalid {
             name,
             value: given,
             rule: format!(
-                "makes the derived {quantity} = {formula} = {value:e}, which must be finite \
-                 and > 0"
+                "makes the derived {quantity} = {formula} = {value:e}, which must be {must_be}"
             ),
-        })
+        }
     }
 
     /// A time step: finite and `> 0`.
