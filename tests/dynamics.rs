@@ -563,16 +563,25 @@ fn mass_matrix_inverse_survives_extreme_valid_chassis() {
 }
 
 #[test]
-fn fastest_rate_is_never_nan() {
-    // r = 1e-160: r⁴ underflows, the inverse mass matrix overflows, and with an
-    // undamped wheel ∞ · 0 would make the rate NaN, which every step check passes.
+fn a_drive_whose_inverse_mass_matrix_overflows_is_refused() {
+    // r = 1e-160: r⁴ underflows, so the determinant vanishes and the inverse mass
+    // matrix would overflow (and with an undamped wheel ∞ · 0 made the rate NaN,
+    // which every step check passed). `try_new` refuses it, naming the radius.
     let chassis = Chassis::new(1.0, 1.0, 1e-160, 1.0).unwrap();
     let undamped = WheelDrive::new(0.0, 1.0, 0.0).unwrap();
     let damped = WheelDrive::new(0.0, 1.0, 1.0).unwrap();
-    let model = CoupledDrive::new(chassis, undamped, damped);
-    let rate = model.fastest_rate().unwrap();
-    assert!(!rate.is_nan(), "{rate}");
-    assert!(diffdrive::integrate::check_stable_step(Rk4, &model, 1e-3).is_err());
+    match CoupledDrive::try_new(chassis, undamped, damped) {
+        Err(Error::Invalid { name, rule, .. }) => {
+            assert_eq!(name, "chassis.wheel_radius");
+            assert!(rule.contains("determinant"), "{rule}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let panicked = std::panic::catch_unwind(|| CoupledDrive::new(chassis, undamped, damped));
+    assert!(
+        panicked.is_err(),
+        "the infallible constructor panics with the error"
+    );
 }
 
 /// Issue 11, item 5: a chassis whose force map or mass matrix would overflow is

@@ -24,3 +24,4 @@ mod rollout;
 mod send_sync;
 mod uav;
 mod user_model;
+mod wheel_radii;

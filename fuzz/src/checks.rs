@@ -470,7 +470,9 @@ pub fn check_chassis(data: &[u8]) {
     }
     no_nan(strict_all, "force_map", chassis.force_map().as_slice());
 
-    let mut model = CoupledDrive::new(chassis, right, left);
+    let Ok(mut model) = seen(CoupledDrive::try_new(chassis, right, left)) else {
+        return;
+    };
     if bytes.flag() {
         let with = seen(model.with_rolling_resistance(mu, g));
         rejects_non_finite("with_rolling_resistance", &[mu, g], &with);
@@ -1205,7 +1207,7 @@ fn coupled_models(bytes: &mut Bytes<'_>, rows: usize, resisted: bool) -> Option<
     let chassis = chassis_from(bytes).ok()?;
     let right = wheel_drive_from(bytes).ok()?;
     let left = wheel_drive_from(bytes).ok()?;
-    let base = CoupledDrive::new(chassis, right, left);
+    let base = CoupledDrive::try_new(chassis, right, left).ok()?;
     let model = if resisted {
         let [mu, g] = bytes.f64s::<2>();
         base.with_rolling_resistance(mu, g).ok()?
@@ -1222,7 +1224,7 @@ fn coupled_models(bytes: &mut Bytes<'_>, rows: usize, resisted: bool) -> Option<
                     right.damping() * (1.0 + i as f64 / 64.0),
                 )
                 .unwrap_or(right);
-                let m = CoupledDrive::new(chassis, r, left);
+                let m = CoupledDrive::try_new(chassis, r, left).unwrap_or(base);
                 if resisted {
                     m.with_rolling_resistance(model.rolling_resistance(), model.gravity())
                         .unwrap_or(m)

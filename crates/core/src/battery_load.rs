@@ -695,7 +695,7 @@ impl BatteryPwmDrive {
     /// drivers on `battery`.
     ///
     /// # Errors
-    /// As [`WheelDrive::from_motor`].
+    /// As [`WheelDrive::from_motor`] and [`CoupledDrive::try_new`].
     pub fn from_motors(
         chassis: Chassis,
         right_motor: &DcMotor,
@@ -703,11 +703,11 @@ impl BatteryPwmDrive {
         hub_and_wheel_inertia: f64,
         battery: LoadedBattery,
     ) -> Result<Self> {
-        let drive = CoupledDrive::new(
+        let drive = CoupledDrive::try_new(
             chassis,
             WheelDrive::from_motor(right_motor, hub_and_wheel_inertia)?,
             WheelDrive::from_motor(left_motor, hub_and_wheel_inertia)?,
-        );
+        )?;
         Ok(Self {
             drive,
             battery,

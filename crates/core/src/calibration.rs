@@ -72,6 +72,17 @@ impl WheelCalibration {
         })
     }
 
+    /// A calibration from lengths another constructor has already checked positive
+    /// (e.g. a [`Chassis`](crate::dynamics::Chassis)'s, whose own checks bound the
+    /// products the models form).
+    pub(crate) fn from_validated(right_radius: f64, left_radius: f64, half_track: f64) -> Self {
+        Self {
+            right_radius,
+            left_radius,
+            half_track,
+        }
+    }
+
     /// The nominal geometry's wheel radius for both wheels and its half track.
     pub fn nominal(geometry: &WheelGeometry) -> Self {
         Self {

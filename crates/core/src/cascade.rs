@@ -6,8 +6,11 @@
 //! notes leave to the reader: wheel-speed set points from the kinematics of §6,
 //!
 //! ```text
-//! ω_r* = (v + b ω)/r,    ω_l* = (v − b ω)/r          (rad/s at the output shaft)
+//! ω_r* = (v + b ω)/r_r,    ω_l* = (v − b ω)/r_l          (rad/s at the output shaft)
 //! ```
+//!
+//! (one radius `r` for both wheels in the notes; the drive's right and left radii
+//! when its [`Chassis`](crate::dynamics::Chassis) has wheels that differ),
 //!
 //! and per wheel a proportional speed loop with feedforward, limited to what the
 //! driver can give,
@@ -22,6 +25,7 @@
 //! three-state pose `(x, y, ψ)`, so it runs in the SIMD closed-loop engine like any
 //! other law.
 
+use crate::calibration::WheelCalibration;
 use crate::dynamics::{CoupledDrive, PwmCoupledDrive};
 use crate::error::{Result, check};
 use crate::integrate::Controller;
@@ -34,7 +38,7 @@ use crate::lanes::{Real, SinCos};
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelSpeedCascade<C> {
     outer: C,
-    geometry: WheelGeometry,
+    calibration: WheelCalibration,
     gain: f64,
     feedforward: [f64; 2],
     limit: f64,
@@ -58,7 +62,7 @@ impl<C: Controller<3, 2>> WheelSpeedCascade<C> {
     ) -> Result<Self> {
         Ok(Self {
             outer,
-            geometry,
+            calibration: WheelCalibration::nominal(&geometry),
             gain: check::positive("gain", gain)?,
             feedforward: [
                 check::non_negative("feedforward", feedforward[0])?,
@@ -80,7 +84,15 @@ impl<C: Controller<3, 2>> WheelSpeedCascade<C> {
         Ok(self)
     }
 
-    /// For a [`CoupledDrive`]: its chassis's geometry, the feedforward that holds
+    /// The same cascade computing its set points with the right and left radii and
+    /// the half track of `calibration` (m): `ω_r* = (v + bω)/r_r`,
+    /// `ω_l* = (v − bω)/r_l` (notes §6 with one radius per wheel).
+    pub fn with_calibration(mut self, calibration: WheelCalibration) -> Self {
+        self.calibration = calibration;
+        self
+    }
+
+    /// For a [`CoupledDrive`]: its chassis's wheels (both radii), the feedforward that holds
     /// each unloaded wheel at its set point (`c/a` V per rad/s: the damping torque
     /// over the voltage gain), `gain` in V per rad/s and `voltage_limit` in V.
     ///
@@ -100,6 +112,7 @@ impl<C: Controller<3, 2>> WheelSpeedCascade<C> {
             [ff(drive.right()), ff(drive.left())],
             voltage_limit,
         )?
+        .with_calibration(drive.calibration())
         .with_wheel_rate(wheel_loop_rate(drive, gain))
     }
 
@@ -131,6 +144,7 @@ impl<C: Controller<3, 2>> WheelSpeedCascade<C> {
             [ff(coupled.right()), ff(coupled.left())],
             duty_limit,
         )?
+        .with_calibration(coupled.calibration())
         .with_wheel_rate(wheel_loop_rate(coupled, gain))
     }
 
@@ -138,9 +152,20 @@ impl<C: Controller<3, 2>> WheelSpeedCascade<C> {
     pub fn outer(&self) -> &C {
         &self.outer
     }
-    /// The geometry the set points are computed with.
+    /// The geometry the set points are computed with, with the mean radius
+    /// `(r_r + r_l)/2` when the wheels differ (see [`calibration`](Self::calibration)).
     pub fn geometry(&self) -> WheelGeometry {
-        self.geometry
+        let c = &self.calibration;
+        let r = if c.right_radius() == c.left_radius() {
+            c.right_radius()
+        } else {
+            0.5 * (c.right_radius() + c.left_radius())
+        };
+        WheelGeometry::from_validated(r, c.half_track())
+    }
+    /// The wheels `(r_r, r_l, b)` (m) the set points are computed with.
+    pub fn calibration(&self) -> WheelCalibration {
+        self.calibration
     }
     /// Proportional gain `k_p`, input units per rad/s.
     pub fn gain(&self) -> f64 {
@@ -194,9 +219,9 @@ impl<C: Controller<3, 2>> Controller<5, 2> for WheelSpeedCascade<C> {
         heading: &SinCos<R>,
     ) -> [R; 2] {
         let [v, w] = self.outer.eval(p, t, &[x[0], x[1], x[2]], heading);
-        let (r, b) = (self.geometry.wheel_radius(), self.geometry.half_track());
-        let turn = w * b;
-        let set = [(v + turn) / r, (v - turn) / r];
+        let c = &self.calibration;
+        let turn = w * c.half_track();
+        let set = [(v + turn) / c.right_radius(), (v - turn) / c.left_radius()];
         let cmd = |i: usize| {
             (set[i] * self.feedforward[i] + (set[i] - x[3 + i]) * self.gain)
                 .clamp(-self.limit, self.limit)
