@@ -940,7 +940,7 @@ def analysis_calls(draw: st.DrawFn, key: str) -> Call:
     function, args = ANALYSIS_CALLS[key](draw, mode == "moderate")
     names = [n for n, _, _ in args]
     broken = draw(st.lists(st.sampled_from(names), max_size=2, unique=True))
-    values = {n: (draw(anything, label=n) if n in broken else v) for n, v, _ in args}
+    values = {n: (draw(anything) if n in broken else v) for n, v, _ in args}
     positional_ = tuple(values[n] for n, _, k in args if not k)
     keywords = {n: values[n] for n, _, k in args if k}
     return Call(function, positional_, keywords, wild=set(broken),
@@ -1331,7 +1331,7 @@ def signature_calls(draw: st.DrawFn, key: str) -> Call:
         if optional and draw(st.booleans()):
             continue
         mode = draw(st.sampled_from(["plausible", "plausible", "wild"]))
-        value = draw(anything if mode == "wild" else plausible, label=parameter.name)
+        value = draw(anything if mode == "wild" else plausible)
         if parameter.kind is inspect.Parameter.KEYWORD_ONLY:
             kwargs[parameter.name] = value
         else:
