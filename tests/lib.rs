@@ -4,6 +4,7 @@ mod battery;
 mod battery_load;
 mod calibration;
 mod cascade;
+mod derived_quantities;
 mod dynamics;
 mod energy;
 mod every_model;

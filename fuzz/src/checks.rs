@@ -516,8 +516,9 @@ pub fn check_chassis(data: &[u8]) {
     let [s1, k1, s2, k2] = bytes.f64s::<4>();
     let right_driver = seen(PwmDriver::new(s1, k1));
     let left_driver = seen(PwmDriver::new(s2, k2));
-    if let (Ok(rd), Ok(ld)) = (right_driver, left_driver) {
-        let pwm = PwmCoupledDrive::new(model, rd, ld);
+    if let (Ok(rd), Ok(ld)) = (right_driver, left_driver)
+        && let Ok(pwm) = seen(PwmCoupledDrive::new(model, rd, ld))
+    {
         let strict = bytes.moderate();
         let y = pwm.derivative(&x, &u);
         no_nan(strict, "PwmCoupledDrive::derivative", y.as_slice());
@@ -640,8 +641,9 @@ pub fn check_kinematics_hand(data: &[u8]) {
                 no_nan(strict, "steady_arc_speed", &[d.steady_arc_speed(u[0])]);
                 assert_eq!(d.fastest_rate(), Some(d.decay_rate()));
             }
-            if let Ok(m) = motor_from(&mut bytes).0 {
-                let d = MasterSlaveDrive::from_motor(ms, &m);
+            if let Ok(m) = motor_from(&mut bytes).0
+                && let Ok(d) = seen(MasterSlaveDrive::try_from_motor(ms, &m))
+            {
                 assert!(d.decay_rate() > 0.0 && d.input_gain() > 0.0);
             }
         }
@@ -796,7 +798,9 @@ pub fn check_uav(data: &[u8]) {
     let (Ok(map), Ok(geometry)) = (map, geometry) else {
         return;
     };
-    let drive = UavDrive::new(map, geometry);
+    let Ok(drive) = seen(UavDrive::try_new(map, geometry)) else {
+        return;
+    };
     let strict = bytes.moderate();
     let duties = drive.duty_cycles(d, w);
     let (v, om) = drive.body_velocity(d, w);
@@ -1387,7 +1391,7 @@ fn guided(
 ) -> Option<impl Controller<3, 2> + 'static> {
     let [k1, k2, f, vs, r, b, frac] = bytes.f64s::<7>();
     let map = SpeedMap::from_gains(k1, k2, f, vs, 2 + bytes.upto(30)).ok()?;
-    let drive = UavDrive::new(map, WheelGeometry::new(r, b).ok()?);
+    let drive = UavDrive::try_new(map, WheelGeometry::new(r, b).ok()?).ok()?;
     let emulator = UavEmulator::new(drive, frac).ok()?;
     let orbit = OrbitGuidance::new(
         center,

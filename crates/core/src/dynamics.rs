@@ -1021,21 +1021,85 @@ pub struct PwmCoupledDrive {
 
 impl PwmCoupledDrive {
     /// `drive` with its right and left wheels behind the drivers `right_driver` and
-    /// `left_driver` (the names of the accessors and of the Python keywords).
-    pub fn new(drive: CoupledDrive, right_driver: PwmDriver, left_driver: PwmDriver) -> Self {
-        Self {
+    /// `left_driver` (the names of the accessors and of the Python keywords) (notes
+    /// §3 + §5).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`](crate::Error::Invalid) naming the most extreme parameter
+    /// given (`right_driver.supply_voltage`, `right_driver.back_emf_per_speed`, the
+    /// same of `left_driver`, or the drive's `right.voltage_gain`/`left.voltage_gain`
+    /// and `right.damping`/`left.damping`) when a wheel's full-duty torque
+    /// `a_w V_s` (N·m), its back-EMF feedback `a_w K_s k_g` (N·m·s/rad), or the wheel
+    /// acceleration `|𝐌⁻¹| (a_r V_r, a_l V_l)ᵀ` (rad/s²) at full duty overflows (or
+    /// one of these underflows to 0).
+    pub fn new(
+        drive: CoupledDrive,
+        right_driver: PwmDriver,
+        left_driver: PwmDriver,
+    ) -> Result<Self> {
+        let (r, l) = (&drive.right, &drive.left);
+        let inputs = [
+            ("right_driver.supply_voltage", right_driver.supply_voltage()),
+            (
+                "right_driver.back_emf_per_speed",
+                right_driver.back_emf_per_speed(),
+            ),
+            ("left_driver.supply_voltage", left_driver.supply_voltage()),
+            (
+                "left_driver.back_emf_per_speed",
+                left_driver.back_emf_per_speed(),
+            ),
+            ("drive.right.voltage_gain", r.voltage_gain),
+            ("drive.right.damping", r.damping),
+            ("drive.left.voltage_gain", l.voltage_gain),
+            ("drive.left.damping", l.damping),
+        ];
+        let full = nalgebra::Vector2::new(
+            r.voltage_gain * right_driver.supply_voltage(),
+            l.voltage_gain * left_driver.supply_voltage(),
+        );
+        for (quantity, formula, value) in [
+            (
+                "full-duty torque of the right wheel",
+                "drive.right.voltage_gain · right_driver.supply_voltage",
+                full[0],
+            ),
+            (
+                "full-duty torque of the left wheel",
+                "drive.left.voltage_gain · left_driver.supply_voltage",
+                full[1],
+            ),
+            (
+                "back-EMF feedback of the right wheel",
+                "drive.right.voltage_gain · right_driver.back_emf_per_speed",
+                r.voltage_gain * right_driver.back_emf_per_speed(),
+            ),
+            (
+                "back-EMF feedback of the left wheel",
+                "drive.left.voltage_gain · left_driver.back_emf_per_speed",
+                l.voltage_gain * left_driver.back_emf_per_speed(),
+            ),
+            (
+                "full-duty wheel acceleration",
+                "max(|𝐌⁻¹| (a_r V_s,r, a_l V_s,l)ᵀ)",
+                (drive.mass_matrix_inverse.abs() * full).max(),
+            ),
+        ] {
+            check::derived_positive(quantity, formula, value, &inputs)?;
+        }
+        Ok(Self {
             drive,
             right: right_driver,
             left: left_driver,
-        }
+        })
     }
     /// Build chassis, drives and drivers from two motors (which may differ), each
     /// turning a wheel of own inertia `hub_and_wheel_inertia` `J_hub + J_wheel`
     /// (kg·m², ≥ 0), both drivers on supply `supply_voltage` `V_s` (V, > 0).
     ///
     /// # Errors
-    /// As [`WheelDrive::from_motor`], [`CoupledDrive::try_new`] and
-    /// [`PwmDriver::for_motor`].
+    /// As [`WheelDrive::from_motor`], [`CoupledDrive::try_new`],
+    /// [`PwmDriver::for_motor`] and [`new`](Self::new).
     pub fn from_motors(
         chassis: Chassis,
         right_motor: &DcMotor,
@@ -1048,11 +1112,11 @@ impl PwmCoupledDrive {
             WheelDrive::from_motor(right_motor, hub_and_wheel_inertia)?,
             WheelDrive::from_motor(left_motor, hub_and_wheel_inertia)?,
         )?;
-        Ok(Self::new(
+        Self::new(
             drive,
             PwmDriver::for_motor(right_motor, supply_voltage)?,
             PwmDriver::for_motor(left_motor, supply_voltage)?,
-        ))
+        )
     }
     /// The voltage-driven model underneath.
     pub fn drive(&self) -> &CoupledDrive {

@@ -62,12 +62,27 @@ impl MasterSlave {
     ///
     /// # Errors
     /// [`Error::OutOfRange`](crate::Error::OutOfRange) (or
-    /// [`Error::NotFinite`](crate::Error::NotFinite)) naming `"ratio"`.
+    /// [`Error::NotFinite`](crate::Error::NotFinite)) naming `"ratio"`;
+    /// [`Error::Invalid`](crate::Error::Invalid) naming the most extreme of `ratio`,
+    /// `geometry.wheel_radius` and `geometry.half_track` when the heading rate per
+    /// right-wheel speed `r (1 − α)/(2b)` (rad/rad) overflows, or underflows to 0
+    /// while `α < 1` (the robot would not turn although it should).
     pub fn new(ratio: f64, geometry: WheelGeometry) -> Result<Self> {
-        Ok(Self {
-            ratio: check::in_range("ratio", ratio, -1.0, 1.0)?,
-            geometry,
-        })
+        let ratio = check::in_range("ratio", ratio, -1.0, 1.0)?;
+        let (r, b) = (geometry.wheel_radius(), geometry.half_track());
+        let inputs = [
+            ("ratio", ratio),
+            ("geometry.wheel_radius", r),
+            ("geometry.half_track", b),
+        ];
+        let turn = 0.5 * r * (1.0 - ratio) / b;
+        let formula = "0.5 · geometry.wheel_radius · (1 − ratio) / geometry.half_track";
+        if ratio < 1.0 {
+            check::derived_positive("heading rate per wheel speed", formula, turn, &inputs)?;
+        } else {
+            check::derived_finite("heading rate per wheel speed", formula, turn, &inputs)?;
+        }
+        Ok(Self { ratio, geometry })
     }
     /// Slave ratio `α = e_l/e_r`, dimensionless.
     pub fn ratio(&self) -> f64 {
@@ -155,30 +170,83 @@ pub struct MasterSlaveDrive {
 
 impl MasterSlaveDrive {
     /// The reduced model of `configuration` with motor `input_gain` `k1`
-    /// (rad/(s²·V), > 0) and `decay_rate` `k2` (1/s, > 0) (notes eq. (8)).
+    /// (rad/(s²·V), > 0) and `decay_rate` `k2` (1/s, > 0) (notes eq. (8), §7).
     ///
     /// # Errors
     /// [`Error::NotFinite`](crate::Error::NotFinite) or
-    /// [`Error::NotPositive`](crate::Error::NotPositive) naming the parameter.
+    /// [`Error::NotPositive`](crate::Error::NotPositive) naming the parameter;
+    /// [`Error::Invalid`](crate::Error::Invalid) naming the most extreme of
+    /// `input_gain`, `decay_rate` and the configuration's wheel radius when the
+    /// motor's steady gain `k1/k2` (rad/(s·V)) leaves `(0, ∞)`, or the transfer
+    /// function's gain `r (1 + α) k1/2` (m/(s²·V)) or the steady arc speed per volt
+    /// `r (1 + α) k1/(2 k2)` (m/(s·V)) overflows.
     pub fn new(configuration: MasterSlave, input_gain: f64, decay_rate: f64) -> Result<Self> {
-        Ok(Self {
-            configuration,
-            input_gain: check::positive("input_gain", input_gain)?,
-            decay_rate: check::positive("decay_rate", decay_rate)?,
-        })
+        let k1 = check::positive("input_gain", input_gain)?;
+        let k2 = check::positive("decay_rate", decay_rate)?;
+        Self::validated(configuration, ("input_gain", k1), ("decay_rate", k2))
+    }
+    /// The reduced model with `motor`'s `k1` and total decay rate `k2 + β/J` (notes
+    /// eq. (8); [`DcMotor::decay_rate`]), as
+    /// [`try_from_motor`](Self::try_from_motor) for a motor whose gains are in range
+    /// (every motor of physical size).
+    ///
+    /// # Panics
+    /// Where [`try_from_motor`](Self::try_from_motor) returns an error, with its
+    /// message.
+    pub fn from_motor(configuration: MasterSlave, motor: &DcMotor) -> Self {
+        Self::try_from_motor(configuration, motor)
+            .unwrap_or_else(|e| panic!("MasterSlaveDrive::from_motor: {e}"))
     }
     /// The reduced model with `motor`'s `k1` and total decay rate `k2 + β/J` (notes
     /// eq. (8); [`DcMotor::decay_rate`]). For a robot, build `motor` with the wheel's
     /// load including the robot's share, `J_L = J_hub + J_wheel + M r²/2`
     /// ([`WheelAssembly::load_inertia`](crate::motor::WheelAssembly::load_inertia)):
     /// the decoupled per-wheel load of notes §5.
-    pub fn from_motor(configuration: MasterSlave, motor: &DcMotor) -> Self {
-        // A validated motor has k1 > 0 and k2 + β/J > 0, the rules of `new`.
-        Self {
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), naming `motor.input_gain` or `motor.decay_rate`.
+    pub fn try_from_motor(configuration: MasterSlave, motor: &DcMotor) -> Result<Self> {
+        Self::validated(
             configuration,
-            input_gain: motor.k1(),
-            decay_rate: motor.decay_rate(),
-        }
+            ("motor.input_gain", motor.k1()),
+            ("motor.decay_rate", motor.decay_rate()),
+        )
+    }
+    fn validated(
+        configuration: MasterSlave,
+        (k1_name, k1): (&'static str, f64),
+        (k2_name, k2): (&'static str, f64),
+    ) -> Result<Self> {
+        let r = configuration.geometry.wheel_radius();
+        let inputs = [
+            (k1_name, k1),
+            (k2_name, k2),
+            ("configuration.geometry.wheel_radius", r),
+        ];
+        let gain = configuration.arc_gain();
+        let steady = check::derived_positive(
+            "steady gain k1/k2",
+            "input_gain / decay_rate",
+            k1 / k2,
+            &inputs,
+        )?;
+        check::derived_finite(
+            "transfer-function gain r (1 + α) k1/2",
+            "arc_gain · input_gain",
+            gain * k1,
+            &inputs,
+        )?;
+        check::derived_finite(
+            "steady arc speed per volt r (1 + α) k1/(2 k2)",
+            "arc_gain · input_gain / decay_rate",
+            gain * steady,
+            &inputs,
+        )?;
+        Ok(Self {
+            configuration,
+            input_gain: k1,
+            decay_rate: k2,
+        })
     }
     /// The master-slave configuration (α, r, b).
     pub fn configuration(&self) -> &MasterSlave {

@@ -84,14 +84,44 @@ impl SaturationReport {
 
 impl PwmDriver {
     /// A driver with supply `supply_voltage` `V_s` (V, > 0) for a motor whose back-EMF
-    /// per output-shaft speed is `back_emf_per_speed` `K_s k_g` (V·s/rad, > 0).
+    /// per output-shaft speed is `back_emf_per_speed` `K_s k_g` (V·s/rad, > 0)
+    /// (notes §3).
     ///
     /// # Errors
-    /// [`Error::NotFinite`] or [`Error::NotPositive`] naming the parameter.
+    /// [`Error::NotFinite`] or [`Error::NotPositive`] naming the parameter;
+    /// [`Error::Invalid`] naming the more extreme of the two when a derived quantity
+    /// the driver computes with leaves `(0, ∞)`: the voltage per percent of duty
+    /// `V_s/100` (V), the span `200 V_s` of the duty formula's numerator (V), or the
+    /// no-load speed `V_s/(K_s k_g)` (rad/s).
     pub fn new(supply_voltage: f64, back_emf_per_speed: f64) -> Result<Self> {
+        let supply_voltage = check::positive("supply_voltage", supply_voltage)?;
+        let back_emf_per_speed = check::positive("back_emf_per_speed", back_emf_per_speed)?;
+        let inputs = [
+            ("supply_voltage", supply_voltage),
+            ("back_emf_per_speed", back_emf_per_speed),
+        ];
+        for (quantity, formula, value) in [
+            (
+                "voltage per percent of duty",
+                "supply_voltage / 100",
+                supply_voltage / 100.0,
+            ),
+            (
+                "span of the duty formula",
+                "200 · supply_voltage",
+                200.0 * supply_voltage,
+            ),
+            (
+                "no-load speed",
+                "supply_voltage / back_emf_per_speed",
+                supply_voltage / back_emf_per_speed,
+            ),
+        ] {
+            check::derived_positive(quantity, formula, value, &inputs)?;
+        }
         Ok(Self {
-            supply_voltage: check::positive("supply_voltage", supply_voltage)?,
-            back_emf_per_speed: check::positive("back_emf_per_speed", back_emf_per_speed)?,
+            supply_voltage,
+            back_emf_per_speed,
         })
     }
 
@@ -350,15 +380,41 @@ pub struct PwmMotor {
 }
 
 impl PwmMotor {
-    /// `motor` driven by a PWM driver with supply `supply_voltage` `V_s` (V, > 0).
+    /// `motor` driven by a PWM driver with supply `supply_voltage` `V_s` (V, > 0)
+    /// (notes §3 with eq. (8)).
     ///
     /// # Errors
-    /// [`Error::NotFinite`] or [`Error::NotPositive`] naming `supply_voltage`.
+    /// [`Error::NotFinite`] or [`Error::NotPositive`] naming `supply_voltage`; as
+    /// [`PwmDriver::new`]; [`Error::Invalid`] naming the most extreme of
+    /// `supply_voltage` and the motor's parameters (`motor.resistance`, …) when the
+    /// full-duty forcing `k1 V_s` (rad/s²) or the full-duty steady speed
+    /// `k1 V_s/(k2 + β/J)` (rad/s) overflows or underflows to 0.
     pub fn new(motor: DcMotor, supply_voltage: f64) -> Result<Self> {
-        Ok(Self {
-            driver: PwmDriver::for_motor(&motor, supply_voltage)?,
-            motor,
-        })
+        let driver = PwmDriver::for_motor(&motor, supply_voltage)?;
+        let vs = driver.supply_voltage;
+        let inputs = [
+            ("supply_voltage", vs),
+            ("motor.resistance", motor.resistance()),
+            ("motor.torque_constant", motor.torque_constant()),
+            ("motor.speed_constant", motor.speed_constant()),
+            ("motor.gear_ratio", motor.gear_ratio()),
+            ("motor.rotor_inertia", motor.rotor_inertia()),
+            ("motor.load_inertia", motor.load_inertia()),
+            ("motor.viscous_friction", motor.viscous_friction()),
+        ];
+        let forcing = check::derived_positive(
+            "full-duty forcing k1 V_s",
+            "motor.k1 · supply_voltage",
+            motor.k1() * vs,
+            &inputs,
+        )?;
+        check::derived_positive(
+            "full-duty steady speed k1 V_s/(k2 + β/J)",
+            "motor.k1 · supply_voltage / motor.decay_rate",
+            forcing / motor.decay_rate(),
+            &inputs,
+        )?;
+        Ok(Self { driver, motor })
     }
     /// The motor.
     pub fn motor(&self) -> &DcMotor {

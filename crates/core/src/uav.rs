@@ -93,7 +93,10 @@ impl SpeedMap {
     /// # Errors
     /// A typed [`Error`] naming the bad parameter; [`Error::OutOfRange`] for `samples`
     /// outside `[2, MAX_MODEL_SAMPLES]` (a larger table is refused rather than
-    /// attempted: it would only cost memory, the map being smooth).
+    /// attempted: it would only cost memory, the map being smooth);
+    /// [`Error::Invalid`] naming the most extreme of the four gains when `k1 V_s`,
+    /// `k2 + β/J` or `f(100)` overflows or underflows to 0, or adjacent samples of
+    /// `f` round to the same speed.
     pub fn from_gains(
         input_gain: f64,
         decay_rate: f64,
@@ -113,6 +116,30 @@ impl SpeedMap {
                 max: MAX_MODEL_SAMPLES as f64,
             });
         }
+        let inputs = [
+            ("input_gain", k1),
+            ("decay_rate", k2),
+            ("friction_rate", friction),
+            ("supply_voltage", vs),
+        ];
+        let forcing = check::derived_positive(
+            "full-duty forcing k1 V_s",
+            "input_gain · supply_voltage",
+            k1 * vs,
+            &inputs,
+        )?;
+        check::derived_positive(
+            "full-duty decay rate k2 + β/J",
+            "decay_rate + friction_rate",
+            k2 + friction,
+            &inputs,
+        )?;
+        check::derived_positive(
+            "full-duty steady speed f(100)",
+            "input_gain · supply_voltage / (decay_rate + friction_rate)",
+            forcing / (k2 + friction),
+            &inputs,
+        )?;
         let pairs: Vec<(f64, f64)> = (0..samples)
             .map(|i| {
                 let d = -MAX_DUTY + 2.0 * MAX_DUTY * i as f64 / (samples - 1) as f64;
@@ -120,6 +147,21 @@ impl SpeedMap {
                 (d, k1 * vs * x / (k2 * x.abs() + friction))
             })
             .collect();
+        // The samples are increasing in exact arithmetic; one that rounds onto its
+        // neighbour (speeds near the smallest subnormals) would be reported as a
+        // non-monotone measured `speed`, which the user did not give.
+        for w in pairs.windows(2) {
+            if w[1].1 <= w[0].1 {
+                return Err(check::derived_positive(
+                    "step between adjacent samples of f(d)",
+                    "f(d_{k+1}) − f(d_k), f(d) = input_gain · supply_voltage · (d/100) / \
+                     (decay_rate |d|/100 + friction_rate)",
+                    w[1].1 - w[0].1,
+                    &inputs,
+                )
+                .unwrap_err());
+            }
+        }
         Self::new(&pairs)
     }
 
@@ -261,12 +303,55 @@ pub struct UavDrive {
 }
 
 impl UavDrive {
-    /// Both wheels obeying `speed_map`, on `geometry`.
+    /// Both wheels obeying `speed_map`, on `geometry` (notes §9, A1–A3), as
+    /// [`try_new`](Self::try_new) for a map and geometry whose derived speeds are in
+    /// range (every robot of physical size).
+    ///
+    /// # Panics
+    /// Where [`try_new`](Self::try_new) returns an error, with its message.
     pub fn new(speed_map: SpeedMap, geometry: WheelGeometry) -> Self {
-        Self {
+        Self::try_new(speed_map, geometry).unwrap_or_else(|e| panic!("UavDrive::new: {e}"))
+    }
+    /// Both wheels obeying `speed_map`, on `geometry` (notes §9, A1–A3).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the most extreme of `geometry.wheel_radius`,
+    /// `geometry.half_track` and the map's largest speed magnitude
+    /// (`speed_map.speed`) when a body speed the drive computes overflows: the
+    /// wheel's rim speed `r max|f|` (m/s), eq. (13)'s `r (f_r + f_l)/2` at the largest
+    /// speeds, or the turn rate `r max|f| / b` (rad/s) of eq. (14) and (20).
+    pub fn try_new(speed_map: SpeedMap, geometry: WheelGeometry) -> Result<Self> {
+        let (r, b) = (geometry.wheel_radius(), geometry.half_track());
+        let (low, high) = speed_map.speed_range();
+        let fastest = low.abs().max(high.abs());
+        let inputs = [
+            ("geometry.wheel_radius", r),
+            ("geometry.half_track", b),
+            ("speed_map.speed", fastest),
+        ];
+        for (quantity, formula, value) in [
+            (
+                "largest rim speed r max|f|",
+                "geometry.wheel_radius · max|speed_map.speed|",
+                r * fastest,
+            ),
+            (
+                "largest body speed r (f + f)/2 of eq. (13)",
+                "0.5 · geometry.wheel_radius · 2 max|speed_map.speed|",
+                0.5 * r * (fastest + fastest),
+            ),
+            (
+                "largest turn rate r max|f| / b of eq. (14)",
+                "geometry.wheel_radius · max|speed_map.speed| / geometry.half_track",
+                r * fastest / b,
+            ),
+        ] {
+            check::derived_finite(quantity, formula, value, &inputs)?;
+        }
+        Ok(Self {
             speed_map,
             geometry,
-        }
+        })
     }
     /// The speed map `f`.
     pub fn speed_map(&self) -> &SpeedMap {
@@ -473,11 +558,24 @@ impl UavEmulator {
     /// # Errors
     /// [`Error::OutOfRange`] (or [`Error::NotPositive`] for `α ≤ 0`) naming
     /// `"speed_fraction"`; [`Error::NotPositive`] named `"max_speed"` if the speed map
-    /// gives `f(100) ≤ 0`.
+    /// gives `f(100) ≤ 0`; [`Error::Invalid`] naming the most extreme of
+    /// `speed_fraction` and the drive's geometry when the flight speed `α v_max` (m/s)
+    /// underflows to 0.
     pub fn new(drive: UavDrive, speed_fraction: f64) -> Result<Self> {
         let alpha = check::positive("speed_fraction", speed_fraction)?;
         check::in_range("speed_fraction", alpha, 0.0, 1.0)?;
-        check::positive("max_speed", drive.max_speed())?;
+        let v_max = check::positive("max_speed", drive.max_speed())?;
+        let inputs = [
+            ("speed_fraction", alpha),
+            ("drive.geometry.wheel_radius", drive.geometry.wheel_radius()),
+            ("drive.geometry.half_track", drive.geometry.half_track()),
+        ];
+        check::derived_positive(
+            "flight speed α v_max",
+            "speed_fraction · drive.max_speed",
+            alpha * v_max,
+            &inputs,
+        )?;
         Ok(Self {
             drive,
             speed_fraction: alpha,
@@ -641,7 +739,12 @@ impl OrbitGuidance {
     /// the circle) and `heading_gain` `k_ψ` (1/s, > 0).
     ///
     /// # Errors
-    /// A typed [`Error`] naming the bad parameter.
+    /// A typed [`Error`] naming the bad parameter; [`Error::Invalid`] naming the most
+    /// extreme of `radius`, `speed`, `convergence_gain` and `heading_gain` when a
+    /// quantity of the guidance law leaves `(0, ∞)`: the smallest distance it divides
+    /// by, `10⁻⁹ R` (m), the field's gain `k_o/R` (1/m), its turn rate `k_o v/R`
+    /// (rad/s), the feedforward's largest turn rate `v/(10⁻⁹ R)` (rad/s), or the
+    /// largest heading correction `2π k_ψ` (rad/s).
     pub fn new(
         center: [f64; 2],
         radius: f64,
@@ -652,13 +755,45 @@ impl OrbitGuidance {
     ) -> Result<Self> {
         check::finite("center.x", center[0])?;
         check::finite("center.y", center[1])?;
+        let radius = check::positive("radius", radius)?;
+        let speed = check::positive("speed", speed)?;
+        let convergence_gain = check::positive("convergence_gain", convergence_gain)?;
+        let heading_gain = check::positive("heading_gain", heading_gain)?;
+        let inputs = [
+            ("radius", radius),
+            ("speed", speed),
+            ("convergence_gain", convergence_gain),
+            ("heading_gain", heading_gain),
+        ];
+        let (k, v, r) = (convergence_gain, speed, radius);
+        for (quantity, formula, value) in [
+            ("smallest distance 1e-9 R", "1e-9 · radius", 1e-9 * r),
+            ("field gain k_o/R", "convergence_gain / radius", k / r),
+            (
+                "field turn rate k_o v/R",
+                "convergence_gain · speed / radius",
+                k * v / r,
+            ),
+            (
+                "largest feedforward turn rate",
+                "speed / (1e-9 · radius)",
+                v / (1e-9 * r),
+            ),
+            (
+                "largest heading correction",
+                "2π · heading_gain",
+                2.0 * PI * heading_gain,
+            ),
+        ] {
+            check::derived_positive(quantity, formula, value, &inputs)?;
+        }
         Ok(Self {
             center,
-            radius: check::positive("radius", radius)?,
+            radius,
             direction,
-            speed: check::positive("speed", speed)?,
-            convergence_gain: check::positive("convergence_gain", convergence_gain)?,
-            heading_gain: check::positive("heading_gain", heading_gain)?,
+            speed,
+            convergence_gain,
+            heading_gain,
         })
     }
     /// Centre, m.
