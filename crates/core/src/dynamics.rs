@@ -5,7 +5,10 @@
 //! ([`Chassis::accelerations`]), and the coupled motor + chassis model
 //! ([`CoupledDrive`]) with state `(x, y, ψ, ω_r, ω_l)` in (m, m, rad, rad/s, rad/s) —
 //! wheel speeds at the output shaft — and input `(e_r, e_l)`, the motor terminal
-//! voltages in V, with its inverse ([`CoupledDrive::voltages_for`]).
+//! voltages in V, with its inverse ([`CoupledDrive::voltages_for`]). The wheels may
+//! have different radii `r_r`, `r_l` (m) ([`Chassis::with_wheel_radii`],
+//! [`Chassis::from_calibration`]); the notes' single radius is the special case
+//! `r_r = r_l = r`, reproduced bit for bit.
 //!
 //! # Erratum
 //! The notes (§5) write

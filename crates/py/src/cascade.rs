@@ -35,7 +35,8 @@ enum Law {
 /// A robot's control stack as one closed loop for ``CoupledDrive`` or
 /// ``PwmCoupledDrive``: the kinematic ``controller`` (``HandTracker`` or
 /// ``GuidedUav``) gives ``(v, omega)`` from the pose, the wheel-speed set points are
-/// ``(v ± b omega)/r`` (rad/s), and per wheel a proportional loop with feedforward,
+/// ``(v ± b omega)/r_w`` (rad/s, r_w the right or left radius of the drive's
+/// chassis), and per wheel a proportional loop with feedforward,
 /// ``clamp(k_ff w* + gain (w* - w), -limit, limit)``, gives the model's input: volts
 /// for ``CoupledDrive`` (``limit`` in V), duty for ``PwmCoupledDrive`` (``limit`` in
 /// percent, <= 100; volts turned into duty by the supply). ``gain`` is in V per

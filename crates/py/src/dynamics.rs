@@ -4,9 +4,11 @@
 use diffdrive_core::battery::STANDARD_GRAVITY;
 use diffdrive_core::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
 use diffdrive_core::integrate::{Input, State};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
+use crate::calibration::PyWheelCalibration;
 use crate::convert::{elementwise, tuple, vector};
 use crate::error::CoreError;
 use crate::kinematics::{PyWheelGeometry, matrix_of};
@@ -17,10 +19,18 @@ use crate::pwm::{PyPwmDriver, duty_command};
 /// Rigid-body parameters of the chassis (notes §5, Fig. 8).
 ///
 /// Keyword arguments (all finite and > 0): ``mass`` M (kg), ``yaw_inertia`` J about
-/// the axle midpoint (kg·m²), ``wheel_radius`` r (m), ``half_track`` b, the distance
-/// from the centre to each wheel (m).
+/// the axle midpoint (kg·m²), ``half_track`` b, the distance from the centre to each
+/// wheel (m), and either ``wheel_radius`` r (m) for both wheels or ``right_radius``
+/// r_r and ``left_radius`` r_l (m) for wheels that differ (the names of
+/// ``WheelCalibration``; ``Chassis.from_calibration`` takes one). With two radii
+/// the body velocity is ``v = (r_r omega_r + r_l omega_l)/2``,
+/// ``omega = (r_r omega_r - r_l omega_l)/(2b)``, and every model built on the
+/// chassis (``CoupledDrive``, ``PwmCoupledDrive``, ``BatteryPwmDrive``,
+/// ``WheelSpeedCascade``) uses both radii.
 ///
-/// Raises ``ParameterError`` naming the parameter, its value and the rule.
+/// Raises ``ParameterError`` naming the parameter, its value and the rule, and
+/// ``TypeError`` unless exactly one of ``wheel_radius`` and the pair
+/// ``right_radius``, ``left_radius`` is given.
 #[pyclass(frozen, eq, module = "diffdrive", name = "Chassis")]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyChassis(pub Chassis);
@@ -28,26 +38,90 @@ pub struct PyChassis(pub Chassis);
 impl Fields for PyChassis {
     fn fields<'py>(&self, py: Python<'py>) -> PyResult<Vec<Field<'py>>> {
         let c = &self.0;
-        Ok(vec![
+        let mut fields = vec![
             model::float(py, "mass", c.mass()),
             model::float(py, "yaw_inertia", c.yaw_inertia()),
-            model::float(py, "wheel_radius", c.wheel_radius()),
-            model::float(py, "half_track", c.half_track()),
-        ])
+        ];
+        if c.has_equal_radii() {
+            fields.push(model::float(py, "wheel_radius", c.wheel_radius()));
+        } else {
+            fields.push(model::float(py, "right_radius", c.right_radius()));
+            fields.push(model::float(py, "left_radius", c.left_radius()));
+        }
+        fields.push(model::float(py, "half_track", c.half_track()));
+        Ok(fields)
     }
+}
+
+fn optional_radius(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Option<f64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        crate::convert::real_named(obj, name).map(Some)
+    }
+}
+fn optional_wheel_radius(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    optional_radius(obj, "wheel_radius")
+}
+fn optional_right_radius(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    optional_radius(obj, "right_radius")
+}
+fn optional_left_radius(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    optional_radius(obj, "left_radius")
 }
 
 frozen_class!(PyChassis {
     #[new]
-    #[pyo3(signature = (*, mass, yaw_inertia, wheel_radius, half_track))]
+    #[pyo3(signature = (
+        *,
+        mass,
+        yaw_inertia,
+        wheel_radius = None,
+        half_track,
+        right_radius = None,
+        left_radius = None,
+    ))]
     fn new(
         #[pyo3(from_py_with = crate::convert::named::mass)] mass: f64,
         #[pyo3(from_py_with = crate::convert::named::yaw_inertia)] yaw_inertia: f64,
-        #[pyo3(from_py_with = crate::convert::named::wheel_radius)] wheel_radius: f64,
+        #[pyo3(from_py_with = optional_wheel_radius)] wheel_radius: Option<f64>,
         #[pyo3(from_py_with = crate::convert::named::half_track)] half_track: f64,
+        #[pyo3(from_py_with = optional_right_radius)] right_radius: Option<f64>,
+        #[pyo3(from_py_with = optional_left_radius)] left_radius: Option<f64>,
+    ) -> PyResult<Self> {
+        let chassis = match (wheel_radius, right_radius, left_radius) {
+            (Some(r), None, None) => Chassis::new(mass, yaw_inertia, r, half_track),
+            (None, Some(r_r), Some(r_l)) => {
+                Chassis::with_wheel_radii(mass, yaw_inertia, r_r, r_l, half_track)
+            }
+            (Some(_), _, _) => {
+                return Err(PyTypeError::new_err(
+                    "Chassis() takes either `wheel_radius` or `right_radius` and \
+                     `left_radius`, not both",
+                ));
+            }
+            _ => {
+                return Err(PyTypeError::new_err(
+                    "Chassis() needs `wheel_radius` (both wheels) or both `right_radius` \
+                     and `left_radius`",
+                ));
+            }
+        };
+        Ok(Self(chassis.map_err(CoreError)?))
+    }
+    /// A chassis of ``mass`` M (kg, > 0) and ``yaw_inertia`` J (kg·m², > 0) on the
+    /// wheels of ``calibration`` (a ``WheelCalibration``: radii r_r, r_l and half
+    /// track b, m), e.g. ``calibrate_wheels(...).calibration``.
+    #[staticmethod]
+    #[pyo3(signature = (*, mass, yaw_inertia, calibration))]
+    fn from_calibration(
+        #[pyo3(from_py_with = crate::convert::named::mass)] mass: f64,
+        #[pyo3(from_py_with = crate::convert::named::yaw_inertia)] yaw_inertia: f64,
+        calibration: &Bound<'_, PyWheelCalibration>,
     ) -> PyResult<Self> {
         Ok(Self(
-            Chassis::new(mass, yaw_inertia, wheel_radius, half_track).map_err(CoreError)?,
+            Chassis::from_calibration(mass, yaw_inertia, &calibration.get().0)
+                .map_err(CoreError)?,
         ))
     }
     /// Robot mass M, kg.
@@ -60,20 +134,36 @@ frozen_class!(PyChassis {
     fn yaw_inertia(&self) -> f64 {
         self.0.yaw_inertia()
     }
-    /// Wheel radius r, m.
+    /// Wheel radius r, m: the mean (r_r + r_l)/2 of the two radii, each of them
+    /// when they are equal.
     #[getter]
     fn wheel_radius(&self) -> f64 {
         self.0.wheel_radius()
+    }
+    /// Right wheel radius r_r, m.
+    #[getter]
+    fn right_radius(&self) -> f64 {
+        self.0.right_radius()
+    }
+    /// Left wheel radius r_l, m.
+    #[getter]
+    fn left_radius(&self) -> f64 {
+        self.0.left_radius()
     }
     /// Half the track b (centre to each wheel), m.
     #[getter]
     fn half_track(&self) -> f64 {
         self.0.half_track()
     }
-    /// The wheel geometry (r, b).
+    /// The wheel geometry (r, b), with the mean radius when the radii differ.
     #[getter]
     fn geometry(&self) -> PyWheelGeometry {
         PyWheelGeometry(self.0.geometry())
+    }
+    /// The wheels (r_r, r_l, b) as a ``WheelCalibration``, m.
+    #[getter]
+    fn calibration(&self) -> PyWheelCalibration {
+        PyWheelCalibration(self.0.calibration())
     }
     /// The corrected force map ``[[1/M, 1/M], [b/J, -b/J]]`` (2×2) from wheel forces
     /// ``(f_r, f_l)`` (N) to ``(dv/dt, domega/dt)`` (notes §5 erratum).
@@ -114,8 +204,8 @@ frozen_class!(PyChassis {
             move |[a, w]| c.wheel_forces(a, w).into(),
         )
     }
-    /// Force at the rim ``tau / r`` (N) of a wheel torque (N·m) (the notes write
-    /// ``r tau``: notes §5 erratum).
+    /// Force at the rim ``tau / r`` (N) of a wheel torque (N·m) on a wheel of radius
+    /// ``wheel_radius`` (the notes write ``r tau``: notes §5 erratum).
     fn rim_force<'py>(
         &self,
         py: Python<'py>,
@@ -125,6 +215,21 @@ frozen_class!(PyChassis {
         elementwise(py, [(wheel_torque, "wheel_torque")], move |[t]| {
             [c.rim_force(t)]
         })
+    }
+    /// Rim forces ``(tau_r / r_r, tau_l / r_l)`` (N) of the torques ``right_torque``
+    /// and ``left_torque`` (N·m), each at its own wheel's radius.
+    fn rim_forces<'py>(
+        &self,
+        py: Python<'py>,
+        right_torque: &Bound<'py, PyAny>,
+        left_torque: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let c = self.0;
+        elementwise(
+            py,
+            [(right_torque, "right_torque"), (left_torque, "left_torque")],
+            move |[r, l]| c.rim_forces(r, l).into(),
+        )
     }
 });
 
@@ -213,17 +318,26 @@ frozen_class!(PyWheelDrive {
 /// State ``(x, y, psi, omega_r, omega_l)`` in (m, m, rad, rad/s, rad/s), wheel speeds
 /// at the output shaft; input ``(e_r, e_l)``, the motor terminal voltages in V::
 ///
-///     [[J_e,r + A, B], [B, J_e,l + A]] d(omega_r, omega_l)/dt
+///     [[M_rr, M_rl], [M_rl, M_ll]] d(omega_r, omega_l)/dt
 ///         = (a_r e_r - c_r omega_r, a_l e_l - c_l omega_l)
-///     A = r² (M/4 + J/(4b²)),  B = r² (M/4 - J/(4b²))
+///     M_rr = J_e,r + r_r² (M/4 + J/(4b²)),  M_ll = J_e,l + r_l² (M/4 + J/(4b²)),
+///     M_rl = r_r r_l (M/4 - J/(4b²))                                   (kg·m²)
 ///
-/// with the unicycle kinematics driven by v = r(omega_r + omega_l)/2 and
-/// omega = r(omega_r - omega_l)/(2b).
+/// with the unicycle kinematics driven by v = (r_r omega_r + r_l omega_l)/2 (m/s)
+/// and omega = (r_r omega_r - r_l omega_l)/(2b) (rad/s), the right and left wheel
+/// radii r_r, r_l (m) of the chassis (one radius r unless the chassis was built with
+/// ``right_radius`` and ``left_radius``; with one radius the matrix is
+/// ``[[J_e,r + A, B], [B, J_e,l + A]]``, A = r² (M/4 + J/(4b²)), B = r² (M/4 - J/(4b²))).
 ///
 /// Keyword arguments: ``chassis`` (``Chassis``), ``right`` and ``left``
 /// (``WheelDrive``; ``left`` defaults to ``right``, identical motors), and optionally
 /// ``rolling_resistance`` μ (≥ 0, default 0: lossless) under ``gravity`` g (m/s²),
-/// the force ``-μ M g sgn(v)`` on the chassis.
+/// the force ``-μ M g sgn(v)`` on the chassis (a torque r_w μ M g sgn(v)/2, N·m, on
+/// each wheel).
+///
+/// Raises ``ParameterError`` naming the parameter, its value and the rule, also when
+/// the parameters are so extreme that the mass matrix, its inverse or the gains
+/// through it overflow or underflow (it names e.g. ``chassis.wheel_radius``).
 #[pyclass(frozen, eq, module = "diffdrive", name = "CoupledDrive")]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyCoupledDrive(pub CoupledDrive);
@@ -268,8 +382,8 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
     ) -> PyResult<Self> {
         let right = right.get().0;
         let left = left.map_or(right, |l| l.get().0);
-        let drive = CoupledDrive::new(chassis.get().0, right, left)
-            .with_rolling_resistance(rolling_resistance, gravity)
+        let drive = CoupledDrive::try_new(chassis.get().0, right, left)
+            .and_then(|d| d.with_rolling_resistance(rolling_resistance, gravity))
             .map_err(CoreError)?;
         Ok(Self(drive))
     }
@@ -298,7 +412,12 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
     fn gravity(&self) -> f64 {
         self.0.gravity()
     }
-    /// The wheel mass matrix ``[[J_e,r + A, B], [B, J_e,l + A]]`` (2×2), kg·m².
+    /// The wheels (r_r, r_l, b) of the chassis as a ``WheelCalibration``, m.
+    #[getter]
+    fn calibration(&self) -> PyWheelCalibration {
+        PyWheelCalibration(self.0.calibration())
+    }
+    /// The wheel mass matrix ``[[M_rr, M_rl], [M_rl, M_ll]]`` (2×2), kg·m².
     #[getter]
     fn mass_matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         matrix_of(py, &self.0.mass_matrix())
@@ -314,7 +433,8 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
     fn fastest_wheel_rate(&self) -> f64 {
         self.0.fastest_wheel_rate()
     }
-    /// Body velocity ``(v, omega)`` (m/s, rad/s) at ``state``.
+    /// Body velocity ``(v, omega)`` (m/s, rad/s) at ``state``:
+    /// ``v = (r_r omega_r + r_l omega_l)/2``, ``omega = (r_r omega_r - r_l omega_l)/(2b)``.
     fn body_velocity<'py>(
         &self,
         py: Python<'py>,
@@ -390,6 +510,10 @@ frozen_class!(PyCoupledDrive, dynamics(5, 2, step) {
 /// Keyword arguments: ``drive`` (``CoupledDrive``), ``right_driver`` and
 /// ``left_driver`` (``PwmDriver``; ``left_driver`` defaults to ``right_driver``).
 /// ``PwmCoupledDrive.from_motors`` builds all of it from two ``DcMotor``.
+///
+/// Raises ``ParameterError`` naming the parameter (e.g.
+/// ``right_driver.supply_voltage``) when a wheel's full-duty torque, its back-EMF
+/// feedback or the full-duty wheel acceleration overflows.
 #[pyclass(frozen, eq, module = "diffdrive", name = "PwmCoupledDrive")]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PyPwmCoupledDrive(pub PwmCoupledDrive);
@@ -412,10 +536,12 @@ frozen_class!(PyPwmCoupledDrive, dynamics(5, 2, step) {
         drive: &Bound<'_, PyCoupledDrive>,
         right_driver: &Bound<'_, PyPwmDriver>,
         left_driver: Option<&Bound<'_, PyPwmDriver>>,
-    ) -> Self {
+    ) -> PyResult<Self> {
         let right = right_driver.get().0;
         let left = left_driver.map_or(right, |l| l.get().0);
-        Self(PwmCoupledDrive::new(drive.get().0, right, left))
+        Ok(Self(
+            PwmCoupledDrive::new(drive.get().0, right, left).map_err(CoreError)?,
+        ))
     }
     /// Chassis, drives and drivers from two motors (``left_motor`` defaults to
     /// ``right_motor``), each turning a wheel of own inertia ``hub_and_wheel_inertia``

@@ -141,13 +141,18 @@ frozen_class!(PyMasterSlaveDrive, dynamics(2, 1, step_with_exact) {
                 .map_err(CoreError)?,
         ))
     }
-    /// The reduced model with ``motor``'s k1 and total decay rate.
+    /// The reduced model with ``motor``'s k1 and total decay rate. Raises
+    /// ``ParameterError`` naming the motor's gain when the steady gain k1/k2 or the
+    /// arc speed per volt overflows with the configuration's wheel radius.
     #[staticmethod]
     #[pyo3(signature = (configuration, motor))]
-    fn from_motor(configuration: &Bound<'_, PyMasterSlave>, motor: &Bound<'_, PyDcMotor>) -> Self {
-        Self(MasterSlaveDrive::from_motor(
-            configuration.get().0,
-            &motor.get().0,
+    fn from_motor(
+        configuration: &Bound<'_, PyMasterSlave>,
+        motor: &Bound<'_, PyDcMotor>,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            MasterSlaveDrive::try_from_motor(configuration.get().0, &motor.get().0)
+                .map_err(CoreError)?,
         ))
     }
     /// The configuration.

@@ -135,6 +135,9 @@ frozen_class!(PySpeedMap {
 /// A robot driven through its speed map (notes §9, A1–A3): both wheels at ``f(d)``,
 /// body velocity by eq. (13)–(14). Keyword arguments: ``speed_map`` (``SpeedMap``),
 /// ``geometry`` (``WheelGeometry``).
+///
+/// Raises ``ParameterError`` naming ``geometry.wheel_radius``, ``geometry.half_track``
+/// or ``speed_map.speed`` when the body speed or turn rate they give overflows.
 #[pyclass(frozen, eq, module = "diffdrive", name = "UavDrive")]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyUavDrive(pub UavDrive);
@@ -151,8 +154,13 @@ impl Fields for PyUavDrive {
 frozen_class!(PyUavDrive {
     #[new]
     #[pyo3(signature = (*, speed_map, geometry))]
-    fn new(speed_map: &Bound<'_, PySpeedMap>, geometry: &Bound<'_, PyWheelGeometry>) -> Self {
-        Self(UavDrive::new(speed_map.get().0.clone(), geometry.get().0))
+    fn new(
+        speed_map: &Bound<'_, PySpeedMap>,
+        geometry: &Bound<'_, PyWheelGeometry>,
+    ) -> PyResult<Self> {
+        Ok(Self(
+            UavDrive::try_new(speed_map.get().0.clone(), geometry.get().0).map_err(CoreError)?,
+        ))
     }
     /// The speed map.
     #[getter]

@@ -180,13 +180,27 @@ class Chassis:
     """Rigid-body parameters of the chassis (notes §5, Fig. 8).
 
     Keyword arguments (all finite and > 0): ``mass`` M (kg), ``yaw_inertia`` J about
-    the axle midpoint (kg·m²), ``wheel_radius`` r (m), ``half_track`` b, the distance
-    from the centre to each wheel (m).
+    the axle midpoint (kg·m²), ``half_track`` b, the distance from the centre to each
+    wheel (m), and either ``wheel_radius`` r (m) for both wheels or ``right_radius``
+    r_r and ``left_radius`` r_l (m) for wheels that differ (the names of
+    ``WheelCalibration``; ``Chassis.from_calibration`` takes one). With two radii
+    the body velocity is ``v = (r_r omega_r + r_l omega_l)/2``,
+    ``omega = (r_r omega_r - r_l omega_l)/(2b)``, and every model built on the
+    chassis (``CoupledDrive``, ``PwmCoupledDrive``, ``BatteryPwmDrive``,
+    ``WheelSpeedCascade``) uses both radii.
 
-    Raises ``ParameterError`` naming the parameter, its value and the rule.
+    Raises ``ParameterError`` naming the parameter, its value and the rule, and
+    ``TypeError`` unless exactly one of ``wheel_radius`` and the pair
+    ``right_radius``, ``left_radius`` is given.
     """
 
-    def __new__(cls, *, mass: float, yaw_inertia: float, wheel_radius: float, half_track: float) -> Chassis: ...
+    def __new__(cls, *, mass: float, yaw_inertia: float, wheel_radius: float | None = None, half_track: float, right_radius: float | None = None, left_radius: float | None = None) -> Chassis: ...
+    @staticmethod
+    def from_calibration(*, mass: float, yaw_inertia: float, calibration: WheelCalibration) -> Chassis:
+        """A chassis of ``mass`` M (kg, > 0) and ``yaw_inertia`` J (kg·m², > 0) on the
+        wheels of ``calibration`` (a ``WheelCalibration``: radii r_r, r_l and half
+        track b, m), e.g. ``calibrate_wheels(...).calibration``.
+        """
     @property
     def mass(self) -> float:
         """Robot mass M, kg."""
@@ -195,13 +209,24 @@ class Chassis:
         """Yaw inertia J about the axle midpoint, kg·m²."""
     @property
     def wheel_radius(self) -> float:
-        """Wheel radius r, m."""
+        """Wheel radius r, m: the mean (r_r + r_l)/2 of the two radii, each of them
+        when they are equal.
+        """
+    @property
+    def right_radius(self) -> float:
+        """Right wheel radius r_r, m."""
+    @property
+    def left_radius(self) -> float:
+        """Left wheel radius r_l, m."""
     @property
     def half_track(self) -> float:
         """Half the track b (centre to each wheel), m."""
     @property
     def geometry(self) -> WheelGeometry:
-        """The wheel geometry (r, b)."""
+        """The wheel geometry (r, b), with the mean radius when the radii differ."""
+    @property
+    def calibration(self) -> WheelCalibration:
+        """The wheels (r_r, r_l, b) as a ``WheelCalibration``, m."""
     @property
     def force_map(self) -> _FloatArray:
         """The corrected force map ``[[1/M, 1/M], [b/J, -b/J]]`` (2×2) from wheel forces
@@ -225,8 +250,15 @@ class Chassis:
     def rim_force(self, wheel_torque: float) -> float: ...
     @overload
     def rim_force(self, wheel_torque: ArrayLike) -> _FloatArray:
-        """Force at the rim ``tau / r`` (N) of a wheel torque (N·m) (the notes write
-        ``r tau``: notes §5 erratum).
+        """Force at the rim ``tau / r`` (N) of a wheel torque (N·m) on a wheel of radius
+        ``wheel_radius`` (the notes write ``r tau``: notes §5 erratum).
+        """
+    @overload
+    def rim_forces(self, right_torque: float, left_torque: float) -> tuple[float, float]: ...
+    @overload
+    def rim_forces(self, right_torque: ArrayLike, left_torque: ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """Rim forces ``(tau_r / r_r, tau_l / r_l)`` (N) of the torques ``right_torque``
+        and ``left_torque`` (N·m), each at its own wheel's radius.
         """
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
@@ -278,17 +310,26 @@ class CoupledDrive:
     State ``(x, y, psi, omega_r, omega_l)`` in (m, m, rad, rad/s, rad/s), wheel speeds
     at the output shaft; input ``(e_r, e_l)``, the motor terminal voltages in V::
 
-        [[J_e,r + A, B], [B, J_e,l + A]] d(omega_r, omega_l)/dt
+        [[M_rr, M_rl], [M_rl, M_ll]] d(omega_r, omega_l)/dt
             = (a_r e_r - c_r omega_r, a_l e_l - c_l omega_l)
-        A = r² (M/4 + J/(4b²)),  B = r² (M/4 - J/(4b²))
+        M_rr = J_e,r + r_r² (M/4 + J/(4b²)),  M_ll = J_e,l + r_l² (M/4 + J/(4b²)),
+        M_rl = r_r r_l (M/4 - J/(4b²))                                   (kg·m²)
 
-    with the unicycle kinematics driven by v = r(omega_r + omega_l)/2 and
-    omega = r(omega_r - omega_l)/(2b).
+    with the unicycle kinematics driven by v = (r_r omega_r + r_l omega_l)/2 (m/s)
+    and omega = (r_r omega_r - r_l omega_l)/(2b) (rad/s), the right and left wheel
+    radii r_r, r_l (m) of the chassis (one radius r unless the chassis was built with
+    ``right_radius`` and ``left_radius``; with one radius the matrix is
+    ``[[J_e,r + A, B], [B, J_e,l + A]]``, A = r² (M/4 + J/(4b²)), B = r² (M/4 - J/(4b²))).
 
     Keyword arguments: ``chassis`` (``Chassis``), ``right`` and ``left``
     (``WheelDrive``; ``left`` defaults to ``right``, identical motors), and optionally
     ``rolling_resistance`` μ (≥ 0, default 0: lossless) under ``gravity`` g (m/s²),
-    the force ``-μ M g sgn(v)`` on the chassis.
+    the force ``-μ M g sgn(v)`` on the chassis (a torque r_w μ M g sgn(v)/2, N·m, on
+    each wheel).
+
+    Raises ``ParameterError`` naming the parameter, its value and the rule, also when
+    the parameters are so extreme that the mass matrix, its inverse or the gains
+    through it overflow or underflow (it names e.g. ``chassis.wheel_radius``).
     """
 
     STATE_SIZE: Final[int]
@@ -312,8 +353,11 @@ class CoupledDrive:
     def gravity(self) -> float:
         """Gravity g used by the rolling resistance, m/s²."""
     @property
+    def calibration(self) -> WheelCalibration:
+        """The wheels (r_r, r_l, b) of the chassis as a ``WheelCalibration``, m."""
+    @property
     def mass_matrix(self) -> _FloatArray:
-        """The wheel mass matrix ``[[J_e,r + A, B], [B, J_e,l + A]]`` (2×2), kg·m²."""
+        """The wheel mass matrix ``[[M_rr, M_rl], [M_rl, M_ll]]`` (2×2), kg·m²."""
     @property
     def mass_matrix_inverse(self) -> _FloatArray:
         """Its inverse (2×2), 1/(kg·m²)."""
@@ -356,7 +400,9 @@ class CoupledDrive:
     def input_units(self) -> tuple[str, ...]:
         """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     def body_velocity(self, state: _Vector) -> tuple[float, float]:
-        """Body velocity ``(v, omega)`` (m/s, rad/s) at ``state``."""
+        """Body velocity ``(v, omega)`` (m/s, rad/s) at ``state``:
+        ``v = (r_r omega_r + r_l omega_l)/2``, ``omega = (r_r omega_r - r_l omega_l)/(2b)``.
+        """
     def wheel_accelerations(self, state: _Vector, input: _Vector) -> tuple[float, float]:
         """Wheel accelerations ``(domega_r/dt, domega_l/dt)`` (rad/s²) at ``state`` under
         voltages ``input`` (V).
@@ -391,6 +437,10 @@ class PwmCoupledDrive:
     Keyword arguments: ``drive`` (``CoupledDrive``), ``right_driver`` and
     ``left_driver`` (``PwmDriver``; ``left_driver`` defaults to ``right_driver``).
     ``PwmCoupledDrive.from_motors`` builds all of it from two ``DcMotor``.
+
+    Raises ``ParameterError`` naming the parameter (e.g.
+    ``right_driver.supply_voltage``) when a wheel's full-duty torque, its back-EMF
+    feedback or the full-duty wheel acceleration overflows.
     """
 
     STATE_SIZE: Final[int]
@@ -1201,7 +1251,10 @@ class MasterSlaveDrive:
         """SI units of the input components, in order (``"%"`` for a duty cycle)."""
     @staticmethod
     def from_motor(configuration: MasterSlave, motor: DcMotor) -> MasterSlaveDrive:
-        """The reduced model with ``motor``'s k1 and total decay rate."""
+        """The reduced model with ``motor``'s k1 and total decay rate. Raises
+        ``ParameterError`` naming the motor's gain when the steady gain k1/k2 or the
+        arc speed per volt overflows with the configuration's wheel radius.
+        """
     def transfer_function(self) -> tuple[list[float], list[float]]:
         """``s(s)/e_r(s) = (r(1+alpha)/2) k1 / (s (s + k2))`` as ``(numerator,
         denominator)`` in descending powers (m/V; the ``scipy.signal`` convention).
@@ -1486,6 +1539,9 @@ class UavDrive:
     """A robot driven through its speed map (notes §9, A1–A3): both wheels at ``f(d)``,
     body velocity by eq. (13)–(14). Keyword arguments: ``speed_map`` (``SpeedMap``),
     ``geometry`` (``WheelGeometry``).
+
+    Raises ``ParameterError`` naming ``geometry.wheel_radius``, ``geometry.half_track``
+    or ``speed_map.speed`` when the body speed or turn rate they give overflows.
     """
 
     def __new__(cls, *, speed_map: SpeedMap, geometry: WheelGeometry) -> UavDrive: ...
@@ -1854,7 +1910,8 @@ class WheelSpeedCascade:
     """A robot's control stack as one closed loop for ``CoupledDrive`` or
     ``PwmCoupledDrive``: the kinematic ``controller`` (``HandTracker`` or
     ``GuidedUav``) gives ``(v, omega)`` from the pose, the wheel-speed set points are
-    ``(v ± b omega)/r`` (rad/s), and per wheel a proportional loop with feedforward,
+    ``(v ± b omega)/r_w`` (rad/s, r_w the right or left radius of the drive's
+    chassis), and per wheel a proportional loop with feedforward,
     ``clamp(k_ff w* + gain (w* - w), -limit, limit)``, gives the model's input: volts
     for ``CoupledDrive`` (``limit`` in V), duty for ``PwmCoupledDrive`` (``limit`` in
     percent, <= 100; volts turned into duty by the supply). ``gain`` is in V per
