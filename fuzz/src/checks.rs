@@ -470,7 +470,9 @@ pub fn check_chassis(data: &[u8]) {
     }
     no_nan(strict_all, "force_map", chassis.force_map().as_slice());
 
-    let mut model = CoupledDrive::new(chassis, right, left);
+    let Ok(mut model) = seen(CoupledDrive::try_new(chassis, right, left)) else {
+        return;
+    };
     if bytes.flag() {
         let with = seen(model.with_rolling_resistance(mu, g));
         rejects_non_finite("with_rolling_resistance", &[mu, g], &with);
@@ -514,8 +516,9 @@ pub fn check_chassis(data: &[u8]) {
     let [s1, k1, s2, k2] = bytes.f64s::<4>();
     let right_driver = seen(PwmDriver::new(s1, k1));
     let left_driver = seen(PwmDriver::new(s2, k2));
-    if let (Ok(rd), Ok(ld)) = (right_driver, left_driver) {
-        let pwm = PwmCoupledDrive::new(model, rd, ld);
+    if let (Ok(rd), Ok(ld)) = (right_driver, left_driver)
+        && let Ok(pwm) = seen(PwmCoupledDrive::new(model, rd, ld))
+    {
         let strict = bytes.moderate();
         let y = pwm.derivative(&x, &u);
         no_nan(strict, "PwmCoupledDrive::derivative", y.as_slice());
@@ -638,8 +641,9 @@ pub fn check_kinematics_hand(data: &[u8]) {
                 no_nan(strict, "steady_arc_speed", &[d.steady_arc_speed(u[0])]);
                 assert_eq!(d.fastest_rate(), Some(d.decay_rate()));
             }
-            if let Ok(m) = motor_from(&mut bytes).0 {
-                let d = MasterSlaveDrive::from_motor(ms, &m);
+            if let Ok(m) = motor_from(&mut bytes).0
+                && let Ok(d) = seen(MasterSlaveDrive::try_from_motor(ms, &m))
+            {
                 assert!(d.decay_rate() > 0.0 && d.input_gain() > 0.0);
             }
         }
@@ -794,7 +798,9 @@ pub fn check_uav(data: &[u8]) {
     let (Ok(map), Ok(geometry)) = (map, geometry) else {
         return;
     };
-    let drive = UavDrive::new(map, geometry);
+    let Ok(drive) = seen(UavDrive::try_new(map, geometry)) else {
+        return;
+    };
     let strict = bytes.moderate();
     let duties = drive.duty_cycles(d, w);
     let (v, om) = drive.body_velocity(d, w);
@@ -1205,7 +1211,7 @@ fn coupled_models(bytes: &mut Bytes<'_>, rows: usize, resisted: bool) -> Option<
     let chassis = chassis_from(bytes).ok()?;
     let right = wheel_drive_from(bytes).ok()?;
     let left = wheel_drive_from(bytes).ok()?;
-    let base = CoupledDrive::new(chassis, right, left);
+    let base = CoupledDrive::try_new(chassis, right, left).ok()?;
     let model = if resisted {
         let [mu, g] = bytes.f64s::<2>();
         base.with_rolling_resistance(mu, g).ok()?
@@ -1222,7 +1228,7 @@ fn coupled_models(bytes: &mut Bytes<'_>, rows: usize, resisted: bool) -> Option<
                     right.damping() * (1.0 + i as f64 / 64.0),
                 )
                 .unwrap_or(right);
-                let m = CoupledDrive::new(chassis, r, left);
+                let m = CoupledDrive::try_new(chassis, r, left).unwrap_or(base);
                 if resisted {
                     m.with_rolling_resistance(model.rolling_resistance(), model.gravity())
                         .unwrap_or(m)
@@ -1385,7 +1391,7 @@ fn guided(
 ) -> Option<impl Controller<3, 2> + 'static> {
     let [k1, k2, f, vs, r, b, frac] = bytes.f64s::<7>();
     let map = SpeedMap::from_gains(k1, k2, f, vs, 2 + bytes.upto(30)).ok()?;
-    let drive = UavDrive::new(map, WheelGeometry::new(r, b).ok()?);
+    let drive = UavDrive::try_new(map, WheelGeometry::new(r, b).ok()?).ok()?;
     let emulator = UavEmulator::new(drive, frac).ok()?;
     let orbit = OrbitGuidance::new(
         center,
