@@ -104,8 +104,8 @@ fn miri_hand_tracker_lanes_and_scalar_agree() {
 #[test]
 fn miri_recorded_controls_and_policy_segments() {
     // Recording splits a second buffer into per-task chunks beside the output, and a
-    // policy rollout copies segments between its scratch and the output: both under
-    // Miri's eye, and both equal to the plain closed loop.
+    // policy rollout keeps its blocks resident and writes each segment's rows into
+    // the output: both under Miri's eye, and both equal to the plain closed loop.
     let reference = CircleReference::new(Vector2::zeros(), 1.0, 0.5, ROBOTS).unwrap();
     let tracker = HandTracker::new(
         HandPoint::new(0.1).unwrap(),
