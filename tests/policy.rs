@@ -676,9 +676,9 @@ fn a_policy_rollout_is_the_open_loop_rollout_of_its_inputs_bit_for_bit() {
             }
         }
     }
-    // 300 robots: 37 full blocks of 8 and one of 4; 300·7 robot-steps per segment
-    // run on the pool, 300·1 on the calling thread.
-    let n = 300;
+    // 1003 robots: 125 full blocks of 8 and one of 3; segments of 1003·40 robot-steps
+    // run on the pool, those of 1003·7 and 1003·1 on the calling thread.
+    let n = 1003;
     let x0: Vec<f64> = (0..n * 3).map(|i| (0.37 * i as f64).sin()).collect();
     check(&[Unicycle], &x0, n);
     let wheel = WheelDrive::new(2e-5, 0.3, 0.02).unwrap();
@@ -697,10 +697,10 @@ fn a_policy_rollout_is_the_open_loop_rollout_of_its_inputs_bit_for_bit() {
 fn a_divergence_among_many_robots_names_the_lowest_one_at_its_first_step() {
     let n = 600;
     let motor = FirstOrderMotor::new(100.0, 10.0).unwrap();
-    // From step 200 on, robot 503 (task 15) is driven toward 1e10 rad/s, robot 417
-    // (task 13) to 4e6: both cross the limit 1e6 within the segment 200..210,
-    // robot 503 first.
-    let input = |robot: usize, k: usize| match (robot, k >= 200) {
+    // From step 180 on, robot 503 (task 15) is driven toward 1e10 rad/s, robot 417
+    // (task 13) to 4e6: both cross the limit 1e6 within the segment 180..240 (of
+    // 600·60 robot-steps, run on the pool), robot 503 first.
+    let input = |robot: usize, k: usize| match (robot, k >= 180) {
         (503, true) => 1e9,
         (417, true) => 4e5,
         _ => 0.0,
@@ -714,7 +714,7 @@ fn a_divergence_among_many_robots_names_the_lowest_one_at_its_first_step() {
     };
     let batch = Batch::new(n, 500, 0.005, Output::Trajectory)
         .unwrap()
-        .with_control_period(10)
+        .with_control_period(60)
         .unwrap()
         .with_state_limit(1e6)
         .unwrap();
@@ -742,6 +742,6 @@ fn a_divergence_among_many_robots_names_the_lowest_one_at_its_first_step() {
             .unwrap()
     };
     let (k503, k417) = (first_bad(503), first_bad(417));
-    assert!(200 <= k503 && k503 < k417 && k417 < 210, "{k503} {k417}");
+    assert!(180 <= k503 && k503 < k417 && k417 < 240, "{k503} {k417}");
     assert_eq!((robot, step), (417, k417));
 }

@@ -84,7 +84,8 @@ where
 /// The robots stay resident in lanes between the policy's calls (state, carried
 /// heading, gathered parameters), so a call costs the policy, the hand-over of the
 /// `(N, NX)` states and the `(N, NU)` inputs, and the steps themselves; short
-/// segments run on the calling thread, long ones on the thread pool. The steps are
+/// segments (up to 32 768 robot-steps) run on the calling thread, longer ones on
+/// the thread pool. The steps are
 /// those of one open-loop rollout: [`rollout`](crate::rollout::rollout) of the
 /// recorded inputs reproduces the states bit for bit.
 ///

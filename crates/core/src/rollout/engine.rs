@@ -509,9 +509,12 @@ where
     coefficients: S::Coefficients<R>,
 }
 
-/// Below this many robot-steps a segment runs on the calling thread: waking the
-/// thread pool costs more than the work (measured with 4096 unicycles, RK4).
-const SERIAL_WORK: usize = 2048;
+/// Up to this many robot-steps a segment runs on the calling thread: handing it to
+/// the thread pool (waking its sleeping workers, then being woken when they finish)
+/// costs more than the parallel speed-up saves. Measured on a 2-core VM with 4096
+/// unicycles under RK4, one step per segment: ~190 µs per step on the pool, ~92 µs
+/// on the calling thread (the open loop: ~56 µs per step on the pool).
+const SERIAL_WORK: usize = 32768;
 
 /// Every robot of a batch in blocks of `R::LANES` lanes, resident between calls: a
 /// closed loop through a [`Policy`](crate::policy::Policy) advances them one
