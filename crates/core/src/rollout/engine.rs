@@ -313,6 +313,33 @@ where
     Ok(())
 }
 
+/// The robots of a block whose first robot is `start`, `live` of its `lanes` lanes
+/// live: lane `l` holds robot `start + l`; padded lanes repeat the last live robot
+/// (computed, never written out).
+#[inline(always)]
+fn block_robots(start: usize, live: usize, lanes: usize) -> [usize; MAX_LANES] {
+    let mut list = [0usize; MAX_LANES];
+    for (l, robot) in list[..lanes].iter_mut().enumerate() {
+        *robot = start + l.min(live - 1);
+    }
+    list
+}
+
+/// The initial states of `robots` (one per lane), in lanes.
+#[inline(always)]
+fn initial_lanes<R: Real, const NX: usize>(plan: &Plan<'_>, robots: &[usize]) -> [R; NX] {
+    let mut x = [R::splat(0.0); NX];
+    for (l, &robot) in robots.iter().enumerate() {
+        let mut x0 = [[0.0; NX]];
+        plan.initial
+            .copy_rows(plan.initial_offset(robot, NX), &mut x0);
+        for j in 0..NX {
+            x[j].set_lane(l, x0[0][j]);
+        }
+    }
+    x
+}
+
 /// The block driver over robots `first ..` whose output rows are `chunk`.
 #[inline(always)]
 fn drive<M, S, C, R, const NX: usize, const NU: usize>(
@@ -342,20 +369,9 @@ where
     let mut held = [zero; NU];
     for block_start in (0..count).step_by(lanes) {
         let live = lanes.min(count - block_start);
-        let mut robot_list = [0usize; MAX_LANES];
-        for (l, robot) in robot_list[..lanes].iter_mut().enumerate() {
-            *robot = first + block_start + l.min(live - 1);
-        }
+        let robot_list = block_robots(first + block_start, live, lanes);
         let robots = &robot_list[..lanes];
-        let mut x = [zero; NX];
-        for (l, &robot) in robots.iter().enumerate() {
-            let mut x0 = [[0.0; NX]];
-            plan.initial
-                .copy_rows(plan.initial_offset(robot, NX), &mut x0);
-            for j in 0..NX {
-                x[j].set_lane(l, x0[0][j]);
-            }
-        }
+        let mut x = initial_lanes::<R, NX>(plan, robots);
         if plan.trajectory {
             for l in 0..live {
                 let row = &mut chunk[(block_start + l) * stride..][..NX];
@@ -552,19 +568,8 @@ where
             .map(|b| {
                 let start = b * lanes;
                 let live = lanes.min(robots - start);
-                let mut list = [0usize; MAX_LANES];
-                for (l, robot) in list[..lanes].iter_mut().enumerate() {
-                    *robot = start + l.min(live - 1);
-                }
-                let mut x = [R::splat(0.0); NX];
-                for (l, &robot) in list[..lanes].iter().enumerate() {
-                    let mut x0 = [[0.0; NX]];
-                    plan.initial
-                        .copy_rows(plan.initial_offset(robot, NX), &mut x0);
-                    for j in 0..NX {
-                        x[j].set_lane(l, x0[0][j]);
-                    }
-                }
+                let list = block_robots(start, live, lanes);
+                let x = initial_lanes::<R, NX>(plan, &list[..lanes]);
                 let params = M::params::<R>(&Gather::new(models, &list[..lanes]));
                 Block {
                     live,
