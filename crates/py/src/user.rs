@@ -410,6 +410,12 @@ impl BatchDynamics for Call<'_, '_> {
 /// A Python callable ``controller(t, states) -> inputs`` as the core's [`Policy`]:
 /// ``states`` a read-only (N, nx) float64 array, the result (N, nu). The GIL is
 /// taken for the call only; pending signals (Ctrl-C) are checked before each call.
+///
+/// Python runs signal handlers on its main thread only. When the loop runs on a
+/// worker thread while the main thread watches for signals (large rollouts), the
+/// policy wakes the watcher at most every [`WAKE_WATCHER`] after a call, so a
+/// Ctrl-C raised during a call stops the loop within a few calls rather than
+/// after the watcher's poll interval.
 pub struct CallPolicy {
     callable: Py<PyAny>,
     nx: usize,
@@ -417,7 +423,12 @@ pub struct CallPolicy {
     period: usize,
     calls: usize,
     error: Option<PyErr>,
+    watcher: std::thread::Thread,
+    woken: std::time::Instant,
 }
+
+/// Shortest time between two wake-ups of the signal watcher by a [`CallPolicy`].
+const WAKE_WATCHER: std::time::Duration = std::time::Duration::from_millis(2);
 
 impl CallPolicy {
     /// `callable` for a model of `nx` states and `nu` inputs, called every `period`
@@ -430,6 +441,9 @@ impl CallPolicy {
             period,
             calls: 0,
             error: None,
+            // Made on the thread that calls the rollout, the one that watches.
+            watcher: std::thread::current(),
+            woken: std::time::Instant::now(),
         }
     }
 }
@@ -459,6 +473,11 @@ impl Policy for CallPolicy {
                 controls,
             )
         });
+        if self.woken.elapsed() >= WAKE_WATCHER && std::thread::current().id() != self.watcher.id()
+        {
+            self.watcher.unpark();
+            self.woken = std::time::Instant::now();
+        }
         outcome.map_err(|e| {
             let message =
                 Python::attach(|py| e.value(py).str().map(|s| s.to_string()).unwrap_or_default());
