@@ -952,10 +952,14 @@ fn nudge(values: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// The longest distance (m) any robot covers, summed step by step over `x`, `y`
-/// (states 0 and 1 of a pose) in `trajectory`, a mode-A output of `nx` states per
-/// row; 0 for models without a pose.
-fn path_length(trajectory: &[f64], nx: usize, rows_per_robot: usize) -> f64 {
+/// The largest heading-weighted distance (rad·m) any robot covers in `trajectory`,
+/// a mode-A output of `nx` states per row with the pose `x`, `y`, `ψ` first: the sum
+/// over steps of the step's displacement (`|Δx| + |Δy|`) times the larger `|ψ|` of its
+/// two ends plus 64 rad. A direction computed from a heading `ψ` is known to about
+/// ulp(ψ), so this sum, times a few ε, bounds how far two equally valid roundings of
+/// the direction can move a position apart (see [`same_outcome`]); 0 for models
+/// without a pose.
+fn turned_path(trajectory: &[f64], nx: usize, rows_per_robot: usize) -> f64 {
     if nx < 3 || rows_per_robot == 0 {
         return 0.0;
     }
@@ -965,13 +969,16 @@ fn path_length(trajectory: &[f64], nx: usize, rows_per_robot: usize) -> f64 {
             robot
                 .chunks_exact(nx)
                 .zip(robot.chunks_exact(nx).skip(1))
-                .map(|(p, q)| (q[0] - p[0]).abs() + (q[1] - p[1]).abs())
+                .map(|(p, q)| {
+                    let turn = p[2].abs().max(q[2].abs()) + 64.0;
+                    ((q[0] - p[0]).abs() + (q[1] - p[1]).abs()) * turn
+                })
                 .sum::<f64>()
         })
         .fold(0.0, f64::max)
 }
 
-/// [`path_length`] of the generic path's mode-A rollout of `batch`'s robots and
+/// [`turned_path`] of the generic path's mode-A rollout of `batch`'s robots and
 /// steps (whatever `batch`'s own mode), by `run` into a trajectory buffer; infinite
 /// when that rollout cannot be made (the comparison is then not strict anyway).
 fn generic_path(
@@ -993,7 +1000,7 @@ fn generic_path(
     if !run(&traj, &mut out) {
         return f64::INFINITY;
     }
-    path_length(&out, nx, traj.rows_per_robot())
+    turned_path(&out, nx, traj.rows_per_robot())
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1017,9 +1024,12 @@ fn same_outcome(
     // about ulp(ψ) per evaluation (plus the carried rotation's drift, a few ulps per
     // step between resyncs), and each step's displacement turns by that angle. So
     // the position error is bounded by that angle times the distance covered, step
-    // by step (`path`, measured on the generic trajectory), not by the size of the
-    // output: a robot circling near the origin at speed covers far more than its
-    // largest coordinate (the fuzz finding kept as a regression input).
+    // by step, at the heading of that step (`path`, the generic trajectory's
+    // `turned_path`), not by the size of the output: a robot circling near the
+    // origin at speed covers far more than its largest coordinate (the first
+    // regression input), and a heading of 1.8e8 rad midway through a rollout, known
+    // to 3e-8 rad, turns a step of 2.4e8 m by metres though the final heading is
+    // only 2.3e5 rad (the second).
     let nx = if what.starts_with("coupled") {
         5
     } else if what == "motor" {
@@ -1036,7 +1046,7 @@ fn same_outcome(
     } else {
         0.0
     };
-    let slack = 64.0 * f64::EPSILON * (heading + 64.0) * (1.0 + path) + 100.0 * spread;
+    let slack = 64.0 * f64::EPSILON * (heading + 64.0 + path) + 100.0 * spread;
     match (fast, generic) {
         (Ok(()), Ok(())) if !strict => {}
         // Likewise the finite check may trip on one path only.
