@@ -55,6 +55,7 @@ use nalgebra::Vector2;
 
 /// A reader of fuzzer bytes as numbers, biased towards interesting values. Past the
 /// end of the data every read is zero, so any byte string decodes.
+#[derive(Clone)]
 pub struct Bytes<'a> {
     data: &'a [u8],
     moderate: bool,
@@ -1274,9 +1275,22 @@ fn check_closed_loop(
         extra: shapes.output_len_delta,
     };
     if uav {
-        if let Some(guided) = guided(bytes, [cx, cy], radius, rate, gx, gy) {
+        // The sensitivity rerun nudges the orbit's radius and speed by a few ulps:
+        // the loop switches (a clipped turn rate, the speed map's segments), and a
+        // switch reached one rounding apart moves the path by far more than the
+        // rounding (measured: 1e-9 m after 40 steps from initial states of 0, which
+        // the nudge of the states cannot move).
+        let nudge = 1.0 + 4.0 * f64::EPSILON;
+        let mut again = bytes.clone();
+        if let Some(law) = guided(bytes, [cx, cy], radius, rate, gx, gy) {
+            let nudged = guided(&mut again, [cx, cy], radius * nudge, rate * nudge, gx, gy);
             // The guidance's turn rate is clipped: bounded growth at any step.
-            closed.run("guided uav", &guided, &guided, strict && bytes.moderate());
+            closed.run(
+                "guided uav",
+                &law,
+                nudged.as_ref().unwrap_or(&law),
+                strict && bytes.moderate(),
+            );
         }
         return;
     }
