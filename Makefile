@@ -9,6 +9,8 @@ PYTHON ?= python3
 VENV ?= .venv
 VENV_PYTHON := $(VENV)/bin/python
 WHEEL_DIR ?= dist
+# Cargo's target directory for the wheel's build (see `test`).
+WHEEL_TARGET ?= target/wheel
 PY_TESTS := crates/py/tests
 
 DEMO_OUT ?= demo-output
@@ -21,7 +23,7 @@ WHEELHOUSE ?= wheelhouse
 SDIST_CHECK_DIR ?= target/sdist-check
 DOCS_OUT ?= docs/_build/html
 
-.PHONY: demo demo-rust test rust-test py-test py-venv py-wheel lint doc bench \
+.PHONY: demo demo-rust test rust-checks rust-test py-test py-check py-venv py-wheel lint doc bench \
 	package-check wheel sdist-check docs docs-html docs-test chromium miri
 
 # The main demo, from nothing: venv (dev group, with matplotlib), wheel, run.
@@ -36,7 +38,18 @@ demo-rust:
 # sdist-check (a second build and a second full pytest run, several minutes) and
 # wheel (zig rebuilds every crate) are separate targets; test_packaging.py checks
 # in seconds that the sdist holds what its tests read.
-test: lint rust-test py-test package-check
+#
+# The release build of the extension is one long rustc job on one core; it runs
+# beside lint and the Rust tests (make's job server caps all of cargo at 2 jobs) in
+# a target directory of its own, so the two cargo invocations never wait on each
+# other's lock. The Python tests start once both are done, on an idle machine.
+test:
+	$(MAKE) -j2 --output-sync=target rust-checks py-wheel
+	$(MAKE) py-check package-check
+
+rust-checks:
+	$(MAKE) lint
+	$(MAKE) rust-test
 
 lint:
 	$(CARGO) fmt --all -- --check
@@ -59,10 +72,15 @@ py-venv: $(VENV)/.dev-installed
 
 py-wheel: py-venv
 	rm -rf $(WHEEL_DIR)
-	$(VENV)/bin/maturin build --release --interpreter $(VENV_PYTHON) --out $(WHEEL_DIR)
+	$(VENV)/bin/maturin build --release --interpreter $(VENV_PYTHON) --out $(WHEEL_DIR) \
+		--target-dir $(WHEEL_TARGET)
 	$(VENV_PYTHON) -m pip install --quiet --force-reinstall --no-deps $(WHEEL_DIR)/diffdrive-*.whl
 
 py-test: py-wheel
+	$(MAKE) py-check
+
+# The Python tests, type checks and benchmark smoke run against the installed wheel.
+py-check:
 	$(VENV_PYTHON) -m pytest $(PY_TESTS)
 	$(VENV_PYTHON) -m mypy crates/py/python/diffdrive $(PY_TESTS)/typing_usage.py
 	$(VENV_PYTHON) -m mypy.stubtest diffdrive._diffdrive
@@ -103,8 +121,8 @@ wheel: py-venv
 # What a user who installs from the sdist gets: build the sdist, build a wheel from
 # it alone (pip, isolated build with maturin from PyPI), install that into a fresh
 # venv with the test tools of the dev group, and run the test suite of the unpacked
-# sdist against it. Compiled third-party crates are shared with target/ (the sources
-# compiled are the sdist's own).
+# sdist against it. Compiled third-party crates are shared with the wheel's build in
+# $(WHEEL_TARGET) (the sources compiled are the sdist's own).
 sdist-check: py-venv
 	rm -rf $(SDIST_CHECK_DIR)
 	mkdir -p $(SDIST_CHECK_DIR)
@@ -113,7 +131,7 @@ sdist-check: py-venv
 	tar xzf $(SDIST_CHECK_DIR)/diffdrive-*.tar.gz -C $(SDIST_CHECK_DIR)
 	$(PYTHON) -m venv $(SDIST_CHECK_DIR)/venv
 	$(SDIST_CHECK_DIR)/venv/bin/python -m pip install --quiet --upgrade "pip>=25.1"
-	CARGO_TARGET_DIR="$(abspath target)" $(SDIST_CHECK_DIR)/venv/bin/python -m pip wheel --quiet \
+	CARGO_TARGET_DIR="$(abspath $(WHEEL_TARGET))" $(SDIST_CHECK_DIR)/venv/bin/python -m pip wheel --quiet \
 		--no-deps --wheel-dir $(SDIST_CHECK_DIR)/wheel $(SDIST_CHECK_DIR)/diffdrive-*.tar.gz
 	cd $(SDIST_CHECK_DIR)/diffdrive-*/ && ../venv/bin/python -m pip install --quiet --group dev \
 		../wheel/diffdrive-*.whl

@@ -149,6 +149,15 @@ fn on_level<K: Kernel>(level: Level, kernel: K) -> Result<()> {
         }
     }
     let _ = level;
+    on_baseline(kernel)
+}
+
+/// The kernel at the baseline instruction set. Not inlined, like the two others: an
+/// inlined baseline kernel would be compiled again into every caller of
+/// [`on_level`] (measured: the policy loop's three call sites tripled it, a sixth
+/// of the extension's build time).
+#[inline(never)]
+fn on_baseline<K: Kernel>(kernel: K) -> Result<()> {
     kernel.run()
 }
 
@@ -425,36 +434,16 @@ where
                     failed[l].is_none() && bad_component(&x, l, plan.state_limit).is_some()
                 });
                 if fresh {
-                    // Replay the tile from its start, step by step, to find the first
-                    // bad step of each newly failed lane: the arithmetic is the same,
-                    // so are the bits.
-                    let (mut xr, mut hr, mut ur) = (x_start, heading_start, held_start);
-                    for kk in 0..tile {
-                        if open {
-                            ur = u_tile[kk];
-                        }
-                        step::<M, S, C, R, NX, NU>(
-                            job,
-                            &params,
-                            &coefficients,
-                            control.as_ref(),
-                            k0 + kk,
-                            &mut xr,
-                            &mut hr,
-                            &mut ur,
-                        );
-                        for l in 0..live {
-                            if failed[l].is_none()
-                                && let Some(j) = bad_component(&xr, l, plan.state_limit)
-                            {
-                                failed[l] = Some(Failure {
-                                    step: k0 + kk,
-                                    component: j,
-                                    value: xr[j].lane(l),
-                                });
-                            }
-                        }
-                    }
+                    replay_tile::<M, S, C, R, NX, NU>(
+                        job,
+                        &params,
+                        &coefficients,
+                        control.as_ref(),
+                        (k0, tile, live),
+                        (x_start, heading_start, held_start),
+                        &u_tile,
+                        &mut failed,
+                    );
                 }
             }
             if let Some(rec) = rec.as_deref_mut() {
@@ -507,6 +496,61 @@ where
         }
     }
     Ok(())
+}
+
+/// Replay a tile of [`drive`] from its start `(x, heading, held)`, step by step, to
+/// find the first bad step of each lane of `0 .. live` not yet in `failed`: the
+/// arithmetic is the same, so are the bits. Only a diverged tile comes here, so it
+/// is cold and not inlined: one copy per model, method and controller, compiled
+/// for the baseline instruction set whatever the tile was computed with (results
+/// are identical across instruction sets, tested), where an inlined replay would
+/// repeat the step's code in each of them.
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn replay_tile<'p, M, S, C, R, const NX: usize, const NU: usize>(
+    job: &Job<'_, M, S, C>,
+    params: &M::Params<'p, R>,
+    coefficients: &S::Coefficients<R>,
+    control: Option<&C::Params<'p, R>>,
+    (k0, tile, live): (usize, usize, usize),
+    (mut x, mut heading, mut held): ([R; NX], SinCos<R>, [R; NU]),
+    u_tile: &[[R; NU]; TILE],
+    failed: &mut [Option<Failure>; MAX_LANES],
+) where
+    M: Dynamics<NX, NU> + 'p,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU> + 'p,
+    R: Real,
+{
+    let plan = job.plan;
+    let open = matches!(job.inputs, Inputs::Open);
+    for kk in 0..tile {
+        if open {
+            held = u_tile[kk];
+        }
+        step::<M, S, C, R, NX, NU>(
+            job,
+            params,
+            coefficients,
+            control,
+            k0 + kk,
+            &mut x,
+            &mut heading,
+            &mut held,
+        );
+        for l in 0..live {
+            if failed[l].is_none()
+                && let Some(j) = bad_component(&x, l, plan.state_limit)
+            {
+                failed[l] = Some(Failure {
+                    step: k0 + kk,
+                    component: j,
+                    value: x[j].lane(l),
+                });
+            }
+        }
+    }
 }
 
 /// One block of lanes kept between the segments of a policy loop ([`Resident`]):
@@ -732,41 +776,15 @@ where
             }
         }
         if plan.finite_check && !all_in_range(&block.x, plan.state_limit) {
-            // Replay the segment step by step from its start (same arithmetic, same
-            // bits) to find each lane's first bad step; report the lowest lane.
-            let mut x = [R::splat(0.0); NX];
             let start = &s.states[base * NX..][..live * NX];
-            for l in 0..lanes {
-                let row = &start[l.min(live - 1) * NX..][..NX];
-                for j in 0..NX {
-                    x[j].set_lane(l, row[j]);
-                }
-            }
-            let mut heading = heading_start;
-            let mut failed: [Option<Failure>; MAX_LANES] = [None; MAX_LANES];
-            for k in s.k0..end {
-                resync::<M, R, NX, NU>(k, &x, &mut heading);
-                S::advance(
-                    &block.params,
-                    &block.coefficients,
-                    &mut x,
-                    &mut heading,
-                    &held,
-                    dt,
-                );
-                for l in 0..live {
-                    if failed[l].is_none()
-                        && let Some(j) = bad_component(&x, l, plan.state_limit)
-                    {
-                        failed[l] = Some(Failure {
-                            step: k,
-                            component: j,
-                            value: x[j].lane(l),
-                        });
-                    }
-                }
-            }
-            if let Some((l, f)) = (0..live).find_map(|l| failed[l].map(|f| (l, f))) {
+            if let Some((l, f)) = replay_segment::<M, S, R, NX, NU>(
+                block,
+                plan,
+                start,
+                heading_start,
+                &held,
+                (s.k0, end),
+            ) {
                 return Err(Error::NonFiniteState {
                     robot: s.first + base + l,
                     step: f.step,
@@ -784,6 +802,60 @@ where
         }
     }
     Ok(())
+}
+
+/// Replay a diverged block's segment `k0 .. end` step by step from its start (the
+/// states `start`, one row per live lane, and the carried heading) with `held`
+/// inputs, to find each lane's first bad step: the lowest failed lane and its
+/// failure. Cold and not inlined, at the baseline instruction set, like
+/// [`replay_tile`].
+#[cold]
+#[inline(never)]
+fn replay_segment<M, S, R, const NX: usize, const NU: usize>(
+    block: &Block<'_, M, S, R, NX, NU>,
+    plan: &Plan<'_>,
+    start: &[f64],
+    mut heading: SinCos<R>,
+    held: &[R; NU],
+    (k0, end): (usize, usize),
+) -> Option<(usize, Failure)>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
+    let (lanes, live) = (R::LANES, block.live);
+    let mut x = [R::splat(0.0); NX];
+    for l in 0..lanes {
+        let row = &start[l.min(live - 1) * NX..][..NX];
+        for j in 0..NX {
+            x[j].set_lane(l, row[j]);
+        }
+    }
+    let mut failed: [Option<Failure>; MAX_LANES] = [None; MAX_LANES];
+    for k in k0..end {
+        resync::<M, R, NX, NU>(k, &x, &mut heading);
+        S::advance(
+            &block.params,
+            &block.coefficients,
+            &mut x,
+            &mut heading,
+            held,
+            plan.dt,
+        );
+        for l in 0..live {
+            if failed[l].is_none()
+                && let Some(j) = bad_component(&x, l, plan.state_limit)
+            {
+                failed[l] = Some(Failure {
+                    step: k,
+                    component: j,
+                    value: x[j].lane(l),
+                });
+            }
+        }
+    }
+    (0..live).find_map(|l| failed[l].map(|f| (l, f)))
 }
 
 #[cfg(test)]
