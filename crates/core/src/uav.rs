@@ -631,121 +631,21 @@ impl UavEmulator {
     }
 }
 
-/// [`interpolate`]'s value (not its flag) in every lane, lane `l` on the table
-/// `table(l)` = `(xs, ys)`, `xs` strictly increasing. With one table for every lane
-/// (`shared`) the segment is found for all lanes at once, by counting the samples at
-/// or below `x` (branch-free, the same index as [`interpolate`]'s binary search);
-/// otherwise lane by lane. The arithmetic is [`interpolate`]'s, operation for
-/// operation, so each lane gets the same bits as the scalar function.
-#[inline(always)]
-fn interpolate_lanes<'t, R: Real>(
-    shared: bool,
-    table: impl Fn(usize) -> (&'t [f64], &'t [f64]),
-    x: R,
-) -> R {
-    let (zero, one) = (R::splat(0.0), R::splat(1.0));
-    // Index of the segment's upper sample, 1 ..= last for every lane (outside the
-    // interior the value is discarded below, but the index stays in bounds).
-    let mut index = [1usize; MAX_LANES];
-    if shared {
-        let xs = table(0).0;
-        let mut count = zero;
-        for &v in &xs[1..xs.len() - 1] {
-            count += R::select(R::splat(v).le(x), one, zero);
-        }
-        for (l, i) in index[..R::LANES].iter_mut().enumerate() {
-            // A count of at most 2^53 samples is exact in f64.
-            *i = 1 + count.lane(l) as usize;
-        }
-    } else {
-        for (l, i) in index[..R::LANES].iter_mut().enumerate() {
-            let xs = table(l).0;
-            *i = xs
-                .partition_point(|&v| v <= x.lane(l))
-                .clamp(1, xs.len() - 1);
-        }
-    }
-    let at = |column: usize, offset: usize| {
-        R::from_fn(|l| {
-            let (xs, ys) = table(l);
-            [xs, ys][column][index[l] - offset]
-        })
-    };
-    let (x0, x1, y0, y1) = (at(0, 1), at(0, 0), at(1, 1), at(1, 0));
-    let ends = |column: usize, last: bool| {
-        R::from_fn(|l| {
-            let values = [table(l).0, table(l).1][column];
-            values[if last { values.len() - 1 } else { 0 }]
-        })
-    };
-    let (x_first, x_last, y_first, y_last) =
-        (ends(0, false), ends(0, true), ends(1, false), ends(1, true));
-    let dx = x1 - x0;
-    let t = R::select(
-        dx.is_finite(),
-        (x - x0) / dx,
-        (x * 0.5 - x0 * 0.5) / (x1 * 0.5 - x0 * 0.5),
-    );
-    let dy = y1 - y0;
-    let y = R::select(
-        dy.is_finite(),
-        y0 + dy * t,
-        (R::splat(1.0) - t) * y0 + t * y1,
-    );
-    // `f64::clamp` to the segment's values.
-    let (lo, hi) = (y0.min(y1), y0.max(y1));
-    let y = R::select(y.lt(lo), lo, y);
-    let y = R::select(y.gt(hi), hi, y);
-    let nan = R::splat(f64::NAN);
-    R::select(
-        x.le(x_first),
-        y_first,
-        R::select(x.ge(x_last), y_last, R::select(x.gt(x_first), y, nan)),
-    )
-}
-
 /// The body velocity `(v, ω)` (m/s, rad/s) each lane's emulator produces for the
-/// heading-rate requests `turn_rate` (rad/s): [`UavEmulator::command`] in lanes, with
-/// the same bits in every lane (`shared`: every lane has the same emulator, whose
-/// speed-map segments are then found for all lanes at once).
+/// heading-rate requests `turn_rate` (rad/s), by [`UavEmulator::command`] lane by
+/// lane (the speed map is a table: no lane form).
 #[inline(always)]
 fn emulated_velocity<'a, R: Real>(
     emulator: impl Fn(usize) -> &'a UavEmulator,
-    shared: bool,
     turn_rate: R,
 ) -> (R, R) {
-    let per_lane = |f: &dyn Fn(&UavEmulator) -> f64| {
-        if shared {
-            R::splat(f(emulator(0)))
-        } else {
-            R::from_fn(|l| f(emulator(l)))
-        }
-    };
-    let speed = per_lane(&|e| e.speed());
-    let limit = per_lane(&|e| e.max_turn_rate());
-    let radius = per_lane(&|e| e.drive.geometry.wheel_radius());
-    let half_track = per_lane(&|e| e.drive.geometry.half_track());
-    // `command`: a NaN request counts as 0 (the absolute value of NaN is not ≤ ∞),
-    // then `f64::clamp` to ±ω_max.
-    let zero = R::splat(0.0);
-    let wanted = R::select(turn_rate.abs().le(R::splat(f64::INFINITY)), turn_rate, zero);
-    let clipped = R::select(wanted.lt(-limit), -limit, wanted);
-    let clipped = R::select(clipped.gt(limit), limit, clipped);
-    // `duty_cycles` (`WheelGeometry::wheel_speeds`, then f⁻¹ of each wheel), then
-    // `body_velocity` (f of each duty, then `WheelGeometry::body_velocity`).
-    let bw = half_track * clipped;
-    let (right, left) = ((speed + bw) / radius, (speed - bw) / radius);
-    let map = |l: usize| &emulator(l).drive.speed_map;
-    let inverse = |l: usize| (map(l).speeds(), map(l).duties());
-    let forward = |l: usize| (map(l).duties(), map(l).speeds());
-    let right_duty = interpolate_lanes(shared, inverse, right);
-    let left_duty = interpolate_lanes(shared, inverse, left);
-    let right_speed = interpolate_lanes(shared, forward, right_duty);
-    let left_speed = interpolate_lanes(shared, forward, left_duty);
-    (
-        radius * 0.5 * (right_speed + left_speed),
-        radius * 0.5 * (right_speed - left_speed) / half_track,
-    )
+    let mut angular = [0.0; MAX_LANES];
+    let linear = R::from_fn(|l| {
+        let c = emulator(l).command(turn_rate.lane(l));
+        angular[l] = c.angular_speed;
+        c.linear_speed
+    });
+    (linear, R::from_fn(|l| angular[l]))
 }
 
 impl Dynamics<3, 1> for UavEmulator {
@@ -753,7 +653,7 @@ impl Dynamics<3, 1> for UavEmulator {
     const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad"];
     const INPUT_NAMES: &'static [&'static str] = &["omega"];
     const INPUT_UNITS: &'static [&'static str] = &["rad/s"];
-    /// The emulators of the lanes (a speed map is a table, searched in lanes).
+    /// The emulators of the lanes (a speed map is a table, used lane by lane).
     type Params<'a, R: Real> = Gather<'a, UavEmulator>;
     const HEADING: Option<usize> = Some(2);
 
@@ -769,7 +669,7 @@ impl Dynamics<3, 1> for UavEmulator {
         u: &[R; 1],
         heading: &SinCos<R>,
     ) -> [R; 3] {
-        let (v, w) = emulated_velocity(|l| g.model(l), g.shared(), u[0]);
+        let (v, w) = emulated_velocity(|l| g.model(l), u[0]);
         Unicycle::eval(&(), x, &[v, w], heading)
     }
 }
@@ -986,7 +886,7 @@ impl<H: HeadingCommand> Controller<3, 2> for GuidedUav<H> {
     /// The `(v, ω)` of [`UavEmulator::command`] for the law's request.
     #[inline(always)]
     fn eval<R: Real>(&self, p: &H::Params<R>, t: f64, x: &[R; 3], heading: &SinCos<R>) -> [R; 2] {
-        let (v, w) = emulated_velocity(|_| &self.emulator, true, self.law.eval(p, t, x, heading));
+        let (v, w) = emulated_velocity(|_| &self.emulator, self.law.eval(p, t, x, heading));
         [v, w]
     }
 }
@@ -1014,73 +914,5 @@ mod tests {
         )
         .unwrap();
         assert_eq!(rebuilt, law);
-    }
-
-    /// The lane form of the emulator's command (the speed map searched in lanes,
-    /// shared or lane by lane) gives `command`'s `(v, ω)` bit for bit in every lane:
-    /// requests inside, on and beyond `±ω_max`, NaN and infinities, maps of several
-    /// lengths, on 8 lanes and on `f64`.
-    #[test]
-    fn emulated_velocity_in_lanes_is_command_bit_for_bit() {
-        use crate::lanes::Lanes;
-        let emulator = |samples: usize, gain: f64, fraction: f64| {
-            let map = SpeedMap::from_gains(gain, 20.0, 5.0, 12.0, samples).unwrap();
-            let geometry = WheelGeometry::new(0.03, 0.06).unwrap();
-            UavEmulator::new(UavDrive::new(map, geometry), fraction).unwrap()
-        };
-        let emulators = [
-            emulator(21, 40.0, 0.5),
-            emulator(2, 55.0, 0.3),
-            emulator(7, 35.0, 0.8),
-            emulator(64, 60.0, 0.05),
-            emulator(3, 45.0, 1.0),
-            emulator(21, 41.0, 0.5),
-            emulator(5, 50.0, 0.6),
-            emulator(33, 38.0, 0.25),
-        ];
-        let mut requests: Vec<f64> = vec![
-            0.0,
-            -0.0,
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            1e300,
-            -1e300,
-            5e-324,
-        ];
-        for e in &emulators {
-            let w = e.max_turn_rate();
-            requests.extend([w, -w, w * (1.0 + f64::EPSILON), -w * (1.0 - f64::EPSILON)]);
-        }
-        // A deterministic spread over and past the turn-rate range.
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        for _ in 0..2000 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            requests.push((state >> 11) as f64 / (1u64 << 53) as f64 * 80.0 - 40.0);
-        }
-        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
-        for chunk in requests.chunks(8) {
-            let rate = Lanes::<8>::from_fn(|l| chunk[l % chunk.len()]);
-            for shared in [true, false] {
-                let pick = |l: usize| if shared { &emulators[0] } else { &emulators[l] };
-                let (v, w) = emulated_velocity(pick, shared, rate);
-                for l in 0..8 {
-                    let c = pick(l).command(rate.lane(l));
-                    assert!(
-                        same(v.lane(l), c.linear_speed) && same(w.lane(l), c.angular_speed),
-                        "lane {l} (shared {shared}) at {}: ({}, {}) vs command ({}, {})",
-                        rate.lane(l),
-                        v.lane(l),
-                        w.lane(l),
-                        c.linear_speed,
-                        c.angular_speed
-                    );
-                    let (v1, w1) = emulated_velocity(|_| pick(l), true, rate.lane(l));
-                    assert!(same(v1, c.linear_speed) && same(w1, c.angular_speed));
-                }
-            }
-        }
     }
 }
