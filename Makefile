@@ -40,9 +40,10 @@ demo-rust:
 # in seconds that the sdist holds what its tests read.
 #
 # The release build of the extension is one long rustc job on one core; it runs
-# beside lint and the Rust tests (make's job server caps all of cargo at 2 jobs) in
-# a target directory of its own, so the two cargo invocations never wait on each
-# other's lock. The Python tests start once both are done, on an idle machine.
+# beside lint and the Rust tests in a target directory of its own, so the two cargo
+# invocations never wait on each other's lock. Their cargo lines start with `+` so
+# that make hands them its job server: all of cargo shares the 2 jobs of `-j2`. The
+# Python tests start once both are done, on an idle machine.
 test:
 	$(MAKE) -j2 --output-sync=target rust-checks py-wheel
 	$(MAKE) py-check package-check
@@ -53,13 +54,13 @@ rust-checks:
 
 lint:
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --all-targets -- -D warnings
-	$(CARGO) clippy -p diffdrive-py --all-targets --no-deps -- -D warnings
+	+$(CARGO) clippy --all-targets -- -D warnings
+	+$(CARGO) clippy -p diffdrive-py --all-targets --no-deps -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps
 
 rust-test:
-	$(CARGO) test --all-targets
-	$(CARGO) test --doc
+	+$(CARGO) test --all-targets
+	+$(CARGO) test --doc
 
 # The stamp is rebuilt when pyproject.toml (which lists the dev group) changes.
 $(VENV)/.dev-installed: pyproject.toml
@@ -72,7 +73,7 @@ py-venv: $(VENV)/.dev-installed
 
 py-wheel: py-venv
 	rm -rf $(WHEEL_DIR)
-	$(VENV)/bin/maturin build --release --interpreter $(VENV_PYTHON) --out $(WHEEL_DIR) \
+	+$(VENV)/bin/maturin build --release --interpreter $(VENV_PYTHON) --out $(WHEEL_DIR) \
 		--target-dir $(WHEEL_TARGET)
 	$(VENV_PYTHON) -m pip install --quiet --force-reinstall --no-deps $(WHEEL_DIR)/diffdrive-*.whl
 
