@@ -498,6 +498,29 @@ where
     Ok(())
 }
 
+/// Record step `k` as the first failure of each lane of `0 .. live` of `x` that is
+/// out of range and not yet in `failed` (the replays' bookkeeping).
+#[inline(always)]
+fn record_failures<R: Real, const NX: usize>(
+    x: &[R; NX],
+    live: usize,
+    k: usize,
+    limit: f64,
+    failed: &mut [Option<Failure>; MAX_LANES],
+) {
+    for l in 0..live {
+        if failed[l].is_none()
+            && let Some(j) = bad_component(x, l, limit)
+        {
+            failed[l] = Some(Failure {
+                step: k,
+                component: j,
+                value: x[j].lane(l),
+            });
+        }
+    }
+}
+
 /// Replay a tile of [`drive`] from its start `(x, heading, held)`, step by step, to
 /// find the first bad step of each lane of `0 .. live` not yet in `failed`: the
 /// arithmetic is the same, so are the bits. Only a diverged tile comes here, so it
@@ -539,17 +562,7 @@ fn replay_tile<'p, M, S, C, R, const NX: usize, const NU: usize>(
             &mut heading,
             &mut held,
         );
-        for l in 0..live {
-            if failed[l].is_none()
-                && let Some(j) = bad_component(&x, l, plan.state_limit)
-            {
-                failed[l] = Some(Failure {
-                    step: k0 + kk,
-                    component: j,
-                    value: x[j].lane(l),
-                });
-            }
-        }
+        record_failures(&x, live, k0 + kk, plan.state_limit, failed);
     }
 }
 
@@ -843,17 +856,7 @@ where
             held,
             plan.dt,
         );
-        for l in 0..live {
-            if failed[l].is_none()
-                && let Some(j) = bad_component(&x, l, plan.state_limit)
-            {
-                failed[l] = Some(Failure {
-                    step: k,
-                    component: j,
-                    value: x[j].lane(l),
-                });
-            }
-        }
+        record_failures(&x, live, k, plan.state_limit, &mut failed);
     }
     (0..live).find_map(|l| failed[l].map(|f| (l, f)))
 }
