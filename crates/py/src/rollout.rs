@@ -822,14 +822,18 @@ where
     let outcome = run_detached(py, &out, &batch, &cancel, |buffer| {
         let initial = InitialStates::new(&initial_values, x0_rows);
         let policy: &mut (dyn Policy + Send) = &mut policy;
-        crate::convert::install(pool.as_ref(), || match method {
-            Method::Rk4 => rollout_policy(Rk4, &models, policy, initial, &batch, buffer, recorded),
-            Method::Euler => {
-                rollout_policy(Euler, &models, policy, initial, &batch, buffer, recorded)
-            }
-            Method::Exact => {
-                M::rollout_policy_exact(&models, policy, initial, &batch, buffer, recorded)
-            }
+        crate::convert::install(pool.as_ref(), || {
+            crate::user::keep_thread_state(|| match method {
+                Method::Rk4 => {
+                    rollout_policy(Rk4, &models, policy, initial, &batch, buffer, recorded)
+                }
+                Method::Euler => {
+                    rollout_policy(Euler, &models, policy, initial, &batch, buffer, recorded)
+                }
+                Method::Exact => {
+                    M::rollout_policy_exact(&models, policy, initial, &batch, buffer, recorded)
+                }
+            })
         })
     });
     drop(applied_write);

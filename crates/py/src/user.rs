@@ -7,7 +7,7 @@
 use diffdrive_core::batch::{self, BatchDynamics};
 use diffdrive_core::policy::Policy;
 use diffdrive_core::{Error, Result as CoreResult};
-use numpy::{PyArray, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -33,19 +33,28 @@ fn frozen_array<'py>(
     Ok(array.into_any())
 }
 
-/// Copy a callable's result of shape `(rows, cols)` into `out`, or explain.
+/// Copy a callable's result of shape `(rows, cols)` into `out`, or explain; `what`
+/// names the result in an error (built only then: a controller is called every
+/// step).
 fn take_result(
     result: &Bound<'_, PyAny>,
-    what: &str,
+    what: impl Fn() -> String,
     rows: usize,
     cols: usize,
     out: &mut [f64],
 ) -> PyResult<()> {
-    let array = float_array(result, what, true).map_err(|e| {
-        PyTypeError::new_err(format!(
-            "{what} must be array-like of float64 with shape ({rows}, {cols}): {e}"
-        ))
-    })?;
+    let array = match result.cast::<PyArrayDyn<f64>>() {
+        // The usual case, without building `what`.
+        Ok(array) if array.is_aligned() && array.is_c_contiguous() => array.clone(),
+        _ => {
+            let what = what();
+            float_array(result, &what, true).map_err(|e| {
+                PyTypeError::new_err(format!(
+                    "{what} must be array-like of float64 with shape ({rows}, {cols}): {e}"
+                ))
+            })?
+        }
+    };
     let shape = array.shape().to_vec();
     let fits = match shape.as_slice() {
         [r, c] => *r == rows && *c == cols,
@@ -54,7 +63,8 @@ fn take_result(
     };
     if !fits {
         return Err(PyValueError::new_err(format!(
-            "{what} has shape {}, expected ({rows}, {cols})",
+            "{} has shape {}, expected ({rows}, {cols})",
+            what(),
             shape_str(&shape)
         )));
     }
@@ -356,7 +366,7 @@ impl PyModel {
         let states = frozen_array(py, x, n, self.nx)?;
         let inputs = frozen_array(py, u, n, self.nu)?;
         let result = self.derivative.bind(py).call1((states, inputs))?;
-        take_result(&result, "the model's derivative", n, self.nx, out)
+        take_result(&result, || "the model's derivative".into(), n, self.nx, out)
     }
 }
 
@@ -405,6 +415,15 @@ impl BatchDynamics for Call<'_, '_> {
             }
         })
     }
+}
+
+/// Run `work`, which calls into Python many times through [`Python::attach`] (a
+/// [`CallPolicy`]'s loop), with this thread's Python thread state kept for the
+/// whole of it, the GIL released. On a thread Python did not start (the rollout's
+/// worker, a pool thread) each `attach` would otherwise create a thread state and
+/// delete it again, mapping and unmapping its frame stack every call.
+pub fn keep_thread_state<T: Send>(work: impl FnOnce() -> T + Send) -> T {
+    Python::attach(|py| py.detach(work))
 }
 
 /// A Python callable ``controller(t, states) -> inputs`` as the core's [`Policy`]:
@@ -467,7 +486,7 @@ impl Policy for CallPolicy {
             let result = self.callable.bind(py).call1((t, x))?;
             take_result(
                 &result,
-                &format!("the controller's result at step {step} (t = {t} s)"),
+                || format!("the controller's result at step {step} (t = {t} s)"),
                 n,
                 nu,
                 controls,
