@@ -145,3 +145,59 @@ fn miri_recorded_controls_and_policy_segments() {
     close(&through_policy, &out);
     close(&recorded, &applied);
 }
+
+#[test]
+fn miri_policy_segments_on_a_team() {
+    // Under Miri a policy rollout of 70 robots (three chunks of whole tasks, the
+    // last with a padded block) runs its segments on a team of three threads, which
+    // hand each other disjoint pieces of the blocks, states and output: the same
+    // bits as the open-loop rollout of the inputs it applied.
+    let n = 70;
+    let steps = 6;
+    let batch = Batch::new(n, steps, 0.01, Output::Trajectory)
+        .unwrap()
+        .with_control_period(2)
+        .unwrap();
+    let x0: Vec<f64> = (0..n * 3).map(|i| (0.37 * i as f64).sin()).collect();
+    let mut law = |t: f64, x: &[f64], u: &mut [f64]| {
+        for (x, u) in x.chunks_exact(3).zip(u.chunks_exact_mut(2)) {
+            u[0] = 0.5 - 0.2 * x[0] + t;
+            u[1] = 0.3 * x[1];
+        }
+        Ok(())
+    };
+    let mut closed = batch.zeroed_output(3).unwrap();
+    let mut applied = vec![0.0; batch.controls_len(2)];
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        diffdrive::policy::rollout_policy(
+            Rk4,
+            &[Unicycle],
+            &mut law,
+            InitialStates::new(&x0, n),
+            &batch,
+            &mut closed,
+            Some(&mut applied),
+        )
+    })
+    .unwrap();
+    let mut open = batch.zeroed_output(3).unwrap();
+    rollout(
+        Rk4,
+        &[Unicycle],
+        InitialStates::new(&x0, n),
+        Controls::new(&applied, n, steps),
+        &batch,
+        &mut open,
+    )
+    .unwrap();
+    assert!(
+        closed
+            .iter()
+            .zip(open.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    );
+}

@@ -611,8 +611,9 @@ fn runtime_size_models_linearise_by_central_differences_to_1e_7() {
 
 /// The robots stay resident in lanes between the policy's calls and continue one
 /// step count, so the states are bit for bit those of the open-loop rollout of the
-/// recorded inputs: on the calling thread (short segments) and on the pool (long
-/// ones), in both modes, with shared and per-robot models.
+/// recorded inputs: on the calling thread (a pool of one thread) and on a team of
+/// three threads (more than this machine may have cores), in both modes, with
+/// shared and per-robot models.
 #[test]
 fn a_policy_rollout_is_the_open_loop_rollout_of_its_inputs_bit_for_bit() {
     fn check<M: Dynamics<NX, 2>, const NX: usize>(models: &[M], x0: &[f64], n: usize) {
@@ -676,11 +677,9 @@ fn a_policy_rollout_is_the_open_loop_rollout_of_its_inputs_bit_for_bit() {
             }
         }
     }
-    // 1003 robots: 125 full blocks of 8 and one of 3; segments of 1003·40 robot-steps
-    // run on the pool, those of 1003·7 and 1003·1 on the calling thread.
+    // 1003 robots: 125 full blocks of 8 and one of 3, in chunks of whole tasks.
     let n = 1003;
     let x0: Vec<f64> = (0..n * 3).map(|i| (0.37 * i as f64).sin()).collect();
-    check(&[Unicycle], &x0, n);
     let wheel = WheelDrive::new(2e-5, 0.3, 0.02).unwrap();
     let drives: Vec<CoupledDrive> = (0..n)
         .map(|i| {
@@ -688,18 +687,31 @@ fn a_policy_rollout_is_the_open_loop_rollout_of_its_inputs_bit_for_bit() {
             CoupledDrive::new(chassis, wheel, wheel)
         })
         .collect();
-    check(&drives, &[0.0; 5], n);
+    for threads in [1, 3] {
+        pool(threads).install(|| {
+            check(&[Unicycle], &x0, n);
+            check(&drives, &[0.0; 5], n);
+        });
+    }
 }
 
-/// A divergence on the pool names the lowest robot that diverged in the segment,
-/// at its own first bad step, whichever thread found it first.
+/// A rayon pool of `threads` threads.
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+}
+
+/// A divergence on a team of threads names the lowest robot that diverged in the
+/// segment, at its own first bad step, whichever thread found it first.
 #[test]
 fn a_divergence_among_many_robots_names_the_lowest_one_at_its_first_step() {
     let n = 600;
     let motor = FirstOrderMotor::new(100.0, 10.0).unwrap();
     // From step 180 on, robot 503 (task 15) is driven toward 1e10 rad/s, robot 417
-    // (task 13) to 4e6: both cross the limit 1e6 within the segment 180..240 (of
-    // 600·60 robot-steps, run on the pool), robot 503 first.
+    // (task 13) to 4e6: both cross the limit 1e6 within the segment 180..240 (run
+    // on the team), robot 503 first.
     let input = |robot: usize, k: usize| match (robot, k >= 180) {
         (503, true) => 1e9,
         (417, true) => 4e5,
@@ -719,16 +731,19 @@ fn a_divergence_among_many_robots_names_the_lowest_one_at_its_first_step() {
         .with_state_limit(1e6)
         .unwrap();
     let mut out = batch.zeroed_output(1).unwrap();
-    let e = rollout_policy(
-        Rk4,
-        &[motor],
-        &mut step_inputs,
-        InitialStates::new(&[0.0], 1),
-        &batch,
-        &mut out,
-        None,
-    )
-    .unwrap_err();
+    let e = pool(3)
+        .install(|| {
+            rollout_policy(
+                Rk4,
+                &[motor],
+                &mut step_inputs,
+                InitialStates::new(&[0.0], 1),
+                &batch,
+                &mut out,
+                None,
+            )
+        })
+        .unwrap_err();
     let Error::NonFiniteState { robot, step, .. } = e else {
         panic!("{e}")
     };

@@ -83,9 +83,12 @@ where
 ///
 /// The robots stay resident in lanes between the policy's calls (state, carried
 /// heading, gathered parameters), so a call costs the policy, the hand-over of the
-/// `(N, NX)` states and the `(N, NU)` inputs, and the steps themselves; short
-/// segments (up to 32 768 robot-steps) run on the calling thread, longer ones on
-/// the thread pool. The steps are
+/// `(N, NX)` states and the `(N, NU)` inputs, and the steps themselves. From 512
+/// robots on, and when the current rayon pool has more than one thread, the
+/// segments run on a team of the pool's threads with the calling thread, whose
+/// helpers wait for the next segment awake (spinning, yielding the core) for up to
+/// 2 ms after each, so that a segment does not pay for waking a sleeping pool. The
+/// steps are
 /// those of one open-loop rollout: [`rollout`](crate::rollout::rollout) of the
 /// recorded inputs reproduces the states bit for bit.
 ///
@@ -137,20 +140,23 @@ where
         c.fill(f64::NAN);
     }
     let mut u = vec![0.0; n * NU];
-    for k0 in (0..steps).step_by(period) {
-        if batch.is_cancelled() {
-            return Err(Error::Interrupted);
+    stepper.serve(|advance| -> Result<()> {
+        for k0 in (0..steps).step_by(period) {
+            if batch.is_cancelled() {
+                return Err(Error::Interrupted);
+            }
+            policy
+                .control(k0 as f64 * dt, &x, &mut u)
+                .map_err(|e| callback_error(k0, e))?;
+            check_inputs(models, &u, k0)?;
+            let seg = period.min(steps - k0);
+            if let Some(c) = controls.as_deref_mut() {
+                record(c, &u, n, steps, k0, seg, trajectory, NU);
+            }
+            advance(&u, k0, seg, &mut x, output)?;
         }
-        policy
-            .control(k0 as f64 * dt, &x, &mut u)
-            .map_err(|e| callback_error(k0, e))?;
-        check_inputs(models, &u, k0)?;
-        let seg = period.min(steps - k0);
-        if let Some(c) = controls.as_deref_mut() {
-            record(c, &u, n, steps, k0, seg, trajectory, NU);
-        }
-        stepper.advance(&u, k0, seg, &mut x, output)?;
-    }
+        Ok(())
+    })?;
     if !trajectory {
         output.copy_from_slice(&x);
     }

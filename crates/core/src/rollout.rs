@@ -146,6 +146,7 @@ use crate::lanes::{Lanes, Real};
 mod buffer;
 mod dispatch;
 mod engine;
+mod team;
 
 pub use crate::integrate::Controller;
 pub use buffer::OutputBuffer;
@@ -1103,29 +1104,33 @@ where
         })
     }
 
-    /// Advance every robot over steps `k0 .. k0 + seg` with `inputs` `(N, NU)` held;
-    /// the new states go to `states` `(N, NX)` and, in mode A, to rows
-    /// `k0 + 1 ..= k0 + seg` of `output` `(N, T + 1, NX)`.
+    /// Run `body` with `advance(inputs, k0, seg, states, output)`, which advances
+    /// every robot over steps `k0 .. k0 + seg` with `inputs` `(N, NU)` held; the new
+    /// states go to `states` `(N, NX)` and, in mode A, to rows `k0 + 1 ..= k0 + seg`
+    /// of `output` `(N, T + 1, NX)`. The segments run on a team of the pool's
+    /// threads (see `rollout/team.rs`); `body` runs on the calling thread.
     ///
-    /// # Errors
-    /// [`Error::Interrupted`]; [`Error::NonFiniteState`] with its likely cause.
-    pub(crate) fn advance(
-        &mut self,
-        inputs: &[f64],
-        k0: usize,
-        seg: usize,
-        states: &mut [f64],
-        output: &mut [f64],
-    ) -> Result<()> {
-        let trajectory = self.plan.trajectory.then_some(output);
-        let result = self
-            .resident
-            .advance(&self.plan, inputs, k0, seg, states, trajectory);
-        with_cause(result, || {
-            divergence_cause(&self.plan, S::NAME, fastest_model_rate(self.models), None)
+    /// `advance` fails with [`Error::Interrupted`] or [`Error::NonFiniteState`]
+    /// with its likely cause.
+    pub(crate) fn serve<T>(&mut self, body: impl FnOnce(&mut Advance<'_>) -> T) -> T {
+        let (plan, models) = (&self.plan, self.models);
+        self.resident.serve(plan, |segments| {
+            let mut advance = |inputs: &[f64], k0, seg, states: &mut [f64], output: &mut [f64]| {
+                let trajectory = plan.trajectory.then_some(output);
+                with_cause(
+                    segments.advance(inputs, k0, seg, states, trajectory),
+                    || divergence_cause(plan, S::NAME, fastest_model_rate(models), None),
+                )
+            };
+            body(&mut advance)
         })
     }
 }
+
+/// The segment step a [`Stepper`] lends its body:
+/// `(inputs, k0, seg, states, output)`.
+pub(crate) type Advance<'a> =
+    dyn FnMut(&[f64], usize, usize, &mut [f64], &mut [f64]) -> Result<()> + 'a;
 
 /// Closed-loop rollout: at the start of step `k` (time `t = k·dt`, s) robot `n`'s
 /// input is `controller`'s law at its state `x_k`, held over the step; on the SIMD

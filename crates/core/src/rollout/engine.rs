@@ -20,7 +20,7 @@
 use std::marker::PhantomData;
 
 use super::dispatch::Level;
-use rayon::prelude::*;
+use super::team::Team;
 
 use super::{CANCEL_CHECK_STEPS, Plan, ROBOTS_PER_TASK, earliest, for_each_chunk};
 use crate::error::{Error, Result};
@@ -223,6 +223,56 @@ fn all_in_range<R: Real, const NX: usize>(x: &[R; NX], limit: f64) -> bool {
         }
     }
     ok
+}
+
+/// Lane `l` of `x` into row `l` of `rows` (`(live, N)` row-major) for each of the
+/// `live ≤ R::LANES` rows: a transposition from lanes to rows, unrolled for a full
+/// block.
+#[inline(always)]
+fn lanes_to_rows<R: Real, const N: usize>(x: &[R; N], rows: &mut [f64]) {
+    if N == 0 {
+        return;
+    }
+    let (rows, _) = rows.as_chunks_mut::<N>();
+    if rows.len() == R::LANES {
+        for l in 0..R::LANES {
+            for j in 0..N {
+                rows[l][j] = x[j].lane(l);
+            }
+        }
+    } else {
+        for (l, row) in rows.iter_mut().enumerate() {
+            for j in 0..N {
+                row[j] = x[j].lane(l);
+            }
+        }
+    }
+}
+
+/// Row `l` of `rows` (`(live, N)` row-major, `1 ≤ live ≤ R::LANES`) into lane `l`
+/// of `x`, the lanes past `live` repeating the last row: the inverse of
+/// [`lanes_to_rows`], unrolled for a full block.
+#[inline(always)]
+fn rows_to_lanes<R: Real, const N: usize>(rows: &[f64], x: &mut [R; N]) {
+    if N == 0 {
+        return;
+    }
+    let (rows, _) = rows.as_chunks::<N>();
+    let live = rows.len();
+    if live == R::LANES {
+        for l in 0..R::LANES {
+            for j in 0..N {
+                x[j].set_lane(l, rows[l][j]);
+            }
+        }
+    } else {
+        for l in 0..R::LANES {
+            let row = &rows[l.min(live - 1)];
+            for j in 0..N {
+                x[j].set_lane(l, row[j]);
+            }
+        }
+    }
 }
 
 /// The first component of lane `l` of `x` that is out of range.
@@ -582,12 +632,15 @@ where
     coefficients: S::Coefficients<R>,
 }
 
-/// Up to this many robot-steps a segment runs on the calling thread: handing it to
-/// the thread pool (waking its sleeping workers, then being woken when they finish)
-/// costs more than the parallel speed-up saves. Measured on a 2-core VM with 4096
-/// unicycles under RK4, one step per segment: ~190 µs per step on the pool, ~92 µs
-/// on the calling thread (the open loop: ~56 µs per step on the pool).
-const SERIAL_WORK: usize = 32768;
+/// Fewest robots for which a policy rollout's segments run on a [`Team`]: below,
+/// a step of every robot (~9 µs for 512 unicycles under RK4 on one core) is not
+/// worth a second core spinning between segments. (Under Miri, a few tasks' worth,
+/// so that its small tests reach the team.)
+const TEAM_FROM_ROBOTS: usize = if cfg!(miri) { 2 * ROBOTS_PER_TASK } else { 512 };
+
+/// Chunks per team thread in one segment, so that a thread slowed down (by another
+/// process, or a slower model) hands its share to the others.
+const CHUNKS_PER_THREAD: usize = 8;
 
 /// Every robot of a batch in blocks of `R::LANES` lanes, resident between calls: a
 /// closed loop through a [`Policy`](crate::policy::Policy) advances them one
@@ -644,11 +697,70 @@ where
         }
     }
 
+    /// Run `body` with the [`Segments`] that advance these robots: on a [`Team`] of
+    /// the current rayon pool's threads (the caller among them) when the pool has
+    /// more than one and the batch at least [`TEAM_FROM_ROBOTS`] robots, else on the
+    /// calling thread. `body` itself runs on the calling thread.
+    pub(crate) fn serve<T>(
+        &mut self,
+        plan: &Plan<'_>,
+        body: impl FnOnce(&mut Segments<'_, '_, '_, 'm, M, S, R, NX, NU>) -> T,
+    ) -> T {
+        let threads = rayon::current_num_threads();
+        if threads < 2 || self.robots < TEAM_FROM_ROBOTS {
+            return body(&mut Segments {
+                resident: self,
+                plan,
+                team: None,
+            });
+        }
+        let team = Team::new(threads - 1);
+        rayon::in_place_scope(|scope| {
+            // Helpers leave at once when the body returns or unwinds.
+            let _stop = StopOnDrop(&team);
+            body(&mut Segments {
+                resident: self,
+                plan,
+                team: Some((&team, scope, threads)),
+            })
+        })
+    }
+}
+
+/// Stops a [`Team`] when dropped.
+struct StopOnDrop<'t>(&'t Team);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.stop();
+    }
+}
+
+/// A [`Resident`] set being advanced, one segment at a time ([`Resident::serve`]).
+pub(crate) struct Segments<'r, 'p, 's, 'm, M, S, R, const NX: usize, const NU: usize>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
+    resident: &'r mut Resident<'m, M, S, R, NX, NU>,
+    plan: &'r Plan<'p>,
+    /// The team, its scope and its size (the caller included).
+    team: Option<(&'s Team, &'r rayon::Scope<'s>, usize)>,
+}
+
+impl<'m, M, S, R, const NX: usize, const NU: usize> Segments<'_, '_, '_, 'm, M, S, R, NX, NU>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
     /// Advance every robot over steps `k0 .. k0 + seg` with `inputs` `(N, NU)` held,
     /// writing the new states into `states` `(N, NX)` and, given `trajectory` (the
     /// rollout's whole `(N, T + 1, NX)` output), rows `k0 + 1 ..= k0 + seg` of it.
     /// On entry `states` must hold the states at `k0` as the previous call left them
-    /// (or the initial states): a divergence is replayed from there.
+    /// (or the initial states): a divergence is replayed from there. Which thread
+    /// advances which robots does not change any result.
     ///
     /// # Errors
     /// [`Error::Interrupted`] (checked every [`CANCEL_CHECK_STEPS`] steps of a long
@@ -656,54 +768,96 @@ where
     /// out of range at the segment's end, at its first bad step.
     pub(crate) fn advance(
         &mut self,
-        plan: &Plan<'_>,
         inputs: &[f64],
         k0: usize,
         seg: usize,
         states: &mut [f64],
         trajectory: Option<&mut [f64]>,
     ) -> Result<()> {
-        let level = self.level;
-        let run = |first, blocks, states, trajectory| {
-            on_level(
+        let (level, plan, robots) = (self.resident.level, self.plan, self.resident.robots);
+        let segment = |first, blocks, states, trajectory| Segment::<M, S, R, NX, NU> {
+            blocks,
+            first,
+            plan,
+            inputs,
+            k0,
+            seg,
+            states,
+            trajectory,
+        };
+        let Some((team, scope, threads)) = self.team else {
+            return on_level(
                 level,
-                Segment::<M, S, R, NX, NU> {
-                    blocks,
-                    first,
-                    plan,
-                    inputs,
-                    k0,
-                    seg,
-                    states,
-                    trajectory,
-                },
-            )
+                segment(0, &mut self.resident.blocks[..], states, trajectory),
+            );
         };
-        if self.robots.saturating_mul(seg) <= SERIAL_WORK {
-            return run(0, &mut self.blocks[..], states, trajectory);
-        }
-        let per_task = ROBOTS_PER_TASK / R::LANES;
+        // Chunks of whole tasks (so of whole blocks), a few per thread.
+        let per_chunk = robots
+            .div_ceil(threads * CHUNKS_PER_THREAD)
+            .next_multiple_of(ROBOTS_PER_TASK);
+        let chunks = robots.div_ceil(per_chunk);
         let stride = plan.out_stride(NX);
-        let blocks = self.blocks.par_chunks_mut(per_task);
-        let rows = states.par_chunks_mut(ROBOTS_PER_TASK * NX);
-        let failure = match trajectory {
-            Some(out) => blocks
-                .zip(rows)
-                .zip(out.par_chunks_mut(ROBOTS_PER_TASK * stride))
-                .enumerate()
-                .map(|(i, ((b, s), o))| {
-                    run(i * ROBOTS_PER_TASK, b, s, Some(o))
-                        .err()
-                        .map(|e| (i, e))
-                })
-                .reduce(|| None, earliest),
-            None => blocks
-                .zip(rows)
-                .enumerate()
-                .map(|(i, (b, s))| run(i * ROBOTS_PER_TASK, b, s, None).err().map(|e| (i, e)))
-                .reduce(|| None, earliest),
-        };
-        failure.map_or(Ok(()), |(_, e)| Err(e))
+        let blocks = SharedMut::new(&mut self.resident.blocks[..]);
+        let rows = SharedMut::new(states);
+        let out = trajectory.map(SharedMut::new);
+        let failure = std::sync::Mutex::new(None);
+        team.run(scope, chunks, &|c| {
+            let first = c * per_chunk;
+            let live = per_chunk.min(robots - first);
+            // SAFETY: chunk `c`'s blocks, state rows and output rows belong to no
+            // other chunk, and the team runs each chunk once per segment.
+            let (blocks, states, trajectory) = unsafe {
+                (
+                    blocks.slice(first / R::LANES, live.div_ceil(R::LANES)),
+                    rows.slice(first * NX, live * NX),
+                    out.as_ref().map(|o| o.slice(first * stride, live * stride)),
+                )
+            };
+            if let Err(e) = on_level(level, segment(first, blocks, states, trajectory)) {
+                let mut failed = failure
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner);
+                *failed = earliest(failed.take(), Some((c, e)));
+            }
+        });
+        let failed = failure
+            .into_inner()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        failed.map_or(Ok(()), |(_, e)| Err(e))
+    }
+}
+
+/// A mutable slice handed out in disjoint pieces to a [`Team`]'s threads.
+struct SharedMut<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: the pieces handed out are disjoint (see `slice`), so sharing the pointer
+// lets each thread own its piece, which needs `T: Send`.
+unsafe impl<T: Send> Sync for SharedMut<T> {}
+
+impl<T> SharedMut<T> {
+    fn new(slice: &mut [T]) -> Self {
+        Self {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+        }
+    }
+
+    /// Elements `start .. start + len`.
+    ///
+    /// # Safety
+    /// No two live results may overlap, and none may outlive the slice given to
+    /// [`SharedMut::new`].
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
+        assert!(
+            start <= self.len && len <= self.len - start,
+            "piece in bounds"
+        );
+        // SAFETY: in bounds (checked), not overlapping (the caller's contract).
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
     }
 }
 
@@ -756,13 +910,7 @@ where
         let base = b * lanes;
         let live = block.live;
         let mut held = [R::splat(0.0); NU];
-        let rows = &s.inputs[(s.first + base) * NU..][..live * NU];
-        for l in 0..lanes {
-            let row = &rows[l.min(live - 1) * NU..][..NU];
-            for j in 0..NU {
-                held[j].set_lane(l, row[j]);
-            }
-        }
+        rows_to_lanes(&s.inputs[(s.first + base) * NU..][..live * NU], &mut held);
         // The state at `k0` is also in `states` (not yet overwritten), so only the
         // carried heading is kept for a replay.
         let heading_start = block.heading;
@@ -807,12 +955,7 @@ where
                 });
             }
         }
-        let rows = &mut s.states[base * NX..][..live * NX];
-        for (l, row) in rows.chunks_exact_mut(NX).enumerate() {
-            for j in 0..NX {
-                row[j] = block.x[j].lane(l);
-            }
-        }
+        lanes_to_rows(&block.x, &mut s.states[base * NX..][..live * NX]);
     }
     Ok(())
 }
