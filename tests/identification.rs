@@ -356,7 +356,7 @@ fn model_based_steady_speeds_calibrate_without_band_or_plateau() {
 fn bad_calibration_inputs_are_rejected() {
     assert!(matches!(
         calibrate_speed_map(&[0.0, 150.0], &[0.0, 1.0], 0.1),
-        Err(Error::OutOfRange { name: "duty", .. })
+        Err(Error::OutOfRange { name: "duties", .. })
     ));
     assert!(matches!(
         calibrate_speed_map(&[0.0, 50.0], &[0.0, 1.0], 0.0),

@@ -177,7 +177,7 @@ fn bad_inputs_are_rejected_by_name() {
     let drive = PwmMotor::new(motor(0.0), SUPPLY).unwrap();
     assert!(matches!(
         pwm.switched_response(&drive, 0.0, &[10.0, 120.0]),
-        Err(Error::OutOfRange { name: "duty", .. })
+        Err(Error::OutOfRange { name: "duties", .. })
     ));
     assert!(matches!(
         pwm.averaged_response(&drive, f64::NAN, &[10.0]),

@@ -93,7 +93,7 @@ fn bad_requests_are_rejected() {
     ));
     assert!(matches!(
         check_pwm(&drive, &waveform, 0.0, &[101.0]),
-        Err(Error::OutOfRange { name: "duty", .. })
+        Err(Error::OutOfRange { name: "duties", .. })
     ));
 }
 

@@ -567,8 +567,8 @@ pub struct SpeedCalibration {
 /// # Errors
 /// - [`Error::Shape`] naming `speeds` when the lengths differ, or `duties` when
 ///   fewer than two distinct duties remain.
-/// - [`Error::NotFinite`] / [`Error::OutOfRange`] naming `duty` or `speed` for a bad
-///   sample; [`Error::NotPositive`] naming `speed_tolerance`.
+/// - [`Error::NotFinite`] / [`Error::OutOfRange`] naming `duties` or `speeds` for a
+///   bad sample; [`Error::NotPositive`] naming `speed_tolerance`.
 /// - [`Error::NotMonotone`] naming `speeds` when, outside the dead band and the
 ///   plateaus, the averaged speed does not increase with the duty; `index` counts
 ///   the distinct duties in increasing order (as in
@@ -587,8 +587,8 @@ pub fn calibrate_speed_map(
         });
     }
     for (&d, &w) in duties.iter().zip(speeds) {
-        check::in_range("duty", d, -MAX_DUTY, MAX_DUTY)?;
-        check::finite("speed", w)?;
+        check::in_range("duties", d, -MAX_DUTY, MAX_DUTY)?;
+        check::finite("speeds", w)?;
     }
     let mut order: Vec<usize> = (0..duties.len()).collect();
     order.sort_by(|&i, &j| duties[i].total_cmp(&duties[j]));

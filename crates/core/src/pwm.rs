@@ -599,7 +599,7 @@ impl SwitchedPwm {
     ///
     /// # Errors
     /// [`Error::NotFinite`] naming `initial_speed`; [`Error::OutOfRange`] or
-    /// [`Error::NotFinite`] naming `duty` for any command outside `[−100, 100]`.
+    /// [`Error::NotFinite`] naming `duties` for any command outside `[−100, 100]`.
     pub fn switched_response(
         &self,
         drive: &PwmMotor,
@@ -660,7 +660,7 @@ impl SwitchedPwm {
         let mut out = Vec::with_capacity(duties.len() + 1);
         out.push(w);
         for &duty in duties {
-            let duty = check::in_range("duty", duty, -100.0, 100.0)?;
+            let duty = check::in_range("duties", duty, -100.0, 100.0)?;
             w = drive.exact_step(
                 &State::<1>::new(w),
                 &Input::<1>::new(duty),
@@ -683,7 +683,7 @@ impl SwitchedPwm {
     ) -> Result<()> {
         let mut w = check::finite("initial_speed", initial_speed)?;
         for &duty in duties {
-            check::in_range("duty", duty, -100.0, 100.0)?;
+            check::in_range("duties", duty, -100.0, 100.0)?;
         }
         sample(0.0, w, true);
         let m = drive.motor();

@@ -176,8 +176,10 @@ def test_calibration_repeats_are_averaged_and_non_monotone_data_refused() -> Non
         dd.calibrate_speed_map([10.0, 20.0, 30.0], [1.0, 3.0, 2.0], speed_tolerance=0.1)
     with pytest.raises(dd.ParameterError, match="speed_tolerance"):
         dd.calibrate_speed_map(duties, speeds, speed_tolerance=-1.0)
-    with pytest.raises(dd.ParameterError, match="duty"):
+    with pytest.raises(dd.ParameterError, match="`duties` = 120"):
         dd.calibrate_speed_map([10.0, 120.0], [1.0, 2.0], speed_tolerance=0.1)
+    with pytest.raises(dd.ParameterError, match="`speeds`"):
+        dd.calibrate_speed_map([10.0, 20.0], [1.0, math.inf], speed_tolerance=0.1)
 
 
 # ---------------------------------------------------------------- energy

@@ -353,16 +353,15 @@ def extra_names(error: BaseException, call: Call) -> set[str]:
     name = getattr(call.function, "__name__", "")
     if name == "largest_switching_period" and call.wild:
         # A wild duty, period or initial speed can make any bound unreachable within
-        # the search's pulse budget: the refusal names `error_bound` (or, for a bad
-        # duty, the sample name `duty`, as pinned by test_pwm_check_error_names_duties).
+        # the search's pulse budget: the refusal names `error_bound` (or a sample
+        # name, see SAMPLE_NAMES).
         return {"error_bound"} | {s for s, arg in SAMPLE_NAMES.items() if arg in call.wild}
     if name == "identify_motor" and "fit_bias" in call.wild:
         # Data with a bias fitted without one (or the reverse) may simply not fit: the
         # refusal is then about the data, and names them.
         return {"speeds", "voltages", "times"}
     if call.wild & {"duties", "speeds"} and isinstance(error, ValueError):
-        # A bad sample is named `duty`/`speed`: pinned by
-        # test_calibration_error_names_the_argument and test_pwm_check_error_names_duties.
+        # A bad sample may be named by its column, see SAMPLE_NAMES.
         return {sample for sample, arg in SAMPLE_NAMES.items() if arg in call.wild}
     return set()
 
@@ -929,8 +928,10 @@ ENTRIES.update(
 )
 JOINT |= {k for k in ANALYSIS_CALLS if "." not in k}
 
-# `calibrate_speed_map` names a bad sample `duty`/`speed`, not the arguments
-# `duties`/`speeds`; tolerated here, pinned by test_calibration_error_names_the_argument.
+# Models built from (duty, speed) samples (`SpeedMap`, the speed-map checks of the
+# drives) name a bad sample by its column, `duty`/`speed`, as the Rust `SpeedMap::new`
+# of sample pairs does; the functions of `duties`/`speeds` arrays name the argument
+# (test_calibration_error_names_the_argument, test_pwm_check_error_names_duties).
 SAMPLE_NAMES = {"duty": "duties", "speed": "speeds"}
 
 
@@ -1764,15 +1765,13 @@ def test_numpy_complex_scalar_parameter_is_refused() -> None:
         diffdrive.HandPoint(offset=np.complex128(1 + 2j))
 
 
-@pytest.mark.xfail(strict=True, reason="core names a bad sample `duty`/`speed`, not the "
-                   "arguments `duties`/`speeds` (tolerated by SAMPLE_NAMES)")
 def test_calibration_error_names_the_argument() -> None:
     with pytest.raises(ValueError, match="`duties`"):
         ANALYSIS.calibrate_speed_map([0.0, 10.0, 200.0], [0.0, 1.0, 2.0], speed_tolerance=0.1)
+    with pytest.raises(ValueError, match="`speeds`"):
+        ANALYSIS.calibrate_speed_map([0.0, 10.0, 20.0], [0.0, math.nan, 2.0], speed_tolerance=0.1)
 
 
-@pytest.mark.xfail(strict=True, reason="pwm.rs names a bad duty `duty`, not the argument "
-                   "`duties` (tolerated by extra_names)")
 def test_pwm_check_error_names_duties() -> None:
     drive = ANALYSIS.PwmMotor(motor=ANALYSIS.DcMotor.illustrative_soccer(), supply_voltage=12.0)
     waveform = ANALYSIS.SwitchedPwm(command_period=0.01, switching_period=0.001)
