@@ -300,6 +300,9 @@ pub struct WheelDuties {
 pub struct UavDrive {
     speed_map: SpeedMap,
     geometry: WheelGeometry,
+    /// `r f(100)`, m/s, kept: an emulated command asks for it twice (a table lookup
+    /// each), and a rollout emulates a command per robot and stage.
+    max_speed: f64,
 }
 
 impl UavDrive {
@@ -349,6 +352,7 @@ impl UavDrive {
             check::derived_finite(quantity, formula, value, &inputs)?;
         }
         Ok(Self {
+            max_speed: r * speed_map.speed(MAX_DUTY),
             speed_map,
             geometry,
         })
@@ -364,7 +368,7 @@ impl UavDrive {
     /// `v_max = r f(100)` (m/s), eq. (19); `f(100)` is held at the last sample's speed
     /// if the samples stop short of 100 %.
     pub fn max_speed(&self) -> f64 {
-        self.geometry.wheel_radius() * self.speed_map.speed(MAX_DUTY)
+        self.max_speed
     }
     /// `ω_max = (1 − α) v_max / b` (rad/s), eq. (20), at speed fraction
     /// `α = v/v_max` (for `α ∈ (0, 1]`; other values give the formula's value).
