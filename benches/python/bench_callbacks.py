@@ -9,12 +9,18 @@ and the segment of integration between calls. This script measures
   called every step, the time inside the law (timed from within), and the rest:
   the overhead per step beyond the law's own time, minus the integration itself
   (the open-loop rollout of the same size, measured alongside);
+- **hand-over alone**: the same loop through a controller that returns a prepared
+  array (no NumPy work, so no cache traffic of its own), minus the open loop: the
+  library's own cost per call;
 - **built-in**: the same loop with the library's ``HandTracker`` run in Rust (no
   Python per step), for comparison;
 - **user model**: ``rollout`` of a ``diffdrive.Model`` (the unicycle written in
   NumPy, 4 calls per RK4 step) against the built-in ``Unicycle``.
 
-Throughput is in robot-steps/s. Usage:
+Throughput is in robot-steps/s. The overheads are differences of two timings, so
+on a shared machine they are given as the median and the best of ``--repeat``
+paired calls (each call of the closed loop with one call of the open loop right
+after it). Usage:
 ``python benches/python/bench_callbacks.py [--robots N] [--steps T] [--repeat K]``.
 """
 
@@ -65,13 +71,46 @@ def main() -> None:
     def closed() -> object:
         return dd.rollout_closed_loop(model, law, x0, t, dt, final_only=True)
 
+    held = np.broadcast_to(np.array([1.0, 0.3]), (n, t, 2))
+
+    def open_loop() -> object:
+        return dd.rollout(model, x0, held, dt, final_only=True)
+
+    prepared = np.tile([1.0, 0.3], (n, 1))
+
+    def constant() -> object:
+        return dd.rollout_closed_loop(model, lambda _t, _x: prepared, x0, t, dt, final_only=True)
+
+    def paired(run: Callable[[], object], timed_inside: bool) -> tuple[list[float], list[float]]:
+        """Per-step times (s) of `run` beyond the law's own time, and of the open
+        loop called right after each."""
+        beyond, opened = [], []
+        for _ in range(args.repeat):
+            inside[0] = 0.0
+            start = time.perf_counter()
+            run()
+            beyond.append((time.perf_counter() - start - (inside[0] if timed_inside else 0.0)) / t)
+            start = time.perf_counter()
+            open_loop()
+            opened.append((time.perf_counter() - start) / t)
+        return beyond, opened
+
     closed()  # warm-up
+    constant()
+    open_loop()
     inside[0] = 0.0
     total = timed(closed, args.repeat)
     in_law = inside[0] / args.repeat
-    held = np.broadcast_to(np.array([1.0, 0.3]), (n, t, 2))
-    integration = timed(lambda: dd.rollout(model, x0, held, dt, final_only=True), args.repeat)
+    integration = timed(open_loop, args.repeat)
     overhead = (total - in_law - integration) / t
+    law_beyond, law_open = paired(closed, True)
+    bare_beyond, bare_open = paired(constant, False)
+
+    def spread(beyond: list[float], opened: list[float]) -> str:
+        diffs = [b - o for b, o in zip(beyond, opened, strict=True)]
+        best = min(beyond) - min(opened)
+        return f"median {1e6 * statistics.median(diffs):6.1f}, best {1e6 * best:6.1f}"
+
     tracker = dd.HandTracker(
         hand=dd.HandPoint(offset=0.1),
         gain=(2.0, 2.0),
@@ -94,6 +133,8 @@ def main() -> None:
     print(f"{'  of which inside the controller':34s} {'':16s} {1e6 * in_law / t:9.1f}")
     print(f"{'  integration (open loop, same N)':34s} {rate(integration):16.2f} {1e6 * integration / t:9.1f}")
     print(f"{'  library hand-over per call':34s} {'':16s} {1e6 * overhead:9.1f}   (goal < 20)")
+    print(f"{'  the same, paired calls, us/step':34s} {spread(law_beyond, law_open)}")
+    print(f"{'hand-over alone (prepared array)':34s} {spread(bare_beyond, bare_open)}")
     print(f"{'built-in HandTracker (Rust)':34s} {rate(builtin):16.2f} {1e6 * builtin / t:9.1f}")
     print(f"{'open loop':34s}")
     print(f"{'user Model (NumPy, RK4)':34s} {rate(user_time):16.2f} {1e6 * user_time / t:9.1f}")
