@@ -20,7 +20,7 @@
 use std::marker::PhantomData;
 
 use super::dispatch::Level;
-use super::team::Team;
+use super::team::{MAX_CHUNKS, Team};
 
 use super::{CANCEL_CHECK_STEPS, Plan, ROBOTS_PER_TASK, earliest, for_each_chunk};
 use crate::error::{Error, Result};
@@ -794,6 +794,7 @@ where
         // Chunks of whole tasks (so of whole blocks), a few per thread.
         let per_chunk = robots
             .div_ceil(threads * CHUNKS_PER_THREAD)
+            .max(robots.div_ceil(MAX_CHUNKS))
             .next_multiple_of(ROBOTS_PER_TASK);
         let chunks = robots.div_ceil(per_chunk);
         let stride = plan.out_stride(NX);
@@ -827,29 +828,33 @@ where
     }
 }
 
-/// A mutable slice handed out in disjoint pieces to a [`Team`]'s threads.
-struct SharedMut<T> {
+/// A mutable slice handed out in disjoint pieces to a [`Team`]'s threads; it
+/// borrows the slice for as long as it lives.
+struct SharedMut<'a, T> {
     ptr: *mut T,
     len: usize,
+    slice: PhantomData<&'a mut [T]>,
 }
 
 // SAFETY: the pieces handed out are disjoint (see `slice`), so sharing the pointer
 // lets each thread own its piece, which needs `T: Send`.
-unsafe impl<T: Send> Sync for SharedMut<T> {}
+unsafe impl<T: Send> Sync for SharedMut<'_, T> {}
 
-impl<T> SharedMut<T> {
-    fn new(slice: &mut [T]) -> Self {
+impl<'a, T> SharedMut<'a, T> {
+    fn new(slice: &'a mut [T]) -> Self {
         Self {
             ptr: slice.as_mut_ptr(),
             len: slice.len(),
+            slice: PhantomData,
         }
     }
 
     /// Elements `start .. start + len`.
     ///
     /// # Safety
-    /// No two live results may overlap, and none may outlive the slice given to
-    /// [`SharedMut::new`].
+    /// No two live results may overlap. (None outlives the borrow given to
+    /// [`SharedMut::new`]: [`Team::run`] returns only after every chunk, so every
+    /// piece, is done.)
     #[allow(clippy::mut_from_ref)]
     unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
         assert!(

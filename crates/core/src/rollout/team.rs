@@ -22,12 +22,18 @@
 //! chunks itself until none is left, then waits only for chunks that helpers have
 //! claimed and are running. A pool too busy to start a helper (or a pool of one
 //! thread) makes the segment serial, never stuck.
+//!
+//! While they wait, helpers hold the pool's workers: a policy that runs parallel
+//! rayon work of its own on the same pool (a nested rollout, say) gets the other
+//! workers only, and when the caller is itself a worker, waiting on that work may
+//! pick up a queued helper and spin in it for up to [`SPIN`] first. A batch on a
+//! pool of one thread (`threads=1`) has no team.
 
 use std::any::Any;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 use std::ptr::NonNull;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering, fence};
 use std::time::{Duration, Instant};
 
 /// How long a helper waits, awake, for the next segment before it leaves the team.
@@ -42,27 +48,37 @@ const SPINS_PER_YIELD: u32 = 64;
 /// of the team's threads, each index exactly once. It records its own errors.
 type Job<'a> = dyn Fn(usize) + Sync + 'a;
 
+/// Most chunks of one segment: the claim word's low bits.
+pub(crate) const MAX_CHUNKS: usize = (1 << CHUNK_BITS) - 1;
+const CHUNK_BITS: u32 = 16;
+/// Segment numbers wrap after 2^48 segments (years at a microsecond each), so a
+/// claim word is never reused while a helper may still hold an older one.
+const SEGMENT_MASK: u64 = (1 << (64 - CHUNK_BITS)) - 1;
+
 /// The segment being handed out.
 struct Published {
-    /// Segment number, as in [`Team::claim`]'s high half.
-    segment: u32,
-    chunks: u32,
-    /// Valid while chunks of `segment` are unclaimed or running: [`Team::run`]
-    /// returns only once every chunk has finished.
+    /// Segment number, as in [`Team::claim`]'s high bits.
+    segment: u64,
+    chunks: usize,
+    /// The segment's job, dereferenced only by a thread that claimed one of its
+    /// chunks: [`Team::run`] returns (ending the job's borrow) only once every chunk
+    /// has finished, and clears it.
     job: Option<NonNull<Job<'static>>>,
 }
 
-// SAFETY: `job` points to a `Sync` closure that outlives every use of it (see
+// SAFETY: `job` points to a `Sync` closure, called only while it lives (see
 // `Published::job`); the rest is plain data.
 unsafe impl Send for Published {}
 
 /// The team of one policy rollout.
 pub(crate) struct Team {
-    /// `segment << 32 | next unclaimed chunk`.
+    /// `segment << CHUNK_BITS | next unclaimed chunk`.
     claim: AtomicU64,
     /// Chunks of the current segment that have finished.
     finished: AtomicUsize,
     published: Mutex<Published>,
+    /// A segment is being run (`run` is not reentrant).
+    running: AtomicBool,
     /// Helpers spawned and not yet gone.
     active: AtomicUsize,
     /// How many helpers to keep.
@@ -72,12 +88,22 @@ pub(crate) struct Team {
     panic: Mutex<Option<Box<dyn Any + Send>>>,
 }
 
-fn pack(segment: u32, next: u32) -> u64 {
-    (u64::from(segment) << 32) | u64::from(next)
+fn pack(segment: u64, next: usize) -> u64 {
+    (segment << CHUNK_BITS) | next as u64
 }
 
-fn unpack(word: u64) -> (u32, u32) {
-    ((word >> 32) as u32, word as u32)
+fn unpack(word: u64) -> (u64, usize) {
+    (word >> CHUNK_BITS, (word & MAX_CHUNKS as u64) as usize)
+}
+
+/// Counts a claimed chunk as finished when dropped, even while unwinding.
+struct Finish<'a>(&'a AtomicUsize);
+
+impl Drop for Finish<'_> {
+    fn drop(&mut self) {
+        // Release: the chunk's writes are visible to the caller that sees it.
+        self.0.fetch_add(1, Ordering::Release);
+    }
 }
 
 impl Team {
@@ -91,6 +117,7 @@ impl Team {
                 chunks: 0,
                 job: None,
             }),
+            running: AtomicBool::new(false),
             active: AtomicUsize::new(0),
             wanted: helpers,
             stop: AtomicBool::new(false),
@@ -98,20 +125,31 @@ impl Team {
         }
     }
 
-    /// Run `job` for every chunk index `0..chunks` on the caller and whichever
-    /// helpers are awake, spawning helpers into `scope` up to the team's size.
-    /// Returns when every chunk has finished; a panic inside a chunk is resumed
-    /// here, after that.
+    /// Run `job` for every chunk index `0..chunks` (at most [`MAX_CHUNKS`]) on the
+    /// caller and whichever helpers are awake, spawning helpers into `scope` up to
+    /// the team's size. Returns when every chunk has finished; a panic inside a
+    /// chunk is resumed here, after that.
+    ///
+    /// # Panics
+    /// For more than [`MAX_CHUNKS`] chunks, or when called while another call on
+    /// the same team is running (from inside a chunk, or from another thread).
     pub(crate) fn run<'s>(&'s self, scope: &rayon::Scope<'s>, chunks: usize, job: &Job<'_>) {
-        let chunks = u32::try_from(chunks).expect("fewer than 2^32 chunks per segment");
-        // SAFETY: only the lifetime is erased. Helpers call the job only for a chunk
-        // they claimed in this segment, and this function returns (ending the
-        // borrow) only after every chunk of it has finished; a helper that claims
-        // nothing never calls it.
+        assert!(
+            chunks <= MAX_CHUNKS,
+            "at most {MAX_CHUNKS} chunks per segment"
+        );
+        assert!(
+            !self.running.swap(true, Ordering::Acquire),
+            "Team::run is not reentrant"
+        );
+        // SAFETY: only the lifetime is erased. The pointer is dereferenced only by a
+        // thread that claimed a chunk of this segment, before that chunk counts as
+        // finished; this function waits for every chunk and clears the pointer
+        // before it returns and the borrow ends.
         let job_ptr = NonNull::from(unsafe { std::mem::transmute::<&Job<'_>, &Job<'static>>(job) });
         let segment = {
             let mut published = lock(&self.published);
-            published.segment = published.segment.wrapping_add(1);
+            published.segment = (published.segment + 1) & SEGMENT_MASK;
             published.chunks = chunks;
             published.job = Some(job_ptr);
             self.finished.store(0, Ordering::Relaxed);
@@ -121,23 +159,28 @@ impl Team {
                 .store(pack(published.segment, 0), Ordering::Release);
             published.segment
         };
+        // Pairs with the fence of a helper leaving the team: either it sees this
+        // segment and stays, or this sees it gone and spawns another.
+        fence(Ordering::SeqCst);
         while self.active.load(Ordering::Relaxed) < self.wanted {
             self.active.fetch_add(1, Ordering::Relaxed);
-            scope.spawn(move |_| self.help(segment.wrapping_sub(1)));
+            scope.spawn(move |_| self.help(segment.wrapping_sub(1) & SEGMENT_MASK));
         }
-        self.work(segment, chunks, job);
+        self.work(segment, chunks, job_ptr);
         let mut spins = 0;
         // Acquire: every chunk's writes are visible once it counts as finished.
-        while self.finished.load(Ordering::Acquire) < chunks as usize {
+        while self.finished.load(Ordering::Acquire) < chunks {
             pause(&mut spins);
         }
+        lock(&self.published).job = None;
+        self.running.store(false, Ordering::Release);
         if let Some(payload) = lock(&self.panic).take() {
             resume_unwind(payload);
         }
     }
 
     /// Claim and run chunks of `segment` until none is left.
-    fn work(&self, segment: u32, chunks: u32, job: &Job<'_>) {
+    fn work(&self, segment: u64, chunks: usize, job: NonNull<Job<'static>>) {
         let mut word = self.claim.load(Ordering::Acquire);
         loop {
             let (s, next) = unpack(word);
@@ -151,10 +194,21 @@ impl Team {
                 Ordering::Acquire,
             ) {
                 Ok(_) => {
-                    if let Err(payload) = catch_unwind(AssertUnwindSafe(|| job(next as usize))) {
-                        lock(&self.panic).get_or_insert(payload);
+                    let _finish = Finish(&self.finished);
+                    // SAFETY: chunk `next` of `segment` is claimed and not yet
+                    // finished, so the caller is still waiting in `run` and the job
+                    // lives (see `Published::job`).
+                    let job = unsafe { job.as_ref() };
+                    if let Err(payload) = catch_unwind(AssertUnwindSafe(|| job(next))) {
+                        let mut first = lock(&self.panic);
+                        if first.is_none() {
+                            *first = Some(payload);
+                        } else {
+                            // Dropping it could panic again, outside any catch.
+                            std::mem::forget(payload);
+                        }
                     }
-                    self.finished.fetch_add(1, Ordering::Release);
+                    drop(_finish);
                     word = self.claim.load(Ordering::Acquire);
                 }
                 Err(current) => word = current,
@@ -164,7 +218,7 @@ impl Team {
 
     /// A helper's life: serve each new segment after `seen`, leave when the team
     /// stops or no segment came for [`SPIN`].
-    fn help(&self, mut seen: u32) {
+    fn help(&self, mut seen: u64) {
         let mut idle_since = Instant::now();
         let mut spins = 0;
         loop {
@@ -180,9 +234,7 @@ impl Team {
                         .zip(published.job)
                 };
                 if let Some((chunks, job)) = current {
-                    // SAFETY: see `Published::job`; `work` calls it only for a chunk
-                    // claimed in `segment`, which the caller waits for.
-                    self.work(segment, chunks, unsafe { job.as_ref() });
+                    self.work(segment, chunks, job);
                 }
                 seen = segment;
                 idle_since = Instant::now();
@@ -191,7 +243,9 @@ impl Team {
             }
             if idle_since.elapsed() > SPIN {
                 self.active.fetch_sub(1, Ordering::Relaxed);
-                // A segment published meanwhile may have counted on this helper.
+                // Pairs with the fence in `run`: a segment published meanwhile
+                // either is seen here or sees this helper gone.
+                fence(Ordering::SeqCst);
                 let (segment, _) = unpack(self.claim.load(Ordering::Acquire));
                 if segment == seen || self.stop.load(Ordering::Acquire) {
                     return;
@@ -255,6 +309,58 @@ mod tests {
                 team.stop();
             });
         });
+    }
+
+    /// A helper that starts or looks again after a segment ended (while the
+    /// caller runs its policy) never touches that segment's job, whose closure is
+    /// gone: under Miri, a dangling reference would be reported here.
+    #[test]
+    fn a_late_helper_leaves_a_finished_segment_alone() {
+        #[inline(never)]
+        fn segment<'s>(team: &'s Team, scope: &rayon::Scope<'s>, count: &AtomicUsize) {
+            // The job borrows a local of this frame, dead once it returns.
+            let step = [1usize; 4];
+            let step = &step;
+            team.run(scope, 1, &|_| {
+                count.fetch_add(step[0], Ordering::Relaxed);
+            });
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let count = AtomicUsize::new(0);
+        pool.install(|| {
+            let team = Team::new(1);
+            rayon::in_place_scope(|scope| {
+                for _ in 0..3 {
+                    segment(&team, scope, &count);
+                    // The policy's turn: time for a late helper to look.
+                    for _ in 0..200 {
+                        std::thread::yield_now();
+                    }
+                }
+                team.stop();
+            });
+        });
+        assert_eq!(count.load(Ordering::Relaxed), 3);
+    }
+
+    /// A segment cannot start inside another one's chunk: its bookkeeping would
+    /// count the outer chunks as its own.
+    #[test]
+    fn a_nested_run_is_refused() {
+        let team = Team::new(0);
+        let caught = catch_unwind(AssertUnwindSafe(|| {
+            rayon::in_place_scope(|scope| team.run(scope, 2, &|_| team.run(scope, 1, &|_| ())))
+        }));
+        let message = caught.unwrap_err();
+        let text = message
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| message.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        assert!(text.contains("not reentrant"), "{text}");
     }
 
     /// A panic inside a chunk reaches the caller after the segment.
