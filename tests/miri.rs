@@ -184,20 +184,11 @@ fn miri_policy_segments_on_a_team() {
         )
     })
     .unwrap();
-    let mut open = batch.zeroed_output(3).unwrap();
-    rollout(
-        Rk4,
+    crate::policy::replays_bit_for_bit(
         &[Unicycle],
         InitialStates::new(&x0, n),
-        Controls::new(&applied, n, steps),
         &batch,
-        &mut open,
-    )
-    .unwrap();
-    assert!(
-        closed
-            .iter()
-            .zip(open.iter())
-            .all(|(a, b)| a.to_bits() == b.to_bits())
+        &closed,
+        &applied,
     );
 }

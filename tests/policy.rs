@@ -643,24 +643,7 @@ fn a_policy_rollout_is_the_open_loop_rollout_of_its_inputs_bit_for_bit() {
                 Some(&mut applied),
             )
             .unwrap();
-            let mut open = batch.zeroed_output(NX).unwrap();
-            rollout(
-                Rk4,
-                models,
-                initial,
-                Controls::new(&applied, n, t),
-                &batch,
-                &mut open,
-            )
-            .unwrap();
-            assert!(
-                closed
-                    .iter()
-                    .zip(open.iter())
-                    .all(|(a, b)| a.to_bits() == b.to_bits()),
-                "period {period}: differs by {}",
-                max_diff(&closed, &open)
-            );
+            let open = replays_bit_for_bit(models, initial, &batch, &closed, &applied);
             let batch_b = Batch::new(n, t, DT, Output::Final)
                 .unwrap()
                 .with_control_period(period)
@@ -693,6 +676,31 @@ fn a_policy_rollout_is_the_open_loop_rollout_of_its_inputs_bit_for_bit() {
             check(&drives, &[0.0; 5], n);
         });
     }
+}
+
+/// The open-loop RK4 rollout of the inputs `applied` (`(N, T, NU)`) that a policy
+/// rollout recorded beside its trajectory `closed`: asserted equal to it bit for
+/// bit, and returned.
+pub(crate) fn replays_bit_for_bit<M: Dynamics<NX, NU>, const NX: usize, const NU: usize>(
+    models: &[M],
+    initial: InitialStates<'_>,
+    batch: &Batch<'_>,
+    closed: &[f64],
+    applied: &[f64],
+) -> diffdrive::rollout::OutputBuffer {
+    let mut open = batch.zeroed_output(NX).unwrap();
+    let controls = Controls::new(applied, batch.robots(), batch.steps());
+    rollout(Rk4, models, initial, controls, batch, &mut open).unwrap();
+    assert!(
+        closed
+            .iter()
+            .zip(open.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits()),
+        "period {}: differs by {}",
+        batch.control_period(),
+        max_diff(closed, &open)
+    );
+    open
 }
 
 /// A rayon pool of `threads` threads.
