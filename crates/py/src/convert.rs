@@ -79,6 +79,20 @@ fn check_real_dtype(array: &Bound<'_, PyUntypedArray>, name: &str) -> PyResult<(
     }
 }
 
+/// `obj` itself when it already is an aligned float64 array (C-contiguous if
+/// `contiguous`): the case [`float_array`] takes without converting, checked
+/// without naming anything (callers on a hot path build their error text only
+/// when this fails).
+pub fn ready_float_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    contiguous: bool,
+) -> Option<Bound<'py, PyArrayDyn<f64>>> {
+    obj.cast::<PyArrayDyn<f64>>()
+        .ok()
+        .filter(|a| a.is_aligned() && (!contiguous || a.is_c_contiguous()))
+        .cloned()
+}
+
 /// `obj` as a float64 NumPy array of any dimension.
 ///
 /// An existing native float64 array is used as is (no copy); anything else goes
@@ -94,11 +108,8 @@ pub fn float_array<'py>(
     contiguous: bool,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let py = obj.py();
-    if let Ok(array) = obj.cast::<PyArrayDyn<f64>>()
-        && array.is_aligned()
-        && (!contiguous || array.is_c_contiguous())
-    {
-        return Ok(array.clone());
+    if let Some(array) = ready_float_array(obj, contiguous) {
+        return Ok(array);
     }
     let np = numpy(py)?;
     let array = np

@@ -7,12 +7,12 @@
 use diffdrive_core::batch::{self, BatchDynamics};
 use diffdrive_core::policy::Policy;
 use diffdrive_core::{Error, Result as CoreResult};
-use numpy::{PyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::convert::{float_array, shape_str};
+use crate::convert::{float_array, ready_float_array, shape_str};
 use crate::error::CoreError;
 use crate::integrate::{jacobian_arrays, rows_of};
 
@@ -43,10 +43,9 @@ fn take_result(
     cols: usize,
     out: &mut [f64],
 ) -> PyResult<()> {
-    let array = match result.cast::<PyArrayDyn<f64>>() {
-        // The usual case, without building `what`.
-        Ok(array) if array.is_aligned() && array.is_c_contiguous() => array.clone(),
-        _ => {
+    let array = match ready_float_array(result, true) {
+        Some(array) => array,
+        None => {
             let what = what();
             float_array(result, &what, true).map_err(|e| {
                 PyTypeError::new_err(format!(

@@ -537,12 +537,8 @@ where
             });
         }
         if !plan.trajectory {
-            let row = &mut chunk[block_start * stride..];
-            for l in 0..live {
-                for j in 0..NX {
-                    row[l * NX + j] = x[j].lane(l);
-                }
-            }
+            // Mode B: one row of NX per robot (`stride` is NX).
+            lanes_to_rows(&x, &mut chunk[block_start * stride..][..live * NX]);
         }
     }
     Ok(())
@@ -985,14 +981,9 @@ where
     S: FixedStep<M, NX, NU>,
     R: Real,
 {
-    let (lanes, live) = (R::LANES, block.live);
+    let live = block.live;
     let mut x = [R::splat(0.0); NX];
-    for l in 0..lanes {
-        let row = &start[l.min(live - 1) * NX..][..NX];
-        for j in 0..NX {
-            x[j].set_lane(l, row[j]);
-        }
-    }
+    rows_to_lanes(&start[..live * NX], &mut x);
     let mut failed: [Option<Failure>; MAX_LANES] = [None; MAX_LANES];
     for k in k0..end {
         resync::<M, R, NX, NU>(k, &x, &mut heading);
