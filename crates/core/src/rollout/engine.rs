@@ -456,7 +456,13 @@ where
             if matches!(job.inputs, Inputs::Open) {
                 load_controls::<M, R, NX, NU>(plan, &gather, k0, tile, &mut u_tile)?;
             }
-            let (x_start, heading_start, held_start) = (x, heading, held);
+            // The tile's starting point, for the replay of a failed check. Written
+            // as an unconditional copy, it met an LLVM miscompilation (the SLP
+            // vectorizer of LLVM 22.1, opt-level 3 with more than one codegen unit,
+            // Cargo's default release profile): an RK4 closed-loop step of the hand
+            // tracker started each tile's y from zero, with the check on or off.
+            // `make test`'s wheel is built with that profile to catch such things.
+            let start = plan.finite_check.then_some((x, heading, held));
             let open = matches!(job.inputs, Inputs::Open);
             for kk in 0..tile {
                 if open {
@@ -479,7 +485,7 @@ where
                     u_tile[kk] = held;
                 }
             }
-            if plan.finite_check {
+            if let Some((x_start, heading_start, held_start)) = start {
                 let fresh = (0..live).any(|l| {
                     failed[l].is_none() && bad_component(&x, l, plan.state_limit).is_some()
                 });
