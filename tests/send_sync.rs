@@ -48,7 +48,7 @@ use diffdrive::pwm_check::{PwmCheck, PwmComparison};
 use diffdrive::rollout::{Batch, Controls, InitialStates, Output};
 use diffdrive::uav::{
     ConstrainedUnicycle, DutyRequest, EmulatedCommand, GuidedUav, LimitParams, OrbitDirection,
-    OrbitGuidance, SpeedMap, UavDrive, UavEmulator, WheelDuties,
+    OrbitGuidance, SpeedMap, UavDrive, UavEmulator, UavEmulatorParams, WheelDuties,
 };
 use diffdrive::{Error, Euler, Exact, Rk4};
 
@@ -187,6 +187,7 @@ send_sync!(
     SpeedMap,
     UavDrive,
     UavEmulator,
+    UavEmulatorParams<'static, Lanes<8>>,
     WheelDuties,
 );
 

@@ -85,3 +85,124 @@ fn per_robot_user_models_take_the_lane_path_and_agree_with_the_scalar_one() {
     .unwrap_err();
     assert!(matches!(e, diffdrive::Error::StepTooLarge { .. }), "{e}");
 }
+
+/// A thruster on a damped mass: `ẋ = v`, `v̇ = g(u) − c v` with the saturating,
+/// cubic actuator map `g(u) = clamp(u, −1, 1)³` (N/kg). `Held` computes `g` once
+/// per step in `hold_input`; `Inline` computes it in `eval`, at every stage.
+mod thruster {
+    use diffdrive::Dynamics;
+    use diffdrive::lanes::{Gather, Real, SinCos};
+
+    #[derive(Debug, Clone, Copy)]
+    pub struct Inline {
+        /// c, 1/s.
+        pub damping: f64,
+    }
+    #[derive(Debug, Clone, Copy)]
+    pub struct Held {
+        /// c, 1/s.
+        pub damping: f64,
+    }
+
+    #[inline(always)]
+    fn actuator<R: Real>(u: R) -> R {
+        let s = u.max(R::splat(-1.0)).min(R::splat(1.0));
+        s * s * s
+    }
+
+    impl Dynamics<2, 1> for Inline {
+        type Params<'a, R: Real> = R;
+        fn params<'a, R: Real>(g: &Gather<'a, Self>) -> R {
+            g.get(|m| m.damping)
+        }
+        #[inline(always)]
+        fn eval<R: Real>(c: &R, x: &[R; 2], u: &[R; 1], _: &SinCos<R>) -> [R; 2] {
+            [x[1], actuator(u[0]) - *c * x[1]]
+        }
+    }
+
+    impl Dynamics<2, 1> for Held {
+        /// (c, g(u) of the step: NaN until `hold_input`).
+        type Params<'a, R: Real> = (R, R);
+        fn params<'a, R: Real>(g: &Gather<'a, Self>) -> (R, R) {
+            (g.get(|m| m.damping), R::splat(f64::NAN))
+        }
+        #[inline(always)]
+        fn hold_input<'a, R: Real>(p: &(R, R), u: &[R; 1]) -> (R, R)
+        where
+            Self: 'a,
+        {
+            (p.0, actuator(u[0]))
+        }
+        #[inline(always)]
+        fn eval<R: Real>(p: &(R, R), x: &[R; 2], _: &[R; 1], _: &SinCos<R>) -> [R; 2] {
+            [x[1], p.1 - p.0 * x[1]]
+        }
+    }
+}
+
+/// A model that computes part of its derivative once per step in `hold_input` gets
+/// the same bits as the one that computes it at every stage, on every path: one
+/// step of each method, the lane and scalar rollouts, `derivative` and the exact
+/// (dual-number) linearisation. Its placeholder is NaN, so a path that skipped
+/// `hold_input` would show.
+#[test]
+fn a_model_holding_its_input_map_matches_the_one_evaluating_it_per_stage() {
+    use diffdrive::linearize::linearize;
+    use diffdrive::{Euler, Rk4};
+    use thruster::{Held, Inline};
+
+    let (robots, steps, dt) = (37, 60, 0.02);
+    let inline: Vec<Inline> = (0..robots)
+        .map(|n| Inline {
+            damping: 0.5 + 0.05 * n as f64,
+        })
+        .collect();
+    let held: Vec<Held> = inline.iter().map(|m| Held { damping: m.damping }).collect();
+    let x0: Vec<f64> = (0..robots).flat_map(|n| [0.01 * n as f64, -0.2]).collect();
+    // Inputs from -2 to 2: some saturate.
+    let u: Vec<f64> = (0..robots * steps)
+        .map(|i| 2.0 * (0.37 * i as f64).sin())
+        .collect();
+    let (i, c) = (
+        InitialStates::new(&x0, robots),
+        Controls::new(&u, robots, steps),
+    );
+    for mode in [Output::Trajectory, Output::Final] {
+        let batch = Batch::new(robots, steps, dt, mode).unwrap();
+        let run = |lanes: bool, of_held: bool, euler: bool| {
+            let mut out = batch.zeroed_output(2).unwrap();
+            match (lanes, of_held, euler) {
+                (true, true, false) => rollout(Rk4, &held, i, c, &batch, &mut out),
+                (true, false, false) => rollout(Rk4, &inline, i, c, &batch, &mut out),
+                (false, true, false) => rollout_scalar(Rk4, &held, i, c, &batch, &mut out),
+                (false, false, false) => rollout_scalar(Rk4, &inline, i, c, &batch, &mut out),
+                (true, true, true) => rollout(Euler, &held, i, c, &batch, &mut out),
+                (true, false, true) => rollout(Euler, &inline, i, c, &batch, &mut out),
+                (false, true, true) => rollout_scalar(Euler, &held, i, c, &batch, &mut out),
+                (false, false, true) => rollout_scalar(Euler, &inline, i, c, &batch, &mut out),
+            }
+            .unwrap();
+            out.to_vec()
+        };
+        for euler in [false, true] {
+            for lanes in [true, false] {
+                let (a, b) = (run(lanes, true, euler), run(lanes, false, euler));
+                assert!(a.iter().all(|v| v.is_finite()), "{mode:?}: not finite");
+                assert!(
+                    a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()),
+                    "{mode:?} lanes={lanes} euler={euler}: held and per-stage differ"
+                );
+            }
+        }
+    }
+    let (x, v) = (State::<2>::new(0.3, -0.4), Input::<1>::new(0.7));
+    let (a, b) = (held[3], inline[3]);
+    assert_eq!(a.derivative(&x, &v), b.derivative(&x, &v));
+    assert_eq!(Rk4.step(&a, &x, &v, dt), Rk4.step(&b, &x, &v, dt));
+    let (la, lb) = (linearize(&a, &x, &v), linearize(&b, &x, &v));
+    assert!(la.exact && lb.exact);
+    assert_eq!((la.a, la.b), (lb.a, lb.b));
+    // ∂v̇/∂u = 3 u² inside the saturation.
+    assert!((la.b[(1, 0)] - 3.0 * 0.49).abs() < 1e-15, "{}", la.b);
+}

@@ -22,6 +22,15 @@
 //! model pays for one `sin_cos` of its heading every few dozen steps instead of four
 //! per step. Any model with a heading can opt in; nothing else changes.
 //!
+//! # Inputs held over a step
+//! The input is constant over a step (zero-order hold), so a part of the derivative
+//! that depends on the input alone is the same at every stage. A model whose input
+//! goes through a costly map first (a table lookup, a saturation chain: e.g. the
+//! [UAV emulator](crate::uav::UavEmulator)'s heading rate → duty cycles → body
+//! velocity) computes it once per step in [`Dynamics::hold_input`] and carries the
+//! result in its [`Params`](Dynamics::Params); RK4 then pays for it once instead of
+//! four times. Any model can opt in; the default holds nothing.
+//!
 //! # A model of your own
 //! ```
 //! use diffdrive_core::integrate::{Dynamics, Rk4, FixedStep, State, Input};
@@ -109,6 +118,24 @@ pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync + Sized {
         heading: &SinCos<R>,
     ) -> [R; NX];
 
+    /// The parameters of one step over which `input` is held (zero-order hold):
+    /// every method calls this once per step, before its stages, and passes what it
+    /// returns to each [`eval`](Self::eval) of that step, as do
+    /// [`derivative`](Self::derivative) and [`linearize`](crate::linearize::linearize).
+    /// A model whose derivative depends on the input through a costly map of the
+    /// input alone computes that map here, into fields of its `Params` which `eval`
+    /// then reads (see the [module docs](self#inputs-held-over-a-step)). Anyone who
+    /// calls `eval` directly must do the same. The default returns `params`
+    /// unchanged, which the compiler removes.
+    #[inline(always)]
+    fn hold_input<'a, R: Real>(params: &Self::Params<'a, R>, input: &[R; NU]) -> Self::Params<'a, R>
+    where
+        Self: 'a,
+    {
+        let _ = input;
+        *params
+    }
+
     /// The largest decay rate `λ` (1/s) of the model's linear(ised) dynamics, if the
     /// model has a fixed one (e.g. `k2` for the DC motor, notes eq. (8)). Fixed-step
     /// methods are stable only for `λ·dt` within their stability bound
@@ -136,6 +163,7 @@ pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync + Sized {
         let p = Self::params::<f64>(&Gather::one(self));
         let x: [f64; NX] = (*state).into();
         let u: [f64; NU] = (*input).into();
+        let p = Self::hold_input(&p, &u);
         State::<NX>::from(Self::eval(&p, &x, &u, &heading_of::<Self, f64, NX, NU>(&x)))
     }
 }
@@ -165,6 +193,7 @@ pub trait ExactStep<const NX: usize, const NU: usize>: Dynamics<NX, NU> {
     fn exact_coefficients<R: Real>(params: &Self::Params<'_, R>, dt: f64) -> Self::Coefficients<R>;
 
     /// The exact state after `dt` seconds with `input` held constant, for every lane.
+    /// `params` are those [`hold_input`](Dynamics::hold_input) returned for `input`.
     fn exact<R: Real>(
         params: &Self::Params<'_, R>,
         coefficients: &Self::Coefficients<R>,
@@ -344,6 +373,7 @@ where
         input: &[R; NU],
         dt: f64,
     ) {
+        let params = &M::hold_input(params, input);
         let x0 = *state;
         let k1 = M::eval(params, &x0, input, heading);
         *state = axpy(&x0, &k1, dt);
@@ -374,6 +404,7 @@ where
         dt: f64,
     ) {
         let (half, sixth) = (0.5 * dt, dt / 6.0);
+        let params = &M::hold_input(params, input);
         let x0 = *state;
         let k1 = M::eval(params, &x0, input, heading);
         let x2 = axpy(&x0, &k1, half);
@@ -415,6 +446,7 @@ where
         input: &[R; NU],
         dt: f64,
     ) {
+        let params = &M::hold_input(params, input);
         let x0 = *state;
         *state = M::exact(params, coefficients, &x0, input, heading, dt);
         *heading = turn::<M, R, NX, NU>(state, &x0, heading);

@@ -290,7 +290,7 @@ where
         Some(i) => SinCos::of(xd[i]),
         None => SinCos::none(),
     };
-    M::eval(params, &xd, &ud, &heading)
+    M::eval(&M::hold_input(params, &ud), &xd, &ud, &heading)
 }
 
 /// The Jacobians `A = ∂f/∂x`, `B = ∂f/∂u` of `model` at `(state, input)`: exact,

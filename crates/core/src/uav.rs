@@ -652,29 +652,55 @@ fn emulated_velocity<'a, R: Real>(
     (linear, R::from_fn(|l| angular[l]))
 }
 
+/// The [`Params`](Dynamics::Params) of [`UavEmulator`]: the lanes' emulators and,
+/// once [`hold_input`](Dynamics::hold_input) has run for a step, the body velocity
+/// their command produces for that step's held input.
+#[derive(Debug, Clone, Copy)]
+pub struct UavEmulatorParams<'a, R: Real> {
+    /// The emulators of the lanes (a speed map is a table, used lane by lane).
+    pub emulators: Gather<'a, UavEmulator>,
+    /// The emulated `(v, ω)` (m/s, rad/s) of the held input; NaN before
+    /// [`hold_input`](Dynamics::hold_input).
+    pub velocity: (R, R),
+}
+
 impl Dynamics<3, 1> for UavEmulator {
     const STATE_NAMES: &'static [&'static str] = &["x", "y", "psi"];
     const STATE_UNITS: &'static [&'static str] = &["m", "m", "rad"];
     const INPUT_NAMES: &'static [&'static str] = &["omega"];
     const INPUT_UNITS: &'static [&'static str] = &["rad/s"];
-    /// The emulators of the lanes (a speed map is a table, used lane by lane).
-    type Params<'a, R: Real> = Gather<'a, UavEmulator>;
+    type Params<'a, R: Real> = UavEmulatorParams<'a, R>;
     const HEADING: Option<usize> = Some(2);
 
     #[inline(always)]
-    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> Gather<'a, UavEmulator> {
-        *g
+    fn params<'a, R: Real>(g: &Gather<'a, Self>) -> UavEmulatorParams<'a, R> {
+        let nan = R::splat(f64::NAN);
+        UavEmulatorParams {
+            emulators: *g,
+            velocity: (nan, nan),
+        }
+    }
+    /// The command depends on the held input alone: its four table interpolations
+    /// run once per step, not at each of RK4's stages.
+    #[inline(always)]
+    fn hold_input<'a, R: Real>(p: &UavEmulatorParams<'a, R>, u: &[R; 1]) -> UavEmulatorParams<'a, R>
+    where
+        Self: 'a,
+    {
+        UavEmulatorParams {
+            emulators: p.emulators,
+            velocity: emulated_velocity(|l| p.emulators.model(l), u[0]),
+        }
     }
     /// The unicycle at the `(v, ω)` the emulated duty cycles produce.
     #[inline(always)]
     fn eval<R: Real>(
-        g: &Gather<'_, UavEmulator>,
+        p: &UavEmulatorParams<'_, R>,
         x: &[R; 3],
-        u: &[R; 1],
+        _: &[R; 1],
         heading: &SinCos<R>,
     ) -> [R; 3] {
-        let (v, w) = emulated_velocity(|l| g.model(l), u[0]);
-        Unicycle::eval(&(), x, &[v, w], heading)
+        Unicycle::eval(&(), x, &[p.velocity.0, p.velocity.1], heading)
     }
 }
 
