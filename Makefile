@@ -58,8 +58,7 @@ rust-checks:
 
 lint:
 	$(CARGO) fmt --all -- --check
-	+$(CARGO) clippy --all-targets -- -D warnings
-	+$(CARGO) clippy -p diffdrive-py --all-targets --no-deps -- -D warnings
+	+$(CARGO) clippy --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps
 
 rust-test:
