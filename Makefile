@@ -5,12 +5,16 @@ CARGO ?= cargo
 PYTHON ?= python3
 
 # The Python side: a private venv with the dev dependency group of pyproject.toml,
-# into which the release wheel is built and installed.
+# into which the wheel is built and installed.
 VENV ?= .venv
 VENV_PYTHON := $(VENV)/bin/python
 WHEEL_DIR ?= dist
 # Cargo's target directory for the wheel's build (see `test`).
 WHEEL_TARGET ?= target/wheel
+# The Cargo profile of that wheel: `local-wheel` (release optimisation, 16 codegen
+# units, about half the build time; see Cargo.toml) for the demo, the tests and the
+# docs; `make bench` builds with `release`, as the distribution wheel is.
+WHEEL_PROFILE ?= local-wheel
 PY_TESTS := crates/py/tests
 
 DEMO_OUT ?= demo-output
@@ -72,8 +76,8 @@ py-venv: $(VENV)/.dev-installed
 
 py-wheel: py-venv
 	rm -rf $(WHEEL_DIR)
-	+$(VENV)/bin/maturin build --release --interpreter $(VENV_PYTHON) --out $(WHEEL_DIR) \
-		--target-dir $(WHEEL_TARGET)
+	+$(VENV)/bin/maturin build --profile $(WHEEL_PROFILE) --interpreter $(VENV_PYTHON) \
+		--out $(WHEEL_DIR) --target-dir $(WHEEL_TARGET)
 	$(VENV_PYTHON) -m pip install --quiet --force-reinstall --no-deps $(WHEEL_DIR)/diffdrive-*.whl
 
 py-test: py-wheel
@@ -139,7 +143,9 @@ sdist-check: py-venv
 		"import diffdrive, sys; assert '/site-packages/' in diffdrive.__file__, diffdrive.__file__"
 	cd $(SDIST_CHECK_DIR)/diffdrive-*/ && ../venv/bin/python -m pytest -q -p no:cacheprovider crates/py/tests
 
-# Criterion (Rust) and the side-by-side Python table (diffdrive vs NumPy, JAX, Numba).
+# Criterion (Rust) and the side-by-side Python table (diffdrive vs NumPy, JAX, Numba),
+# against a wheel built with the release profile, as the distribution wheel is.
+bench: WHEEL_PROFILE = release
 bench: py-wheel
 	$(CARGO) bench
 	$(VENV_PYTHON) -m pip install --quiet jax numba || echo "jax/numba not installed: the Python benchmark skips them"
