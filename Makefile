@@ -61,9 +61,14 @@ lint:
 	+$(CARGO) clippy --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps
 
+# tests/lib runs twice: in the debug profile (overflow checks, debug assertions) and
+# optimised as a Rust user's `cargo build --release` compiles the kernels (Cargo's
+# default 16 codegen units, the local-wheel profile): an LLVM miscompilation of the
+# lane engine showed only in such a build.
 rust-test:
 	+$(CARGO) test --all-targets
 	+$(CARGO) test --doc
+	+$(CARGO) test --profile local-wheel --test lib
 
 # The stamp is rebuilt when pyproject.toml (which lists the dev group) changes.
 $(VENV)/.dev-installed: pyproject.toml
