@@ -27,7 +27,7 @@ WHEELHOUSE ?= wheelhouse
 SDIST_CHECK_DIR ?= target/sdist-check
 DOCS_OUT ?= docs/_build/html
 
-.PHONY: demo demo-rust test rust-checks rust-test py-test py-check py-venv py-wheel lint doc bench \
+.PHONY: demo demo-rust test rust-checks rust-test rust-test-optimised py-test py-check py-venv py-wheel lint doc bench \
 	package-check wheel sdist-check docs docs-html docs-test chromium miri
 
 # The main demo, from nothing: venv (dev group, with matplotlib), wheel, run.
@@ -61,14 +61,17 @@ lint:
 	+$(CARGO) clippy --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps
 
-# tests/lib runs twice: in the debug profile (overflow checks, debug assertions) and
-# optimised as a Rust user's `cargo build --release` compiles the kernels (Cargo's
-# default 16 codegen units, the local-wheel profile): an LLVM miscompilation of the
-# lane engine showed only in such a build.
 rust-test:
 	+$(CARGO) test --all-targets
 	+$(CARGO) test --doc
-	+$(CARGO) test --profile local-wheel --test lib
+
+# tests/lib optimised as a Rust user's `cargo build --release` compiles the kernels
+# (Cargo's default 16 codegen units: the local-wheel profile). An LLVM miscompilation
+# of the lane engine showed only in such a build; make test's Python tests run
+# against a wheel built that way. Not part of `make test`: beside the wheel's build
+# it added 9 minutes to a 13-minute CI run on 2 cores.
+rust-test-optimised:
+	$(CARGO) test --profile local-wheel --test lib
 
 # The stamp is rebuilt when pyproject.toml (which lists the dev group) changes.
 $(VENV)/.dev-installed: pyproject.toml
