@@ -171,19 +171,28 @@ fn a_model_holding_its_input_map_matches_the_one_evaluating_it_per_stage() {
     for mode in [Output::Trajectory, Output::Final] {
         let batch = Batch::new(robots, steps, dt, mode).unwrap();
         let run = |lanes: bool, of_held: bool, euler: bool| {
-            let mut out = batch.zeroed_output(2).unwrap();
-            match (lanes, of_held, euler) {
-                (true, true, false) => rollout(Rk4, &held, i, c, &batch, &mut out),
-                (true, false, false) => rollout(Rk4, &inline, i, c, &batch, &mut out),
-                (false, true, false) => rollout_scalar(Rk4, &held, i, c, &batch, &mut out),
-                (false, false, false) => rollout_scalar(Rk4, &inline, i, c, &batch, &mut out),
-                (true, true, true) => rollout(Euler, &held, i, c, &batch, &mut out),
-                (true, false, true) => rollout(Euler, &inline, i, c, &batch, &mut out),
-                (false, true, true) => rollout_scalar(Euler, &held, i, c, &batch, &mut out),
-                (false, false, true) => rollout_scalar(Euler, &inline, i, c, &batch, &mut out),
+            // One rollout of `models` by `method`, on the lane or the scalar path.
+            fn roll<M: Dynamics<2, 1>, S: FixedStep<M, 2, 1> + Default>(
+                method: S,
+                models: &[M],
+                lanes: bool,
+                (i, c, batch): (InitialStates, Controls, &Batch),
+            ) -> Vec<f64> {
+                let mut out = batch.zeroed_output(2).unwrap();
+                if lanes {
+                    rollout(method, models, i, c, batch, &mut out).unwrap();
+                } else {
+                    rollout_scalar(method, models, i, c, batch, &mut out).unwrap();
+                }
+                out.to_vec()
             }
-            .unwrap();
-            out.to_vec()
+            let setup = (i, c, &batch);
+            match (of_held, euler) {
+                (true, false) => roll(Rk4, &held, lanes, setup),
+                (false, false) => roll(Rk4, &inline, lanes, setup),
+                (true, true) => roll(Euler, &held, lanes, setup),
+                (false, true) => roll(Euler, &inline, lanes, setup),
+            }
         };
         for euler in [false, true] {
             for lanes in [true, false] {
