@@ -15,6 +15,15 @@ WHEEL_TARGET ?= target/wheel
 # units, about half the build time; see Cargo.toml) for the demo, the tests and the
 # docs; `make bench` builds with `release`, as the distribution wheel is.
 WHEEL_PROFILE ?= local-wheel
+# The RUSTFLAGS of that build. `-C target-cpu=native` compiles the kernels once, for
+# this machine's instruction set, instead of once per set (baseline, AVX2,
+# AVX-512), and `--cfg diffdrive_no_avx512` leaves out the AVX-512 kernels, which a
+# CPU without them cannot run: 4.6 instead of 7.8 minutes on 2 cores. Such a wheel
+# runs on the machine that built it, which is where make demo, test and docs use
+# it. The run-time choice between the sets is the Rust tests' to check (every level
+# the CPU has, bit for bit). `make bench` and `make wheel` build without these, as
+# the distribution wheel is.
+WHEEL_RUSTFLAGS ?= -C target-cpu=native --cfg diffdrive_no_avx512
 PY_TESTS := crates/py/tests
 
 DEMO_OUT ?= demo-output
@@ -84,7 +93,7 @@ py-venv: $(VENV)/.dev-installed
 
 py-wheel: py-venv
 	rm -rf $(WHEEL_DIR)
-	+$(VENV)/bin/maturin build --profile $(WHEEL_PROFILE) --interpreter $(VENV_PYTHON) \
+	+RUSTFLAGS="$(WHEEL_RUSTFLAGS)" $(VENV)/bin/maturin build --profile $(WHEEL_PROFILE) --interpreter $(VENV_PYTHON) \
 		--out $(WHEEL_DIR) --target-dir $(WHEEL_TARGET)
 	$(VENV_PYTHON) -m pip install --quiet --force-reinstall --no-deps $(WHEEL_DIR)/diffdrive-*.whl
 
@@ -154,6 +163,7 @@ sdist-check: py-venv
 # Criterion (Rust) and the side-by-side Python table (diffdrive vs NumPy, JAX, Numba),
 # against a wheel built with the release profile, as the distribution wheel is.
 bench: WHEEL_PROFILE = release
+bench: WHEEL_RUSTFLAGS =
 bench: py-wheel
 	$(CARGO) bench
 	$(VENV_PYTHON) -m pip install --quiet jax numba || echo "jax/numba not installed: the Python benchmark skips them"

@@ -1273,7 +1273,10 @@ where
 }
 
 /// The SIMD instruction set the rollout engine uses on this CPU: `"avx512f"`,
-/// `"avx2"` or `"portable"` (detected once at run time; no build flags needed).
+/// `"avx2"` or `"portable"` (detected once at run time; no build flags needed). A
+/// build whose target CPU already has AVX2 or AVX-512 (`-C target-cpu=native`)
+/// compiles that level as its baseline and never reports a lower one; a build with
+/// `--cfg diffdrive_no_avx512` never reports `"avx512f"`.
 pub fn simd_level() -> &'static str {
     dispatch::Level::detect().name()
 }

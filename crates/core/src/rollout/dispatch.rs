@@ -5,6 +5,13 @@
 //! [`Level::available`]), which checks every feature the corresponding loop is
 //! compiled with; the engine's safe entry therefore cannot be handed a level the CPU
 //! lacks.
+//!
+//! Which loops exist is decided at build time (build.rs): the baseline always, and
+//! on x86-64 an AVX2 and an AVX-512 loop unless the build target already guarantees
+//! their features (then the baseline is that level's code, and the level is the
+//! build's *floor*: the environment cannot lower it further), and the AVX-512 loop
+//! unless `--cfg diffdrive_no_avx512` is given (then no level is detected above
+//! AVX2).
 
 use std::sync::OnceLock;
 
@@ -26,8 +33,10 @@ pub(crate) struct Level(Isa);
 
 /// The features the AVX-512 block loop is compiled with (`#[target_feature]` in
 /// `engine.rs`; keep the two lists equal). [`Level::best`] checks each of them.
+#[cfg_attr(not(avx512_kernel), allow(dead_code))]
 pub(crate) const AVX512_FEATURES: [&str; 4] = ["avx512f", "avx512dq", "avx2", "fma"];
 /// The features the AVX2 block loop is compiled with.
+#[cfg_attr(not(avx2_kernel), allow(dead_code))]
 pub(crate) const AVX2_FEATURES: [&str; 2] = ["avx2", "fma"];
 
 impl Level {
@@ -40,7 +49,7 @@ impl Level {
         *LEVEL.get_or_init(|| {
             let best = Self::best();
             let wanted = std::env::var("DIFFDRIVE_SIMD").ok();
-            match choose(best, wanted.as_deref()) {
+            match choose(best, floor(), wanted.as_deref()) {
                 Ok(level) => level,
                 Err(message) => {
                     eprintln!("diffdrive: {message}");
@@ -50,31 +59,27 @@ impl Level {
         })
     }
 
-    /// The best level whose every compiled-in feature this CPU has.
+    /// The best compiled-in level whose every feature this CPU has.
     fn best() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if AVX512_FEATURES.iter().all(|f| detected(f)) {
-                return Self(Isa::Avx512);
-            }
-            if AVX2_FEATURES.iter().all(|f| detected(f)) {
-                return Self(Isa::Avx2);
-            }
+        #[cfg(avx512_kernel)]
+        if AVX512_FEATURES.iter().all(|f| detected(f)) {
+            return Self(Isa::Avx512);
         }
-        Self(Isa::Portable)
+        #[cfg(avx2_kernel)]
+        if AVX2_FEATURES.iter().all(|f| detected(f)) {
+            return Self(Isa::Avx2);
+        }
+        Self(floor())
     }
 
-    /// Every level this CPU can run, best first (for tests that compare them).
+    /// Every level this build can run on this CPU, best first, down to the floor (for
+    /// tests that compare them).
     #[cfg(test)]
     pub(crate) fn available() -> Vec<Self> {
-        let best = Self::best().0;
+        let (best, floor) = (rank(Self::best().0), rank(floor()));
         [Isa::Avx512, Isa::Avx2, Isa::Portable]
             .into_iter()
-            .filter(|l| match best {
-                Isa::Avx512 => true,
-                Isa::Avx2 => *l != Isa::Avx512,
-                Isa::Portable => *l == Isa::Portable,
-            })
+            .filter(|&isa| (floor..=best).contains(&rank(isa)))
             .map(Self)
             .collect()
     }
@@ -89,18 +94,41 @@ impl Level {
     }
 
     /// Whether this is the AVX-512 level.
+    #[cfg_attr(not(avx512_kernel), allow(dead_code))]
     pub(crate) fn is_avx512(self) -> bool {
         self.0 == Isa::Avx512
     }
 
     /// Whether this is the AVX2 level.
+    #[cfg_attr(not(avx2_kernel), allow(dead_code))]
     pub(crate) fn is_avx2(self) -> bool {
         self.0 == Isa::Avx2
     }
 }
 
+/// The level the build target itself guarantees: the baseline loop's.
+fn floor() -> Isa {
+    if cfg!(target_has_avx512) {
+        Isa::Avx512
+    } else if cfg!(target_has_avx2) {
+        Isa::Avx2
+    } else {
+        Isa::Portable
+    }
+}
+
+/// The order of the levels, lowest 0.
+fn rank(isa: Isa) -> u8 {
+    match isa {
+        Isa::Avx512 => 2,
+        Isa::Avx2 => 1,
+        Isa::Portable => 0,
+    }
+}
+
 /// Whether the CPU has the x86 feature `name` (one of the names above).
 #[cfg(target_arch = "x86_64")]
+#[cfg_attr(not(any(avx512_kernel, avx2_kernel)), allow(dead_code))]
 fn detected(name: &str) -> bool {
     use std::arch::is_x86_feature_detected as has;
     match name {
@@ -112,14 +140,10 @@ fn detected(name: &str) -> bool {
     }
 }
 
-/// The level `DIFFDRIVE_SIMD=wanted` asks for, given the CPU's `best`; an error
-/// message for a value that is unknown or names a level the CPU lacks.
-fn choose(best: Level, wanted: Option<&str>) -> Result<Level, String> {
-    let rank = |isa: Isa| match isa {
-        Isa::Avx512 => 2,
-        Isa::Avx2 => 1,
-        Isa::Portable => 0,
-    };
+/// The level `DIFFDRIVE_SIMD=wanted` asks for, given the CPU's `best` and the
+/// build's `floor`; an error message for a value that is unknown, names a level the
+/// CPU lacks or one below the floor.
+fn choose(best: Level, floor: Isa, wanted: Option<&str>) -> Result<Level, String> {
     let isa = match wanted.map(str::trim) {
         None | Some("") => return Ok(best),
         Some("avx512" | "avx512f") => Isa::Avx512,
@@ -140,6 +164,15 @@ fn choose(best: Level, wanted: Option<&str>) -> Result<Level, String> {
             best.name()
         ));
     }
+    if rank(isa) < rank(floor) {
+        return Err(format!(
+            "DIFFDRIVE_SIMD asks for {} but this build's baseline already is {} (its \
+             target CPU has the features); using {}",
+            Level(isa).name(),
+            Level(floor).name(),
+            best.name()
+        ));
+    }
     Ok(Level(isa))
 }
 
@@ -151,13 +184,14 @@ mod tests {
     fn the_environment_can_lower_the_level_but_not_raise_it() {
         let portable = Level(Isa::Portable);
         let avx2 = Level(Isa::Avx2);
-        assert_eq!(choose(avx2, None), Ok(avx2));
-        assert_eq!(choose(avx2, Some("portable")), Ok(portable));
-        assert_eq!(choose(avx2, Some(" avx2 ")), Ok(avx2));
-        let refused = choose(avx2, Some("avx512")).unwrap_err();
+        let floor = Isa::Portable;
+        assert_eq!(choose(avx2, floor, None), Ok(avx2));
+        assert_eq!(choose(avx2, floor, Some("portable")), Ok(portable));
+        assert_eq!(choose(avx2, floor, Some(" avx2 ")), Ok(avx2));
+        let refused = choose(avx2, floor, Some("avx512")).unwrap_err();
         assert!(refused.contains("at most avx2"), "{refused}");
-        assert!(choose(portable, Some("avx2")).is_err());
-        let unknown = choose(avx2, Some("sse9")).unwrap_err();
+        assert!(choose(portable, floor, Some("avx2")).is_err());
+        let unknown = choose(avx2, floor, Some("sse9")).unwrap_err();
         assert!(
             unknown.contains("\"sse9\"") && unknown.contains("using avx2"),
             "{unknown}"
@@ -165,10 +199,24 @@ mod tests {
     }
 
     #[test]
+    fn the_environment_cannot_lower_the_level_below_the_builds_baseline() {
+        // A build for a target CPU with AVX2 has no portable loop of its own.
+        let avx512 = Level(Isa::Avx512);
+        let avx2 = Level(Isa::Avx2);
+        assert_eq!(choose(avx512, Isa::Avx2, Some("avx2")), Ok(avx2));
+        let refused = choose(avx512, Isa::Avx2, Some("portable")).unwrap_err();
+        assert!(
+            refused.contains("baseline already is avx2") && refused.contains("using avx512f"),
+            "{refused}"
+        );
+        assert_eq!(choose(avx2, Isa::Avx2, None), Ok(avx2));
+    }
+
+    #[test]
     fn every_available_level_is_supported_by_this_cpu() {
         let all = Level::available();
         assert_eq!(all[0], Level::best());
-        assert_eq!(*all.last().unwrap(), Level(Isa::Portable));
+        assert_eq!(*all.last().unwrap(), Level(floor()));
         #[cfg(target_arch = "x86_64")]
         for level in all {
             if level.is_avx512() {

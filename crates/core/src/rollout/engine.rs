@@ -132,21 +132,25 @@ trait Kernel {
 }
 
 /// Run `kernel` compiled for `level`.
+///
+/// A level whose features the build target already has (`-C target-cpu=native` on
+/// an AVX2 machine, say) is not compiled a second time: the baseline kernel is that
+/// level's code. With `--cfg diffdrive_no_avx512` the AVX-512 kernel is not compiled
+/// at all and [`Level`] never detects it (a third less code to build).
 #[inline(always)]
 fn on_level<K: Kernel>(level: Level, kernel: K) -> Result<()> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if level.is_avx512() {
-            // SAFETY: a `Level` is only made by run-time detection, and `is_avx512`
-            // holds only after `Level::best` found every feature `on_avx512` is
-            // compiled with (AVX512F, AVX512DQ, AVX2, FMA; the test
-            // `target_features_match_the_detected_ones` keeps the lists equal).
-            return unsafe { on_avx512(kernel) };
-        }
-        if level.is_avx2() {
-            // SAFETY: as above, for AVX2 and FMA.
-            return unsafe { on_avx2(kernel) };
-        }
+    #[cfg(avx512_kernel)]
+    if level.is_avx512() {
+        // SAFETY: a `Level` is only made by run-time detection, and `is_avx512`
+        // holds only after `Level::best` found every feature `on_avx512` is
+        // compiled with (AVX512F, AVX512DQ, AVX2, FMA; the test
+        // `target_features_match_the_detected_ones` keeps the lists equal).
+        return unsafe { on_avx512(kernel) };
+    }
+    #[cfg(avx2_kernel)]
+    if level.is_avx2() {
+        // SAFETY: as above, for AVX2 and FMA.
+        return unsafe { on_avx2(kernel) };
     }
     let _ = level;
     on_baseline(kernel)
@@ -161,13 +165,13 @@ fn on_baseline<K: Kernel>(kernel: K) -> Result<()> {
     kernel.run()
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(avx512_kernel)]
 #[target_feature(enable = "avx512f,avx512dq,avx2,fma")]
 fn on_avx512<K: Kernel>(kernel: K) -> Result<()> {
     kernel.run()
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(avx2_kernel)]
 #[target_feature(enable = "avx2,fma")]
 fn on_avx2<K: Kernel>(kernel: K) -> Result<()> {
     kernel.run()
