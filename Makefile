@@ -37,7 +37,7 @@ SDIST_CHECK_DIR ?= target/sdist-check
 DOCS_OUT ?= docs/_build/html
 
 .PHONY: demo demo-rust test rust-checks rust-test rust-test-optimised py-test py-check py-venv py-wheel lint doc bench \
-	package-check wheel sdist-check docs docs-html docs-test chromium miri
+	py-pytest py-static package-check wheel sdist-check docs docs-html docs-test chromium miri
 
 # The main demo, from nothing: venv (dev group, with matplotlib), wheel, run.
 demo: py-wheel
@@ -56,10 +56,11 @@ demo-rust:
 # beside lint and the Rust tests in a target directory of its own, so the two cargo
 # invocations never wait on each other's lock. Their cargo lines start with `+` so
 # that make hands them its job server: all of cargo shares the 2 jobs of `-j2`. The
-# Python tests start once both are done, on an idle machine.
+# Python tests start once both are done; pytest (one core) then runs beside the
+# type checks, the benchmark smoke run and package-check.
 test:
 	$(MAKE) -j2 --output-sync=target rust-checks py-wheel
-	$(MAKE) py-check package-check
+	$(MAKE) -j2 --output-sync=target py-check package-check
 
 rust-checks:
 	$(MAKE) lint
@@ -100,9 +101,14 @@ py-wheel: py-venv
 py-test: py-wheel
 	$(MAKE) py-check
 
-# The Python tests, type checks and benchmark smoke run against the installed wheel.
-py-check:
+# The Python tests, type checks and benchmark smoke run against the installed wheel
+# (the tests and the rest are independent: `make -j2` runs them side by side).
+py-check: py-pytest py-static
+
+py-pytest:
 	$(VENV_PYTHON) -m pytest $(PY_TESTS)
+
+py-static:
 	$(VENV_PYTHON) -m mypy crates/py/python/diffdrive $(PY_TESTS)/typing_usage.py
 	$(VENV_PYTHON) -m mypy.stubtest diffdrive._diffdrive
 	# Smoke run of the Python benchmark: it fails only if the implementations disagree.
