@@ -469,29 +469,21 @@ where
 }
 
 /// The zero-order-hold coefficients `(a, b)` of `ẋ = −λ x + g u` over a step `dt`
-/// (s), lane by lane: `a = exp(−λ dt)`, `b = g (1 − a)/λ` (`g dt` at `λ = 0`), with
-/// `exp_m1` keeping full precision for small `λ dt`. `λ ≥ 0` (1/s).
+/// (s): `a = exp(−λ dt)`, `b = g (1 − a)/λ` (`g dt` at `λ = 0`), with `exp_m1`
+/// keeping full precision for `λ dt < 1`. `λ ≥ 0` (1/s). Lane-wise with the lanes'
+/// `exp` and `exp_m1` (every case computed, the right one selected per lane).
 #[inline(always)]
 pub fn zoh_first_order<R: Real>(decay_rate: R, input_gain: R, dt: f64) -> (R, R) {
-    let pair = |l: usize| {
-        let (rate, gain) = (decay_rate.lane(l), input_gain.lane(l));
-        let z = -rate * dt;
-        let a = z.exp();
-        let b = if z == 0.0 {
-            gain * dt
-        } else if z.abs() < 1.0 {
-            gain * dt * (z.exp_m1() / z)
-        } else {
-            gain * (1.0 - a) / rate
-        };
-        (a, b)
-    };
-    let (mut a, mut b) = (decay_rate, input_gain);
-    for l in 0..R::LANES {
-        let (al, bl) = pair(l);
-        a.set_lane(l, al);
-        b.set_lane(l, bl);
-    }
+    let z = decay_rate * -dt;
+    let a = z.exp();
+    let magnitude = z.abs();
+    let near = input_gain * dt * (z.exp_m1() / z);
+    let far = input_gain * (R::splat(1.0) - a) / decay_rate;
+    let b = R::select(
+        magnitude.le(R::splat(0.0)),
+        input_gain * dt,
+        R::select(magnitude.lt(R::splat(1.0)), near, far),
+    );
     (a, b)
 }
 

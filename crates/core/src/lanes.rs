@@ -16,11 +16,12 @@
 //!   `sqrt`, comparisons and bit operations, never a fused multiply-add, so AVX-512,
 //!   AVX2 and SSE2 builds of a rollout give the same bits, and so do lane widths 8
 //!   and 16.
-//! - **Transcendentals with a stated accuracy.** [`Real::sin_cos`] on lanes is
-//!   fdlibm's kernel with Cody–Waite reduction (≤ 2 ulp against glibc, tested);
-//!   functions without a vector form here ([`Real::exp`], [`Real::atan2`], …) are
-//!   evaluated lane by lane with the C library, so they are exact to libm and still
-//!   identical across instruction sets.
+//! - **Transcendentals with a stated accuracy.** [`Real::sin_cos`],
+//!   [`Real::exp`] and [`Real::exp_m1`] on lanes are fdlibm's algorithms in vector
+//!   form (≤ 2 ulp against glibc over the whole range, tested); functions without a
+//!   vector form here ([`Real::atan2`], [`Real::hypot`], …) are evaluated lane by
+//!   lane with the C library, so they are exact to libm and still identical across
+//!   instruction sets.
 //!
 //! On `f64` every function is the standard library's, so the scalar path is the
 //! textbook evaluation and the lane path agrees with it to rounding (the rollout
@@ -132,12 +133,14 @@ pub trait Real:
     fn abs(self) -> Self;
     /// `√x` (correctly rounded on every instruction set).
     fn sqrt(self) -> Self;
-    /// `eˣ` (the C library's, lane by lane).
+    /// `eˣ`. On `f64` the C library's; on lanes fdlibm's algorithm in vector form,
+    /// ≤ 2 ulp for every `x`.
     #[inline(always)]
     fn exp(self) -> Self {
         self.map(f64::exp)
     }
-    /// `eˣ − 1`, accurate near 0 (the C library's, lane by lane).
+    /// `eˣ − 1`, accurate near 0. On `f64` the C library's; on lanes fdlibm's
+    /// algorithm in vector form, ≤ 2 ulp for every `x`.
     #[inline(always)]
     fn exp_m1(self) -> Self {
         self.map(f64::exp_m1)
@@ -482,6 +485,14 @@ impl<const L: usize> Real for Lanes<L> {
     fn sin_cos(self) -> (Self, Self) {
         let (s, c) = sin_cos(&self.0);
         (Self(s), Self(c))
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        Self(with_series(&self.0, |x| 1.0 + exp_m1_series(x), exp))
+    }
+    #[inline(always)]
+    fn exp_m1(self) -> Self {
+        Self(with_series(&self.0, exp_m1_series, exp_m1))
     }
     #[inline(always)]
     fn turn_to(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
@@ -842,6 +853,185 @@ fn sin_cos_small<const L: usize>(x: &V<L>) -> (V<L>, V<L>) {
     (sin, cos)
 }
 
+// ln 2 split as in fdlibm's `__ieee754_exp` and `expm1`: 32 significant bits (so
+// `k·LN2_HI` is exact for |k| < 2^21), then the rest.
+const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+const INV_LN2: f64 = std::f64::consts::LOG2_E;
+// fdlibm's minimax coefficients of `__ieee754_exp` on [−ln2/2, ln2/2] (< 1 ulp).
+const P1: f64 = 1.666_666_666_666_660_190_37e-1;
+const P2: f64 = -2.777_777_777_701_559_338_42e-3;
+const P3: f64 = 6.613_756_321_437_934_361_17e-5;
+const P4: f64 = -1.653_390_220_546_525_153_90e-6;
+const P5: f64 = 4.138_136_797_057_238_460_39e-8;
+// fdlibm's coefficients of `expm1` on [−ln2/2, ln2/2] (< 1 ulp).
+const Q1: f64 = -3.333_333_333_333_313_164_28e-2;
+const Q2: f64 = 1.587_301_587_254_814_601_65e-3;
+const Q3: f64 = -7.936_507_578_674_879_424_73e-5;
+const Q4: f64 = 4.008_217_827_329_362_395_52e-6;
+const Q5: f64 = -2.010_992_181_836_243_713_26e-7;
+/// `ln(f64::MAX)`: above it `eˣ` overflows to infinity.
+const EXP_OVERFLOW: f64 = 7.097_827_128_933_839_730_96e2;
+/// Below it `eˣ` is under half the smallest subnormal and rounds to 0.
+const EXP_UNDERFLOW: f64 = -7.451_332_191_019_411_084_20e2;
+/// `−56 ln 2`: below it `eˣ − 1` rounds to −1.
+const EXP_M1_FLOOR: f64 = -3.881_624_211_135_693_732_74e1;
+
+/// `2^k` for an integer-valued `k` in `[−1022, 1023]`, built from its exponent bits
+/// (any other `k` gives some finite value or infinity, no trap).
+#[inline(always)]
+fn pow2(k: f64) -> f64 {
+    let k_bits = (k + ROUNDER).to_bits().wrapping_sub(ROUNDER.to_bits());
+    f64::from_bits(k_bits.wrapping_add(1023) << 52)
+}
+
+/// `y·2^k` lane-wise for integer-valued `k` in `[−1076, 1025]`: two exact
+/// power-of-two factors, so that a product in the subnormal range is rounded once.
+#[inline(always)]
+fn scale<const L: usize>(y: &V<L>, k: &V<L>) -> V<L> {
+    let half = lanes!(l, L, (k[l] * 0.5 + ROUNDER) - ROUNDER);
+    lanes!(l, L, y[l] * pow2(half[l]) * pow2(k[l] - half[l]))
+}
+
+/// `x = k ln2 + r` lane-wise, `k` the nearest integer to `x/ln2` and `|r| ≤ ln2/2`
+/// (up to rounding), with `x` first clamped to `[lo, hi]` (NaN stays NaN): `(k, hi,
+/// lo)` with `r = hi − lo` and `k·LN2_HI` exact.
+#[inline(always)]
+fn reduce_ln2<const L: usize>(x: &V<L>, lo: f64, hi: f64) -> (V<L>, V<L>, V<L>) {
+    let xc = lanes!(l, L, x[l].clamp(lo, hi));
+    let k = lanes!(l, L, (xc[l] * INV_LN2 + ROUNDER) - ROUNDER);
+    let high = lanes!(l, L, xc[l] - k[l] * LN2_HI);
+    let low = lanes!(l, L, k[l] * LN2_LO);
+    (k, high, low)
+}
+
+/// Largest `|x|` for [`exp_m1_series`]: the first omitted term, `x⁹/9!`, is below
+/// 2⁻⁵⁸ of `x` there. The exponentials of a first-order system over one step of an
+/// accurate integration (`λ dt ≪ 1`) have arguments this small.
+const EXP_SERIES_LIMIT: f64 = 1.0 / 32.0;
+
+/// `eˣ − 1` for `|x| ≤ 1/32` by its Taylor series to `x⁸` (< 1 ulp: `x` times a
+/// factor within 2 % of 1, so `±0` keeps its sign).
+#[inline(always)]
+fn exp_m1_series(x: f64) -> f64 {
+    let tail = 1.0 / 2.0
+        + x * (1.0 / 6.0
+            + x * (1.0 / 24.0
+                + x * (1.0 / 120.0
+                    + x * (1.0 / 720.0 + x * (1.0 / 5040.0 + x * (1.0 / 40320.0))))));
+    x * (1.0 + x * tail)
+}
+
+/// `series` of each lane with `|x| ≤` [`EXP_SERIES_LIMIT`], `full` of the others
+/// (and of NaN lanes); `full` runs only when the block has such a lane, and each
+/// lane's result depends on its own argument alone.
+#[inline(always)]
+fn with_series<const L: usize>(
+    x: &V<L>,
+    series: impl Fn(f64) -> f64,
+    full: impl Fn(&V<L>) -> V<L>,
+) -> V<L> {
+    let mut r = [0.0; L];
+    let mut outside = false;
+    for l in 0..L {
+        outside |= beyond(x[l], EXP_SERIES_LIMIT);
+        r[l] = series(x[l]);
+    }
+    if outside {
+        let f = full(x);
+        for l in 0..L {
+            if beyond(x[l], EXP_SERIES_LIMIT) {
+                r[l] = f[l];
+            }
+        }
+    }
+    r
+}
+
+// The two functions below are written a statement per lane loop, as the arithmetic
+// operators of `Lanes` are: LLVM unrolls each short loop and the SLP vectoriser
+// turns it into vector instructions. (A whole kernel inside one lane loop was
+// unrolled into scalar code when the loop was small enough, as `exp`'s is.)
+
+/// `eˣ` lane-wise as fdlibm's `__ieee754_exp` computes it (< 1 ulp), without
+/// branches: `x = k ln2 + r`, a rational approximation of `eʳ`, then `2^k`. Infinite
+/// beyond [`EXP_OVERFLOW`], 0 below [`EXP_UNDERFLOW`], NaN for NaN.
+#[inline(always)]
+fn exp<const L: usize>(x: &V<L>) -> V<L> {
+    // Clamped so that k stays within `scale`'s range.
+    let (k, hi, lo) = reduce_ln2(x, EXP_UNDERFLOW - 1.0, EXP_OVERFLOW + 1.0);
+    let r = lanes!(l, L, hi[l] - lo[l]);
+    let t = lanes!(l, L, r[l] * r[l]);
+    let c = lanes!(
+        l,
+        L,
+        r[l] - t[l] * (P1 + t[l] * (P2 + t[l] * (P3 + t[l] * (P4 + t[l] * P5))))
+    );
+    let y = lanes!(l, L, 1.0 - ((lo[l] - (r[l] * c[l]) / (2.0 - c[l])) - hi[l]));
+    // Beyond the thresholds the clamped argument's 2^k overflows to infinity or
+    // underflows to 0 by itself.
+    scale(&y, &k)
+}
+
+/// `eˣ − 1` lane-wise as fdlibm's `expm1` computes it (< 1 ulp, full relative
+/// accuracy near 0), every case evaluated and the one for `k` selected: `x = k ln2
+/// + r`, a rational approximation of `eʳ − 1` with the reduction's error `c`
+/// carried, then the case of `k` that keeps the subtraction of 1 exact. Infinite
+/// beyond [`EXP_OVERFLOW`], −1 below [`EXP_M1_FLOOR`], NaN for NaN.
+#[inline(always)]
+fn exp_m1<const L: usize>(x: &V<L>) -> V<L> {
+    let (k, hi, lo) = reduce_ln2(x, EXP_M1_FLOOR - 1.0, EXP_OVERFLOW + 1.0);
+    let r = lanes!(l, L, hi[l] - lo[l]);
+    let c = lanes!(l, L, (hi[l] - r[l]) - lo[l]);
+    let hfx = lanes!(l, L, 0.5 * r[l]);
+    let hxs = lanes!(l, L, r[l] * hfx[l]);
+    let h = hxs;
+    let r1 = lanes!(
+        l,
+        L,
+        1.0 + h[l] * (Q1 + h[l] * (Q2 + h[l] * (Q3 + h[l] * (Q4 + h[l] * Q5))))
+    );
+    let t = lanes!(l, L, 3.0 - r1[l] * hfx[l]);
+    let e = lanes!(l, L, hxs[l] * ((r1[l] - t[l]) / (6.0 - r[l] * t[l])));
+    // k = 0: no reduction (c = 0).
+    let unreduced = lanes!(l, L, r[l] - (r[l] * e[l] - hxs[l]));
+    let e = lanes!(l, L, (r[l] * (e[l] - c[l]) - c[l]) - hxs[l]);
+    let k_minus_one = lanes!(l, L, 0.5 * (r[l] - e[l]) - 0.5);
+    let k_one = lanes!(l, L, {
+        let below = -2.0 * (e[l] - (r[l] + 0.5));
+        let above = 1.0 + 2.0 * (r[l] - e[l]);
+        if r[l] < -0.25 { below } else { above }
+    });
+    let far = lanes!(l, L, 1.0 - (e[l] - r[l]));
+    let far = scale(&far, &k);
+    let far = lanes!(l, L, far[l] - 1.0);
+    let up_to_19 = lanes!(l, L, (1.0 - pow2(-k[l])) - (e[l] - r[l]));
+    let up_to_56 = lanes!(l, L, (r[l] - (e[l] + pow2(-k[l]))) + 1.0);
+    let near = lanes!(
+        l,
+        L,
+        if k[l] < 20.0 {
+            up_to_19[l]
+        } else {
+            up_to_56[l]
+        }
+    );
+    let near = scale(&near, &k);
+    lanes!(l, L, {
+        let kl = k[l];
+        let m = if kl <= -2.0 || kl > 56.0 {
+            far[l]
+        } else {
+            near[l]
+        };
+        let m = if kl == 1.0 { k_one[l] } else { m };
+        let m = if kl == -1.0 { k_minus_one[l] } else { m };
+        // Beyond the thresholds the clamped argument's case `far` gives infinity
+        // or −1 by itself.
+        if kl == 0.0 { unreduced[l] } else { m }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -914,6 +1104,133 @@ mod tests {
         let (s, c) = sin_cos(&[f64::NAN, f64::INFINITY, -f64::INFINITY, 0.5]);
         assert!(s[..3].iter().chain(&c[..3]).all(|v| v.is_nan()));
         assert_eq!((s[3], c[3]), kernel(0.5));
+    }
+
+    /// Against the C library (glibc: < 1 ulp) at every scale of both signs, around
+    /// each case of `k` in `exp_m1`, near the overflow and underflow thresholds, into
+    /// the subnormal range, and at the special values.
+    #[test]
+    fn exp_and_exp_m1_are_within_2_ulp_of_libm_over_the_full_range() {
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut uniform = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let per_scale = if cfg!(miri) { 16 } else { 4000 };
+        let mut xs = Vec::new();
+        for scale in [
+            1e-300, 1e-17, 1e-9, 1e-4, 0.1, 0.34, 0.5, 1.0, 1.1, 2.0, 5.0, 14.0, 20.0, 39.0, 40.0,
+            100.0, 700.0, 709.7, 745.0,
+        ] {
+            for _ in 0..per_scale {
+                xs.push(scale * (2.0 * uniform() - 1.0));
+            }
+        }
+        // Around every boundary between reductions k (half-integers times ln 2),
+        // which is where fdlibm's cases of k change.
+        for k in -60..=60 {
+            let edge = (k as f64 + 0.5) * std::f64::consts::LN_2;
+            xs.extend([
+                edge,
+                edge.next_up(),
+                edge.next_down(),
+                edge + 1e-9,
+                edge - 1e-9,
+            ]);
+        }
+        for edge in [
+            EXP_OVERFLOW,
+            EXP_UNDERFLOW,
+            EXP_M1_FLOOR,
+            -708.4,
+            -709.0,
+            -740.0,
+        ] {
+            xs.extend([edge, edge.next_up(), edge.next_down()]);
+        }
+        xs.extend([
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            -0.25,
+            0.25,
+        ]);
+        let limit = EXP_SERIES_LIMIT;
+        xs.extend([
+            limit,
+            -limit,
+            limit.next_up(),
+            -limit.next_up(),
+            limit.next_down(),
+        ]);
+        while xs.len() % 8 != 0 {
+            xs.push(1.0);
+        }
+        let (mut worst_exp, mut worst_m1) = (0.0f64, 0.0f64);
+        for chunk in xs.chunks_exact(8) {
+            let x = Lanes::<8>(chunk.try_into().unwrap());
+            let (e, m) = (x.exp(), x.exp_m1());
+            // The full kernels as well where the series serves.
+            let (full_e, full_m) = (exp(&x.0), exp_m1(&x.0));
+            for l in 0..8 {
+                let (ee, me) = (x.0[l].exp(), x.0[l].exp_m1());
+                if ee >= f64::MIN_POSITIVE {
+                    assert!(ulps(full_e[l], ee) <= 2.0, "full exp({:e})", x.0[l]);
+                }
+                assert!(ulps(full_m[l], me) <= 2.0, "full exp_m1({:e})", x.0[l]);
+            }
+            for l in 0..8 {
+                let (ee, me) = (x.0[l].exp(), x.0[l].exp_m1());
+                // Subnormal results have an absolute ulp of their own.
+                let tiny = ee < f64::MIN_POSITIVE;
+                let err = if tiny {
+                    (e.0[l] - ee).abs() / 5e-324
+                } else {
+                    ulps(e.0[l], ee)
+                };
+                assert!(
+                    err <= 2.0,
+                    "exp({:e}) = {:e}, libm {:e}",
+                    x.0[l],
+                    e.0[l],
+                    ee
+                );
+                assert!(
+                    ulps(m.0[l], me) <= 2.0,
+                    "exp_m1({:e}) = {:e}, libm {:e}",
+                    x.0[l],
+                    m.0[l],
+                    me
+                );
+                worst_exp = worst_exp.max(err);
+                worst_m1 = worst_m1.max(ulps(m.0[l], me));
+            }
+        }
+        assert!(
+            worst_exp <= 2.0 && worst_m1 <= 2.0,
+            "{worst_exp} {worst_m1}"
+        );
+        let special = Lanes::<8>([
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+            710.0,
+            -746.0,
+            -0.0,
+            0.0,
+            -40.0,
+        ]);
+        let (e, m) = (special.exp(), special.exp_m1());
+        assert!(e.0[0].is_nan() && m.0[0].is_nan());
+        assert_eq!(e.0[1..5], [f64::INFINITY, 0.0, f64::INFINITY, 0.0]);
+        assert_eq!(m.0[1..5], [f64::INFINITY, -1.0, f64::INFINITY, -1.0]);
+        assert_eq!((e.0[5], e.0[6]), (1.0, 1.0));
+        assert!(m.0[5] == 0.0 && m.0[5].is_sign_negative() && m.0[6].is_sign_positive());
+        assert_eq!(m.0[7], -1.0);
     }
 
     #[test]
