@@ -849,6 +849,7 @@ impl Dynamics<6, 2> for BatteryPwmDrive {
         Some(self.drive.fastest_wheel_rate())
     }
     /// Both duty cycles must lie in `[−100, 100]` % (notes §3).
+    #[inline]
     fn check_input(&self, input: &Input<2>) -> Result<()> {
         check::in_range("right_duty", input[0], -100.0, 100.0)?;
         check::in_range("left_duty", input[1], -100.0, 100.0).map(drop)

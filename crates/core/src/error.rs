@@ -189,6 +189,7 @@ pub mod check {
     use super::{Error, Result};
 
     /// `value` must be finite.
+    #[inline]
     pub fn finite(name: &'static str, value: f64) -> Result<f64> {
         if value.is_finite() {
             Ok(value)
@@ -198,6 +199,7 @@ pub mod check {
     }
 
     /// `value` must be finite and `> 0`.
+    #[inline]
     pub fn positive(name: &'static str, value: f64) -> Result<f64> {
         finite(name, value)?;
         if value > 0.0 {
@@ -208,6 +210,7 @@ pub mod check {
     }
 
     /// `value` must be finite and `>= 0`.
+    #[inline]
     pub fn non_negative(name: &'static str, value: f64) -> Result<f64> {
         finite(name, value)?;
         if value >= 0.0 {
@@ -218,6 +221,7 @@ pub mod check {
     }
 
     /// `value` must be finite and in `[min, max]`.
+    #[inline]
     pub fn in_range(name: &'static str, value: f64, min: f64, max: f64) -> Result<f64> {
         finite(name, value)?;
         if (min..=max).contains(&value) {

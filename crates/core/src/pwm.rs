@@ -489,6 +489,7 @@ impl Dynamics<1, 1> for PwmMotor {
         Some(self.motor.decay_rate())
     }
     /// The duty cycle must lie in `[−100, 100]` % (notes §3).
+    #[inline]
     fn check_input(&self, input: &Input<1>) -> Result<()> {
         check::in_range("duty", input[0], -100.0, 100.0).map(drop)
     }
