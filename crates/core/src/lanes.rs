@@ -145,17 +145,22 @@ pub trait Real:
     fn exp_m1(self) -> Self {
         self.map(f64::exp_m1)
     }
-    /// `atan x` in rad (the C library's, lane by lane).
+    /// `atan x` in rad. On `f64` the C library's; on lanes fdlibm's algorithm in
+    /// vector form, ≤ 2 ulp for every `x`.
     #[inline(always)]
     fn atan(self) -> Self {
         self.map(f64::atan)
     }
-    /// `atan2(self, x)` in rad, `(−π, π]` (the C library's, lane by lane).
+    /// `atan2(self, x)` in rad, `(−π, π]`. On `f64` the C library's; on lanes
+    /// fdlibm's algorithm in vector form (≤ 2 ulp), the C library's for lanes with a
+    /// zero, infinite or NaN argument or a ratio beyond `2^±59`.
     #[inline(always)]
     fn atan2(self, x: Self) -> Self {
         self.zip_map(x, f64::atan2)
     }
-    /// `√(x² + y²)` without overflow (the C library's, lane by lane).
+    /// `√(x² + y²)` without overflow. On `f64` the C library's; on lanes
+    /// `√(x² + y²)` evaluated directly (≤ 2 ulp) where neither square can overflow
+    /// or underflow, the C library's elsewhere.
     #[inline(always)]
     fn hypot(self, other: Self) -> Self {
         self.zip_map(other, f64::hypot)
@@ -489,6 +494,18 @@ impl<const L: usize> Real for Lanes<L> {
     #[inline(always)]
     fn exp(self) -> Self {
         Self(with_series(&self.0, |x| 1.0 + exp_m1_series(x), exp))
+    }
+    #[inline(always)]
+    fn atan(self) -> Self {
+        Self(atan(&self.0))
+    }
+    #[inline(always)]
+    fn atan2(self, x: Self) -> Self {
+        Self(atan2(&self.0, &x.0))
+    }
+    #[inline(always)]
+    fn hypot(self, other: Self) -> Self {
+        Self(hypot(&self.0, &other.0))
     }
     #[inline(always)]
     fn exp_m1(self) -> Self {
@@ -1032,6 +1049,168 @@ fn exp_m1<const L: usize>(x: &V<L>) -> V<L> {
     })
 }
 
+// fdlibm's `atan`: atan of the reduction points 0.5, 1, 1.5 and ∞, split in two.
+const ATAN_HI: [f64; 4] = [
+    4.636_476_090_008_060_935_15e-1,
+    std::f64::consts::FRAC_PI_4,
+    9.827_937_232_473_290_540_82e-1,
+    std::f64::consts::FRAC_PI_2,
+];
+const ATAN_LO: [f64; 4] = [
+    2.269_877_745_296_168_709_24e-17,
+    3.061_616_997_868_383_017_93e-17,
+    1.390_331_103_123_099_845_16e-17,
+    6.123_233_995_736_766_035_87e-17,
+];
+// fdlibm's coefficients of `atan` on [−7/16, 7/16] (< 1 ulp).
+const AT: [f64; 11] = [
+    3.333_333_333_333_293_180_27e-1,
+    -1.999_999_999_987_648_324_76e-1,
+    1.428_571_427_250_346_637_11e-1,
+    -1.111_111_040_546_235_578_80e-1,
+    9.090_887_133_436_506_561_96e-2,
+    -7.691_876_205_044_829_994_95e-2,
+    6.661_073_137_387_531_206_69e-2,
+    -5.833_570_133_790_573_486_45e-2,
+    4.976_877_994_615_932_360_17e-2,
+    -3.653_157_274_421_691_552_70e-2,
+    1.628_582_011_536_578_236_23e-2,
+];
+/// `2^66`: from here on `atan x` rounds to `π/2`.
+const ATAN_HUGE: f64 = 7.378_697_629_483_821e19;
+
+/// `atan x` lane-wise as fdlibm computes it (< 1 ulp), without branches: `|x|` is
+/// mapped into `[−7/16, 7/16]` by one of four Möbius transformations (chosen per
+/// lane, one division), a polynomial in `t²` gives `atan t`, and the transform's
+/// `atan` is added back in two parts. Odd; NaN for NaN.
+#[inline(always)]
+fn atan<const L: usize>(x: &V<L>) -> V<L> {
+    let ax = lanes!(l, L, x[l].abs());
+    // The reduction of each lane, t = num/den as fdlibm writes it, and the atan of
+    // its point, selected by the lane's interval (a statement per lane loop, so
+    // that each becomes vector selects).
+    let mut num = ax;
+    let mut den = [1.0; L];
+    let mut hi = [0.0; L];
+    let mut lo = [0.0; L];
+    // Interval by interval, each a plain select per lane (NaN stays in the first).
+    let intervals = [
+        (0.4375, 2.0, -1.0, 2.0, 1.0, 0),
+        (0.6875, 1.0, -1.0, 1.0, 1.0, 1),
+        (1.1875, 1.0, -1.5, 1.0, 1.5, 2),
+    ];
+    for (from, a, b, c, d, id) in intervals {
+        // t = (a |x| + b) / (c + d |x|), atan of the point (hi, lo).
+        num = lanes!(l, L, if ax[l] >= from { a * ax[l] + b } else { num[l] });
+        den = lanes!(l, L, if ax[l] >= from { c + d * ax[l] } else { den[l] });
+        hi = lanes!(l, L, if ax[l] >= from { ATAN_HI[id] } else { hi[l] });
+        lo = lanes!(l, L, if ax[l] >= from { ATAN_LO[id] } else { lo[l] });
+    }
+    // From 2.4375 on, t = −1/|x| about the point ∞.
+    num = lanes!(l, L, if ax[l] >= 2.4375 { -1.0 } else { num[l] });
+    den = lanes!(l, L, if ax[l] >= 2.4375 { ax[l] } else { den[l] });
+    hi = lanes!(l, L, if ax[l] >= 2.4375 { ATAN_HI[3] } else { hi[l] });
+    lo = lanes!(l, L, if ax[l] >= 2.4375 { ATAN_LO[3] } else { lo[l] });
+    let t = lanes!(l, L, num[l] / den[l]);
+    let z = lanes!(l, L, t[l] * t[l]);
+    let w = lanes!(l, L, z[l] * z[l]);
+    let s1 = lanes!(
+        l,
+        L,
+        z[l] * (AT[0]
+            + w[l] * (AT[2] + w[l] * (AT[4] + w[l] * (AT[6] + w[l] * (AT[8] + w[l] * AT[10])))))
+    );
+    let s2 = lanes!(
+        l,
+        L,
+        w[l] * (AT[1] + w[l] * (AT[3] + w[l] * (AT[5] + w[l] * (AT[7] + w[l] * AT[9]))))
+    );
+    // hi − ((t (s1 + s2) − lo) − t); with hi = lo = 0 it is fdlibm's t − t (s1 + s2).
+    lanes!(l, L, {
+        let r = hi[l] - ((t[l] * (s1[l] + s2[l]) - lo[l]) - t[l]);
+        let r = if ax[l] >= ATAN_HUGE {
+            ATAN_HI[3] + ATAN_LO[3]
+        } else {
+            r
+        };
+        r.copysign(x[l])
+    })
+}
+
+/// `π` and the rest of it, as fdlibm's `atan2` splits them.
+const PI_LO: f64 = 1.224_646_799_147_353_177_2e-16;
+/// Ratios `|y/x|` within `[2^−59, 2^59]` take fdlibm's main case of `atan2`.
+const ATAN2_RATIO: f64 = 5.764_607_523_034_235e17;
+
+/// `atan2(y, x)` lane-wise as fdlibm computes it for finite non-zero arguments with
+/// `|y/x|` in `[2^−59, 2^59]` (`atan |y/x|` placed in the quadrant of `(x, y)`,
+/// < 1 ulp); the C library's for the other lanes (zeros, infinities, NaN, extreme
+/// ratios), which run only when the block has one.
+#[inline(always)]
+fn atan2<const L: usize>(y: &V<L>, x: &V<L>) -> V<L> {
+    let ratio = lanes!(l, L, (y[l] / x[l]).abs());
+    let z = atan(&ratio);
+    // The quadrant of (x, y): z, −z, π − z or z − π, with π's rest carried.
+    let signed = lanes!(l, L, z[l].copysign(y[l]));
+    let pi_y = lanes!(l, L, std::f64::consts::PI.copysign(y[l]));
+    let lo_y = lanes!(l, L, PI_LO.copysign(y[l]));
+    let left = lanes!(l, L, pi_y[l] - (signed[l] - lo_y[l]));
+    let mut r = lanes!(
+        l,
+        L,
+        if x[l].is_sign_negative() {
+            left[l]
+        } else {
+            signed[l]
+        }
+    );
+    let mut special = false;
+    for l in 0..L {
+        special |= outside_ratio(ratio[l]);
+    }
+    if special {
+        for l in 0..L {
+            if outside_ratio(ratio[l]) {
+                r[l] = y[l].atan2(x[l]);
+            }
+        }
+    }
+    r
+}
+
+/// `r` is not within `[2^−59, 2^59]` (or is NaN).
+#[inline(always)]
+fn outside_ratio(r: f64) -> bool {
+    !(1.0 / ATAN2_RATIO..=ATAN2_RATIO).contains(&r)
+}
+
+/// Lanes of `hypot` whose larger magnitude is within `[2^−450, 2^450]` are computed
+/// as `√(x² + y²)`: no square overflows or loses precision to underflow there.
+const HYPOT_DIRECT: f64 = 2.907_354_897_182_427_6e135;
+
+/// `√(x² + y²)` lane-wise: directly (≤ 2 ulp) where the larger magnitude is within
+/// `[2^−450, 2^450]`, the C library's `hypot` for the other lanes (infinite, NaN,
+/// huge or tiny), which run only when the block has one.
+#[inline(always)]
+fn hypot<const L: usize>(x: &V<L>, y: &V<L>) -> V<L> {
+    let mut r = [0.0; L];
+    let mut special = false;
+    for l in 0..L {
+        let big = x[l].abs().max(y[l].abs());
+        special |= beyond(big, HYPOT_DIRECT) | (big < 1.0 / HYPOT_DIRECT);
+        r[l] = (x[l] * x[l] + y[l] * y[l]).sqrt();
+    }
+    if special {
+        for l in 0..L {
+            let big = x[l].abs().max(y[l].abs());
+            if beyond(big, HYPOT_DIRECT) || big < 1.0 / HYPOT_DIRECT {
+                r[l] = x[l].hypot(y[l]);
+            }
+        }
+    }
+    r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1231,6 +1410,75 @@ mod tests {
         assert_eq!((e.0[5], e.0[6]), (1.0, 1.0));
         assert!(m.0[5] == 0.0 && m.0[5].is_sign_negative() && m.0[6].is_sign_positive());
         assert_eq!(m.0[7], -1.0);
+    }
+
+    /// Arguments at every scale of both signs (and the pairs of every quadrant),
+    /// around each reduction point of `atan`, and the special values.
+    #[test]
+    fn atan_atan2_and_hypot_are_within_2_ulp_of_libm() {
+        let mut seed = 0x9E6C_63D0_676A_9A99u64;
+        let mut uniform = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let per_scale = if cfg!(miri) { 16 } else { 3000 };
+        let scales = [
+            1e-310, 1e-200, 1e-20, 1e-8, 0.01, 0.3, 0.5, 1.0, 1.5, 2.4, 3.0, 10.0, 1e3, 1e10, 1e19,
+            1e30, 1e150, 1e300,
+        ];
+        let mut xs = Vec::new();
+        for scale in scales {
+            for _ in 0..per_scale {
+                xs.push(scale * (2.0 * uniform() - 1.0));
+            }
+        }
+        for edge in [0.4375, 0.6875, 1.1875, 2.4375, ATAN_HUGE, 1.0] {
+            for v in [edge, -edge] {
+                xs.extend([v, v.next_up(), v.next_down()]);
+            }
+        }
+        xs.extend([0.0, -0.0, f64::MIN_POSITIVE, 5e-324, f64::MAX, -f64::MAX]);
+        xs.extend([f64::INFINITY, -f64::INFINITY, f64::NAN]);
+        while xs.len() % 8 != 0 {
+            xs.push(0.5);
+        }
+        let same = |a: f64, b: f64| (a.is_nan() && b.is_nan()) || ulps(a, b) <= 2.0;
+        let mut worst = [0.0f64; 3];
+        for (i, chunk) in xs.chunks_exact(8).enumerate() {
+            let x = Lanes::<8>(chunk.try_into().unwrap());
+            // The second argument: another chunk, scaled so that ratios of every size
+            // occur, and sometimes the same magnitude.
+            let other: V<8> = xs[(i * 8 + 8 * 37) % (xs.len() - 8)..][..8]
+                .try_into()
+                .unwrap();
+            let y = Lanes::<8>(lanes!(l, 8, if l % 3 == 0 { -x.0[l] } else { other[l] }));
+            let (a, a2, h) = (x.atan(), y.atan2(x), y.hypot(x));
+            for l in 0..8 {
+                let (xl, yl) = (x.0[l], y.0[l]);
+                let expected = [xl.atan(), yl.atan2(xl), yl.hypot(xl)];
+                for (k, (got, want)) in [a.0[l], a2.0[l], h.0[l]]
+                    .into_iter()
+                    .zip(expected)
+                    .enumerate()
+                {
+                    assert!(
+                        same(got, want),
+                        "function {k} at ({yl:e}, {xl:e}): {got:e}, libm {want:e}"
+                    );
+                    if !want.is_nan() && want.is_finite() && want != 0.0 {
+                        worst[k] = worst[k].max(ulps(got, want));
+                    }
+                }
+                assert_eq!(
+                    a.0[l].to_bits() >> 63,
+                    xl.atan().to_bits() >> 63,
+                    "sign of atan({xl:e})"
+                );
+            }
+        }
+        assert!(worst.iter().all(|&w| w <= 2.0), "{worst:?}");
     }
 
     #[test]
