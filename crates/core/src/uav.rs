@@ -16,7 +16,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use crate::error::{Error, Result, check};
 use crate::integrate::{Controller, Dynamics, ExactStep, Input, State};
 use crate::kinematics::{Unicycle, WheelGeometry};
-use crate::lanes::{Gather, MAX_LANES, Real, SinCos};
+use crate::lanes::{Gather, MAX_LANES, Real, SinCos, per_lane};
 use crate::motor::DcMotor;
 
 /// Largest table [`SpeedMap::from_gains`] builds (10⁶ samples, 16 MB).
@@ -636,13 +636,18 @@ impl UavEmulator {
 }
 
 /// The body velocity `(v, ω)` (m/s, rad/s) each lane's emulator produces for the
-/// heading-rate requests `turn_rate` (rad/s), by [`UavEmulator::command`] lane by
-/// lane (the speed map is a table: no lane form).
+/// heading-rate requests `turn_rate` (rad/s), as [`UavEmulator::command`] gives it:
+/// lane-wise ([`shared_emulated_velocity`]) when every lane flies `shared`, lane by
+/// lane otherwise (and on `f64` and dual numbers).
 #[inline(always)]
 fn emulated_velocity<'a, R: Real>(
     emulator: impl Fn(usize) -> &'a UavEmulator,
+    shared: Option<&UavEmulator>,
     turn_rate: R,
 ) -> (R, R) {
+    if let Some(e) = shared.filter(|_| R::LANES > 1) {
+        return shared_emulated_velocity(e, turn_rate);
+    }
     let mut angular = [0.0; MAX_LANES];
     let linear = R::from_fn(|l| {
         let c = emulator(l).command(turn_rate.lane(l));
@@ -650,6 +655,68 @@ fn emulated_velocity<'a, R: Real>(
         c.linear_speed
     });
     (linear, R::from_fn(|l| angular[l]))
+}
+
+/// [`UavEmulator::command`]'s `(v, ω)` for every lane of one emulator, in lane
+/// arithmetic: the same operations in the same order (so the same bits), with the
+/// speed map's four interpolations done by [`interpolate_lanes`].
+#[inline(always)]
+fn shared_emulated_velocity<R: Real>(e: &UavEmulator, turn_rate: R) -> (R, R) {
+    let limit = e.max_turn_rate();
+    // A NaN request is treated as 0.
+    let wanted = R::select(turn_rate.le(turn_rate), turn_rate, R::splat(0.0));
+    let clipped = wanted.clamp(-limit, limit);
+    let geometry = &e.drive.geometry;
+    let (radius, half_track) = (geometry.wheel_radius(), geometry.half_track());
+    // WheelGeometry::wheel_speeds, SpeedMap::duty (eq. (17)–(18)).
+    let bw = clipped * half_track;
+    let v = R::splat(e.speed());
+    let map = &e.drive.speed_map;
+    let right = interpolate_lanes(&map.speed, &map.duty, (v + bw) / radius);
+    let left = interpolate_lanes(&map.speed, &map.duty, (v - bw) / radius);
+    // UavDrive::body_velocity: SpeedMap::speed, WheelGeometry::body_velocity.
+    let right = interpolate_lanes(&map.duty, &map.speed, right);
+    let left = interpolate_lanes(&map.duty, &map.speed, left);
+    let half_r = R::splat(0.5 * radius);
+    (
+        half_r * (right + left),
+        half_r * (right - left) / half_track,
+    )
+}
+
+/// [`interpolate`]'s value lane-wise, `xs` strictly increasing: the segment of each
+/// lane by counting the samples at or below it (a compare per sample, in lanes),
+/// the segment's ends read lane by lane, then the same arithmetic and clamps.
+#[inline(always)]
+fn interpolate_lanes<R: Real>(xs: &[f64], ys: &[f64], x: R) -> R {
+    let last = xs.len() - 1;
+    let (zero, one) = (R::splat(0.0), R::splat(1.0));
+    let mut below = zero;
+    for &sample in xs {
+        below += R::select(R::splat(sample).le(x), one, zero);
+    }
+    // Interior lanes have 1 ≤ below ≤ last; the others are replaced below.
+    let [x0, x1, y0, y1] = per_lane::<R, 4>(|l| {
+        let i = (below.lane(l) as usize).clamp(1, last);
+        [xs[i - 1], xs[i], ys[i - 1], ys[i]]
+    });
+    let half = |v: R| v * 0.5;
+    let t = R::select(
+        (x1 - x0).is_finite(),
+        (x - x0) / (x1 - x0),
+        (half(x) - half(x0)) / (half(x1) - half(x0)),
+    );
+    let y = R::select(
+        (y1 - y0).is_finite(),
+        y0 + (y1 - y0) * t,
+        (one - t) * y0 + t * y1,
+    );
+    let (lo, hi) = (y0.min(y1), y0.max(y1));
+    let y = R::select(y.lt(lo), lo, y);
+    let y = R::select(y.gt(hi), hi, y);
+    let y = R::select(x.ge(R::splat(xs[last])), R::splat(ys[last]), y);
+    let y = R::select(x.le(R::splat(xs[0])), R::splat(ys[0]), y);
+    R::select(x.le(x), y, R::splat(f64::NAN))
 }
 
 /// The [`Params`](Dynamics::Params) of [`UavEmulator`]: the lanes' emulators and,
@@ -689,7 +756,11 @@ impl Dynamics<3, 1> for UavEmulator {
     {
         UavEmulatorParams {
             emulators: p.emulators,
-            velocity: emulated_velocity(|l| p.emulators.model(l), u[0]),
+            velocity: emulated_velocity(
+                |l| p.emulators.model(l),
+                p.emulators.shared().then(|| p.emulators.model(0)),
+                u[0],
+            ),
         }
     }
     /// The unicycle at the `(v, ω)` the emulated duty cycles produce.
@@ -916,7 +987,8 @@ impl<H: HeadingCommand> Controller<3, 2> for GuidedUav<H> {
     /// The `(v, ω)` of [`UavEmulator::command`] for the law's request.
     #[inline(always)]
     fn eval<R: Real>(&self, p: &H::Params<R>, t: f64, x: &[R; 3], heading: &SinCos<R>) -> [R; 2] {
-        let (v, w) = emulated_velocity(|_| &self.emulator, self.law.eval(p, t, x, heading));
+        let request = self.law.eval(p, t, x, heading);
+        let (v, w) = emulated_velocity(|_| &self.emulator, Some(&self.emulator), request);
         [v, w]
     }
 }
@@ -924,6 +996,72 @@ impl<H: HeadingCommand> Controller<3, 2> for GuidedUav<H> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lanes::Lanes;
+
+    /// The lane form of the emulated command gives `command`'s bits lane by lane:
+    /// inside the map, on and beyond its ends, at the clip limits, for NaN and
+    /// infinite requests, with a map whose samples are unevenly spaced.
+    #[test]
+    fn the_lane_command_is_the_command_of_each_lane() {
+        // Duties 100 (k/10)³, denser near 0.
+        let samples: Vec<(f64, f64)> = (-10..=10)
+            .map(|k| {
+                let d = 100.0 * (k as f64 / 10.0).powi(3);
+                (
+                    d,
+                    40.0 * (d / 100.0) / (0.3 + 0.7 * (d / 100.0).abs()) + 0.01 * d,
+                )
+            })
+            .collect();
+        let drive = UavDrive::try_new(
+            SpeedMap::new(&samples).unwrap(),
+            WheelGeometry::new(0.03, 0.06).unwrap(),
+        )
+        .unwrap();
+        let emulator = UavEmulator::new(drive, 0.6).unwrap();
+        let limit = emulator.max_turn_rate();
+        let mut requests = vec![f64::NAN, f64::INFINITY, -f64::INFINITY, 0.0, -0.0];
+        requests.extend([limit, -limit, limit.next_up(), -limit.next_down(), 1e300]);
+        for k in 0..600 {
+            requests.push(limit * (k as f64 / 300.0 - 1.0) * 1.1 + 1e-3 * (k % 7) as f64);
+        }
+        while !requests.len().is_multiple_of(8) {
+            requests.push(0.25 * limit);
+        }
+        for chunk in requests.chunks_exact(8) {
+            let u = Lanes::<8>(chunk.try_into().unwrap());
+            let (v, w) = shared_emulated_velocity(&emulator, u);
+            for (l, &request) in chunk.iter().enumerate() {
+                let c = emulator.command(request);
+                assert_eq!(v.0[l].to_bits(), c.linear_speed.to_bits(), "v at {request}");
+                assert_eq!(
+                    w.0[l].to_bits(),
+                    c.angular_speed.to_bits(),
+                    "w at {request}"
+                );
+            }
+        }
+        // And each lookup on its own, at and around every sample and beyond the ends.
+        let map = &emulator.drive.speed_map;
+        let mut speeds: Vec<f64> = map
+            .speed
+            .iter()
+            .flat_map(|&s| [s, s.next_up(), s.next_down()])
+            .collect();
+        speeds.extend([-1e308, 1e308, f64::NAN, 3.3]);
+        while !speeds.len().is_multiple_of(8) {
+            speeds.push(1.0);
+        }
+        for chunk in speeds.chunks_exact(8) {
+            let d = interpolate_lanes(&map.speed, &map.duty, Lanes::<8>(chunk.try_into().unwrap()));
+            for (l, &speed) in chunk.iter().enumerate() {
+                let (got, expected) = (d.0[l], map.duty(speed).duty);
+                let same =
+                    got.to_bits() == expected.to_bits() || (got.is_nan() && expected.is_nan());
+                assert!(same, "duty at {speed}: {got} vs {expected}");
+            }
+        }
+    }
 
     #[test]
     fn orbit_guidance_returns_the_parameters_it_was_built_from() {
