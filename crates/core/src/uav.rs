@@ -724,7 +724,8 @@ fn interpolate_lanes<R: Real>(xs: &[f64], ys: &[f64], x: R) -> R {
 /// their command produces for that step's held input.
 #[derive(Debug, Clone, Copy)]
 pub struct UavEmulatorParams<'a, R: Real> {
-    /// The emulators of the lanes (a speed map is a table, used lane by lane).
+    /// The emulators of the lanes (one shared emulator's speed map is looked up in
+    /// lane form, per-robot emulators' lane by lane).
     pub emulators: Gather<'a, UavEmulator>,
     /// The emulated `(v, ω)` (m/s, rad/s) of the held input; NaN before
     /// [`hold_input`](Dynamics::hold_input).
