@@ -1222,18 +1222,29 @@ mod tests {
         (a - b).abs() / (f64::EPSILON * b.abs().max(f64::MIN_POSITIVE))
     }
 
-    /// Against the C library (glibc: < 1 ulp) over the reduced range, moderate
-    /// arguments, near multiples of π/2, and the scalar fallback's domain.
-    #[test]
-    fn sin_cos_is_within_2_ulp_of_libm_over_the_full_range() {
-        let mut xs = Vec::new();
-        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+    /// Uniform arguments in `[−scale, scale]`, 4000 per scale (16 under Miri), from
+    /// a seeded xorshift64 generator.
+    fn arguments_at_scales(mut seed: u64, scales: &[f64]) -> Vec<f64> {
         let mut uniform = || {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
+        let per_scale = if cfg!(miri) { 16 } else { 4000 };
+        let mut xs = Vec::new();
+        for &scale in scales {
+            for _ in 0..per_scale {
+                xs.push(scale * (2.0 * uniform() - 1.0));
+            }
+        }
+        xs
+    }
+
+    /// Against the C library (glibc: < 1 ulp) over the reduced range, moderate
+    /// arguments, near multiples of π/2, and the scalar fallback's domain.
+    #[test]
+    fn sin_cos_is_within_2_ulp_of_libm_over_the_full_range() {
         let scales = [
             1e-300,
             1e-8,
@@ -1248,12 +1259,7 @@ mod tests {
             1e7,
             1e300,
         ];
-        let per_scale = if cfg!(miri) { 16 } else { 4000 };
-        for scale in scales {
-            for _ in 0..per_scale {
-                xs.push(scale * (2.0 * uniform() - 1.0));
-            }
-        }
+        let mut xs = arguments_at_scales(0x9E37_79B9_7F4A_7C15, &scales);
         let near_range = if cfg!(miri) { 8 } else { 2000 };
         for k in -near_range..near_range {
             let near = k as f64 * std::f64::consts::FRAC_PI_2;
@@ -1290,23 +1296,11 @@ mod tests {
     /// the subnormal range, and at the special values.
     #[test]
     fn exp_and_exp_m1_are_within_2_ulp_of_libm_over_the_full_range() {
-        let mut seed = 0x2545_F491_4F6C_DD1Du64;
-        let mut uniform = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let per_scale = if cfg!(miri) { 16 } else { 4000 };
-        let mut xs = Vec::new();
-        for scale in [
+        let scales = [
             1e-300, 1e-17, 1e-9, 1e-4, 0.1, 0.34, 0.5, 1.0, 1.1, 2.0, 5.0, 14.0, 20.0, 39.0, 40.0,
             100.0, 700.0, 709.7, 745.0,
-        ] {
-            for _ in 0..per_scale {
-                xs.push(scale * (2.0 * uniform() - 1.0));
-            }
-        }
+        ];
+        let mut xs = arguments_at_scales(0x2545_F491_4F6C_DD1D, &scales);
         // Around every boundary between reductions k (half-integers times ln 2),
         // which is where fdlibm's cases of k change.
         for k in -60..=60 {
@@ -1346,7 +1340,7 @@ mod tests {
             -limit.next_up(),
             limit.next_down(),
         ]);
-        while xs.len() % 8 != 0 {
+        while !xs.len().is_multiple_of(8) {
             xs.push(1.0);
         }
         let (mut worst_exp, mut worst_m1) = (0.0f64, 0.0f64);
@@ -1416,24 +1410,11 @@ mod tests {
     /// around each reduction point of `atan`, and the special values.
     #[test]
     fn atan_atan2_and_hypot_are_within_2_ulp_of_libm() {
-        let mut seed = 0x9E6C_63D0_676A_9A99u64;
-        let mut uniform = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let per_scale = if cfg!(miri) { 16 } else { 3000 };
         let scales = [
             1e-310, 1e-200, 1e-20, 1e-8, 0.01, 0.3, 0.5, 1.0, 1.5, 2.4, 3.0, 10.0, 1e3, 1e10, 1e19,
             1e30, 1e150, 1e300,
         ];
-        let mut xs = Vec::new();
-        for scale in scales {
-            for _ in 0..per_scale {
-                xs.push(scale * (2.0 * uniform() - 1.0));
-            }
-        }
+        let mut xs = arguments_at_scales(0x9E6C_63D0_676A_9A99, &scales);
         for edge in [0.4375, 0.6875, 1.1875, 2.4375, ATAN_HUGE, 1.0] {
             for v in [edge, -edge] {
                 xs.extend([v, v.next_up(), v.next_down()]);
@@ -1441,7 +1422,7 @@ mod tests {
         }
         xs.extend([0.0, -0.0, f64::MIN_POSITIVE, 5e-324, f64::MAX, -f64::MAX]);
         xs.extend([f64::INFINITY, -f64::INFINITY, f64::NAN]);
-        while xs.len() % 8 != 0 {
+        while !xs.len().is_multiple_of(8) {
             xs.push(0.5);
         }
         let same = |a: f64, b: f64| (a.is_nan() && b.is_nan()) || ulps(a, b) <= 2.0;
