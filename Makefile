@@ -126,7 +126,8 @@ package-check:
 
 # The distribution wheel: maturin links with zig (from PyPI, in the venv) for
 # $(MANYLINUX), then auditwheel (from PyPI) must find the wheel consistent with
-# manylinux_2_17. Not part of `make test`: zig builds every crate again (minutes).
+# manylinux_2_17; then the test suite runs against it. Not part of `make test`: zig
+# builds every crate again (minutes), and the suite takes as long again.
 wheel: py-venv
 	$(VENV_PYTHON) -m pip install --quiet --group release
 	rm -rf $(WHEELHOUSE)
@@ -144,6 +145,16 @@ wheel: py-venv
 	$(WHEELHOUSE)/venv/bin/python -c "import diffdrive as dd; \
 		w = dd.DcMotor.illustrative_soccer().step_response(voltage=5.0, time=0.045); \
 		print(f'step response after 45 ms at 5 V: {w:.2f} rad/s')"
+	# The test suite against this wheel (one codegen unit, every instruction set's
+	# kernels: not the wheel make test builds), in a venv of its own with the dev group.
+	rm -rf $(WHEELHOUSE)/test-venv
+	$(PYTHON) -m venv $(WHEELHOUSE)/test-venv
+	$(WHEELHOUSE)/test-venv/bin/python -m pip install --quiet --upgrade "pip>=25.1"
+	$(WHEELHOUSE)/test-venv/bin/python -m pip install --quiet --group dev
+	$(WHEELHOUSE)/test-venv/bin/python -m pip install --quiet --no-deps $(WHEELHOUSE)/diffdrive-*.whl
+	$(WHEELHOUSE)/test-venv/bin/python -c \
+		"import diffdrive, sys; assert '/site-packages/' in diffdrive.__file__, diffdrive.__file__"
+	$(WHEELHOUSE)/test-venv/bin/python -m pytest -q -p no:cacheprovider $(PY_TESTS)
 
 # What a user who installs from the sdist gets: build the sdist, build a wheel from
 # it alone (pip, isolated build with maturin from PyPI), install that into a fresh
