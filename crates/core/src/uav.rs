@@ -637,15 +637,17 @@ impl UavEmulator {
 
 /// The body velocity `(v, ω)` (m/s, rad/s) each lane's emulator produces for the
 /// heading-rate requests `turn_rate` (rad/s), as [`UavEmulator::command`] gives it:
-/// lane-wise ([`shared_emulated_velocity`]) when every lane flies `shared`, lane by
-/// lane otherwise (and on `f64` and dual numbers).
+/// lane-wise ([`shared_emulated_velocity`]) when every lane flies `shared` and its
+/// map has at most [`LANE_LOOKUP_SAMPLES`] samples, lane by lane otherwise (and on
+/// `f64` and dual numbers).
 #[inline(always)]
 fn emulated_velocity<'a, R: Real>(
     emulator: impl Fn(usize) -> &'a UavEmulator,
     shared: Option<&UavEmulator>,
     turn_rate: R,
 ) -> (R, R) {
-    if let Some(e) = shared.filter(|_| R::LANES > 1) {
+    let small = |e: &&UavEmulator| e.drive.speed_map.duty.len() <= LANE_LOOKUP_SAMPLES;
+    if let Some(e) = shared.filter(small).filter(|_| R::LANES > 1) {
         return shared_emulated_velocity(e, turn_rate);
     }
     let mut angular = [0.0; MAX_LANES];
@@ -656,6 +658,11 @@ fn emulated_velocity<'a, R: Real>(
     });
     (linear, R::from_fn(|l| angular[l]))
 }
+
+/// Largest speed map looked up in lane form: [`interpolate_lanes`] compares every
+/// sample, a binary search per lane (the other path) wins on larger maps (up to
+/// 10⁶ samples from [`SpeedMap::from_gains`]).
+const LANE_LOOKUP_SAMPLES: usize = 64;
 
 /// [`UavEmulator::command`]'s `(v, ω)` for every lane of one emulator, in lane
 /// arithmetic: the same operations in the same order (so the same bits), with the
