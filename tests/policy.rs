@@ -11,7 +11,7 @@ use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::linearize::linearize;
 use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
 use diffdrive::motor::{CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor};
-use diffdrive::policy::{Policy, Sampled, rollout_policy};
+use diffdrive::policy::{Exchange, Policy, Sampled, rollout_policy};
 use diffdrive::pwm::PwmMotor;
 use diffdrive::rollout::{
     Batch, Controls, InitialStates, Output, rollout, rollout_closed_loop,
@@ -767,4 +767,167 @@ fn a_divergence_among_many_robots_names_the_lowest_one_at_its_first_step() {
     let (k503, k417) = (first_bad(503), first_bad(417));
     assert!(180 <= k503 && k503 < k417 && k417 < 240, "{k503} {k417}");
     assert_eq!((robot, step), (417, k417));
+}
+
+/// A policy that keeps its own exchange buffers ([`Exchange`]) around the law
+/// `law`, moving to a new states buffer (with the same contents) every other call,
+/// as a foreign policy does when its caller kept the old one. `short` makes its
+/// inputs buffer one value short.
+struct Lending<F> {
+    law: F,
+    states: Vec<f64>,
+    inputs: Vec<f64>,
+    calls: usize,
+    short: bool,
+}
+
+impl<F> Lending<F> {
+    fn new(law: F) -> Self {
+        Self {
+            law,
+            states: Vec::new(),
+            inputs: Vec::new(),
+            calls: 0,
+            short: false,
+        }
+    }
+}
+
+impl<F: FnMut(f64, &[f64], &mut [f64]) -> diffdrive::Result<()>> Policy for Lending<F> {
+    fn control(&mut self, _: f64, _: &[f64], _: &mut [f64]) -> diffdrive::Result<()> {
+        unreachable!("a rollout calls a lending policy through its exchange")
+    }
+
+    fn exchange(&mut self) -> Option<&mut dyn Exchange> {
+        Some(self)
+    }
+}
+
+impl<F: FnMut(f64, &[f64], &mut [f64]) -> diffdrive::Result<()>> Exchange for Lending<F> {
+    fn start(&mut self, robots: usize, nx: usize, nu: usize) -> diffdrive::Result<()> {
+        self.states = vec![f64::NAN; robots * nx];
+        self.inputs = vec![f64::NAN; robots * nu - usize::from(self.short)];
+        Ok(())
+    }
+
+    fn buffers(&mut self) -> (&mut [f64], &[f64]) {
+        (&mut self.states, &self.inputs)
+    }
+
+    fn decide(&mut self, t: f64) -> diffdrive::Result<()> {
+        if self.calls % 2 == 1 {
+            self.states = self.states.clone();
+        }
+        self.calls += 1;
+        (self.law)(t, &self.states, &mut self.inputs)
+    }
+}
+
+/// A policy that lends its own buffers closes the loop bit for bit as the same law
+/// through [`Policy::control`], on one thread and on a team, in both output modes,
+/// recording the same inputs; a divergence is found from its buffer; buffers of the
+/// wrong size are refused, naming the sizes.
+#[test]
+fn a_policy_lending_its_buffers_is_the_policy_that_does_not() {
+    let n = 1003;
+    let x0: Vec<f64> = (0..n * 3).map(|i| (0.61 * i as f64).cos()).collect();
+    let law = |time: f64, x: &[f64], u: &mut [f64]| {
+        for (i, (x, u)) in x.chunks_exact(3).zip(u.chunks_exact_mut(2)).enumerate() {
+            u[0] = 0.5 + 0.2 * (x[2] - time).cos();
+            u[1] = 0.3 * x[1] + 1e-3 * i as f64;
+        }
+        Ok(())
+    };
+    for threads in [1, 3] {
+        for (period, output) in [(1, Output::Trajectory), (7, Output::Final)] {
+            let batch = Batch::new(n, 30, DT, output)
+                .unwrap()
+                .with_control_period(period)
+                .unwrap();
+            let initial = InitialStates::new(&x0, n);
+            let run = |policy: &mut (dyn Policy + Send)| {
+                let mut out = batch.zeroed_output(3).unwrap();
+                let mut applied = vec![0.0; batch.controls_len(2)];
+                pool(threads)
+                    .install(|| {
+                        rollout_policy(
+                            Rk4,
+                            &[Unicycle],
+                            policy,
+                            initial,
+                            &batch,
+                            &mut out,
+                            Some(&mut applied),
+                        )
+                    })
+                    .unwrap();
+                (out.to_vec(), applied)
+            };
+            let mut plain = law;
+            let mut lending = Lending::new(law);
+            let want = run(&mut plain);
+            let got = run(&mut lending);
+            assert_eq!(lending.calls, 30usize.div_ceil(period));
+            let same =
+                |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(
+                same(&got.0, &want.0),
+                "states, {threads} threads, period {period}"
+            );
+            assert!(
+                same(&got.1, &want.1),
+                "inputs, {threads} threads, period {period}"
+            );
+        }
+    }
+    // Robot 700 is driven off to infinity from step 9 on; the first step out of
+    // range is found by replaying the segment from the policy's (moved) buffer.
+    let motor = FirstOrderMotor::new(100.0, 10.0).unwrap();
+    let drive = |t: f64, _x: &[f64], u: &mut [f64]| {
+        for (robot, u) in u.iter_mut().enumerate() {
+            *u = if robot == 700 && t > 8.5 * 0.005 {
+                1e9
+            } else {
+                0.0
+            };
+        }
+        Ok(())
+    };
+    let batch = Batch::new(n, 60, 0.005, Output::Final)
+        .unwrap()
+        .with_control_period(3)
+        .unwrap()
+        .with_state_limit(1e6)
+        .unwrap();
+    let fail = |policy: &mut (dyn Policy + Send)| {
+        let mut out = batch.zeroed_output(1).unwrap();
+        pool(2).install(|| {
+            rollout_policy(
+                Rk4,
+                &[motor],
+                policy,
+                InitialStates::new(&[0.0], 1),
+                &batch,
+                &mut out,
+                None,
+            )
+            .unwrap_err()
+        })
+    };
+    let (mut plain, mut lending) = (drive, Lending::new(drive));
+    let (want, got) = (fail(&mut plain), fail(&mut lending));
+    assert!(
+        matches!(want, Error::NonFiniteState { robot: 700, .. }),
+        "{want}"
+    );
+    assert_eq!(got.to_string(), want.to_string());
+    let mut short = Lending::new(drive);
+    short.short = true;
+    let e = fail(&mut short);
+    assert!(
+        matches!(e, Error::Callback { step: 0, .. })
+            && e.to_string()
+                .contains("1002 inputs, expected 1003 and 1003"),
+        "{e}"
+    );
 }

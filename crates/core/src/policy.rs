@@ -25,6 +25,78 @@ pub trait Policy {
     /// # Errors
     /// Any error stops the rollout and is returned by it (wrapped with the step).
     fn control(&mut self, t: f64, states: &[f64], controls: &mut [f64]) -> Result<()>;
+
+    /// The policy's own exchange buffers, for a policy that keeps them
+    /// ([`Exchange`]): [`rollout_policy`] then writes the states straight into the
+    /// buffer the policy reads and reads the inputs straight from the one it gives,
+    /// both in parallel on the team's threads, and calls [`Exchange::decide`]
+    /// instead of [`control`](Policy::control). No copy of either runs on the
+    /// calling thread between calls.
+    ///
+    /// By default `None`: the rollout keeps both buffers and calls `control`. The
+    /// batch rollouts of runtime-size models
+    /// ([`rollout_batch`](crate::batch::rollout_batch)) always call `control`.
+    fn exchange(&mut self) -> Option<&mut dyn Exchange> {
+        None
+    }
+}
+
+/// The buffers of a [`Policy`] that keeps them itself ([`Policy::exchange`]):
+/// foreign code whose argument and result live in memory of its own, such as the
+/// NumPy array handed to a Python controller and the array it returns.
+///
+/// A rollout calls [`start`](Exchange::start) once, then for each control period
+/// writes the states into [`buffers`](Exchange::buffers)'s first slice, calls
+/// [`decide`](Exchange::decide), and reads the inputs from the second slice until
+/// the next call.
+pub trait Exchange {
+    /// Prepare for `robots` robots of `nx` states and `nu` inputs, before the first
+    /// [`decide`](Exchange::decide).
+    ///
+    /// # Errors
+    /// Any error stops the rollout before its first step.
+    fn start(&mut self, robots: usize, nx: usize, nu: usize) -> Result<()>;
+
+    /// The states, row-major `(N, nx)` in the model's state units, and the inputs
+    /// of the last decision, `(N, nu)` in its input units (any contents before the
+    /// first).
+    ///
+    /// The rollout writes the states at the start of each control period into the
+    /// first slice; between two calls of `buffers` the policy must keep its
+    /// contents (a policy that moves to a new buffer copies them over), as a
+    /// divergence is replayed from them.
+    fn buffers(&mut self) -> (&mut [f64], &[f64]);
+
+    /// Decide the inputs to apply from time `t` (s) on from the states now in the
+    /// first buffer, into the second.
+    ///
+    /// # Errors
+    /// Any error stops the rollout and is returned by it (wrapped with the step).
+    fn decide(&mut self, t: f64) -> Result<()>;
+}
+
+/// The [`Exchange`] of a policy that keeps no buffers: the rollout's own, with
+/// [`Policy::control`] between them.
+struct Owned<'p, P: ?Sized> {
+    policy: &'p mut P,
+    states: Vec<f64>,
+    inputs: Vec<f64>,
+}
+
+impl<P: Policy + ?Sized> Exchange for Owned<'_, P> {
+    fn start(&mut self, robots: usize, nx: usize, nu: usize) -> Result<()> {
+        self.states = vec![0.0; robots * nx];
+        self.inputs = vec![0.0; robots * nu];
+        Ok(())
+    }
+
+    fn buffers(&mut self) -> (&mut [f64], &[f64]) {
+        (&mut self.states, &self.inputs)
+    }
+
+    fn decide(&mut self, t: f64) -> Result<()> {
+        self.policy.control(t, &self.states, &mut self.inputs)
+    }
 }
 
 impl<F> Policy for F
@@ -83,14 +155,17 @@ where
 ///
 /// The robots stay resident in lanes between the policy's calls (state, carried
 /// heading, gathered parameters), so a call costs the policy, the hand-over of the
-/// `(N, NX)` states and the `(N, NU)` inputs, and the steps themselves. From 512
-/// robots on, and when the current rayon pool has more than one thread, the
-/// segments run on a team of the pool's threads with the calling thread, whose
+/// `(N, NX)` states and the `(N, NU)` inputs, and the steps themselves. A policy
+/// that lends its own buffers ([`Policy::exchange`]) saves the hand-over's copies
+/// on the calling thread: the segments write the states into its buffer and read
+/// its inputs in place.
+///
+/// From 512 robots on, and when the current rayon pool has more than one thread,
+/// the segments run on a team of the pool's threads with the calling thread, whose
 /// helpers wait for the next segment awake (spinning, yielding the core) for up to
 /// 2 ms after each, so that a segment does not pay for waking a sleeping pool. The
-/// steps are
-/// those of one open-loop rollout: [`rollout`](crate::rollout::rollout) of the
-/// recorded inputs reproduces the states bit for bit.
+/// steps are those of one open-loop rollout: [`rollout`](crate::rollout::rollout)
+/// of the recorded inputs reproduces the states bit for bit.
 ///
 /// - `models` `[M; N | 1]`, `initial` `(N | 1, NX)`, `output` as in
 ///   [`rollout`](crate::rollout::rollout) (`(N, T + 1, NX)` or `(N, NX)`).
@@ -113,7 +188,7 @@ pub fn rollout_policy<M, S, P, const NX: usize, const NU: usize>(
     initial: InitialStates<'_>,
     batch: &Batch<'_>,
     output: &mut [f64],
-    mut controls: Option<&mut [f64]>,
+    controls: Option<&mut [f64]>,
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
@@ -124,11 +199,77 @@ where
     if let Some(c) = controls.as_deref() {
         check_controls_len(batch, NU, c.len())?;
     }
+    match policy.exchange() {
+        Some(exchange) => exchanged(
+            &mut stepper,
+            models,
+            exchange,
+            initial,
+            batch,
+            output,
+            controls,
+        ),
+        None => {
+            let mut owned = Owned {
+                policy,
+                states: Vec::new(),
+                inputs: Vec::new(),
+            };
+            exchanged(
+                &mut stepper,
+                models,
+                &mut owned,
+                initial,
+                batch,
+                output,
+                controls,
+            )
+        }
+    }
+}
+
+/// [`rollout_policy`]'s loop, through the policy's buffers.
+fn exchanged<M, S, const NX: usize, const NU: usize>(
+    stepper: &mut Stepper<'_, '_, M, S, NX, NU>,
+    models: &[M],
+    exchange: &mut dyn Exchange,
+    initial: InitialStates<'_>,
+    batch: &Batch<'_>,
+    output: &mut [f64],
+    mut controls: Option<&mut [f64]>,
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU> + Default,
+{
     let (n, steps, dt) = (batch.robots(), batch.steps(), batch.dt());
     let period = batch.control_period();
     let trajectory = batch.output() == Output::Trajectory;
+    exchange
+        .start(n, NX, NU)
+        .map_err(|e| callback_error(0, e))?;
+    let lent = |exchange: &mut dyn Exchange, k: usize| -> Result<()> {
+        let (x, u) = exchange.buffers();
+        if x.len() == n * NX && u.len() == n * NU {
+            return Ok(());
+        }
+        Err(Error::Callback {
+            what: "policy",
+            step: k,
+            message: format!(
+                "its exchange buffers hold {} states and {} inputs, expected {} and {} \
+                 ({n} robots)",
+                x.len(),
+                u.len(),
+                n * NX,
+                n * NU
+            ),
+        })
+    };
+    lent(exchange, 0)?;
     // The states the policy sees, `(N, NX)`, updated by each segment in place.
-    let mut x = initial.broadcast(n, NX);
+    let x = exchange.buffers().0;
+    x.copy_from_slice(&initial.broadcast(n, NX));
     if trajectory {
         let stride = (steps + 1) * NX;
         for (robot, row) in x.chunks_exact(NX).enumerate() {
@@ -139,26 +280,27 @@ where
         // Mode B with no step has no last input.
         c.fill(f64::NAN);
     }
-    let mut u = vec![0.0; n * NU];
     stepper.serve(|advance| -> Result<()> {
         for k0 in (0..steps).step_by(period) {
             if batch.is_cancelled() {
                 return Err(Error::Interrupted);
             }
-            policy
-                .control(k0 as f64 * dt, &x, &mut u)
+            exchange
+                .decide(k0 as f64 * dt)
                 .map_err(|e| callback_error(k0, e))?;
-            check_inputs(models, &u, k0)?;
+            lent(exchange, k0)?;
+            let (x, u) = exchange.buffers();
+            check_inputs(models, u, k0)?;
             let seg = period.min(steps - k0);
             if let Some(c) = controls.as_deref_mut() {
-                record(c, &u, n, steps, k0, seg, trajectory, NU);
+                record(c, u, n, steps, k0, seg, trajectory, NU);
             }
-            advance(&u, k0, seg, &mut x, output)?;
+            advance(u, k0, seg, x, output)?;
         }
         Ok(())
     })?;
     if !trajectory {
-        output.copy_from_slice(&x);
+        output.copy_from_slice(exchange.buffers().0);
     }
     Ok(())
 }
