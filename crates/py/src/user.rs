@@ -5,10 +5,10 @@
 //! the hold, the checks and the recording are the core's.
 
 use diffdrive_core::batch::{self, BatchDynamics};
-use diffdrive_core::policy::Policy;
+use diffdrive_core::policy::{Exchange, Policy};
 use diffdrive_core::{Error, Result as CoreResult};
-use numpy::{PyArray, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use numpy::{PyArray, PyArray2, PyArrayMethods, PyUntypedArrayMethods, npyffi};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
@@ -443,6 +443,109 @@ pub struct CallPolicy {
     error: Option<PyErr>,
     watcher: std::thread::Thread,
     woken: std::time::Instant,
+    lent: Option<Lent>,
+}
+
+/// The arrays a [`CallPolicy`] lends its rollout ([`Exchange`]), so that neither
+/// the states nor the inputs are copied on the calling thread between calls.
+///
+/// - `states`: the read-only `(N, nx)` array handed to the controller at every
+///   call. The rollout writes the next states into it while the GIL is released,
+///   which is sound only while no Python object but this one refers to it: after
+///   each call, if the controller kept it (a reference or a view), it keeps that
+///   array as it saw it and a new one, holding the same states, is lent instead.
+/// - the inputs: read in place from the controller's result when that is an
+///   aligned, C-contiguous `(N, nu)` float64 array that owns its data and that
+///   nothing else refers to (a fresh NumPy result), so no Python code can reach it
+///   while the rollout reads it; otherwise copied (under the GIL) into `copied`.
+struct Lent {
+    states: Py<PyArray2<f64>>,
+    states_data: *mut f64,
+    /// The controller's last result when read in place, with its data.
+    result: Option<(Py<PyAny>, *const f64)>,
+    copied: Vec<f64>,
+    rows: usize,
+}
+
+// SAFETY: the pointers point into the arrays this struct keeps alive (`states`,
+// `result`), whose data neither moves nor is freed while they live, and which no
+// other Python object refers to while the rollout (on any thread) uses them (see
+// `Lent`). Everything else is `Send`.
+unsafe impl Send for Lent {}
+
+impl Lent {
+    /// A new read-only `(rows, cols)` array for the states, and its data.
+    fn states_array(py: Python<'_>, rows: usize, cols: usize) -> (Py<PyArray2<f64>>, *mut f64) {
+        // SAFETY: the new array's elements are written (by the rollout, or the
+        // copy in `renew_states`) before the controller can read them.
+        let array = unsafe { PyArray2::<f64>::new(py, [rows, cols], false) };
+        let data = array.data();
+        // Cleared through the C struct's flags: no Python attribute lookups.
+        drop(array.readwrite().make_nonwriteable());
+        (array.unbind(), data)
+    }
+
+    /// Lend a new states array with the same contents, leaving the old one to the
+    /// controller that kept it.
+    fn renew_states(&mut self, py: Python<'_>, cols: usize) {
+        let (array, data) = Self::states_array(py, self.rows, cols);
+        let len = self.rows * cols;
+        // SAFETY: both arrays hold `len` elements and are distinct allocations.
+        unsafe { std::ptr::copy_nonoverlapping(self.states_data, data, len) };
+        self.states = array;
+        self.states_data = data;
+    }
+
+    /// Take the controller's `result` as the inputs: in place when it can be (see
+    /// [`Lent`]), else copied, checked as [`take_result`] does.
+    fn take(
+        &mut self,
+        result: Bound<'_, PyAny>,
+        what: impl Fn() -> String,
+        cols: usize,
+    ) -> PyResult<()> {
+        self.result = None;
+        if let Some(array) = ready_float_array(&result, true) {
+            // `array` is a second reference to the result, gone before the check.
+            let (object, data) = (array.as_array_ptr(), array.data() as *const f64);
+            let fits = lendable_shape(array.shape(), self.rows, cols);
+            drop(array);
+            if fits && owned_alone(object) {
+                self.result = Some((result.unbind(), data));
+                return Ok(());
+            }
+        }
+        take_result(&result, what, self.rows, cols, &mut self.copied)
+    }
+}
+
+/// Whether `shape` is a controller's result shape `(rows, cols)` (or `(cols,)` for
+/// one robot).
+fn lendable_shape(shape: &[usize], rows: usize, cols: usize) -> bool {
+    match shape {
+        [r, c] => *r == rows && *c == cols,
+        [c] => rows == 1 && *c == cols,
+        _ => false,
+    }
+}
+
+/// Whether the array object at `array` owns its data, has no base object and no
+/// weak reference (through which other Python code could reach it), and has one
+/// (strong) reference: the caller's.
+///
+/// Reference counts mean this only where the GIL serialises Python threads: the
+/// extension is built for the stable ABI (pyo3's `abi3`), which free-threaded
+/// interpreters do not load.
+fn owned_alone(array: *mut npyffi::PyArrayObject) -> bool {
+    // SAFETY: `array` points to a live NumPy array object (the caller holds a
+    // reference to it, and the GIL).
+    unsafe {
+        let fields = &(*array).fields;
+        pyo3::ffi::Py_REFCNT(array.cast()) == 1
+            && fields.flags & npyffi::NPY_ARRAY_OWNDATA != 0
+            && fields.base.is_null()
+            && fields.weakreflist.is_null()
+    }
 }
 
 /// Shortest time between two wake-ups of the signal watcher by a [`CallPolicy`].
@@ -462,6 +565,7 @@ impl CallPolicy {
             // Made on the thread that calls the rollout, the one that watches.
             watcher: std::thread::current(),
             woken: std::time::Instant::now(),
+            lent: None,
         }
     }
 }
@@ -473,23 +577,20 @@ impl CallPolicy {
     }
 }
 
-impl Policy for CallPolicy {
-    fn control(&mut self, t: f64, states: &[f64], controls: &mut [f64]) -> CoreResult<()> {
+impl CallPolicy {
+    /// Call the controller through `call` (given the GIL, the step and the
+    /// controller; it makes the states argument and takes the result), then wake
+    /// the signal watcher if it is due; a Python exception is kept, and returned
+    /// as [`Error::Callback`] naming the step.
+    fn call(
+        &mut self,
+        call: impl FnOnce(&mut Self, Python<'_>, usize) -> PyResult<()>,
+    ) -> CoreResult<()> {
         let step = self.calls * self.period;
         self.calls += 1;
-        let (nx, nu) = (self.nx, self.nu);
-        let n = states.len() / nx;
         let outcome = Python::attach(|py| -> PyResult<()> {
             py.check_signals()?;
-            let x = frozen_array(py, states, n, nx)?;
-            let result = self.callable.bind(py).call1((t, x))?;
-            take_result(
-                &result,
-                || format!("the controller's result at step {step} (t = {t} s)"),
-                n,
-                nu,
-                controls,
-            )
+            call(self, py, step)
         });
         if self.woken.elapsed() >= WAKE_WATCHER && std::thread::current().id() != self.watcher.id()
         {
@@ -505,6 +606,79 @@ impl Policy for CallPolicy {
                 step,
                 message,
             }
+        })
+    }
+}
+
+/// What a controller's result is called in an error, at `step` (time `t`, s).
+fn result_name(step: usize, t: f64) -> String {
+    format!("the controller's result at step {step} (t = {t} s)")
+}
+
+impl Policy for CallPolicy {
+    fn control(&mut self, t: f64, states: &[f64], controls: &mut [f64]) -> CoreResult<()> {
+        let (nx, nu) = (self.nx, self.nu);
+        let n = states.len() / nx;
+        self.call(|this, py, step| {
+            let x = frozen_array(py, states, n, nx)?;
+            let result = this.callable.bind(py).call1((t, x))?;
+            take_result(&result, || result_name(step, t), n, nu, controls)
+        })
+    }
+
+    fn exchange(&mut self) -> Option<&mut dyn Exchange> {
+        Some(self)
+    }
+}
+
+impl Exchange for CallPolicy {
+    fn start(&mut self, robots: usize, nx: usize, nu: usize) -> CoreResult<()> {
+        debug_assert_eq!((nx, nu), (self.nx, self.nu), "the model's sizes");
+        let (states, states_data) = Python::attach(|py| Lent::states_array(py, robots, nx));
+        self.lent = Some(Lent {
+            states,
+            states_data,
+            result: None,
+            copied: vec![0.0; robots * nu],
+            rows: robots,
+        });
+        Ok(())
+    }
+
+    fn buffers(&mut self) -> (&mut [f64], &[f64]) {
+        let Some(lent) = self.lent.as_mut() else {
+            return (&mut [], &[]);
+        };
+        let (states, inputs) = (lent.rows * self.nx, lent.rows * self.nu);
+        // SAFETY: `Lent`'s pointers point to `states` and `inputs` elements of the
+        // arrays it keeps alive, which no Python code can reach (see `Lent`); the
+        // slices borrow `self`, so they end before the next call replaces them.
+        unsafe {
+            (
+                std::slice::from_raw_parts_mut(lent.states_data, states),
+                match lent.result {
+                    Some((_, data)) => std::slice::from_raw_parts(data, inputs),
+                    None => &lent.copied,
+                },
+            )
+        }
+    }
+
+    fn decide(&mut self, t: f64) -> CoreResult<()> {
+        let (nx, nu) = (self.nx, self.nu);
+        self.call(|this, py, step| {
+            let Some(lent) = this.lent.as_mut() else {
+                return Err(PyRuntimeError::new_err(
+                    "internal error in diffdrive: a controller called before its start",
+                ));
+            };
+            let states = lent.states.bind(py).clone();
+            let result = this.callable.bind(py).call1((t, states))?;
+            // The controller kept the states it saw: they stay as they are.
+            if !owned_alone(lent.states.bind(py).as_array_ptr()) {
+                lent.renew_states(py, nx);
+            }
+            lent.take(result, || result_name(step, t), nu)
         })
     }
 }

@@ -7,7 +7,9 @@ in NumPy, step by step with each model's own single-step method."""
 from __future__ import annotations
 
 import signal
+import time
 import tracemalloc
+import weakref
 from typing import Any
 
 import numpy as np
@@ -202,17 +204,94 @@ def test_controller_errors_propagate_with_their_traceback() -> None:
 
 @pytest.mark.parametrize("robots", [4, 4096])
 def test_ctrl_c_inside_a_controller_stops_the_rollout(robots: int) -> None:
+    # Each call takes at least 0.1 ms. At 4096 robots the loop runs on a worker
+    # thread and Python handles signals on the main one, which the controller's
+    # calls wake at most every 2 ms: the rollout stops some 20 calls after the
+    # signal, where the main thread's own 25 ms poll alone would take some 200.
     calls = [0]
 
     def law(t: float, x: Array) -> Array:
         calls[0] += 1
         if calls[0] == 3:
             signal.raise_signal(signal.SIGINT)
+        time.sleep(1e-4)
         return np.zeros((len(x), 2))
 
     with pytest.raises(KeyboardInterrupt):
-        diffdrive.rollout_closed_loop(diffdrive.Unicycle(), law, np.zeros((robots, 3)), 2000, 0.01)
-    assert calls[0] < 50
+        diffdrive.rollout_closed_loop(diffdrive.Unicycle(), law, np.zeros((robots, 3)), 4000, 0.01, final_only=True)
+    assert calls[0] < 60
+
+
+@pytest.mark.parametrize("robots", [5, 1100])
+def test_states_a_controller_keeps_stay_as_it_saw_them(robots: int) -> None:
+    """The states array is lent again at the next call only when nothing else refers
+    to it: an array the controller keeps, a view of it or a weak reference to it
+    still shows the states of its own call after the rollout has moved on."""
+    rng = np.random.default_rng(5)
+    x0 = rng.uniform(-1, 1, (robots, 3))
+    seen: list[Array] = []
+    kept: list[tuple[int, Array]] = []
+    weak: list[tuple[int, Any]] = []
+
+    def law(t: float, states: Array) -> Array:
+        i = len(seen)
+        for j, ref in weak:
+            alive = ref()
+            assert alive is None or np.array_equal(alive, seen[j]), (i, j)
+        seen.append(states.copy())
+        if i % 4 == 0:
+            kept.append((i, states))
+        elif i % 4 == 1:
+            kept.append((i, states[:, 1:]))
+        elif i % 4 == 2:
+            weak.append((i, weakref.ref(states)))
+        return np.stack([1.0 + 0.1 * np.sin(states[:, 2] + t), -states[:, 0]], axis=1)
+
+    states = diffdrive.rollout_closed_loop(diffdrive.Unicycle(), law, x0, 30, 0.01, control_period=3)
+    assert len(seen) == 10
+    for i, snapshot in enumerate(seen):
+        np.testing.assert_array_equal(snapshot, states[:, 3 * i])
+    for i, array in kept:
+        np.testing.assert_array_equal(array, seen[i] if array.shape[1] == 3 else seen[i][:, 1:])
+
+
+@pytest.mark.parametrize("robots", [5, 1100])
+def test_every_kind_of_controller_result_is_applied_as_returned(robots: int) -> None:
+    """A fresh result (read in place), an array the controller reuses and keeps, a
+    view into a larger array, float32 and Fortran order (copied or converted) are
+    each the inputs applied, and the states are the open loop's of those inputs."""
+    rng = np.random.default_rng(6)
+    x0 = rng.uniform(-1, 1, (robots, 3))
+    reused = np.empty((robots, 2))
+    wanted: list[Array] = []
+
+    def law(t: float, states: Array) -> Array:
+        i = len(wanted)
+        u = np.stack([0.5 + 0.2 * np.cos(states[:, 2] - t), 0.3 * states[:, 1]], axis=1)
+        kind = i % 5
+        if kind == 0:
+            out: Array = u
+        elif kind == 1:
+            reused[:] = u
+            out = reused
+        elif kind == 2:
+            big = np.zeros((robots, 4))
+            big[:, 1:3] = u
+            out = big[:, 1:3]
+        elif kind == 3:
+            out = u.astype(np.float32)  # type: ignore[assignment]
+        else:
+            out = np.asfortranarray(u)
+        wanted.append(np.asarray(out, dtype=np.float64).copy())
+        return out
+
+    states, controls = diffdrive.rollout_closed_loop(
+        diffdrive.Unicycle(), law, x0, 20, 0.01, return_controls=True, control_period=2
+    )
+    assert len(wanted) == 10
+    for k in range(20):
+        np.testing.assert_array_equal(controls[:, k], wanted[k // 2])
+    np.testing.assert_array_equal(states, diffdrive.rollout(diffdrive.Unicycle(), x0, controls, 0.01))
 
 
 def test_returned_controls_match_the_laws_at_the_returned_states() -> None:
