@@ -435,16 +435,22 @@ fn watched(
     slice: &mut [f64],
     work: impl FnOnce(&mut [f64]) -> CoreResult<()> + Send,
 ) -> PyResult<()> {
+    // Set before the worker's last unpark. Its thread is not finished yet then
+    // (`is_finished` would still be false, and this thread would park again for a
+    // whole poll interval, adding up to 25 ms to every call).
+    let done = AtomicBool::new(false);
+    let done = &done;
     let (result, signal) = py.detach(|| {
         std::thread::scope(|scope| {
             let waiter = std::thread::current();
             let worker = scope.spawn(move || {
                 let result = guarded(|| work(slice));
+                done.store(true, Ordering::Release);
                 waiter.unpark();
                 result
             });
             let mut signal = None;
-            while !worker.is_finished() {
+            while !done.load(Ordering::Acquire) && !worker.is_finished() {
                 std::thread::park_timeout(SIGNAL_POLL);
                 if signal.is_none()
                     && let Err(e) = Python::attach(|py| py.check_signals())
