@@ -17,10 +17,15 @@
 //! the pool; the next segment spawns a new one, at rayon's wake-up cost, and does
 //! not wait for it.
 //!
-//! Work is handed out by claiming chunk indices from one atomic word that also
-//! holds the segment's number, so the caller never depends on a helper: it claims
-//! chunks itself until none is left, then waits only for chunks that helpers have
-//! claimed and are running. A pool too busy to start a helper (or a pool of one
+//! Work is handed out by claiming chunk indices from atomic words that also hold
+//! the segment's number, so the caller never depends on a helper: it claims chunks
+//! itself until none is left, then waits only for chunks that helpers have claimed
+//! and are running. Each thread of the team has a home range of the chunks, one
+//! word per range, and claims from its own range first, then from the others': a
+//! chunk's robots (their resident lanes, states and inputs) then stay in the cache
+//! of the core that advanced them last time, instead of moving between cores at
+//! every segment, which on a 2-core VM made a segment of 4096 unicycles as slow on
+//! two threads as on one. A pool too busy to start a helper (or a pool of one
 //! thread) makes the segment serial, never stuck.
 //!
 //! While they wait, helpers hold the pool's workers: a policy that runs parallel
@@ -72,8 +77,11 @@ unsafe impl Send for Published {}
 
 /// The team of one policy rollout.
 pub(crate) struct Team {
-    /// `segment << CHUNK_BITS | next unclaimed chunk`.
+    /// `segment << CHUNK_BITS`: the segment being handed out.
     claim: AtomicU64,
+    /// One word per home range ([`home_range`]), the caller's first:
+    /// `segment << CHUNK_BITS | next unclaimed chunk of the range`.
+    homes: Box<[AtomicU64]>,
     /// Chunks of the current segment that have finished.
     finished: AtomicUsize,
     published: Mutex<Published>,
@@ -96,6 +104,12 @@ fn unpack(word: u64) -> (u64, usize) {
     (word >> CHUNK_BITS, (word & MAX_CHUNKS as u64) as usize)
 }
 
+/// Home range `r` of `ranges` (one per thread of the team) of chunks `0..chunks`,
+/// as `(start, end)`: the ranges cover every chunk once, in order.
+fn home_range(r: usize, ranges: usize, chunks: usize) -> (usize, usize) {
+    (r * chunks / ranges, (r + 1) * chunks / ranges)
+}
+
 /// Counts a claimed chunk as finished when dropped, even while unwinding.
 struct Finish<'a>(&'a AtomicUsize);
 
@@ -111,6 +125,7 @@ impl Team {
     pub(crate) fn new(helpers: usize) -> Self {
         Self {
             claim: AtomicU64::new(pack(0, 0)),
+            homes: (0..=helpers).map(|_| AtomicU64::new(pack(0, 0))).collect(),
             finished: AtomicUsize::new(0),
             published: Mutex::new(Published {
                 segment: 0,
@@ -153,8 +168,13 @@ impl Team {
             published.chunks = chunks;
             published.job = Some(job_ptr);
             self.finished.store(0, Ordering::Relaxed);
-            // Release: a helper that sees the new segment sees the job and the data
-            // the caller wrote before.
+            let ranges = self.homes.len();
+            for (r, home) in self.homes.iter().enumerate() {
+                let (start, _) = home_range(r, ranges, chunks);
+                home.store(pack(published.segment, start), Ordering::Relaxed);
+            }
+            // Release: a helper that sees the new segment sees the job, the home
+            // words and the data the caller wrote before.
             self.claim
                 .store(pack(published.segment, 0), Ordering::Release);
             published.segment
@@ -163,10 +183,11 @@ impl Team {
         // segment and stays, or this sees it gone and spawns another.
         fence(Ordering::SeqCst);
         while self.active.load(Ordering::Relaxed) < self.wanted {
-            self.active.fetch_add(1, Ordering::Relaxed);
-            scope.spawn(move |_| self.help(segment.wrapping_sub(1) & SEGMENT_MASK));
+            // Helpers that left and came back may share a home: only affinity.
+            let home = 1 + self.active.fetch_add(1, Ordering::Relaxed) % self.wanted;
+            scope.spawn(move |_| self.help(home, segment.wrapping_sub(1) & SEGMENT_MASK));
         }
-        self.work(segment, chunks, job_ptr);
+        self.work(0, segment, chunks, job_ptr);
         let mut spins = 0;
         // Acquire: every chunk's writes are visible once it counts as finished.
         while self.finished.load(Ordering::Acquire) < chunks {
@@ -179,15 +200,26 @@ impl Team {
         }
     }
 
-    /// Claim and run chunks of `segment` until none is left.
-    fn work(&self, segment: u64, chunks: usize, job: NonNull<Job<'static>>) {
-        let mut word = self.claim.load(Ordering::Acquire);
+    /// Claim and run chunks of `segment` until none is left: those of home range
+    /// `home` first, then those of the next ranges in turn.
+    fn work(&self, home: usize, segment: u64, chunks: usize, job: NonNull<Job<'static>>) {
+        let ranges = self.homes.len();
+        for r in (0..ranges).map(|i| (home + i) % ranges) {
+            let (_, end) = home_range(r, ranges, chunks);
+            self.work_range(&self.homes[r], end, segment, job);
+        }
+    }
+
+    /// Claim and run chunks of `segment` from the home word `claim` until it
+    /// reaches `end` (or a newer segment).
+    fn work_range(&self, claim: &AtomicU64, end: usize, segment: u64, job: NonNull<Job<'static>>) {
+        let mut word = claim.load(Ordering::Acquire);
         loop {
             let (s, next) = unpack(word);
-            if s != segment || next >= chunks {
+            if s != segment || next >= end {
                 return;
             }
-            match self.claim.compare_exchange_weak(
+            match claim.compare_exchange_weak(
                 word,
                 pack(segment, next + 1),
                 Ordering::Acquire,
@@ -209,16 +241,16 @@ impl Team {
                         }
                     }
                     drop(_finish);
-                    word = self.claim.load(Ordering::Acquire);
+                    word = claim.load(Ordering::Acquire);
                 }
                 Err(current) => word = current,
             }
         }
     }
 
-    /// A helper's life: serve each new segment after `seen`, leave when the team
-    /// stops or no segment came for [`SPIN`].
-    fn help(&self, mut seen: u64) {
+    /// A helper's life: serve each new segment after `seen` from home range `home`
+    /// on, leave when the team stops or no segment came for [`SPIN`].
+    fn help(&self, home: usize, mut seen: u64) {
         let mut idle_since = Instant::now();
         let mut spins = 0;
         loop {
@@ -234,7 +266,7 @@ impl Team {
                         .zip(published.job)
                 };
                 if let Some((chunks, job)) = current {
-                    self.work(segment, chunks, job);
+                    self.work(home, segment, chunks, job);
                 }
                 seen = segment;
                 idle_since = Instant::now();
@@ -309,6 +341,23 @@ mod tests {
                 team.stop();
             });
         });
+    }
+
+    /// The home ranges of a team's threads cover every chunk once, in order.
+    #[test]
+    fn home_ranges_cover_every_chunk_once() {
+        for ranges in 1..6 {
+            for chunks in 0..40 {
+                let mut next = 0;
+                for r in 0..ranges {
+                    let (start, end) = home_range(r, ranges, chunks);
+                    assert_eq!(start, next, "{ranges} ranges of {chunks} chunks");
+                    assert!(end >= start && end - start <= chunks.div_ceil(ranges));
+                    next = end;
+                }
+                assert_eq!(next, chunks, "{ranges} ranges of {chunks} chunks");
+            }
+        }
     }
 
     /// A helper that starts or looks again after a segment ended (while the
