@@ -1,17 +1,20 @@
 """The cost of a user's Python code inside a rollout, per step, for N = 4096 robots.
 
 A closed loop through a Python controller ``controller(t, states) -> inputs`` pays,
-per controller call, the callable itself plus the library's hand-over: a read-only
-(N, nx) copy of the states, the conversion and check of the (N, nu) result, the GIL,
-and the segment of integration between calls. This script measures
+per controller call, the callable itself plus the library's hand-over: the GIL, the
+read-only (N, nx) states array (written in place by the integration threads, copied
+only when the controller kept the previous one), the check of the (N, nu) result
+(read in place when it is a fresh float64 array, as a NumPy expression returns;
+copied when it is shared, a view or of another dtype), and the segment of
+integration between calls. This script measures
 
 - **callback**: ``rollout_closed_loop(Unicycle(), law, ...)`` with a NumPy PD law
   called every step, the time inside the law (timed from within), and the rest:
   the overhead per step beyond the law's own time, minus the integration itself
   (the open-loop rollout of the same size, measured alongside);
 - **hand-over alone**: the same loop through a controller that returns a prepared
-  array (no NumPy work, so no cache traffic of its own), minus the open loop: the
-  library's own cost per call;
+  array (no NumPy work, so no cache traffic of its own; an array the caller keeps,
+  so it is copied), minus the open loop: the library's own cost per call;
 - **built-in**: the same loop with the library's ``HandTracker`` run in Rust (no
   Python per step), for comparison;
 - **user model**: ``rollout`` of a ``diffdrive.Model`` (the unicycle written in
