@@ -230,8 +230,10 @@ const NOT_OBJECT_TYPES: &[&str] = &[
     "Real",
     // User code called on the caller's thread only (a Python callable must not move
     // across threads without the GIL), so deliberately not `Send`: the policy and
-    // runtime-size model traits, and the input source that borrows a policy.
+    // runtime-size model traits, the buffers a policy lends, and the input source
+    // that borrows a policy.
     "Policy",
+    "Exchange",
     "BatchDynamics",
     "Inputs",
 ];
