@@ -357,12 +357,14 @@ where
     let rows = if plan.controls_shared_steps { 1 } else { tile };
     let mut scratch = [[0.0; NU]; TILE];
     for l in 0..R::LANES {
-        let robot = gather.robot(l);
+        // Looked up once per lane: inside the loop below the lookup's check stayed
+        // (a loop of its own per row), a tenth of a one-state model's exact step.
+        let (robot, model) = (gather.robot(l), gather.model(l));
         let at = plan.control_offset(robot, k0, NU);
         let values = plan.controls.rows(at, rows, &mut scratch);
         for (kk, row) in values.iter().enumerate() {
             let input = Input::<NU>::from(*row);
-            if let Err(e) = gather.model(l).check_input(&input) {
+            if let Err(e) = model.check_input(&input) {
                 return Err(super::inadmissible(plan, robot, k0 + kk, e));
             }
         }
