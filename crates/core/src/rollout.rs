@@ -441,21 +441,20 @@ impl<'a> Values<'a> {
         self.len
     }
 
-    /// `count` rows of `N` values starting at value `at`: the values themselves for a
-    /// slice, a copy in `scratch` (at least `count` rows) for shared memory.
+    /// Call `f(r, row)` for each of the `count` rows of `N` values starting at value
+    /// `at`, in order: each row read from the slice, or from shared memory through
+    /// relaxed atomic loads, straight into `f`'s argument (no copy of the rows in
+    /// between).
     ///
     /// # Panics
     /// If the rows reach beyond the values (the rollout's shape checks rule it out).
     #[inline(always)]
-    fn rows<'s, const N: usize>(
+    fn for_each_row<const N: usize>(
         &self,
         at: usize,
         count: usize,
-        scratch: &'s mut [[f64; N]],
-    ) -> &'s [[f64; N]]
-    where
-        'a: 's,
-    {
+        mut f: impl FnMut(usize, [f64; N]),
+    ) {
         let n = count * N;
         assert!(
             at <= self.len && n <= self.len - at,
@@ -463,14 +462,25 @@ impl<'a> Values<'a> {
             self.len
         );
         if self.shared {
-            let rows = &mut scratch[..count];
-            self.copy_rows(at, rows);
-            rows
+            for r in 0..count {
+                let row = std::array::from_fn(|j| {
+                    // SAFETY: `at + r·N + j < at + n <= len`; as in `copy_rows`, the
+                    // memory is valid, 8-byte aligned and written by others (if at
+                    // all) only through aligned 8-byte stores.
+                    let bits = unsafe {
+                        (*self.ptr.add(at + r * N + j).cast::<AtomicU64>()).load(Ordering::Relaxed)
+                    };
+                    f64::from_bits(bits)
+                });
+                f(r, row);
+            }
         } else {
             // SAFETY: `ptr .. ptr + len` is the slice `slice` was built from, alive and
-            // unmodified for the borrow `'a`, which outlives `'s`; `at + n <= len`.
+            // unmodified for the borrow `'a`; `at + n <= len`.
             let values = unsafe { std::slice::from_raw_parts(self.ptr.add(at), n) };
-            values.as_chunks::<N>().0
+            for (r, row) in values.as_chunks::<N>().0.iter().enumerate() {
+                f(r, *row);
+            }
         }
     }
 

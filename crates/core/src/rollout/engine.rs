@@ -342,6 +342,10 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
 
 /// Read the controls of steps `k0 .. k0 + tile` of every lane into `u_tile`, each row
 /// checked admissible for its lane's model.
+///
+/// Each row goes from memory (an atomic load per value for shared memory) straight
+/// into its lanes: copying a lane's rows out first and then into the lanes (a
+/// scatter per step) took over half of a one-state model's exact step.
 #[inline(always)]
 fn load_controls<M, R, const NX: usize, const NU: usize>(
     plan: &Plan<'_>,
@@ -355,23 +359,31 @@ where
     R: Real,
 {
     let rows = if plan.controls_shared_steps { 1 } else { tile };
-    let mut scratch = [[0.0; NU]; TILE];
     for l in 0..R::LANES {
-        // Looked up once per lane: inside the loop below the lookup's check stayed
-        // (a loop of its own per row), a tenth of a one-state model's exact step.
+        // Looked up once per lane: inside the row loop the lookup's check stayed
+        // (a loop of its own per row).
         let (robot, model) = (gather.robot(l), gather.model(l));
         let at = plan.control_offset(robot, k0, NU);
-        let values = plan.controls.rows(at, rows, &mut scratch);
-        for (kk, row) in values.iter().enumerate() {
-            let input = Input::<NU>::from(*row);
-            if let Err(e) = model.check_input(&input) {
-                return Err(super::inadmissible(plan, robot, k0 + kk, e));
+        let mut bad = None;
+        plan.controls.for_each_row::<NU>(at, rows, |kk, row| {
+            if bad.is_none()
+                && let Err(e) = model.check_input(&Input::<NU>::from(row))
+            {
+                bad = Some((kk, e));
             }
-        }
-        for kk in 0..tile {
-            let row = &values[if rows == 1 { 0 } else { kk }];
             for j in 0..NU {
                 u_tile[kk][j].set_lane(l, row[j]);
+            }
+        });
+        if let Some((kk, e)) = bad {
+            return Err(super::inadmissible(plan, robot, k0 + kk, e));
+        }
+        if rows == 1 {
+            for kk in 1..tile {
+                for j in 0..NU {
+                    let v = u_tile[0][j].lane(l);
+                    u_tile[kk][j].set_lane(l, v);
+                }
             }
         }
     }
