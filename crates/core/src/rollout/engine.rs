@@ -378,13 +378,12 @@ where
         if let Some((kk, e)) = bad {
             return Err(super::inadmissible(plan, robot, k0 + kk, e));
         }
-        if rows == 1 {
-            for kk in 1..tile {
-                for j in 0..NU {
-                    let v = u_tile[0][j].lane(l);
-                    u_tile[kk][j].set_lane(l, v);
-                }
-            }
+    }
+    if rows == 1 {
+        // Inputs held for every step: the tile's first row, whole lanes at a time.
+        let first = u_tile[0];
+        for u in &mut u_tile[1..tile] {
+            *u = first;
         }
     }
     Ok(())
