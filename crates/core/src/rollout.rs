@@ -463,16 +463,11 @@ impl<'a> Values<'a> {
         );
         if self.shared {
             for r in 0..count {
-                let row = std::array::from_fn(|j| {
-                    // SAFETY: `at + r·N + j < at + n <= len`; as in `copy_rows`, the
-                    // memory is valid, 8-byte aligned and written by others (if at
-                    // all) only through aligned 8-byte stores.
-                    let bits = unsafe {
-                        (*self.ptr.add(at + r * N + j).cast::<AtomicU64>()).load(Ordering::Relaxed)
-                    };
-                    f64::from_bits(bits)
-                });
-                f(r, row);
+                // SAFETY: `at + r·N + j < at + n <= len`.
+                f(
+                    r,
+                    std::array::from_fn(|j| unsafe { self.load_shared(at + r * N + j) }),
+                );
             }
         } else {
             // SAFETY: `ptr .. ptr + len` is the slice `slice` was built from, alive and
@@ -508,19 +503,28 @@ impl<'a> Values<'a> {
         );
         if self.shared {
             for (i, v) in out.iter_mut().enumerate() {
-                // SAFETY: `at + i < len`, and `shared`'s contract makes
-                // `ptr .. ptr + len` valid, 8-byte aligned memory for the borrow,
-                // written by others (if at all) only through aligned 8-byte stores,
-                // so an atomic load of each element is sound.
-                let bits =
-                    unsafe { (*self.ptr.add(at + i).cast::<AtomicU64>()).load(Ordering::Relaxed) };
-                *v = f64::from_bits(bits);
+                // SAFETY: `at + i < at + n <= len`.
+                *v = unsafe { self.load_shared(at + i) };
             }
         } else {
             // SAFETY: `ptr .. ptr + len` is the slice `slice` was built from, alive and
             // unmodified for the borrow `'a`; `at + n <= len`.
             out.copy_from_slice(unsafe { std::slice::from_raw_parts(self.ptr.add(at), n) });
         }
+    }
+
+    /// Value `i` of shared memory, by a relaxed atomic load.
+    ///
+    /// # Safety
+    /// `i < len`, and the values are shared (`shared`'s contract makes
+    /// `ptr .. ptr + len` valid, 8-byte aligned memory for the borrow, written by
+    /// others, if at all, only through aligned 8-byte stores, so an atomic load of
+    /// each element is sound).
+    #[inline(always)]
+    unsafe fn load_shared(&self, i: usize) -> f64 {
+        debug_assert!(self.shared && i < self.len);
+        // SAFETY: the caller's contract.
+        f64::from_bits(unsafe { (*self.ptr.add(i).cast::<AtomicU64>()).load(Ordering::Relaxed) })
     }
 }
 

@@ -16,6 +16,25 @@ use crate::convert::{float_array, ready_float_array, shape_str};
 use crate::error::CoreError;
 use crate::integrate::{jacobian_arrays, rows_of};
 
+/// A new read-only `(rows, cols)` float64 array and its data, the elements not
+/// yet written.
+///
+/// # Safety
+/// The caller writes every element through the returned pointer before any
+/// Python code can read the array.
+unsafe fn frozen_uninit<'py>(
+    py: Python<'py>,
+    rows: usize,
+    cols: usize,
+) -> (Bound<'py, PyArray2<f64>>, *mut f64) {
+    // SAFETY: the caller's contract.
+    let array = unsafe { PyArray2::<f64>::new(py, [rows, cols], false) };
+    let data = array.data();
+    // Cleared through the C struct's flags: no Python attribute lookups per call.
+    drop(array.readwrite().make_nonwriteable());
+    (array, data)
+}
+
 /// A read-only `(rows, cols)` float64 array holding a copy of `values`.
 fn frozen_array<'py>(
     py: Python<'py>,
@@ -23,13 +42,16 @@ fn frozen_array<'py>(
     rows: usize,
     cols: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
-    // SAFETY: every element of the new (uninitialised) array is written below,
-    // before anything can read it.
-    let array = unsafe { PyArray2::<f64>::new(py, [rows, cols], false) };
-    let mut writer = array.readwrite();
-    writer.as_slice_mut()?.copy_from_slice(values);
-    // Cleared through the C struct's flags: no Python attribute lookups per call.
-    drop(writer.make_nonwriteable());
+    assert_eq!(
+        values.len(),
+        rows * cols,
+        "a ({rows}, {cols}) array's values"
+    );
+    // SAFETY: every element is written just below, before Python can see the array.
+    let (array, data) = unsafe { frozen_uninit(py, rows, cols) };
+    // SAFETY: `data` holds `rows · cols` elements of a new allocation, distinct
+    // from `values`, which holds as many.
+    unsafe { std::ptr::copy_nonoverlapping(values.as_ptr(), data, values.len()) };
     Ok(array.into_any())
 }
 
@@ -55,12 +77,7 @@ fn take_result(
         }
     };
     let shape = array.shape().to_vec();
-    let fits = match shape.as_slice() {
-        [r, c] => *r == rows && *c == cols,
-        [c] => rows == 1 && *c == cols,
-        _ => false,
-    };
-    if !fits {
+    if !result_fits(&shape, rows, cols) {
         return Err(PyValueError::new_err(format!(
             "{} has shape {}, expected ({rows}, {cols})",
             what(),
@@ -478,10 +495,7 @@ impl Lent {
     fn states_array(py: Python<'_>, rows: usize, cols: usize) -> (Py<PyArray2<f64>>, *mut f64) {
         // SAFETY: the new array's elements are written (by the rollout, or the
         // copy in `renew_states`) before the controller can read them.
-        let array = unsafe { PyArray2::<f64>::new(py, [rows, cols], false) };
-        let data = array.data();
-        // Cleared through the C struct's flags: no Python attribute lookups.
-        drop(array.readwrite().make_nonwriteable());
+        let (array, data) = unsafe { frozen_uninit(py, rows, cols) };
         (array.unbind(), data)
     }
 
@@ -508,7 +522,7 @@ impl Lent {
         if let Some(array) = ready_float_array(&result, true) {
             // `array` is a second reference to the result, gone before the check.
             let (object, data) = (array.as_array_ptr(), array.data() as *const f64);
-            let fits = lendable_shape(array.shape(), self.rows, cols);
+            let fits = result_fits(array.shape(), self.rows, cols);
             drop(array);
             if fits && owned_alone(object) {
                 self.result = Some((result.unbind(), data));
@@ -519,9 +533,9 @@ impl Lent {
     }
 }
 
-/// Whether `shape` is a controller's result shape `(rows, cols)` (or `(cols,)` for
+/// Whether `shape` is a callable's result shape `(rows, cols)` (or `(cols,)` for
 /// one robot).
-fn lendable_shape(shape: &[usize], rows: usize, cols: usize) -> bool {
+fn result_fits(shape: &[usize], rows: usize, cols: usize) -> bool {
     match shape {
         [r, c] => *r == rows && *c == cols,
         [c] => rows == 1 && *c == cols,
