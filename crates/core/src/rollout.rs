@@ -441,40 +441,43 @@ impl<'a> Values<'a> {
         self.len
     }
 
-    /// Call `f(r, row)` for each of the `count` rows of `N` values starting at value
-    /// `at`, in order: each row read from the slice, or from shared memory through
-    /// relaxed atomic loads, straight into `f`'s argument (no copy of the rows in
-    /// between).
+    /// Rows `0 .. count` of `N` values of every lane into `out`, lane `l`'s rows
+    /// starting at value `at[l]`: row `r` of all lanes is read (one value per lane,
+    /// from the slice or by relaxed atomic loads from shared memory) and built in
+    /// registers, then stored whole, so no lane of `out` is written on its own.
     ///
     /// # Panics
-    /// If the rows reach beyond the values (the rollout's shape checks rule it out).
+    /// If a lane's rows reach beyond the values (the rollout's shape checks rule
+    /// it out), or `count` exceeds `out`.
     #[inline(always)]
-    fn for_each_row<const N: usize>(
+    fn lanes_of_rows<R: Real, const N: usize, const ROWS: usize>(
         &self,
-        at: usize,
+        at: &[usize; crate::lanes::MAX_LANES],
         count: usize,
-        mut f: impl FnMut(usize, [f64; N]),
+        out: &mut [[R; N]; ROWS],
     ) {
         let n = count * N;
-        assert!(
-            at <= self.len && n <= self.len - at,
-            "read of {n} values at {at} beyond {}",
-            self.len
-        );
+        for &start in &at[..R::LANES] {
+            assert!(
+                start <= self.len && n <= self.len - start,
+                "read of {n} values at {start} beyond {}",
+                self.len
+            );
+        }
         if self.shared {
-            for r in 0..count {
-                // SAFETY: `at + r·N + j < at + n <= len`.
-                f(
-                    r,
-                    std::array::from_fn(|j| unsafe { self.load_shared(at + r * N + j) }),
-                );
+            for (r, row) in out[..count].iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    // SAFETY: `at[l] + r·N + j < at[l] + n <= len` for every lane.
+                    *v = R::from_fn(|l| unsafe { self.load_shared(at[l] + r * N + j) });
+                }
             }
         } else {
-            // SAFETY: `ptr .. ptr + len` is the slice `slice` was built from, alive and
-            // unmodified for the borrow `'a`; `at + n <= len`.
-            let values = unsafe { std::slice::from_raw_parts(self.ptr.add(at), n) };
-            for (r, row) in values.as_chunks::<N>().0.iter().enumerate() {
-                f(r, *row);
+            for (r, row) in out[..count].iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    // SAFETY: as above, and `ptr .. ptr + len` is the slice `slice`
+                    // was built from, alive and unmodified for the borrow `'a`.
+                    *v = R::from_fn(|l| unsafe { *self.ptr.add(at[l] + r * N + j) });
+                }
             }
         }
     }

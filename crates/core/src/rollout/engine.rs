@@ -343,9 +343,12 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
 /// Read the controls of steps `k0 .. k0 + tile` of every lane into `u_tile`, each row
 /// checked admissible for its lane's model.
 ///
-/// Each row goes from memory (an atomic load per value for shared memory) straight
-/// into its lanes: copying a lane's rows out first and then into the lanes (a
-/// scatter per step) took over half of a one-state model's exact step.
+/// The rows of all lanes are read a step at a time and each step's values built
+/// into lanes in registers ([`Values::lanes_of_rows`](super::Values)): writing
+/// them into the tile lane by lane (a store per value) bound a one-state model's
+/// exact step. The admissibility checks then read the tile, lane by lane; for a
+/// model that checks nothing (the default [`Dynamics::check_input`]) that pass
+/// compiles to nothing.
 #[inline(always)]
 fn load_controls<M, R, const NX: usize, const NU: usize>(
     plan: &Plan<'_>,
@@ -359,24 +362,18 @@ where
     R: Real,
 {
     let rows = if plan.controls_shared_steps { 1 } else { tile };
+    let mut at = [0usize; MAX_LANES];
     for l in 0..R::LANES {
-        // Looked up once per lane: inside the row loop the lookup's check stayed
-        // (a loop of its own per row).
-        let (robot, model) = (gather.robot(l), gather.model(l));
-        let at = plan.control_offset(robot, k0, NU);
-        let mut bad = None;
-        plan.controls.for_each_row::<NU>(at, rows, |kk, row| {
-            if bad.is_none()
-                && let Err(e) = model.check_input(&Input::<NU>::from(row))
-            {
-                bad = Some((kk, e));
+        at[l] = plan.control_offset(gather.robot(l), k0, NU);
+    }
+    plan.controls.lanes_of_rows(&at, rows, u_tile);
+    for l in 0..R::LANES {
+        let model = gather.model(l);
+        for kk in 0..rows {
+            let row: [f64; NU] = std::array::from_fn(|j| u_tile[kk][j].lane(l));
+            if let Err(e) = model.check_input(&Input::<NU>::from(row)) {
+                return Err(super::inadmissible(plan, gather.robot(l), k0 + kk, e));
             }
-            for j in 0..NU {
-                u_tile[kk][j].set_lane(l, row[j]);
-            }
-        });
-        if let Some((kk, e)) = bad {
-            return Err(super::inadmissible(plan, robot, k0 + kk, e));
         }
     }
     if rows == 1 {
