@@ -305,6 +305,16 @@ fn workloads() -> Vec<Workload> {
             0.01,
             x0_origin.clone(),
         ),
+        open::<_, _, 3, 1>(
+            "uav-emulator",
+            Rk4,
+            vec![emulator.clone()],
+            0.01,
+            (
+                initial(3, |n, j| [0.001, -0.002, 0.0005][j] * n),
+                controls(1, |n, t, _| 12.0 * (0.01 * t + 0.001 * n).sin()),
+            ),
+        ),
         closed::<_, _, _, 3, 2>(
             "uav-orbit",
             Rk4,

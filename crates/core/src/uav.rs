@@ -16,7 +16,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use crate::error::{Error, Result, check};
 use crate::integrate::{Controller, Dynamics, ExactStep, Input, State};
 use crate::kinematics::{Unicycle, WheelGeometry};
-use crate::lanes::{Gather, MAX_LANES, Real, SinCos, per_lane};
+use crate::lanes::{Gather, MAX_LANES, Real, SinCos};
 use crate::motor::DcMotor;
 
 /// Largest table [`SpeedMap::from_gains`] builds (10⁶ samples, 16 MB).
@@ -659,14 +659,15 @@ fn emulated_velocity<'a, R: Real>(
     (linear, R::from_fn(|l| angular[l]))
 }
 
-/// Largest speed map looked up in lane form: [`interpolate_lanes`] compares every
+/// Largest speed map looked up in lane form: [`round_trip_lanes`] compares every
 /// sample, a binary search per lane (the other path) wins on larger maps (up to
 /// 10⁶ samples from [`SpeedMap::from_gains`]).
 const LANE_LOOKUP_SAMPLES: usize = 64;
 
 /// [`UavEmulator::command`]'s `(v, ω)` for every lane of one emulator, in lane
-/// arithmetic: the same operations in the same order (so the same bits), with the
-/// speed map's four interpolations done by [`interpolate_lanes`].
+/// arithmetic: the same operations in the same order (so the same bits), with each
+/// wheel's way through the speed map (duty of the wanted speed, then the speed of
+/// that duty) done by [`round_trip_lanes`], one search of the map per wheel.
 #[inline(always)]
 fn shared_emulated_velocity<R: Real>(e: &UavEmulator, turn_rate: R) -> (R, R) {
     let limit = e.max_turn_rate();
@@ -679,11 +680,9 @@ fn shared_emulated_velocity<R: Real>(e: &UavEmulator, turn_rate: R) -> (R, R) {
     let bw = clipped * half_track;
     let v = R::splat(e.speed());
     let map = &e.drive.speed_map;
-    let right = interpolate_lanes(&map.speed, &map.duty, (v + bw) / radius);
-    let left = interpolate_lanes(&map.speed, &map.duty, (v - bw) / radius);
-    // UavDrive::body_velocity: SpeedMap::speed, WheelGeometry::body_velocity.
-    let right = interpolate_lanes(&map.duty, &map.speed, right);
-    let left = interpolate_lanes(&map.duty, &map.speed, left);
+    // Then UavDrive::body_velocity: SpeedMap::speed, WheelGeometry::body_velocity.
+    let right = round_trip_lanes(map, (v + bw) / radius);
+    let left = round_trip_lanes(map, (v - bw) / radius);
     let half_r = R::splat(0.5 * radius);
     (
         half_r * (right + left),
@@ -691,39 +690,112 @@ fn shared_emulated_velocity<R: Real>(e: &UavEmulator, turn_rate: R) -> (R, R) {
     )
 }
 
-/// [`interpolate`]'s value lane-wise, `xs` strictly increasing: the segment of each
-/// lane by counting the samples at or below it (a compare per sample, in lanes),
-/// the segment's ends read lane by lane, then the same arithmetic and clamps.
+/// The segment `[x0, x1] → [y0, y1]` of a table that [`interpolate`] uses at `x`,
+/// lane-wise.
+#[derive(Clone, Copy)]
+struct Segment<R> {
+    x0: R,
+    x1: R,
+    y0: R,
+    y1: R,
+}
+
+/// [`interpolate`]'s segment of each lane, `xs` strictly increasing: the one from
+/// sample `i − 1` to `i`, `i` the number of samples at or below `x` clamped to
+/// `1 ..= last`, i.e. starting at the last interior sample at or below `x` (`xs[0]`
+/// if none). Found by comparing `x` with every interior sample in order and
+/// carrying the segment's ends along with lane selects: no lane leaves its
+/// register (reading each lane's segment from the tables by index took longer than
+/// the compares). Lanes outside the samples or NaN get an end segment, which
+/// [`evaluate_lanes`] replaces.
 #[inline(always)]
-fn interpolate_lanes<R: Real>(xs: &[f64], ys: &[f64], x: R) -> R {
-    let last = xs.len() - 1;
-    let (zero, one) = (R::splat(0.0), R::splat(1.0));
-    let mut below = zero;
-    for &sample in xs {
-        below += R::select(R::splat(sample).le(x), one, zero);
+fn segment_lanes<R: Real>(xs: &[f64], ys: &[f64], x: R) -> Segment<R> {
+    let (mut x0, mut x1) = (R::splat(xs[0]), R::splat(xs[1]));
+    let (mut y0, mut y1) = (R::splat(ys[0]), R::splat(ys[1]));
+    for (xw, yw) in xs[1..].windows(2).zip(ys[1..].windows(2)) {
+        let at_or_below = R::splat(xw[0]).le(x);
+        x0 = R::select(at_or_below, R::splat(xw[0]), x0);
+        x1 = R::select(at_or_below, R::splat(xw[1]), x1);
+        y0 = R::select(at_or_below, R::splat(yw[0]), y0);
+        y1 = R::select(at_or_below, R::splat(yw[1]), y1);
     }
-    // Interior lanes have 1 ≤ below ≤ last; the others are replaced below.
-    let [x0, x1, y0, y1] = per_lane::<R, 4>(|l| {
-        let i = (below.lane(l) as usize).clamp(1, last);
-        [xs[i - 1], xs[i], ys[i - 1], ys[i]]
-    });
+    Segment { x0, x1, y0, y1 }
+}
+
+/// [`interpolate`]'s value on segment `s` at `x` lane-wise (the same arithmetic and
+/// clamps, so the same bits), then `replace` (a value the caller knows better, e.g.
+/// at a sample hit exactly), then the table's end values `(xs₀, ys₀)`,
+/// `(xsₙ, ysₙ)` beyond its ends and NaN for NaN.
+#[inline(always)]
+fn evaluate_lanes<R: Real>(
+    s: &Segment<R>,
+    x: R,
+    ends: [(f64, f64); 2],
+    replace: impl FnOnce(R) -> R,
+) -> R {
+    let Segment { x0, x1, y0, y1 } = *s;
     let half = |v: R| v * 0.5;
-    let t = R::select(
-        (x1 - x0).is_finite(),
-        (x - x0) / (x1 - x0),
-        (half(x) - half(x0)) / (half(x1) - half(x0)),
-    );
+    // One division: the plain or the halved differences, as `interpolate` picks.
+    let plain = (x1 - x0).is_finite();
+    let t = R::select(plain, x - x0, half(x) - half(x0))
+        / R::select(plain, x1 - x0, half(x1) - half(x0));
     let y = R::select(
         (y1 - y0).is_finite(),
         y0 + (y1 - y0) * t,
-        (one - t) * y0 + t * y1,
+        (R::splat(1.0) - t) * y0 + t * y1,
     );
     let (lo, hi) = (y0.min(y1), y0.max(y1));
     let y = R::select(y.lt(lo), lo, y);
     let y = R::select(y.gt(hi), hi, y);
-    let y = R::select(x.ge(R::splat(xs[last])), R::splat(ys[last]), y);
-    let y = R::select(x.le(R::splat(xs[0])), R::splat(ys[0]), y);
+    let y = replace(y);
+    let [(first_x, first_y), (last_x, last_y)] = ends;
+    let y = R::select(x.ge(R::splat(last_x)), R::splat(last_y), y);
+    let y = R::select(x.le(R::splat(first_x)), R::splat(first_y), y);
     R::select(x.le(x), y, R::splat(f64::NAN))
+}
+
+/// [`interpolate`]'s value lane-wise, `xs` strictly increasing (the same bits).
+#[cfg(test)]
+#[inline(always)]
+fn interpolate_lanes<R: Real>(xs: &[f64], ys: &[f64], x: R) -> R {
+    let last = xs.len() - 1;
+    let ends = [(xs[0], ys[0]), (xs[last], ys[last])];
+    evaluate_lanes(&segment_lanes(xs, ys, x), x, ends, |y| y)
+}
+
+/// `map.speed(map.duty(ω).duty)` lane-wise (the same bits), searching the map once.
+///
+/// The duty `d` of a speed inside the map lies on the segment `[d_j, d_{j+1}]` found
+/// for the speed, so [`SpeedMap::speed`] at `d` uses that segment back, unless `d`
+/// rounded to `d_{j+1}` itself: then it starts the next segment, whose value there
+/// is `ω_{j+1} + 0` (`t = 0` on finite or halved differences alike; `+ 0` turns
+/// `−0` into `+0` as the arithmetic does), or `d` is the last duty and the end
+/// value takes over. Speeds outside the map give an end duty exactly, whose speed
+/// is the end value.
+#[inline(always)]
+fn round_trip_lanes<R: Real>(map: &SpeedMap, speed: R) -> R {
+    let (speeds, duties) = (&map.speed, &map.duty);
+    let last = speeds.len() - 1;
+    let s = segment_lanes(speeds, duties, speed);
+    let duty = evaluate_lanes(
+        &s,
+        speed,
+        [(speeds[0], duties[0]), (speeds[last], duties[last])],
+        |d| d,
+    );
+    let back = Segment {
+        x0: s.y0,
+        x1: s.y1,
+        y0: s.x0,
+        y1: s.x1,
+    };
+    let at_next = duty.ge(s.y1) & duty.le(s.y1);
+    evaluate_lanes(
+        &back,
+        duty,
+        [(duties[0], speeds[0]), (duties[last], speeds[last])],
+        |w| R::select(at_next, s.x1 + 0.0, w),
+    )
 }
 
 /// The [`Params`](Dynamics::Params) of [`UavEmulator`]: the lanes' emulators and,
@@ -1067,6 +1139,87 @@ mod tests {
                 let same =
                     got.to_bits() == expected.to_bits() || (got.is_nan() && expected.is_nan());
                 assert!(same, "duty at {speed}: {got} vs {expected}");
+            }
+            let back = round_trip_lanes(map, Lanes::<8>(chunk.try_into().unwrap()));
+            for (l, &speed) in chunk.iter().enumerate() {
+                let (got, expected) = (back.0[l], map.speed(map.duty(speed).duty));
+                let same =
+                    got.to_bits() == expected.to_bits() || (got.is_nan() && expected.is_nan());
+                assert!(same, "speed of the duty at {speed}: {got} vs {expected}");
+            }
+        }
+        // The round trip where a speed's duty rounds onto the next sample's duty,
+        // on maps through −0, with gaps beyond f64::MAX and with cancellation.
+        let maps = [
+            SpeedMap::new(&[(-50.0, -3.0), (0.0, -0.0), (10.0, 0.1), (100.0, 7.0)]).unwrap(),
+            SpeedMap::new(&[(-100.0, -1e308), (0.0, 1e308), (100.0, 1.5e308)]).unwrap(),
+            SpeedMap::new(&[(-100.0, -30.0), (100.0, 30.0)]).unwrap(),
+            // ω₀ + (ω₁ − ω₀) falls short of ω₁ = 0.3: only the next segment gives it.
+            SpeedMap::new(&[(-100.0, -1e16), (0.0, 0.3), (100.0, 1.0)]).unwrap(),
+            map.clone(),
+        ];
+        for map in &maps {
+            let mut at: Vec<f64> = map
+                .speed
+                .iter()
+                .flat_map(|&s| {
+                    let mut near = vec![s];
+                    let (mut up, mut down) = (s, s);
+                    for _ in 0..6 {
+                        (up, down) = (up.next_up(), down.next_down());
+                        near.extend([up, down]);
+                    }
+                    near
+                })
+                .collect();
+            at.extend((0..64).map(|k| map.speed[0] + (k as f64 / 63.0) * map.speed[1]));
+            at.extend([0.0, -0.0, 1.0, -1.0, 1e300, -1e300, f64::NAN]);
+            while !at.len().is_multiple_of(8) {
+                at.push(0.5);
+            }
+            for chunk in at.chunks_exact(8) {
+                let back = round_trip_lanes(map, Lanes::<8>(chunk.try_into().unwrap()));
+                for (l, &speed) in chunk.iter().enumerate() {
+                    let (got, expected) = (back.0[l], map.speed(map.duty(speed).duty));
+                    let same =
+                        got.to_bits() == expected.to_bits() || (got.is_nan() && expected.is_nan());
+                    assert!(same, "round trip at {speed}: {got:e} vs {expected:e}");
+                }
+            }
+        }
+        // Two samples (no interior one), and samples spanning more than f64::MAX
+        // (the halved differences), against the scalar lookup.
+        let tables: [(&[f64], &[f64]); 3] = [
+            (&[-1.0, 2.0], &[5.0, -3.0]),
+            (&[-1e308, 0.0, 1e308], &[1e308, -1e308, 2.0]),
+            (&[-1.5e308, -1.0, 1.7e308], &[-1.0, 1.0, 0.5]),
+        ];
+        for (xs, ys) in tables {
+            let mut at: Vec<f64> = xs
+                .iter()
+                .flat_map(|&s| [s, s.next_up(), s.next_down()])
+                .collect();
+            at.extend([
+                f64::NAN,
+                f64::INFINITY,
+                -f64::INFINITY,
+                0.3,
+                -0.7,
+                1.9,
+                9e307,
+                -9e307,
+            ]);
+            while !at.len().is_multiple_of(8) {
+                at.push(0.0);
+            }
+            for chunk in at.chunks_exact(8) {
+                let got = interpolate_lanes(xs, ys, Lanes::<8>(chunk.try_into().unwrap()));
+                for (l, &x) in chunk.iter().enumerate() {
+                    let expected = interpolate(xs, ys, x).0;
+                    let same = got.0[l].to_bits() == expected.to_bits()
+                        || (got.0[l].is_nan() && expected.is_nan());
+                    assert!(same, "{xs:?} at {x}: {} vs {expected}", got.0[l]);
+                }
             }
         }
     }
