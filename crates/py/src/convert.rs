@@ -872,6 +872,20 @@ pub fn install<T: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() ->
     }
 }
 
+/// An uninitialised C-contiguous float64 array from `numpy.empty` (a failed
+/// allocation is NumPy's `MemoryError`), for a rollout's output: every rollout
+/// writes each of its values before returning it (tested for every model, closed
+/// loop, policy and user model), and drops it on an error, so none of its former
+/// contents is ever seen. Unlike `numpy.zeros` it costs nothing: `calloc` clears
+/// memory it reuses from the heap (NumPy's sizes up to glibc's 32 MiB mmap
+/// threshold), one core writing the whole output before the rollout does.
+pub fn empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let dims = PyTuple::new(py, shape)?;
+    Ok(numpy(py)?
+        .call_method1(intern!(py, "empty"), (dims,))?
+        .cast_into::<PyArrayDyn<f64>>()?)
+}
+
 /// A zero-filled C-contiguous float64 array from `numpy.zeros`, so that a failed
 /// allocation is NumPy's `MemoryError` (rust-numpy's constructor would panic). NumPy
 /// takes zeroed memory from `calloc`: its pages are first touched by whoever fills

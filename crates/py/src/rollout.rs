@@ -25,7 +25,7 @@ use diffdrive_core::hand_point::{CircleReference, FigureEightReference, HandTrac
 use diffdrive_core::kinematics::Unicycle;
 
 use crate::cascade::PyWheelSpeedCascade;
-use crate::convert::{float_array, guarded, shape_str, unaliased, zeros};
+use crate::convert::{empty, float_array, guarded, shape_str, unaliased, zeros};
 use crate::dynamics::PyCoupledDrive;
 use crate::error::CoreError;
 use crate::hand_point::{PyHandTracker, Tracker};
@@ -358,7 +358,7 @@ fn output_array<'py>(
         Some(out) => checked_out(out, &shape),
         None => {
             diffdrive_core::rollout::check_output_fits(len).map_err(CoreError)?;
-            zeros(py, &shape)
+            empty(py, &shape)
         }
     }
 }

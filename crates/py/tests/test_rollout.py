@@ -292,3 +292,70 @@ def test_rollout_equals_repeated_single_steps(model: Any, nx: int, nu: int) -> N
                 x = model.step(x, u[i, k], dt, method=method)
             scale = max(1.0, float(np.max(np.abs(x))))
             assert np.max(np.abs(np.array(x) - out[i, -1])) <= 1e-12 * scale
+
+
+def _filled_and_fresh(run: Any, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """`run(out=...)` into a NaN-filled `out=` and `run()` into a fresh output."""
+    out = np.full(shape, np.nan)
+    run(out=out)
+    return out, run()
+
+
+def _writes_everything(run: Any, shape: tuple[int, ...]) -> None:
+    out, fresh = _filled_and_fresh(run, shape)
+    assert not np.isnan(out).any(), "values of out= left unwritten"
+    np.testing.assert_array_equal(fresh, out)
+
+
+@pytest.mark.parametrize("final_only", [False, True], ids=["A", "B"])
+@pytest.mark.parametrize(("model", "nx", "nu"), _rollable_models(), ids=lambda m: type(m).__name__)
+def test_every_rollout_writes_every_value_of_its_output(
+    model: Any, nx: int, nu: int, final_only: bool
+) -> None:
+    """A fresh output is allocated uninitialised (`numpy.empty`), so a rollout must
+    write each of its values: a NaN-filled `out=` comes back with none left and
+    equal to the fresh result, for a batch that pads its last lane block (13
+    robots) and ends mid-tile (37 steps), on one thread and two."""
+    rng = np.random.default_rng(3)
+    n, t, dt = 13, 37, 0.002
+    x0 = rng.uniform(-1, 1, (n, nx))
+    u = rng.uniform(-1, 1, (n, t, nu)) * (50.0 if nu == 2 and nx == 5 else 1.0)
+    shape = (n, nx) if final_only else (n, t + 1, nx)
+    for threads in (1, 2):
+        _writes_everything(
+            lambda **kw: diffdrive.rollout(model, x0, u, dt, final_only=final_only, threads=threads, **kw),
+            shape,
+        )
+
+
+@pytest.mark.parametrize("final_only", [False, True], ids=["A", "B"])
+def test_closed_loops_and_user_models_write_every_value_of_their_output(final_only: bool) -> None:
+    """As above for a built-in controller, a Python controller (every step and
+    every 3 steps), a user `Model` open and closed loop."""
+    n, t, dt = 13, 37, 0.01
+    x0 = np.random.default_rng(4).uniform(-1, 1, (n, 3))
+    u = np.random.default_rng(5).uniform(-1, 1, (n, t, 2))
+    shape = (n, 3) if final_only else (n, t + 1, 3)
+
+    def law(time: float, x: np.ndarray) -> np.ndarray:
+        return np.stack([0.5 - 0.1 * x[:, 0], -x[:, 2] + 0.1 * time], axis=1)
+
+    def f(x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return np.stack([v[:, 0] * np.cos(x[:, 2]), v[:, 0] * np.sin(x[:, 2]), v[:, 1]], axis=1)
+
+    user = diffdrive.Model(f, 3, 2)
+    runs = [
+        lambda **kw: diffdrive.rollout_closed_loop(
+            diffdrive.Unicycle(), _w3_tracker(n), x0, t, dt, final_only=final_only, **kw
+        ),
+        lambda **kw: diffdrive.rollout_closed_loop(
+            diffdrive.Unicycle(), law, x0, t, dt, final_only=final_only, **kw
+        ),
+        lambda **kw: diffdrive.rollout_closed_loop(
+            diffdrive.Unicycle(), law, x0, t, dt, final_only=final_only, control_period=3, **kw
+        ),
+        lambda **kw: diffdrive.rollout(user, x0, u, dt, final_only=final_only, **kw),
+        lambda **kw: diffdrive.rollout_closed_loop(user, law, x0, t, dt, final_only=final_only, **kw),
+    ]
+    for run in runs:
+        _writes_everything(run, shape)
