@@ -84,7 +84,9 @@ makes (output allocation included, input generation excluded): the median (or be
 under ``--min-time`` seconds, fewer (marked ``*``; the slow NumPy entries) once they
 took over ``--max-time`` seconds. Figures are million robot-steps per second (N*T / time).
 ``--quick`` (N = 256, T = 100) checks agreement only; it is the smoke test of
-``make test``.
+``make test``. ``--only diffdrive,numba,floor`` adds a column ``floor``: the open-loop
+workloads' memory traffic alone (reading the controls; in mode A also writing the
+output), no arithmetic, in Numba: what the cheapest steps cannot beat by much.
 
 Usage: python benches/python/bench_rollout.py [--quick] [--repeat K] [--only NAMES]
                                               [--workloads NAMES] [--stat median|best]
@@ -863,6 +865,57 @@ def jax_factory():
 # Numba: njit(parallel=True), prange over robots, scalar tuple state
 
 
+def floor_factory():
+    """A memory floor for the open-loop workloads, in Numba: kernels that move a
+    workload's memory and do no model arithmetic, parallel over robots like the
+    Numba implementations. Mode B reads every control value (a sum per robot,
+    vectorised with fastmath): no rollout can be much faster than that. Mode A
+    copies the controls into every slot of a fresh (N, T+1, nx) output, a
+    contiguous copy only when nx = nu = 1 (the one-state models), where it is the
+    time to read the inputs and write the output; with more components its
+    strided copy is slower than a rollout and no floor. Not a model, so not
+    checked for agreement; closed loops (no controls to read) get none."""
+    import numba
+    from numba import njit, prange
+
+    @njit(parallel=True, fastmath=True)
+    def read_only(x0, u):
+        n_robots = u.shape[0]
+        out = np.empty((n_robots, 1, x0.shape[1]))
+        for n in prange(n_robots):
+            total = 0.0
+            for k in range(u.shape[1]):
+                for i in range(u.shape[2]):
+                    total += u[n, k, i]
+            for j in range(x0.shape[1]):
+                out[n, 0, j] = x0[n % x0.shape[0], j] + total
+        return out
+
+    @njit(parallel=True)
+    def read_and_write(x0, u):
+        n_robots, steps, nu = u.shape
+        nx = x0.shape[1]
+        out = np.empty((n_robots, steps + 1, nx))
+        for n in prange(n_robots):
+            for j in range(nx):
+                out[n, 0, j] = x0[n % x0.shape[0], j]
+            for j in range(nx):
+                i = j % nu
+                for k in range(steps):
+                    out[n, k + 1, j] = u[n, k, i]
+        return out
+
+    def runner(w: Workload, final_only: bool) -> Callable[[], np.ndarray] | None:
+        if w.controls is None:
+            return None
+        x0, u = np.ascontiguousarray(w.x0, dtype=np.float64), np.ascontiguousarray(w.controls)
+        if final_only:
+            return lambda: read_only(x0, u)
+        return lambda: read_and_write(x0, u)
+
+    return runner, f"floor: numba {numba.__version__} memory traffic only ({numba.get_num_threads()} threads)"
+
+
 def numba_factory():
     import numba
     from numba import njit, prange
@@ -1513,7 +1566,8 @@ def check_agreement(
 ) -> bool:
     """Every implementation against diffdrive on every workload and mode; prints the
     max abs differences. True when all agree within TOLERANCE."""
-    others = [name for name in runners if name != "diffdrive"]
+    # The memory floor is not a model: nothing to agree on.
+    others = [name for name in runners if name not in ("diffdrive", "floor")]
     width = max(len(n) for n in names)
     print(f"# agreement with diffdrive (max abs difference, tolerance {TOLERANCE:g})")
     header = f"| {'workload':{width}} | mode | " + " | ".join(f"{o:>9}" for o in others) + " |"
@@ -1578,7 +1632,8 @@ def main() -> int:
     parser.add_argument(
         "--only",
         default="diffdrive,numpy,numba,jax",
-        help="comma-separated implementations to run (diffdrive is always the reference)",
+        help="comma-separated implementations to run (diffdrive is always the reference; "
+        "add floor for each open-loop workload's memory traffic alone, no arithmetic)",
     )
     parser.add_argument(
         "--workloads",
@@ -1611,7 +1666,7 @@ def main() -> int:
     notes = []
     if "numpy" in wanted:
         runners["numpy"] = numpy_runner
-    for name, factory in (("numba", numba_factory), ("jax", jax_factory)):
+    for name, factory in (("numba", numba_factory), ("jax", jax_factory), ("floor", floor_factory)):
         if name not in wanted:
             continue
         try:
