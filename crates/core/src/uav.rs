@@ -1140,15 +1140,9 @@ mod tests {
                     got.to_bits() == expected.to_bits() || (got.is_nan() && expected.is_nan());
                 assert!(same, "duty at {speed}: {got} vs {expected}");
             }
-            let back = round_trip_lanes(map, Lanes::<8>(chunk.try_into().unwrap()));
-            for (l, &speed) in chunk.iter().enumerate() {
-                let (got, expected) = (back.0[l], map.speed(map.duty(speed).duty));
-                let same =
-                    got.to_bits() == expected.to_bits() || (got.is_nan() && expected.is_nan());
-                assert!(same, "speed of the duty at {speed}: {got} vs {expected}");
-            }
         }
-        // The round trip where a speed's duty rounds onto the next sample's duty,
+        // The round trip (the duty of a speed, then the speed of that duty), also
+        // where a speed's duty rounds onto the next sample's duty, on this map and
         // on maps through −0, with gaps beyond f64::MAX and with cancellation.
         let maps = [
             SpeedMap::new(&[(-50.0, -3.0), (0.0, -0.0), (10.0, 0.1), (100.0, 7.0)]).unwrap(),
