@@ -23,16 +23,21 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
-use diffdrive::hand_point::{CircleReference, FigureEightReference, HandPoint, HandTracker};
+use diffdrive::hand_point::{
+    CircleReference, FigureEightReference, HandPoint, HandPointUnicycle, HandTracker,
+};
 use diffdrive::kinematics::{Unicycle, WheelGeometry};
 use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
-use diffdrive::motor::{DcMotor, DcMotorParams};
+use diffdrive::motor::{CurrentDrivenMotor, DcMotor, DcMotorParams, FirstOrderMotor};
 use diffdrive::policy::{Policy, rollout_policy};
+use diffdrive::pwm::PwmMotor;
 use diffdrive::rollout::{
     Batch, Controller, Controls, InitialStates, Output, rollout, rollout_closed_loop,
     rollout_closed_loop_scalar, rollout_scalar,
 };
-use diffdrive::uav::{OrbitDirection, OrbitGuidance, SpeedMap, UavDrive, UavEmulator};
+use diffdrive::uav::{
+    ConstrainedUnicycle, OrbitDirection, OrbitGuidance, SpeedMap, UavDrive, UavEmulator,
+};
 use diffdrive::{Dynamics, Euler, Exact, FixedStep, Rk4};
 use nalgebra::Vector2;
 
@@ -113,6 +118,19 @@ fn w2_model() -> CoupledDrive {
 
 fn motor() -> DcMotor {
     DcMotor::new(DcMotorParams::illustrative_soccer()).expect("preset motor")
+}
+
+/// Motor voltages e = 6 + 3 sin(0.005 t + 0.001 n) V.
+fn motor_voltage() -> Vec<f64> {
+    controls(1, |n, t, _| 6.0 + 3.0 * (0.005 * t + 0.001 * n).sin())
+}
+
+/// Duty cycles d = 120 sin(0.003 t + 0.02 n) % clipped to ±100 (full duty on some
+/// steps).
+fn motor_duty() -> Vec<f64> {
+    controls(1, |n, t, _| {
+        (120.0 * (0.003 * t + 0.02 * n).sin()).clamp(-100.0, 100.0)
+    })
 }
 
 /// One workload: its name, state size, step, and a run on either path.
@@ -210,6 +228,8 @@ fn workloads() -> Vec<Workload> {
         2.0,
     )
     .expect("orbit");
+    let pwm_motor = PwmMotor::new(m, 12.0).expect("PWM motor");
+    let constrained = ConstrainedUnicycle::new(0.45, 0.55, 0.6).expect("limits");
     let pwm = PwmCoupledDrive::from_motors(w2_chassis(1.5), &m, &m, 2e-6, 7.2).expect("pwm");
     let master_slave = MasterSlaveDrive::from_motor(
         MasterSlave::new(0.5, WheelGeometry::new(0.03, 0.06).expect("geometry")).expect("α"),
@@ -279,6 +299,65 @@ fn workloads() -> Vec<Workload> {
                 controls(1, |n, t, _| 6.0 * (0.01 * t + 0.001 * n).sin()),
             ),
         ),
+        open::<_, _, 1, 1>(
+            "first-order",
+            Rk4,
+            vec![FirstOrderMotor::new(50.0, 20.0).expect("first-order motor")],
+            0.001,
+            (initial(1, |n, _| 0.001 * n), motor_voltage()),
+        ),
+        open::<_, _, 1, 1>(
+            "current",
+            Rk4,
+            vec![CurrentDrivenMotor::new(200.0, 0.5).expect("current-driven motor")],
+            0.001,
+            (
+                initial(1, |n, _| 0.001 * n),
+                controls(1, |n, t, _| 0.2 * (0.01 * t + 0.001 * n).sin()),
+            ),
+        ),
+        open::<_, _, 1, 1>(
+            "pwm-motor",
+            Rk4,
+            vec![pwm_motor],
+            0.5 * m.rk4_stability_limit(),
+            (initial(1, |n, _| 0.001 * n), motor_duty()),
+        ),
+        open::<_, _, 1, 1>(
+            "pwm-motor-exact",
+            Exact,
+            vec![pwm_motor],
+            0.001,
+            (initial(1, |n, _| 0.001 * n), motor_duty()),
+        ),
+        open::<_, _, 2, 1>(
+            "master-slave-exact",
+            Exact,
+            vec![master_slave],
+            0.001,
+            (
+                initial(2, |_, _| 0.0),
+                controls(1, |n, t, _| 6.0 + 2.0 * (0.002 * t + 0.001 * n).sin()),
+            ),
+        ),
+        open::<_, _, 3, 2>(
+            "hand-point",
+            Rk4,
+            vec![HandPointUnicycle::new(hand)],
+            0.01,
+            (
+                w1().0,
+                controls(2, |n, t, j| {
+                    if j == 0 {
+                        0.3 * (0.01 * t + 0.001 * n).cos()
+                    } else {
+                        0.3 * (0.013 * t + 0.0005 * n).sin()
+                    }
+                }),
+            ),
+        ),
+        open::<_, _, 3, 2>("constrained", Rk4, vec![constrained], 0.01, w1()),
+        open::<_, _, 3, 2>("constrained-exact", Exact, vec![constrained], 0.01, w1()),
         open::<_, _, 2, 1>(
             "master-slave",
             Rk4,
