@@ -474,9 +474,12 @@ impl<'a> Values<'a> {
         } else {
             for (r, row) in out[..count].iter_mut().enumerate() {
                 for (j, v) in row.iter_mut().enumerate() {
+                    // Volatile: one scalar load per value, as from shared memory.
+                    // Plain loads became vector gathers, which took twice as long
+                    // (measured on AMD Zen, where gathers are microcoded).
                     // SAFETY: as above, and `ptr .. ptr + len` is the slice `slice`
                     // was built from, alive and unmodified for the borrow `'a`.
-                    *v = R::from_fn(|l| unsafe { *self.ptr.add(at[l] + r * N + j) });
+                    *v = R::from_fn(|l| unsafe { self.ptr.add(at[l] + r * N + j).read_volatile() });
                 }
             }
         }
