@@ -442,9 +442,9 @@ impl<'a> Values<'a> {
     }
 
     /// Rows `0 .. count` of `N` values of every lane into `out`, lane `l`'s rows
-    /// starting at value `at[l]`: row `r` of all lanes is read (one value per lane,
-    /// from the slice or by relaxed atomic loads from shared memory) and built in
-    /// registers, then stored whole, so no lane of `out` is written on its own.
+    /// starting at value `at[l]`: row `r` of all lanes is read, one scalar load per
+    /// value (volatile from the slice, relaxed atomic from shared memory), into
+    /// the consecutive lanes of `out[r]`.
     ///
     /// # Panics
     /// If a lane's rows reach beyond the values (the rollout's shape checks rule

@@ -343,12 +343,12 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
 /// Read the controls of steps `k0 .. k0 + tile` of every lane into `u_tile`, each row
 /// checked admissible for its lane's model.
 ///
-/// The rows of all lanes are read a step at a time and each step's values built
-/// into lanes in registers ([`Values::lanes_of_rows`](super::Values)): writing
-/// them into the tile lane by lane (a store per value) bound a one-state model's
-/// exact step. The admissibility checks then read the tile, lane by lane; for a
-/// model that checks nothing (the default [`Dynamics::check_input`]) that pass
-/// compiles to nothing.
+/// The rows of all lanes are read a step at a time, each step's values going to
+/// consecutive lanes of one tile entry ([`Values::lanes_of_rows`](super::Values)),
+/// with no admissibility check in between: filling the tile a lane at a time
+/// (each value to another entry, a check per row) bound a one-state model's exact
+/// step. The checks then read the tile, lane by lane; for a model that checks
+/// nothing (the default [`Dynamics::check_input`]) that pass compiles to nothing.
 #[inline(always)]
 fn load_controls<M, R, const NX: usize, const NU: usize>(
     plan: &Plan<'_>,
