@@ -120,6 +120,14 @@ fn motor() -> DcMotor {
     DcMotor::new(DcMotorParams::illustrative_soccer()).expect("preset motor")
 }
 
+/// Master-slave drive: x0 = 0, e = 6 + 2 sin(0.002 t + 0.001 n) V.
+fn master_slave_inputs() -> (Vec<f64>, Vec<f64>) {
+    (
+        initial(2, |_, _| 0.0),
+        controls(1, |n, t, _| 6.0 + 2.0 * (0.002 * t + 0.001 * n).sin()),
+    )
+}
+
 /// Motor voltages e = 6 + 3 sin(0.005 t + 0.001 n) V.
 fn motor_voltage() -> Vec<f64> {
     controls(1, |n, t, _| 6.0 + 3.0 * (0.005 * t + 0.001 * n).sin())
@@ -335,10 +343,7 @@ fn workloads() -> Vec<Workload> {
             Exact,
             vec![master_slave],
             0.001,
-            (
-                initial(2, |_, _| 0.0),
-                controls(1, |n, t, _| 6.0 + 2.0 * (0.002 * t + 0.001 * n).sin()),
-            ),
+            master_slave_inputs(),
         ),
         open::<_, _, 3, 2>(
             "hand-point",
@@ -363,10 +368,7 @@ fn workloads() -> Vec<Workload> {
             Rk4,
             vec![master_slave],
             0.001,
-            (
-                initial(2, |_, _| 0.0),
-                controls(1, |n, t, _| 6.0 + 2.0 * (0.002 * t + 0.001 * n).sin()),
-            ),
+            master_slave_inputs(),
         ),
         closed::<_, _, _, 3, 2>(
             "W3",
