@@ -128,9 +128,9 @@ fn master_slave_inputs() -> (Vec<f64>, Vec<f64>) {
     )
 }
 
-/// Motor voltages e = 6 + 3 sin(0.005 t + 0.001 n) V.
+/// Motor voltages e = 6 sin(0.01 t + 0.001 n) V.
 fn motor_voltage() -> Vec<f64> {
-    controls(1, |n, t, _| 6.0 + 3.0 * (0.005 * t + 0.001 * n).sin())
+    controls(1, |n, t, _| 6.0 * (0.01 * t + 0.001 * n).sin())
 }
 
 /// Duty cycles d = 120 sin(0.003 t + 0.02 n) % clipped to ±100 (full duty on some
@@ -292,20 +292,14 @@ fn workloads() -> Vec<Workload> {
             Rk4,
             vec![m],
             0.5 * m.rk4_stability_limit(),
-            (
-                initial(1, |_, _| 0.0),
-                controls(1, |n, t, _| 6.0 * (0.01 * t + 0.001 * n).sin()),
-            ),
+            (initial(1, |_, _| 0.0), motor_voltage()),
         ),
         open::<_, _, 1, 1>(
             "motor-exact",
             Exact,
             vec![m],
             0.01,
-            (
-                initial(1, |_, _| 0.0),
-                controls(1, |n, t, _| 6.0 * (0.01 * t + 0.001 * n).sin()),
-            ),
+            (initial(1, |_, _| 0.0), motor_voltage()),
         ),
         open::<_, _, 1, 1>(
             "first-order",

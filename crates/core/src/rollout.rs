@@ -464,24 +464,32 @@ impl<'a> Values<'a> {
                 self.len
             );
         }
+        /// The loop, compiled once per kind of load.
+        #[inline(always)]
+        fn fill<R: Real, const N: usize, const ROWS: usize>(
+            out: &mut [[R; N]; ROWS],
+            at: &[usize; crate::lanes::MAX_LANES],
+            count: usize,
+            load: impl Fn(usize) -> f64,
+        ) {
+            for (r, row) in out[..count].iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v = R::from_fn(|l| load(at[l] + r * N + j));
+                }
+            }
+        }
         if self.shared {
-            for (r, row) in out[..count].iter_mut().enumerate() {
-                for (j, v) in row.iter_mut().enumerate() {
-                    // SAFETY: `at[l] + r·N + j < at[l] + n <= len` for every lane.
-                    *v = R::from_fn(|l| unsafe { self.load_shared(at[l] + r * N + j) });
-                }
-            }
+            // SAFETY: every index is `at[l] + r·N + j < at[l] + n <= len`.
+            fill(out, at, count, |i| unsafe { self.load_shared(i) });
         } else {
-            for (r, row) in out[..count].iter_mut().enumerate() {
-                for (j, v) in row.iter_mut().enumerate() {
-                    // Volatile: one scalar load per value, as from shared memory.
-                    // Plain loads became vector gathers, which took twice as long
-                    // (measured on AMD Zen, where gathers are microcoded).
-                    // SAFETY: as above, and `ptr .. ptr + len` is the slice `slice`
-                    // was built from, alive and unmodified for the borrow `'a`.
-                    *v = R::from_fn(|l| unsafe { self.ptr.add(at[l] + r * N + j).read_volatile() });
-                }
-            }
+            // Volatile: one scalar load per value, as from shared memory. Plain
+            // loads became vector gathers, which took twice as long (measured on
+            // AMD Zen, where gathers are microcoded).
+            // SAFETY: as above, and `ptr .. ptr + len` is the slice `slice` was
+            // built from, alive and unmodified for the borrow `'a`.
+            fill(out, at, count, |i| unsafe {
+                self.ptr.add(i).read_volatile()
+            });
         }
     }
 

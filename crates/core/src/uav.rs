@@ -704,9 +704,8 @@ struct Segment<R> {
 /// sample `i − 1` to `i`, `i` the number of samples at or below `x` clamped to
 /// `1 ..= last`, i.e. starting at the last interior sample at or below `x` (`xs[0]`
 /// if none). Found by comparing `x` with every interior sample in order and
-/// carrying the segment's ends along with lane selects: no lane leaves its
-/// register (reading each lane's segment from the tables by index took longer than
-/// the compares). Lanes outside the samples or NaN get an end segment, which
+/// carrying the segment's ends along with lane selects, so no lane is read from
+/// the tables by index. Lanes outside the samples or NaN get an end segment, which
 /// [`evaluate_lanes`] replaces.
 #[inline(always)]
 fn segment_lanes<R: Real>(xs: &[f64], ys: &[f64], x: R) -> Segment<R> {
@@ -1078,6 +1077,11 @@ mod tests {
     use super::*;
     use crate::lanes::Lanes;
 
+    /// The same bits, or both NaN.
+    fn same_bits(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
     /// The lane form of the emulated command gives `command`'s bits lane by lane:
     /// inside the map, on and beyond its ends, at the clip limits, for NaN and
     /// infinite requests, with a map whose samples are unevenly spaced.
@@ -1136,9 +1140,10 @@ mod tests {
             let d = interpolate_lanes(&map.speed, &map.duty, Lanes::<8>(chunk.try_into().unwrap()));
             for (l, &speed) in chunk.iter().enumerate() {
                 let (got, expected) = (d.0[l], map.duty(speed).duty);
-                let same =
-                    got.to_bits() == expected.to_bits() || (got.is_nan() && expected.is_nan());
-                assert!(same, "duty at {speed}: {got} vs {expected}");
+                assert!(
+                    same_bits(got, expected),
+                    "duty at {speed}: {got} vs {expected}"
+                );
             }
         }
         // The round trip (the duty of a speed, then the speed of that duty), also
@@ -1166,7 +1171,12 @@ mod tests {
                     near
                 })
                 .collect();
-            at.extend((0..64).map(|k| map.speed[0] + (k as f64 / 63.0) * map.speed[1]));
+            // Across the whole map (the weighted form: the span may overflow).
+            let (first, last) = (map.speed[0], map.speed[map.speed.len() - 1]);
+            at.extend((0..64).map(|k| {
+                let t = k as f64 / 63.0;
+                (1.0 - t) * first + t * last
+            }));
             at.extend([0.0, -0.0, 1.0, -1.0, 1e300, -1e300, f64::NAN]);
             while !at.len().is_multiple_of(8) {
                 at.push(0.5);
@@ -1175,9 +1185,10 @@ mod tests {
                 let back = round_trip_lanes(map, Lanes::<8>(chunk.try_into().unwrap()));
                 for (l, &speed) in chunk.iter().enumerate() {
                     let (got, expected) = (back.0[l], map.speed(map.duty(speed).duty));
-                    let same =
-                        got.to_bits() == expected.to_bits() || (got.is_nan() && expected.is_nan());
-                    assert!(same, "round trip at {speed}: {got:e} vs {expected:e}");
+                    assert!(
+                        same_bits(got, expected),
+                        "round trip at {speed}: {got:e} vs {expected:e}"
+                    );
                 }
             }
         }
@@ -1210,9 +1221,11 @@ mod tests {
                 let got = interpolate_lanes(xs, ys, Lanes::<8>(chunk.try_into().unwrap()));
                 for (l, &x) in chunk.iter().enumerate() {
                     let expected = interpolate(xs, ys, x).0;
-                    let same = got.0[l].to_bits() == expected.to_bits()
-                        || (got.0[l].is_nan() && expected.is_nan());
-                    assert!(same, "{xs:?} at {x}: {} vs {expected}", got.0[l]);
+                    assert!(
+                        same_bits(got.0[l], expected),
+                        "{xs:?} at {x}: {} vs {expected}",
+                        got.0[l]
+                    );
                 }
             }
         }

@@ -872,29 +872,34 @@ pub fn install<T: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() ->
     }
 }
 
-/// An uninitialised C-contiguous float64 array from `numpy.empty` (a failed
-/// allocation is NumPy's `MemoryError`), for a rollout's output: every rollout
-/// writes each of its values before returning it (tested for every model, closed
-/// loop, policy and user model), and drops it on an error, so none of its former
-/// contents is ever seen. Unlike `numpy.zeros` it costs nothing: `calloc` clears
-/// memory it reuses from the heap (NumPy's sizes up to glibc's 32 MiB mmap
-/// threshold), one core writing the whole output before the rollout does.
-pub fn empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+/// A C-contiguous float64 array of `shape` from the NumPy function `constructor`
+/// (`numpy.empty` or `numpy.zeros`), so that a failed allocation is NumPy's
+/// `MemoryError` (rust-numpy's constructor would panic).
+fn numpy_array<'py>(
+    py: Python<'py>,
+    constructor: &Bound<'py, pyo3::types::PyString>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let dims = PyTuple::new(py, shape)?;
     Ok(numpy(py)?
-        .call_method1(intern!(py, "empty"), (dims,))?
+        .call_method1(constructor, (dims,))?
         .cast_into::<PyArrayDyn<f64>>()?)
 }
 
-/// A zero-filled C-contiguous float64 array from `numpy.zeros`, so that a failed
-/// allocation is NumPy's `MemoryError` (rust-numpy's constructor would panic). NumPy
-/// takes zeroed memory from `calloc`: its pages are first touched by whoever fills
-/// them.
+/// An uninitialised float64 array from `numpy.empty`, for a rollout's output:
+/// every rollout writes each of its values before returning it (tested for every
+/// model, closed loop, policy and user model) and drops it on an error, so none of
+/// its former contents is ever seen. `numpy.zeros` would cost a pass over it: its
+/// `calloc` clears memory it reuses from the heap (sizes up to glibc's 32 MiB mmap
+/// threshold), one core writing the whole output before the rollout writes it.
+pub fn empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    numpy_array(py, intern!(py, "empty"), shape)
+}
+
+/// A zero-filled float64 array from `numpy.zeros` (its `calloc` clears reused heap
+/// memory; fresh pages come zeroed from the OS).
 pub fn zeros<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let dims = PyTuple::new(py, shape)?;
-    Ok(numpy(py)?
-        .call_method1(intern!(py, "zeros"), (dims,))?
-        .cast_into::<PyArrayDyn<f64>>()?)
+    numpy_array(py, intern!(py, "zeros"), shape)
 }
 
 /// [`count`] named `control_period`, at least 1.

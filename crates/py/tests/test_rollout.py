@@ -294,17 +294,13 @@ def test_rollout_equals_repeated_single_steps(model: Any, nx: int, nu: int) -> N
             assert np.max(np.abs(np.array(x) - out[i, -1])) <= 1e-12 * scale
 
 
-def _filled_and_fresh(run: Any, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """`run(out=...)` into a NaN-filled `out=` and `run()` into a fresh output."""
+def _writes_everything(run: Any, shape: tuple[int, ...]) -> None:
+    """`run(out=...)` into a NaN-filled `out=` leaves no NaN and equals `run()`
+    into a fresh output."""
     out = np.full(shape, np.nan)
     run(out=out)
-    return out, run()
-
-
-def _writes_everything(run: Any, shape: tuple[int, ...]) -> None:
-    out, fresh = _filled_and_fresh(run, shape)
     assert not np.isnan(out).any(), "values of out= left unwritten"
-    np.testing.assert_array_equal(fresh, out)
+    np.testing.assert_array_equal(run(), out)
 
 
 @pytest.mark.parametrize("final_only", [False, True], ids=["A", "B"])
@@ -340,10 +336,7 @@ def test_closed_loops_and_user_models_write_every_value_of_their_output(final_on
     def law(time: float, x: np.ndarray) -> np.ndarray:
         return np.stack([0.5 - 0.1 * x[:, 0], -x[:, 2] + 0.1 * time], axis=1)
 
-    def f(x: np.ndarray, v: np.ndarray) -> np.ndarray:
-        return np.stack([v[:, 0] * np.cos(x[:, 2]), v[:, 0] * np.sin(x[:, 2]), v[:, 1]], axis=1)
-
-    user = diffdrive.Model(f, 3, 2)
+    user = diffdrive.Model(unicycle_f, 3, 2)
     runs = [
         lambda **kw: diffdrive.rollout_closed_loop(
             diffdrive.Unicycle(), _w3_tracker(n), x0, t, dt, final_only=final_only, **kw
