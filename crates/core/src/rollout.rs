@@ -147,6 +147,7 @@ mod buffer;
 mod dispatch;
 mod engine;
 mod team;
+mod transpose;
 
 pub use crate::integrate::Controller;
 pub use buffer::OutputBuffer;
@@ -442,9 +443,12 @@ impl<'a> Values<'a> {
     }
 
     /// Rows `0 .. count` of `N` values of every lane into `out`, lane `l`'s rows
-    /// starting at value `at[l]`: row `r` of all lanes is read, one scalar load per
-    /// value (volatile from the slice, relaxed atomic from shared memory), into
-    /// the consecutive lanes of `out[r]`.
+    /// starting at value `at[l]`. On the AVX-512 level, with 8 lanes, whole 8 × 8
+    /// blocks move by vector loads and register transposes
+    /// ([`transpose::rows_to_lanes`]); the rest (and everything on other levels)
+    /// is read a row of all lanes at a time, one scalar load per value (volatile
+    /// from the slice, relaxed atomic from shared memory), into the consecutive
+    /// lanes of `out[r]`.
     ///
     /// # Panics
     /// If a lane's rows reach beyond the values (the rollout's shape checks rule
@@ -452,6 +456,7 @@ impl<'a> Values<'a> {
     #[inline(always)]
     fn lanes_of_rows<R: Real, const N: usize, const ROWS: usize>(
         &self,
+        level: Option<dispatch::Level>,
         at: &[usize; crate::lanes::MAX_LANES],
         count: usize,
         out: &mut [[R; N]; ROWS],
@@ -464,30 +469,35 @@ impl<'a> Values<'a> {
                 self.len
             );
         }
-        /// The loop, compiled once per kind of load.
+        let tile = &mut out.as_flattened_mut()[..n];
+        let rows: [*const f64; crate::lanes::MAX_LANES] =
+            std::array::from_fn(|l| self.ptr.wrapping_add(at[l]));
+        // SAFETY: each lane's `n` values are inside the buffer (asserted), which
+        // others write, if at all, only through aligned 8-byte stores (`shared`'s
+        // contract), or not at all (a slice).
+        let done = unsafe { transpose::rows_to_lanes(level, &rows, tile) };
+        /// The loop over the rest, compiled once per kind of load.
         #[inline(always)]
-        fn fill<R: Real, const N: usize, const ROWS: usize>(
-            out: &mut [[R; N]; ROWS],
+        fn fill<R: Real>(
+            tile: &mut [R],
             at: &[usize; crate::lanes::MAX_LANES],
-            count: usize,
+            done: usize,
             load: impl Fn(usize) -> f64,
         ) {
-            for (r, row) in out[..count].iter_mut().enumerate() {
-                for (j, v) in row.iter_mut().enumerate() {
-                    *v = R::from_fn(|l| load(at[l] + r * N + j));
-                }
+            for (c, v) in tile.iter_mut().enumerate().skip(done) {
+                *v = R::from_fn(|l| load(at[l] + c));
             }
         }
         if self.shared {
-            // SAFETY: every index is `at[l] + r·N + j < at[l] + n <= len`.
-            fill(out, at, count, |i| unsafe { self.load_shared(i) });
+            // SAFETY: every index is `at[l] + c < at[l] + n <= len`.
+            fill(tile, at, done, |i| unsafe { self.load_shared(i) });
         } else {
             // Volatile: one scalar load per value, as from shared memory. Plain
             // loads became vector gathers, which took twice as long (measured on
             // AMD Zen, where gathers are microcoded).
             // SAFETY: as above, and `ptr .. ptr + len` is the slice `slice` was
             // built from, alive and unmodified for the borrow `'a`.
-            fill(out, at, count, |i| unsafe {
+            fill(tile, at, done, |i| unsafe {
                 self.ptr.add(i).read_volatile()
             });
         }

@@ -21,6 +21,7 @@ use std::marker::PhantomData;
 
 use super::dispatch::Level;
 use super::team::{MAX_CHUNKS, Team};
+use super::transpose;
 
 use super::{CANCEL_CHECK_STEPS, Plan, ROBOTS_PER_TASK, earliest, for_each_chunk};
 use crate::error::{Error, Result};
@@ -91,7 +92,7 @@ where
     C: Controller<NX, NU>,
 {
     for_each_chunk(job.plan, NX, NU, output, controls, |first, chunk, rec| {
-        drive::<M, S, C, f64, NX, NU>(job, first, chunk, rec)
+        drive::<M, S, C, f64, NX, NU>(job, first, chunk, rec, None)
     })
 }
 
@@ -117,6 +118,7 @@ where
                 first,
                 chunk,
                 rec,
+                level,
                 lanes: PhantomData,
             },
         )
@@ -183,6 +185,7 @@ struct Chunk<'a, 'j, M, S, C, R, const NX: usize, const NU: usize> {
     first: usize,
     chunk: &'a mut [f64],
     rec: Option<&'a mut [f64]>,
+    level: Level,
     lanes: PhantomData<R>,
 }
 
@@ -195,7 +198,7 @@ where
 {
     #[inline(always)]
     fn run(self) -> Result<()> {
-        drive::<M, S, C, R, NX, NU>(self.job, self.first, self.chunk, self.rec)
+        drive::<M, S, C, R, NX, NU>(self.job, self.first, self.chunk, self.rec, Some(self.level))
     }
 }
 
@@ -356,6 +359,7 @@ fn load_controls<M, R, const NX: usize, const NU: usize>(
     k0: usize,
     tile: usize,
     u_tile: &mut [[R; NU]; TILE],
+    level: Option<Level>,
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
@@ -366,7 +370,7 @@ where
     for l in 0..R::LANES {
         at[l] = plan.control_offset(gather.robot(l), k0, NU);
     }
-    plan.controls.lanes_of_rows(&at, rows, u_tile);
+    plan.controls.lanes_of_rows(level, &at, rows, u_tile);
     for l in 0..R::LANES {
         let model = gather.model(l);
         for kk in 0..rows {
@@ -413,13 +417,15 @@ fn initial_lanes<R: Real, const NX: usize>(plan: &Plan<'_>, robots: &[usize]) ->
     x
 }
 
-/// The block driver over robots `first ..` whose output rows are `chunk`.
+/// The block driver over robots `first ..` whose output rows are `chunk`, compiled
+/// for `level` (`None` on the scalar path).
 #[inline(always)]
 fn drive<M, S, C, R, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     first: usize,
     chunk: &mut [f64],
     mut rec: Option<&mut [f64]>,
+    level: Option<Level>,
 ) -> Result<()>
 where
     M: Dynamics<NX, NU>,
@@ -468,7 +474,7 @@ where
             }
             let tile = TILE.min(plan.steps - k0);
             if matches!(job.inputs, Inputs::Open) {
-                load_controls::<M, R, NX, NU>(plan, &gather, k0, tile, &mut u_tile)?;
+                load_controls::<M, R, NX, NU>(plan, &gather, k0, tile, &mut u_tile, level)?;
             }
             // The tile's starting point, for the replay of a failed check. Written
             // as an unconditional copy, it met an LLVM miscompilation (the SLP
@@ -517,32 +523,19 @@ where
                 }
             }
             if let Some(rec) = rec.as_deref_mut() {
-                for l in 0..live {
-                    let robot_rows = &mut rec[(block_start + l) * ustride..][..ustride];
-                    if plan.trajectory {
-                        let rows = &mut robot_rows[k0 * NU..(k0 + tile) * NU];
-                        for (kk, row) in rows.chunks_exact_mut(NU).enumerate() {
-                            for j in 0..NU {
-                                row[j] = u_tile[kk][j].lane(l);
-                            }
-                        }
-                    } else if k0 + tile == plan.steps {
-                        for j in 0..NU {
-                            robot_rows[j] = u_tile[tile - 1][j].lane(l);
-                        }
-                    }
+                let rows = &mut rec[block_start * ustride..];
+                if plan.trajectory {
+                    let tile_values = &u_tile.as_flattened()[..tile * NU];
+                    let rows = &mut rows[k0 * NU..];
+                    transpose::lanes_to_rows(level, tile_values, live, rows, ustride);
+                } else if k0 + tile == plan.steps {
+                    transpose::lanes_to_rows(level, &u_tile[tile - 1], live, rows, ustride);
                 }
             }
             if plan.trajectory {
-                for l in 0..live {
-                    let base = (block_start + l) * stride + (k0 + 1) * NX;
-                    let rows = &mut chunk[base..base + tile * NX];
-                    for (kk, row) in rows.chunks_exact_mut(NX).enumerate() {
-                        for j in 0..NX {
-                            row[j] = x_tile[kk][j].lane(l);
-                        }
-                    }
-                }
+                let tile_values = &x_tile.as_flattened()[..tile * NX];
+                let rows = &mut chunk[block_start * stride + (k0 + 1) * NX..];
+                transpose::lanes_to_rows(level, tile_values, live, rows, stride);
             }
         }
         // Lanes hold robots in increasing order and earlier blocks had no failure, so
