@@ -10,6 +10,7 @@
 //! `ParameterError` naming the argument.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::{Arc, Mutex};
 
 use numpy::ndarray::{ArrayViewD, IxDyn};
 use numpy::{
@@ -843,24 +844,47 @@ pub fn optional_threads(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
     Ok(Some(n))
 }
 
-/// A thread pool of `threads` workers for one call, or `None` for rayon's global
-/// pool; pass it to [`install`].
+/// How many pools of distinct sizes [`thread_pool`] keeps; the least recently used
+/// one beyond that is dropped (its threads end once no call uses it).
+const KEPT_POOLS: usize = 4;
+
+/// A thread pool of `threads` workers, or `None` for rayon's global pool; pass it
+/// to [`install`].
+///
+/// A pool is kept for later calls with the same count (up to [`KEPT_POOLS`]
+/// counts): starting the threads anew on every call cost 0.8 ms per call here
+/// (measured through Python: a 4096-robot, 1000-step one-state rollout took
+/// 1.8 ms with `threads=2` against 1.0 ms with rayon's global pool of 2).
 ///
 /// # Errors
 /// `RuntimeError` when the OS refuses the threads.
-pub fn thread_pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
-    threads
-        .map(|n| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| {
-                    PyRuntimeError::new_err(format!(
-                        "`threads` = {n}: cannot start the threads: {e}"
-                    ))
-                })
-        })
-        .transpose()
+pub fn thread_pool(threads: Option<usize>) -> PyResult<Option<Arc<rayon::ThreadPool>>> {
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let Some(n) = threads else {
+        return Ok(None);
+    };
+    // A panic elsewhere while the lock was held leaves a list that is still valid.
+    let mut pools = POOLS
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some(at) = pools.iter().position(|(count, _)| *count == n) {
+        let entry = pools.remove(at);
+        let pool = Arc::clone(&entry.1);
+        pools.push(entry);
+        return Ok(Some(pool));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| {
+            PyRuntimeError::new_err(format!("`threads` = {n}: cannot start the threads: {e}"))
+        })?;
+    let pool = Arc::new(pool);
+    if pools.len() == KEPT_POOLS {
+        pools.remove(0);
+    }
+    pools.push((n, Arc::clone(&pool)));
+    Ok(Some(pool))
 }
 
 /// Run `work` inside `pool` (its parallel loops then use that pool's threads), or

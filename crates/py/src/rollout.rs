@@ -729,7 +729,7 @@ where
     let shared = unsafe { Controls::shared(controls.data(), controls.len(), arg.rows, arg.steps) };
     let pool = crate::convert::thread_pool(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
-        crate::convert::install(pool.as_ref(), || match method {
+        crate::convert::install(pool.as_deref(), || match method {
             Method::Rk4 => core_rollout::rollout(Rk4, &models, initial, shared, &batch, buffer),
             Method::Euler => core_rollout::rollout(Euler, &models, initial, shared, &batch, buffer),
             Method::Exact => M::rollout_exact(&models, initial, shared, &batch, buffer),
@@ -780,7 +780,7 @@ where
     let initial = unsafe { InitialStates::shared(x0.data(), x0.len(), x0_rows) };
     let pool = crate::convert::thread_pool(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
-        crate::convert::install(pool.as_ref(), || match method {
+        crate::convert::install(pool.as_deref(), || match method {
             Method::Rk4 => closed_any(Rk4, &models, controller, initial, &batch, buffer, recorded),
             Method::Euler => closed_any(
                 Euler, &models, controller, initial, &batch, buffer, recorded,
@@ -828,7 +828,7 @@ where
     let outcome = run_detached(py, &out, &batch, &cancel, |buffer| {
         let initial = InitialStates::new(&initial_values, x0_rows);
         let policy: &mut (dyn Policy + Send) = &mut policy;
-        crate::convert::install(pool.as_ref(), || {
+        crate::convert::install(pool.as_deref(), || {
             crate::user::keep_thread_state(|| match method {
                 Method::Rk4 => {
                     rollout_policy(Rk4, &models, policy, initial, &batch, buffer, recorded)

@@ -9,6 +9,8 @@ import ctypes
 import inspect
 import pickle
 import re
+import sys
+import time
 from typing import Any
 
 import numpy as np
@@ -312,6 +314,31 @@ def test_rollouts_are_bit_identical_for_every_thread_count() -> None:
         for k in (1, 2, 3, 8):
             got = run(k)
             assert got.tobytes() == reference.tobytes(), (name, k)
+
+
+def _os_threads() -> int:
+    """Threads of this process, from /proc (Linux)."""
+    status = __import__("pathlib").Path("/proc/self/status").read_text()
+    return int(next(line.split()[1] for line in status.splitlines() if line.startswith("Threads:")))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="counts threads in /proc")
+def test_pools_for_threads_are_kept_for_a_few_counts_only() -> None:
+    # A pool per count is kept for later calls with that count, and only the four
+    # most recent counts are kept: after cycling through the counts 11 to 20 the
+    # pools of 17 to 20 (74 threads) are alive, and not those of 11 to 16 (81 more).
+    x0, u = np.zeros((64, 3)), np.ones((64, 8, 2))
+    reference = diffdrive.rollout(U, x0, u, 0.01)
+    before = _os_threads()
+    for _ in range(2):
+        for k in range(11, 21):
+            assert diffdrive.rollout(U, x0, u, 0.01, threads=k).tobytes() == reference.tobytes()
+    kept = 17 + 18 + 19 + 20
+    deadline = time.monotonic() + 10.0
+    while _os_threads() > before + kept and time.monotonic() < deadline:
+        time.sleep(0.05)  # dropped pools' threads end asynchronously
+    time.sleep(0.2)
+    assert kept <= _os_threads() <= before + kept, (before, _os_threads())
 
 
 @pytest.mark.parametrize("threads, error", [
