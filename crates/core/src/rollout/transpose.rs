@@ -8,7 +8,8 @@
 //! exact step is a multiply and an add per step) those stores bound the whole
 //! rollout, at two per cycle. With AVX-512, eight entries of eight lanes are one
 //! 8 × 8 block: eight vector loads, 24 in-register shuffles and eight vector stores
-//! move 64 values.
+//! move 64 values. With AVX2 a block of 8 lanes is two 4 × 4 blocks per four
+//! entries (four loads, eight shuffles and four stores per 16 values).
 //!
 //! LLVM does not find this itself: written as index arithmetic it becomes scalar
 //! moves or gathers (microcoded on AMD Zen, and slower than the scalar moves). Hence
@@ -20,8 +21,8 @@ use super::dispatch::Level;
 use crate::lanes::{MAX_LANES, Real};
 
 /// Write `tile` to the rows of its lanes: `tile[c].lane(l)` to `rows[l · stride + c]`
-/// for every entry `c` and every lane `l < live`. On the AVX-512 level a full
-/// block of 8 lanes moves by 8 × 8 register transposes.
+/// for every entry `c` and every lane `l < live`. On the AVX-512 and AVX2 levels a
+/// full block of 8 lanes moves by register transposes.
 ///
 /// # Panics
 /// If a row reaches beyond `rows` (`(live − 1) · stride + tile.len() > rows.len()`)
@@ -51,16 +52,23 @@ pub(super) fn lanes_to_rows<R: Real>(
         unsafe { avx512::lanes_to_rows(tile, rows.as_mut_ptr(), stride) };
         return;
     }
+    #[cfg(any(avx2_kernel, target_has_avx2))]
+    if R::LANES == 8 && live == 8 && level.is_some_and(Level::is_avx2) {
+        // SAFETY: as above, for AVX2.
+        unsafe { avx2::lanes_to_rows(tile, rows.as_mut_ptr(), stride) };
+        return;
+    }
     let _ = level;
     portable_lanes_to_rows(tile, live, rows, stride);
 }
 
 /// Read the first entries of `tile` from the rows of its lanes, the inverse of
-/// [`lanes_to_rows`]: `tile[c].lane(l)` from `rows[l] + c`. On the AVX-512 level
-/// with 8 lanes this moves whole 8 × 8 blocks, by vector loads the compiler does not
-/// see into (inline assembly), so the rows may be memory that other threads write
-/// while it is read; it returns how many entries it filled (a multiple of 8, or
-/// 0 on other levels and widths), and the caller reads the rest.
+/// [`lanes_to_rows`]: `tile[c].lane(l)` from `rows[l] + c`. On the AVX-512 (AVX2)
+/// level with 8 lanes this moves whole blocks of 8 (4) entries, by vector loads the
+/// compiler does not see into (inline assembly), so the rows may be memory that
+/// other threads write while it is read; it returns how many entries it filled (a
+/// multiple of 8 or 4, or 0 on other levels and widths), and the caller reads the
+/// rest.
 ///
 /// # Safety
 /// `rows[l] .. rows[l] + tile.len()` is valid for reads for every lane `l <
@@ -76,6 +84,11 @@ pub(super) unsafe fn rows_to_lanes<R: Real>(
         // SAFETY: the CPU has AVX-512F (a `Level` is only made by detection); the
         // rows as the caller guarantees.
         return unsafe { avx512::rows_to_lanes(rows, tile) };
+    }
+    #[cfg(any(avx2_kernel, target_has_avx2))]
+    if R::LANES == 8 && level.is_some_and(Level::is_avx2) {
+        // SAFETY: as above, for AVX2.
+        return unsafe { avx2::rows_to_lanes(rows, tile) };
     }
     let _ = (level, rows, tile);
     0
@@ -223,6 +236,121 @@ mod avx512 {
     }
 }
 
+#[cfg(any(avx2_kernel, target_has_avx2))]
+mod avx2 {
+    use std::arch::x86_64::{
+        __m256d, _mm256_loadu_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_unpackhi_pd,
+        _mm256_unpacklo_pd,
+    };
+
+    use crate::lanes::{MAX_LANES, Real};
+
+    /// The 4 × 4 transpose of `m` (`m[i]` lane `j` becomes `out[j]` lane `i`): pairs
+    /// within 128-bit halves, then halves across pairs of registers.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn transpose(m: [__m256d; 4]) -> [__m256d; 4] {
+        let t = [
+            _mm256_unpacklo_pd(m[0], m[1]),
+            _mm256_unpackhi_pd(m[0], m[1]),
+            _mm256_unpacklo_pd(m[2], m[3]),
+            _mm256_unpackhi_pd(m[2], m[3]),
+        ];
+        [
+            _mm256_permute2f128_pd::<0x20>(t[0], t[2]),
+            _mm256_permute2f128_pd::<0x20>(t[1], t[3]),
+            _mm256_permute2f128_pd::<0x31>(t[0], t[2]),
+            _mm256_permute2f128_pd::<0x31>(t[1], t[3]),
+        ]
+    }
+
+    /// [`super::lanes_to_rows`] for a full block of 8 lanes.
+    ///
+    /// # Safety
+    /// The CPU has AVX2; `R::LANES == 8`; `rows .. rows + 7 · stride + tile.len()`
+    /// is valid for writes.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn lanes_to_rows<R: Real>(tile: &[R], rows: *mut f64, stride: usize) {
+        debug_assert_eq!(R::LANES, 8);
+        let (blocks, rest) = tile.as_chunks::<4>();
+        for (b, block) in blocks.iter().enumerate() {
+            for half in 0..2 {
+                let m: [__m256d; 4] = std::array::from_fn(|i| {
+                    let lanes: [f64; 4] = std::array::from_fn(|l| block[i].lane(4 * half + l));
+                    // SAFETY: 4 values of a local array.
+                    unsafe { _mm256_loadu_pd(lanes.as_ptr()) }
+                });
+                for (j, col) in transpose(m).into_iter().enumerate() {
+                    let row = 4 * half + j;
+                    // SAFETY: values b·4 .. b·4 + 4 of the row, inside (the caller's
+                    // contract).
+                    unsafe { _mm256_storeu_pd(rows.add(row * stride + b * 4), col) };
+                }
+            }
+        }
+        let done = blocks.len() * 4;
+        for (c, v) in rest.iter().enumerate() {
+            for l in 0..8 {
+                // SAFETY: value done + c of row l, inside (the caller's contract).
+                unsafe { rows.add(l * stride + done + c).write(v.lane(l)) };
+            }
+        }
+    }
+
+    /// [`super::rows_to_lanes`] for 8 lanes, in blocks of 4 entries.
+    ///
+    /// # Safety
+    /// As [`super::rows_to_lanes`]; the CPU has AVX2; `R::LANES == 8`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn rows_to_lanes<R: Real>(
+        rows: &[*const f64; MAX_LANES],
+        tile: &mut [R],
+    ) -> usize {
+        debug_assert_eq!(R::LANES, 8);
+        let (blocks, _) = tile.as_chunks_mut::<4>();
+        for (b, block) in blocks.iter_mut().enumerate() {
+            let mut entries = [[0.0; 8]; 4];
+            for half in 0..2 {
+                // m[j]: values b·4 .. b·4 + 4 of lane 4·half + j's row.
+                // SAFETY: inside the rows (the caller's contract).
+                let m: [__m256d; 4] =
+                    std::array::from_fn(|j| unsafe { load(rows[4 * half + j].add(b * 4)) });
+                for (i, col) in transpose(m).into_iter().enumerate() {
+                    // SAFETY: 4 values of a local array.
+                    unsafe { _mm256_storeu_pd(entries[i][4 * half..].as_mut_ptr(), col) };
+                }
+            }
+            for (entry, lanes) in block.iter_mut().zip(entries) {
+                *entry = R::from_fn(|l| lanes[l]);
+            }
+        }
+        blocks.len() * 4
+    }
+
+    /// The 4 values at `p`, by one vector load in inline assembly (why: as the
+    /// AVX-512 level's `load`).
+    ///
+    /// # Safety
+    /// `p .. p + 4` is valid for reads; the CPU has AVX2.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn load(p: *const f64) -> __m256d {
+        let v: __m256d;
+        // SAFETY: the caller's contract; the instruction reads 32 bytes at `p`.
+        unsafe {
+            std::arch::asm!(
+                "vmovupd {v}, ymmword ptr [{p}]",
+                p = in(reg) p,
+                v = out(ymm_reg) v,
+                options(pure, readonly, nostack, preserves_flags),
+            );
+        }
+        v
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,6 +386,39 @@ mod tests {
                     let mut got = vec![-1.0; len];
                     lanes_to_rows(level, &t, live, &mut got, stride);
                     assert_eq!(got, want, "{level:?}, {entries} entries, {live} live");
+                }
+            }
+        }
+    }
+
+    /// Every level reads exactly the values it claims, each from its lane's row,
+    /// in whole blocks only, and leaves the entries it did not fill alone.
+    #[test]
+    fn every_level_reads_whole_blocks_from_the_rows() {
+        let mut levels: Vec<Option<Level>> = Level::available().into_iter().map(Some).collect();
+        levels.push(None);
+        for entries in [1, 3, 4, 7, 8, 9, 31, 32, 33, 64] {
+            // Row l holds 1000 l + c + 0.25 at value c, rows 37 values apart.
+            let values: Vec<f64> = (0..8 * 37 + 64)
+                .map(|i| (1000 * (i / 37) + i % 37) as f64 + 0.25)
+                .collect();
+            let rows: [*const f64; MAX_LANES] =
+                std::array::from_fn(|l| values.as_ptr().wrapping_add(37 * l.min(7)));
+            for &level in &levels {
+                let mut tile = vec![Lanes::<8>::splat(-1.0); entries];
+                // SAFETY: rows 0-7 hold at least 37 + 64 > `entries` values each.
+                let done = unsafe { rows_to_lanes(level, &rows, &mut tile) };
+                let block = match level {
+                    Some(l) if l.is_avx512() => 8,
+                    Some(l) if l.is_avx2() => 4,
+                    _ => 0,
+                };
+                assert_eq!(done, entries / block.max(1) * block, "{level:?}, {entries}");
+                for (c, v) in tile.iter().enumerate() {
+                    for l in 0..8 {
+                        let want = if c < done { values[37 * l + c] } else { -1.0 };
+                        assert_eq!(v.lane(l), want, "{level:?}, entry {c}, lane {l}");
+                    }
                 }
             }
         }
