@@ -89,9 +89,11 @@
 //! [`Error::Invalid`] naming `controls[robot, step]`, whenever it was written.
 //! Buffers shared with other threads (NumPy arrays another Python thread may write
 //! while the GIL is released) are read through relaxed atomic loads
-//! ([`Controls::shared`], [`InitialStates::shared`]), never as a Rust slice, so a
-//! concurrent writer is not undefined behaviour; which value of a concurrently
-//! written element a rollout sees is unspecified.
+//! ([`Controls::shared`], [`InitialStates::shared`]) or, for the controls on the
+//! AVX2 and AVX-512 levels, vector loads in inline assembly (which the compiler
+//! cannot see into; each aligned 8-byte element is read whole), never as a Rust
+//! slice, so a concurrent writer is not undefined behaviour; which value of a
+//! concurrently written element a rollout sees is unspecified.
 //!
 //! # Example
 //! ```
@@ -443,8 +445,8 @@ impl<'a> Values<'a> {
     }
 
     /// Rows `0 .. count` of `N` values of every lane into `out`, lane `l`'s rows
-    /// starting at value `at[l]`. On the AVX-512 level, with 8 lanes, whole 8 × 8
-    /// blocks move by vector loads and register transposes
+    /// starting at value `at[l]`. On the AVX-512 and AVX2 levels, with 8 lanes,
+    /// whole blocks move by vector loads and register transposes
     /// ([`transpose::rows_to_lanes`]); the rest (and everything on other levels)
     /// is read a row of all lanes at a time, one scalar load per value (volatile
     /// from the slice, relaxed atomic from shared memory), into the consecutive
@@ -638,8 +640,8 @@ impl<'a> Controls<'a> {
     }
     /// `len` values at `ptr` of shape `(rows, steps, NU)` that other threads may write
     /// while the rollout reads them (e.g. a NumPy array while the GIL is released):
-    /// each tile is read through relaxed atomic loads when the engine reaches it and
-    /// checked admissible then (see the [module docs](self#inputs-read-while-the-rollout-runs)).
+    /// each tile is read through relaxed atomic loads (or vector loads in inline
+    /// assembly) when the engine reaches it and checked admissible then (see the [module docs](self#inputs-read-while-the-rollout-runs)).
     ///
     /// # Safety
     /// For the lifetime `'a`: `ptr` is non-null, 8-byte aligned and valid for reads of

@@ -1083,8 +1083,9 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 /// ``out=`` overlapping an input (through any view, memoryview or buffer) acts as
 /// if the input had been copied (NumPy's rule for ufuncs). ``threads``: None uses
 /// rayon's global pool (sized by the environment variable ``RAYON_NUM_THREADS``,
-/// else one thread per core), an int 1..=1024 a pool of that many threads for this
-/// call; results are bit-identical for every count.
+/// else one thread per core), an int 1..=1024 a pool of that many threads (kept for
+/// later calls with the same count, for the four most recent counts); results are
+/// bit-identical for every count.
 #[pyfunction]
 #[pyo3(signature = (
     model,

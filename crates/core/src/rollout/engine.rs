@@ -6,7 +6,8 @@
 //! [`Controller::params`]) and runs the time loop in tiles of [`TILE`] steps: the
 //! tile's controls are read (and checked admissible, [`Dynamics::check_input`]) into
 //! structure-of-arrays form on the stack, the method advances all lanes, and (mode A)
-//! the tile's states are written back into the robots' rows of the output. Nothing is
+//! the tile's states are written back into the robots' rows of the output (both
+//! moves by register transposes on the AVX2 and AVX-512 levels, `transpose.rs`). Nothing is
 //! allocated; the stack holds one tile per thread.
 //!
 //! The driver is generic over the number type: with [`Lanes<L>`](crate::lanes::Lanes)
@@ -346,11 +347,10 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
 /// Read the controls of steps `k0 .. k0 + tile` of every lane into `u_tile`, each row
 /// checked admissible for its lane's model.
 ///
-/// The rows of all lanes are read a step at a time, each step's values going to
-/// consecutive lanes of one tile entry ([`Values::lanes_of_rows`](super::Values)),
-/// with no admissibility check in between: filling the tile a lane at a time
-/// (each value to another entry, a check per row) bound a one-state model's exact
-/// step. The checks then read the tile, lane by lane; for a model that checks
+/// The rows of all lanes are read into the tile by [`Values::lanes_of_rows`](super::Values)
+/// (register transposes of whole blocks on the AVX2 and AVX-512 levels), with no
+/// admissibility check in between: filling the tile a lane at a time (each value to
+/// another entry, a check per row) bound a one-state model's exact step. The checks then read the tile, lane by lane; for a model that checks
 /// nothing (the default [`Dynamics::check_input`]) that pass compiles to nothing.
 #[inline(always)]
 fn load_controls<M, R, const NX: usize, const NU: usize>(
