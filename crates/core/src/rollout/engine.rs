@@ -506,9 +506,13 @@ where
                 }
             }
             if let Some((x_start, heading_start, held_start)) = start {
-                let fresh = (0..live).any(|l| {
-                    failed[l].is_none() && bad_component(&x, l, plan.state_limit).is_some()
-                });
+                // One branch-free pass over the block first: a tile with every lane
+                // in range, the rule, skips the scan lane by lane (perf: a sixth of
+                // the block loop's samples in a two-state exact step).
+                let fresh = !all_in_range(&x, plan.state_limit)
+                    && (0..live).any(|l| {
+                        failed[l].is_none() && bad_component(&x, l, plan.state_limit).is_some()
+                    });
                 if fresh {
                     replay_tile::<M, S, C, R, NX, NU>(
                         job,
