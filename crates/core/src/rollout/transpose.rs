@@ -45,21 +45,23 @@ pub(super) fn lanes_to_rows<R: Real>(
         tile.len(),
         rows.len()
     );
+    // Only the x86-64 levels below assign it.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
+    let mut done = 0;
     #[cfg(any(avx512_kernel, target_has_avx512))]
     if R::LANES == 8 && live == 8 && level.is_some_and(Level::is_avx512) {
         // SAFETY: the CPU has AVX-512F (a `Level` is only made by detection); the
         // 8 rows of `tile.len()` values at `stride` are inside `rows` (asserted).
-        unsafe { avx512::lanes_to_rows(tile, rows.as_mut_ptr(), stride) };
-        return;
+        done = unsafe { avx512::lanes_to_rows(tile, rows.as_mut_ptr(), stride) };
     }
     #[cfg(any(avx2_kernel, target_has_avx2))]
     if R::LANES == 8 && live == 8 && level.is_some_and(Level::is_avx2) {
         // SAFETY: as above, for AVX2.
-        unsafe { avx2::lanes_to_rows(tile, rows.as_mut_ptr(), stride) };
-        return;
+        done = unsafe { avx2::lanes_to_rows(tile, rows.as_mut_ptr(), stride) };
     }
     let _ = level;
-    portable_lanes_to_rows(tile, live, rows, stride);
+    // The entries past the whole blocks (all of them on other levels and widths).
+    portable_lanes_to_rows(&tile[done..], live, &mut rows[done..], stride);
 }
 
 /// Read the first entries of `tile` from the rows of its lanes, the inverse of
@@ -154,16 +156,21 @@ mod avx512 {
         })
     }
 
-    /// [`super::lanes_to_rows`] for a full block of 8 lanes.
+    /// [`super::lanes_to_rows`] for a full block of 8 lanes, whole blocks of 8
+    /// entries; returns how many entries it wrote.
     ///
     /// # Safety
     /// The CPU has AVX-512F; `R::LANES == 8`; `rows .. rows + 7 · stride +
     /// tile.len()` is valid for writes.
     #[inline]
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn lanes_to_rows<R: Real>(tile: &[R], rows: *mut f64, stride: usize) {
+    pub(super) unsafe fn lanes_to_rows<R: Real>(
+        tile: &[R],
+        rows: *mut f64,
+        stride: usize,
+    ) -> usize {
         debug_assert_eq!(R::LANES, 8);
-        let (blocks, rest) = tile.as_chunks::<8>();
+        let (blocks, _) = tile.as_chunks::<8>();
         for (b, block) in blocks.iter().enumerate() {
             let m: [__m512d; 8] = std::array::from_fn(|i| {
                 let lanes: [f64; 8] = std::array::from_fn(|l| block[i].lane(l));
@@ -176,13 +183,7 @@ mod avx512 {
                 unsafe { _mm512_storeu_pd(rows.add(l * stride + b * 8), col) };
             }
         }
-        let done = blocks.len() * 8;
-        for (c, v) in rest.iter().enumerate() {
-            for l in 0..8 {
-                // SAFETY: value done + c of row l, inside (the caller's contract).
-                unsafe { rows.add(l * stride + done + c).write(v.lane(l)) };
-            }
-        }
+        blocks.len() * 8
     }
 
     /// [`super::rows_to_lanes`] for 8 lanes.
@@ -264,16 +265,21 @@ mod avx2 {
         ]
     }
 
-    /// [`super::lanes_to_rows`] for a full block of 8 lanes.
+    /// [`super::lanes_to_rows`] for a full block of 8 lanes, whole blocks of 4
+    /// entries; returns how many entries it wrote.
     ///
     /// # Safety
     /// The CPU has AVX2; `R::LANES == 8`; `rows .. rows + 7 · stride + tile.len()`
     /// is valid for writes.
     #[inline]
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn lanes_to_rows<R: Real>(tile: &[R], rows: *mut f64, stride: usize) {
+    pub(super) unsafe fn lanes_to_rows<R: Real>(
+        tile: &[R],
+        rows: *mut f64,
+        stride: usize,
+    ) -> usize {
         debug_assert_eq!(R::LANES, 8);
-        let (blocks, rest) = tile.as_chunks::<4>();
+        let (blocks, _) = tile.as_chunks::<4>();
         for (b, block) in blocks.iter().enumerate() {
             for half in 0..2 {
                 let m: [__m256d; 4] = std::array::from_fn(|i| {
@@ -289,13 +295,7 @@ mod avx2 {
                 }
             }
         }
-        let done = blocks.len() * 4;
-        for (c, v) in rest.iter().enumerate() {
-            for l in 0..8 {
-                // SAFETY: value done + c of row l, inside (the caller's contract).
-                unsafe { rows.add(l * stride + done + c).write(v.lane(l)) };
-            }
-        }
+        blocks.len() * 4
     }
 
     /// [`super::rows_to_lanes`] for 8 lanes, in blocks of 4 entries.
