@@ -1,8 +1,8 @@
 //! The instruction set the rollout engine compiles its block loop for, chosen at run
 //! time for the CPU (no `-C target-cpu` needed).
 //!
-//! A [`Level`] can only be obtained from run-time detection ([`Level::detect`],
-//! [`Level::available`]), which checks every feature the corresponding loop is
+//! A [`Level`] can only be obtained from run-time detection ([`Level::detect`], and
+//! `Level::available` in the tests), which checks every feature the corresponding loop is
 //! compiled with; the engine's safe entry therefore cannot be handed a level the CPU
 //! lacks.
 //!
