@@ -641,7 +641,8 @@ impl<'a> Controls<'a> {
     /// `len` values at `ptr` of shape `(rows, steps, NU)` that other threads may write
     /// while the rollout reads them (e.g. a NumPy array while the GIL is released):
     /// each tile is read through relaxed atomic loads (or vector loads in inline
-    /// assembly) when the engine reaches it and checked admissible then (see the [module docs](self#inputs-read-while-the-rollout-runs)).
+    /// assembly) when the engine reaches it and checked admissible then (see the
+    /// [module docs](self#inputs-read-while-the-rollout-runs)).
     ///
     /// # Safety
     /// For the lifetime `'a`: `ptr` is non-null, 8-byte aligned and valid for reads of

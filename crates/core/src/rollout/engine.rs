@@ -7,8 +7,8 @@
 //! tile's controls are read (and checked admissible, [`Dynamics::check_input`]) into
 //! structure-of-arrays form on the stack, the method advances all lanes, and (mode A)
 //! the tile's states are written back into the robots' rows of the output (both
-//! moves by register transposes on the AVX2 and AVX-512 levels, `transpose.rs`). Nothing is
-//! allocated; the stack holds one tile per thread.
+//! moves by register transposes on the AVX2 and AVX-512 levels, `transpose.rs`).
+//! Nothing is allocated; the stack holds one tile per thread.
 //!
 //! The driver is generic over the number type: with [`Lanes<L>`](crate::lanes::Lanes)
 //! it is the SIMD path, compiled once per instruction set ([`Level`]) and chosen at
@@ -233,33 +233,9 @@ fn all_in_range<R: Real, const NX: usize>(x: &[R; NX], limit: f64) -> bool {
     ok
 }
 
-/// Lane `l` of `x` into row `l` of `rows` (`(live, N)` row-major) for each of the
-/// `live ≤ R::LANES` rows: a transposition from lanes to rows, unrolled for a full
-/// block.
-#[inline(always)]
-fn lanes_to_rows<R: Real, const N: usize>(x: &[R; N], rows: &mut [f64]) {
-    if N == 0 {
-        return;
-    }
-    let (rows, _) = rows.as_chunks_mut::<N>();
-    if rows.len() == R::LANES {
-        for l in 0..R::LANES {
-            for j in 0..N {
-                rows[l][j] = x[j].lane(l);
-            }
-        }
-    } else {
-        for (l, row) in rows.iter_mut().enumerate() {
-            for j in 0..N {
-                row[j] = x[j].lane(l);
-            }
-        }
-    }
-}
-
 /// Row `l` of `rows` (`(live, N)` row-major, `1 ≤ live ≤ R::LANES`) into lane `l`
 /// of `x`, the lanes past `live` repeating the last row: the inverse of
-/// [`lanes_to_rows`], unrolled for a full block.
+/// [`transpose::lanes_to_rows`] with stride `N`, unrolled for a full block.
 #[inline(always)]
 fn rows_to_lanes<R: Real, const N: usize>(rows: &[f64], x: &mut [R; N]) {
     if N == 0 {
@@ -347,11 +323,13 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
 /// Read the controls of steps `k0 .. k0 + tile` of every lane into `u_tile`, each row
 /// checked admissible for its lane's model.
 ///
-/// The rows of all lanes are read into the tile by [`Values::lanes_of_rows`](super::Values)
-/// (register transposes of whole blocks on the AVX2 and AVX-512 levels), with no
-/// admissibility check in between: filling the tile a lane at a time (each value to
-/// another entry, a check per row) bound a one-state model's exact step. The checks then read the tile, lane by lane; for a model that checks
-/// nothing (the default [`Dynamics::check_input`]) that pass compiles to nothing.
+/// The rows of all lanes are read into the tile by
+/// [`Values::lanes_of_rows`](super::Values) (register transposes of whole blocks on
+/// the AVX2 and AVX-512 levels), with no admissibility check in between: filling the
+/// tile a lane at a time (each value to another entry, a check per row) bound a
+/// one-state model's exact step. The checks then read the tile, lane by lane; for a
+/// model that checks nothing (the default [`Dynamics::check_input`]) that pass
+/// compiles to nothing.
 #[inline(always)]
 fn load_controls<M, R, const NX: usize, const NU: usize>(
     plan: &Plan<'_>,
@@ -555,7 +533,7 @@ where
         }
         if !plan.trajectory {
             // Mode B: one row of NX per robot (`stride` is NX).
-            lanes_to_rows(&x, &mut chunk[block_start * stride..][..live * NX]);
+            transpose::lanes_to_rows(level, &x, live, &mut chunk[block_start * stride..], NX);
         }
     }
     Ok(())
@@ -973,7 +951,8 @@ where
                 });
             }
         }
-        lanes_to_rows(&block.x, &mut s.states[base * NX..][..live * NX]);
+        // Once per segment: the value-by-value moves (no level here) are enough.
+        transpose::lanes_to_rows(None, &block.x, live, &mut s.states[base * NX..], NX);
     }
     Ok(())
 }

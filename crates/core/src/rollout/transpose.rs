@@ -13,9 +13,10 @@
 //!
 //! LLVM does not find this itself: written as index arithmetic it becomes scalar
 //! moves or gathers (microcoded on AMD Zen, and slower than the scalar moves). Hence
-//! the intrinsics, in one function per direction, each with its portable twin, which
-//! is the reference the tests compare it with. Moves copy bits, so every level gives
-//! the same output.
+//! the intrinsics, one function per direction and level. The portable loops (here
+//! for writing, in `Values::lanes_of_rows` for reading) are the path of every other
+//! level and width, and of the entries past the last whole block, and the reference
+//! the tests compare with. Moves copy bits, so every level gives the same output.
 
 use super::dispatch::Level;
 use crate::lanes::{MAX_LANES, Real};
