@@ -4,7 +4,9 @@
 //! state's magnitude when it exceeds 1), in both output modes, with shared and
 //! per-robot parameters. Batches of 37 robots (a remainder block) over 75 steps (a
 //! remainder tile, past a heading resynchronisation) exercise every edge of the
-//! block driver.
+//! block driver. The SIMD path's output of each is also compared bit for bit
+//! across the instruction sets the CPU has
+//! ([`every_model_gives_the_same_bits_on_every_instruction_set`]).
 
 use diffdrive::calibration::{WheelCalibration, WheelKinematics};
 use diffdrive::dynamics::{Chassis, CoupledDrive, PwmCoupledDrive, WheelDrive};
@@ -59,6 +61,25 @@ fn states(nx: usize, scale: f64) -> Vec<f64> {
         .collect()
 }
 
+/// With this variable set, [`open`] and [`closed`] print a digest of each SIMD
+/// output (what [`every_model_gives_the_same_bits_on_every_instruction_set`] reads
+/// from its child processes).
+const PRINT_DIGESTS: &str = "DIFFDRIVE_TEST_PRINT_DIGESTS";
+
+/// Print `name`'s digest (FNV-1a of the output's bits) when asked to.
+fn digest(name: &str, mode: Output, out: &[f64]) {
+    if std::env::var_os(PRINT_DIGESTS).is_none() {
+        return;
+    }
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for v in out {
+        for b in v.to_bits().to_le_bytes() {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    println!("digest {name} ({mode:?}, {} values): {h:016x}", out.len());
+}
+
 /// Lanes against scalar, both modes; returns the worst difference.
 fn open<M, S, const NX: usize, const NU: usize>(
     name: &str,
@@ -80,6 +101,7 @@ where
         let mut scalar = batch.zeroed_output(NX).unwrap();
         rollout(method, models, i, c, &batch, &mut lanes).unwrap_or_else(|e| panic!("{name}: {e}"));
         rollout_scalar(method, models, i, c, &batch, &mut scalar).unwrap();
+        digest(name, mode, &lanes);
         assert!(scalar.iter().all(|v| v.is_finite()), "{name}: not finite");
         let d = max_rel_diff(&lanes, &scalar);
         assert!(
@@ -113,6 +135,7 @@ where
         rollout_closed_loop(method, models, controller, i, &batch, &mut lanes)
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         rollout_closed_loop_scalar(method, models, controller, i, &batch, &mut scalar).unwrap();
+        digest(name, mode, &lanes);
         let d = max_rel_diff(&lanes, &scalar);
         assert!(
             d <= 1e-12,
@@ -627,4 +650,57 @@ fn battery_pwm_drives_shared_and_per_robot() {
         dt.min(1e-4),
     );
     open("battery pwm per-robot rk4", Rk4, &per_robot, &x0, &u, dt);
+}
+
+/// Every model, method and controller above gives the same bits on every instruction
+/// set the CPU has (the AVX-512 block loop has a lane type of its own, the others
+/// `Lanes<8>`): this binary's tests of this file run again in child processes, at
+/// the best level and with `DIFFDRIVE_SIMD=avx2` and `=portable`, each printing
+/// the digests of its outputs; the lists must be equal. A level the CPU or the
+/// build cannot run is reported by the child (`diffdrive: DIFFDRIVE_SIMD asks
+/// for ...`) and skipped.
+#[test]
+#[cfg_attr(miri, ignore = "spawns processes")]
+fn every_model_gives_the_same_bits_on_every_instruction_set() {
+    if std::env::var_os(PRINT_DIGESTS).is_some() {
+        return; // a child: only the other tests print
+    }
+    let run = |simd: Option<&str>| -> Option<Vec<String>> {
+        let mut cmd = std::process::Command::new(std::env::current_exe().unwrap());
+        cmd.args(["--test-threads=1", "--nocapture", "every_model::"])
+            .env(PRINT_DIGESTS, "1");
+        match simd {
+            Some(level) => cmd.env("DIFFDRIVE_SIMD", level),
+            None => cmd.env_remove("DIFFDRIVE_SIMD"),
+        };
+        let out = cmd.output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{simd:?}: the child failed: {stderr}");
+        if stderr.contains("diffdrive: DIFFDRIVE_SIMD") {
+            eprintln!("{simd:?} not available here: {stderr}");
+            return None;
+        }
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        Some(
+            stdout
+                .lines()
+                .filter(|l| l.starts_with("digest "))
+                .map(str::to_owned)
+                .collect(),
+        )
+    };
+    let best = run(None).unwrap();
+    assert!(best.len() > 100, "{} digests", best.len());
+    let mut compared = 0;
+    for level in ["avx2", "portable"] {
+        let Some(other) = run(Some(level)) else {
+            continue;
+        };
+        assert_eq!(other.len(), best.len(), "{level}");
+        for (a, b) in best.iter().zip(&other) {
+            assert_eq!(a, b, "the best level and {level} differ");
+        }
+        compared += 1;
+    }
+    eprintln!("compared the best level with {compared} others");
 }

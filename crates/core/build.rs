@@ -19,5 +19,10 @@ fn main() {
         avx512_kernel: { all(target_arch = "x86_64", not(diffdrive_no_avx512),
             not(target_has_avx512)) },
         avx2_kernel: { all(target_arch = "x86_64", not(target_has_avx2)) },
+        // The register lane types (crates/core/src/lanes/): where a kernel, or the
+        // baseline, runs with their features.
+        zmm_lanes: { any(avx512_kernel, all(target_arch = "x86_64", target_has_avx512)) },
+        ymm_lanes: { any(avx2_kernel, all(target_arch = "x86_64", target_has_avx2,
+            not(target_has_avx512))) },
     }
 }

@@ -23,6 +23,13 @@
 //!   lane with the C library, so they are exact to libm and still identical across
 //!   instruction sets.
 //!
+//! In the rollout engine's AVX-512 block loop the eight lanes are one register
+//! (a crate-private type, `lanes::avx512::Zmm`), whose arithmetic, comparisons and
+//! selects are AVX-512 instructions rather than lane loops left to LLVM's
+//! vectoriser, which splits the lanes of a long model body into pieces of two and
+//! four (measured on the UAV emulator's table search: 1.8× faster in one register).
+//! It gives the same bits as `Lanes<8>` (tested on every model).
+//!
 //! On `f64` every function is the standard library's, so the scalar path is the
 //! textbook evaluation and the lane path agrees with it to rounding (the rollout
 //! tests bound the difference by 1e-12 on every model).
@@ -51,6 +58,11 @@
 #![allow(clippy::needless_range_loop)]
 // The constants below are fdlibm's, with the digits fdlibm publishes.
 #![allow(clippy::excessive_precision)]
+
+#[cfg(ymm_lanes)]
+pub(crate) mod avx2;
+#[cfg(zmm_lanes)]
+pub(crate) mod avx512;
 
 use std::fmt::Debug;
 use std::ops::{
@@ -1521,5 +1533,94 @@ mod tests {
         assert_eq!(s.0, [2.5; 4]);
         assert_eq!(p.0, [4.0, 2.0, 1.0, 3.0]);
         assert_eq!(n.0, [3.0, 1.0, 0.0, 2.0]);
+    }
+
+    /// Every operation of a register lane type (`avx512::Zmm`, `avx2::Ymm`), made from
+    /// arrays by `from`, gives the bits of `Lanes<8>`'s on every pair of awkward values:
+    /// signed zeros, NaN, infinities, subnormals, ties, the largest finite value.
+    #[cfg(any(zmm_lanes, ymm_lanes))]
+    pub(super) fn registers_match_lanes<T: Real>(from: impl Fn([f64; 8]) -> T) {
+        const SPECIAL: [f64; 16] = [
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            5e-324,
+            -5e-324,
+            1.0,
+            -1.0,
+            1.0,
+            0.1,
+            -2.5,
+            1e300,
+            -1e-300,
+            3.0,
+            f64::MAX,
+        ];
+        let same = |a: Lanes<8>, z: T, what: &str| {
+            for l in 0..8 {
+                let (x, y) = (a.0[l], z.lane(l));
+                assert!(
+                    x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+                    "{what}, lane {l}: {x:?} vs {y:?}"
+                );
+            }
+        };
+        // A mask as the lanes it selects from two distinct constants.
+        let (one, zero) = (Lanes::<8>::splat(1.0), Lanes::<8>::splat(0.0));
+        let (t_one, t_zero) = (T::splat(1.0), T::splat(0.0));
+        let same_mask = |a: LaneMask<8>, z: T::Mask, what: &str| {
+            same(
+                Lanes::select(a, one, zero),
+                T::select(z, t_one, t_zero),
+                what,
+            );
+        };
+        for i in 0..16 {
+            for shift in 0..16 {
+                let x: [f64; 8] = std::array::from_fn(|l| SPECIAL[(i + l) % 16]);
+                let y: [f64; 8] = std::array::from_fn(|l| SPECIAL[(i + l * 3 + shift) % 16]);
+                let (a, b) = (Lanes(x), Lanes(y));
+                let (p, q) = (from(x), from(y));
+                same(a + b, p + q, "+");
+                same(a - b, p - q, "-");
+                same(a * b, p * q, "*");
+                same(a / b, p / q, "/");
+                same(a * 0.3, p * 0.3, "* f64");
+                same(a - 0.3, p - 0.3, "- f64");
+                let (mut c, mut d) = (a, p);
+                c += b;
+                c /= b;
+                d += q;
+                d /= q;
+                same(c, d, "+= /=");
+                same(-a, -p, "neg");
+                same(a.abs(), p.abs(), "abs");
+                same(a.sqrt(), p.sqrt(), "sqrt");
+                same(a.min(b), p.min(q), "min");
+                same(a.max(b), p.max(q), "max");
+                same(a.clamp(-1.0, 2.0), p.clamp(-1.0, 2.0), "clamp");
+                same(a.sign(), p.sign(), "sign");
+                same(a.sin(), p.sin(), "sin");
+                same(a.exp(), p.exp(), "exp");
+                same(a.atan2(b), p.atan2(q), "atan2");
+                same(a.map(|v| v * v), p.map(|v| v * v), "map");
+                same_mask(a.lt(b), p.lt(q), "lt");
+                same_mask(a.le(b), p.le(q), "le");
+                same_mask(a.gt(b), p.gt(q), "gt");
+                same_mask(a.ge(b), p.ge(q), "ge");
+                same_mask(a.is_finite(), p.is_finite(), "is_finite");
+                let m = a.lt(b) | !a.is_finite();
+                let n = p.lt(q) | !p.is_finite();
+                same_mask(m & a.ge(b), n & p.ge(q), "mask ops");
+                same(Lanes::select(m, a, b), T::select(n, p, q), "select");
+                let mut s = p;
+                s.set_lane(shift % 8, 7.0);
+                assert_eq!(s.lane(shift % 8), 7.0);
+                let other = (shift + 1) % 8;
+                assert_eq!(s.lane(other).to_bits(), p.lane(other).to_bits());
+            }
+        }
     }
 }

@@ -60,7 +60,8 @@
 //! The engine knows no model: it runs any [`Dynamics`] with any [`FixedStep`]
 //! method ([`Euler`](crate::Euler), [`Rk4`](crate::Rk4), [`Exact`](crate::Exact)), open loop or
 //! under any [`Controller`], on blocks of robots in lock-step, each robot one lane of
-//! a [`Lanes<8>`](crate::lanes::Lanes) (see [`crate::lanes`]). A model written against
+//! an 8-lane number type (see [`crate::lanes`]: one AVX-512 register per value on that
+//! instruction set, a [`Lanes<8>`](crate::lanes::Lanes) elsewhere). A model written against
 //! [`Real`] — the library's or a user's — gets the SIMD path
 //! without any code of its own here; per-robot parameters are gathered into lanes once
 //! per block.

@@ -11,8 +11,9 @@
 //! Nothing is allocated; the stack holds one tile per thread.
 //!
 //! The driver is generic over the number type: with [`Lanes<L>`](crate::lanes::Lanes)
-//! it is the SIMD path, compiled once per instruction set ([`Level`]) and chosen at
-//! run time; with `f64` (one lane) it is the scalar reference path.
+//! (and on the AVX-512 level its register form, `lanes::avx512::Zmm`) it is the SIMD
+//! path, compiled once per instruction set ([`Level`]) and chosen at run time; with
+//! `f64` (one lane) it is the scalar reference path.
 
 // Lane and step loops index several same-length arrays at once (states, tiles,
 // per-lane failures); iterator chains over zipped arrays obscure that.
@@ -64,9 +65,12 @@ pub(super) struct Job<'j, M, S, C> {
 }
 
 /// Run `job` over the whole batch on the SIMD path, in parallel over chunks, with the
-/// block loop compiled for `level`, in blocks of 8 lanes (one AVX-512 register, two
-/// AVX2 or four SSE2 registers per quantity; 16 lanes measured slower on AVX-512,
-/// spilling registers). Widths give the same bits (tested), so the choice is free.
+/// block loop compiled for `level`, in blocks of 8 lanes: one AVX-512 register per
+/// quantity on that level ([`Zmm`](crate::lanes::avx512::Zmm), whose operations are
+/// AVX-512 instructions whatever LLVM's vectoriser makes of a model's body), two AVX2
+/// or four SSE2 registers elsewhere ([`Lanes<8>`]). 16 lanes measured slower on
+/// AVX-512, spilling registers. Lane types and widths give the same bits (tested),
+/// so the choice is free.
 pub(super) fn run_lanes<M, S, C, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     output: &mut [f64],
@@ -78,7 +82,52 @@ where
     S: FixedStep<M, NX, NU>,
     C: Controller<NX, NU>,
 {
-    run_with::<M, S, C, Lanes<8>, NX, NU>(job, output, controls, level)
+    run_chunks::<M, S, C, Eight, NX, NU>(job, output, controls, level)
+}
+
+/// The lane types of the block loops compiled for each instruction set.
+trait LaneTypes {
+    /// On the AVX-512 level.
+    type Avx512: Real;
+    /// On the AVX2 level.
+    type Avx2: Real;
+    /// On the baseline (the build target's own level).
+    type Baseline: Real;
+}
+
+/// The SIMD path's 8 lanes: in one AVX-512 register, in two AVX registers, or as
+/// [`Lanes<8>`] (SSE2), whose loops LLVM vectorises. The register types'
+/// arithmetic, comparisons and selects are one instruction each whatever LLVM's
+/// vectoriser makes of a model's body (it split the UAV emulator's table search
+/// into 2- and 4-lane pieces); all three give the same bits (tested on every model).
+struct Eight;
+
+impl LaneTypes for Eight {
+    #[cfg(avx512_kernel)]
+    type Avx512 = crate::lanes::avx512::Zmm;
+    #[cfg(not(avx512_kernel))]
+    type Avx512 = Lanes<8>;
+    #[cfg(avx2_kernel)]
+    type Avx2 = crate::lanes::avx2::Ymm;
+    #[cfg(not(avx2_kernel))]
+    type Avx2 = Lanes<8>;
+    #[cfg(all(target_arch = "x86_64", target_has_avx512))]
+    type Baseline = crate::lanes::avx512::Zmm;
+    #[cfg(all(target_arch = "x86_64", target_has_avx2, not(target_has_avx512)))]
+    type Baseline = crate::lanes::avx2::Ymm;
+    #[cfg(not(all(target_arch = "x86_64", target_has_avx2)))]
+    type Baseline = Lanes<8>;
+}
+
+/// `R` on every level (the tests that compare widths and instruction sets).
+#[cfg(test)]
+struct Uniform<R>(PhantomData<R>);
+
+#[cfg(test)]
+impl<R: Real> LaneTypes for Uniform<R> {
+    type Avx512 = R;
+    type Avx2 = R;
+    type Baseline = R;
 }
 
 /// Run `job` on the scalar path (one robot per block, `f64`), in parallel over chunks.
@@ -98,7 +147,8 @@ where
 }
 
 /// Run `job` in blocks of `R::LANES` robots with the block loop compiled for `level`
-/// (the SIMD path, and the tests that compare widths and instruction sets).
+/// (the tests that compare widths and instruction sets).
+#[cfg(test)]
 pub(super) fn run_with<M, S, C, R, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     output: &mut [f64],
@@ -111,10 +161,27 @@ where
     C: Controller<NX, NU>,
     R: Real,
 {
+    run_chunks::<M, S, C, Uniform<R>, NX, NU>(job, output, controls, level)
+}
+
+/// Run `job` in blocks of robots with the block loop compiled for `level`, in lanes
+/// of `T`'s type for that level.
+fn run_chunks<M, S, C, T, const NX: usize, const NU: usize>(
+    job: &Job<'_, M, S, C>,
+    output: &mut [f64],
+    controls: Option<&mut [f64]>,
+    level: Level,
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU>,
+    T: LaneTypes,
+{
     for_each_chunk(job.plan, NX, NU, output, controls, |first, chunk, rec| {
         on_level(
             level,
-            Chunk::<M, S, C, R, NX, NU> {
+            Chunk::<M, S, C, T, NX, NU> {
                 job,
                 first,
                 chunk,
@@ -130,8 +197,21 @@ where
 /// chunk of an ordinary rollout ([`Chunk`]) or a segment of resident blocks
 /// ([`Segment`]). `run` is `#[inline(always)]` in every implementation, so its body
 /// is compiled with the caller's target features.
-trait Kernel {
+trait Kernel: Sized {
+    /// The work, on the baseline level.
     fn run(self) -> Result<()>;
+    /// `run` on the AVX-512 level, which may use another lane type.
+    #[cfg_attr(not(avx512_kernel), allow(dead_code))]
+    #[inline(always)]
+    fn run_avx512(self) -> Result<()> {
+        self.run()
+    }
+    /// `run` on the AVX2 level, which may use another lane type.
+    #[cfg_attr(not(avx2_kernel), allow(dead_code))]
+    #[inline(always)]
+    fn run_avx2(self) -> Result<()> {
+        self.run()
+    }
 }
 
 /// Run `kernel` compiled for `level`.
@@ -171,35 +251,57 @@ fn on_baseline<K: Kernel>(kernel: K) -> Result<()> {
 #[cfg(avx512_kernel)]
 #[target_feature(enable = "avx512f,avx512dq,avx2,fma")]
 fn on_avx512<K: Kernel>(kernel: K) -> Result<()> {
-    kernel.run()
+    kernel.run_avx512()
 }
 
 #[cfg(avx2_kernel)]
 #[target_feature(enable = "avx2,fma")]
 fn on_avx2<K: Kernel>(kernel: K) -> Result<()> {
-    kernel.run()
+    kernel.run_avx2()
 }
 
-/// The robots `first ..` of a rollout whose output rows are `chunk` ([`drive`]).
-struct Chunk<'a, 'j, M, S, C, R, const NX: usize, const NU: usize> {
+/// The robots `first ..` of a rollout whose output rows are `chunk` ([`drive`]), in
+/// lanes of `T`'s type for the level.
+struct Chunk<'a, 'j, M, S, C, T, const NX: usize, const NU: usize> {
     job: &'a Job<'j, M, S, C>,
     first: usize,
     chunk: &'a mut [f64],
     rec: Option<&'a mut [f64]>,
     level: Level,
-    lanes: PhantomData<R>,
+    lanes: PhantomData<T>,
 }
 
-impl<M, S, C, R, const NX: usize, const NU: usize> Kernel for Chunk<'_, '_, M, S, C, R, NX, NU>
+impl<M, S, C, T, const NX: usize, const NU: usize> Chunk<'_, '_, M, S, C, T, NX, NU>
 where
     M: Dynamics<NX, NU>,
     S: FixedStep<M, NX, NU>,
     C: Controller<NX, NU>,
-    R: Real,
+{
+    /// [`drive`] in lanes of `R`.
+    #[inline(always)]
+    fn drive<R: Real>(self) -> Result<()> {
+        drive::<M, S, C, R, NX, NU>(self.job, self.first, self.chunk, self.rec, Some(self.level))
+    }
+}
+
+impl<M, S, C, T, const NX: usize, const NU: usize> Kernel for Chunk<'_, '_, M, S, C, T, NX, NU>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU>,
+    T: LaneTypes,
 {
     #[inline(always)]
     fn run(self) -> Result<()> {
-        drive::<M, S, C, R, NX, NU>(self.job, self.first, self.chunk, self.rec, Some(self.level))
+        self.drive::<T::Baseline>()
+    }
+    #[inline(always)]
+    fn run_avx512(self) -> Result<()> {
+        self.drive::<T::Avx512>()
+    }
+    #[inline(always)]
+    fn run_avx2(self) -> Result<()> {
+        self.drive::<T::Avx2>()
     }
 }
 
