@@ -23,6 +23,7 @@ use pyo3::types::{PyFloat, PyInt, PyList, PyTuple};
 use pyo3::{IntoPyObjectExt, intern};
 
 use diffdrive_core::Result as CoreResult;
+use diffdrive_core::rollout::OutputBuffer;
 
 use crate::error::CoreError;
 
@@ -910,15 +911,42 @@ fn numpy_array<'py>(
         .cast_into::<PyArrayDyn<f64>>()?)
 }
 
-/// An uninitialised float64 array from `numpy.empty`, for a rollout's output:
-/// every rollout writes each of its values before returning it (tested for every
-/// model, closed loop, policy and user model) and drops it on an error, so none of
-/// its former contents is ever seen. `numpy.zeros` would cost a pass over it: its
-/// `calloc` clears memory it reuses from the heap (sizes up to glibc's 32 MiB mmap
-/// threshold), one core writing the whole output before the rollout writes it.
+/// An uninitialised float64 array for a rollout's output: every rollout writes
+/// each of its values before returning it (tested for every model, closed loop,
+/// policy and user model) and drops it on an error, so none of its former contents
+/// is ever seen. A large one is the core's [`OutputBuffer::recycled`] (the memory of
+/// an output dropped earlier when one fits, its pages still resident), owned by an
+/// [`OutputMemory`] as the array's base; a small one, or one the OS refuses to map,
+/// is `numpy.empty`'s. `numpy.zeros` would cost a pass over it: its `calloc` clears
+/// memory it reuses from the heap (sizes up to glibc's 32 MiB mmap threshold), one
+/// core writing the whole output before the rollout writes it.
 pub fn empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    numpy_array(py, intern!(py, "empty"), shape)
+    let len = shape.iter().try_fold(1usize, |n, &d| n.checked_mul(d));
+    let buffer = len.map(OutputBuffer::recycled);
+    match buffer {
+        Some(buffer) if buffer.is_mapped() => {
+            let memory = Bound::new(py, OutputMemory(buffer))?;
+            let values: &[f64] = &memory.get().0;
+            let view = ArrayViewD::from_shape(IxDyn(shape), values)
+                .map_err(|e| PyRuntimeError::new_err(format!("output view: {e}")))?;
+            // SAFETY: `memory` owns the mapping the view borrows and becomes the
+            // array's base, so the mapping lives (and does not move: it is an OS
+            // mapping, not the object's bytes) as long as the array and its views.
+            // The array is the only way to the values: `OutputMemory` has no
+            // Python-visible access to its buffer.
+            let base = memory.clone().into_any();
+            let array = unsafe { PyArrayDyn::borrow_from_array(&view, base) };
+            Ok(array)
+        }
+        _ => numpy_array(py, intern!(py, "empty"), shape),
+    }
 }
+
+/// The memory of a rollout's output array (its `base`): a core [`OutputBuffer`],
+/// whose mapping becomes a spare for the next output when the array and its views
+/// are gone. Not constructible from Python.
+#[pyclass(frozen, module = "diffdrive", name = "OutputMemory")]
+pub struct OutputMemory(OutputBuffer);
 
 /// A zero-filled float64 array from `numpy.zeros` (its `calloc` clears reused heap
 /// memory; fresh pages come zeroed from the OS).

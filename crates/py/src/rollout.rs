@@ -1086,6 +1086,11 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 /// else one thread per core), an int 1..=1024 a pool of that many threads (kept for
 /// later calls with the same count, for the four most recent counts); results are
 /// bit-identical for every count.
+///
+/// A result of 4 MiB or more lives in memory the library reuses: once it and every
+/// view of it are gone, its pages are kept (for the two most recent, and lazily
+/// freeable by the kernel under memory pressure) for the next result that fits, so
+/// a loop of rollouts does not wait for the kernel to zero fresh pages each call.
 #[pyfunction]
 #[pyo3(signature = (
     model,

@@ -462,3 +462,46 @@ def test_a_concurrent_writer_cannot_smuggle_in_an_inadmissible_duty() -> None:
         assert np.array_equal(result, np.broadcast_to(reference, result.shape))
     finally:
         writer.join()
+
+
+# --------------------------------------------------------------------------------
+# Large outputs reuse the memory of a dropped one
+# --------------------------------------------------------------------------------
+
+
+def _big_rollout(shift: float, *, final_only: bool = False) -> np.ndarray:
+    """A Unicycle rollout whose trajectory is 4.9 MB (above the 4 MiB from which
+    outputs are mappings), its inputs depending on ``shift``."""
+    n, t = 1024, 200
+    u = np.empty((n, t, 2))
+    u[..., 0] = 0.5 + shift + 0.001 * np.arange(n)[:, None]
+    u[..., 1] = np.sin(0.01 * np.arange(t))[None, :] - shift
+    x0 = np.zeros((n, 3))
+    return diffdrive.rollout(U, x0, u, 0.01, final_only=final_only)
+
+
+def test_a_dropped_output_is_reused_and_rewritten_whole() -> None:
+    first = _big_rollout(0.1)
+    assert type(first.base).__name__ == "OutputMemory"
+    assert first.flags.writeable and first.flags.c_contiguous
+    at = first.ctypes.data
+    # The reference of the second rollout, written into memory of its own.
+    reference = _big_rollout(0.3).copy()
+    del first
+    second = _big_rollout(0.3)
+    assert second.ctypes.data == at, "the dropped output's memory was not reused"
+    # Every value rewritten: bit-equal to the rollout into fresh memory.
+    assert np.array_equal(second.view(np.uint64), reference.view(np.uint64))
+
+
+def test_an_output_with_a_live_view_is_not_reused() -> None:
+    first = _big_rollout(0.1)
+    view = first[17]
+    kept = view.copy()
+    at = first.ctypes.data
+    del first
+    others = [_big_rollout(0.2 + 0.1 * k) for k in range(3)]
+    assert all(o.ctypes.data != at for o in others)
+    assert np.array_equal(view, kept), "a view's memory was handed to another output"
+    del view  # now the memory is free, and the most recent spare
+    assert _big_rollout(0.5).ctypes.data == at

@@ -9,6 +9,20 @@
 //! makes it one fault per 2 MiB. Measured on W1 mode A (2 threads): 61 ms of CPU time
 //! with 4 KiB pages, 37 ms on huge pages. NumPy does the same for its large arrays,
 //! so a Rust caller gets what a Python caller gets.
+//!
+//! Even on huge pages the kernel zeroes every page of a fresh mapping, and in a
+//! virtual machine the host may have to back it first: a rollout that writes 98 MiB
+//! spent up to half its time in those faults. So the mapping of a dropped buffer is
+//! kept as a *spare* (at most [`MAX_SPARES`], the most recent), and
+//! [`OutputBuffer::recycled`] (the Python package's outputs) hands one out again
+//! when it fits, its pages still resident. A spare is advised `MADV_FREE`: under
+//! memory pressure the kernel may take its pages back (a later reuse then faults in
+//! zeros again), otherwise they stay. General-purpose allocators return blocks this
+//! large to the OS at once (glibc) or after a few milliseconds (jemalloc, mimalloc),
+//! which is why this one cache is written here. Through Python, 2 threads, a fresh
+//! against a recycled output per call (M robot-steps/s, two alternated rounds): W2
+//! mode A (164 MB) 76/127 → 114/166, the master-slave exact step's mode A (66 MB)
+//! 503/606 → 649/808.
 
 use std::ops::{Deref, DerefMut};
 
@@ -20,14 +34,36 @@ use std::ops::{Deref, DerefMut};
 /// cost little and the allocator's zeroed memory is as good.
 const MAP_FROM_BYTES: usize = 4 << 20;
 
+#[cfg_attr(
+    not(all(target_os = "linux", target_arch = "x86_64", not(miri))),
+    allow(dead_code)
+)]
+/// The most spare mappings kept (see the module docs): two, so that a loop that
+/// keeps its last result while computing the next reuses both.
+const MAX_SPARES: usize = 2;
+
+#[cfg_attr(
+    not(all(target_os = "linux", target_arch = "x86_64", not(miri))),
+    allow(dead_code)
+)]
+/// Mappings larger than this (bytes) are unmapped when dropped, not kept.
+const MAX_SPARE_BYTES: usize = 2 << 30;
+
 /// A zero-filled, owned buffer of `f64` that dereferences to `[f64]`, from
 /// [`Batch::zeroed_output`](super::Batch::zeroed_output).
 ///
-/// Large buffers on Linux x86-64 are anonymous memory mappings starting on a 2 MiB
-/// boundary and advised for transparent huge pages; everything else (small buffers,
-/// other systems, or a mapping the OS refuses) is a `Vec<f64>` from the allocator's
-/// zeroed memory. Either way the pages are first touched by whoever writes them, so a
-/// rollout's threads fault them in parallel.
+/// Large buffers (4 MiB and more) on Linux x86-64 are anonymous memory mappings
+/// starting on a 2 MiB boundary and advised for transparent huge pages; everything
+/// else (small buffers, other systems, or a mapping the OS refuses) is a `Vec<f64>`
+/// from the allocator's zeroed memory. Either way the pages are first touched by
+/// whoever writes them, so a rollout's threads fault them in parallel.
+///
+/// When a mapped buffer is dropped its mapping is kept as a *spare* (the two most
+/// recent, each up to 2 GiB), advised `MADV_FREE` so that the kernel may take its
+/// pages back under memory pressure; [`recycled`](Self::recycled) hands a spare out
+/// again with its pages still resident, so a loop of rollouts does not wait for the
+/// kernel to zero (and, in a virtual machine, the host to back) fresh pages each
+/// call. The Python package's rollout outputs are recycled buffers.
 pub struct OutputBuffer {
     storage: Storage,
 }
@@ -39,6 +75,25 @@ enum Storage {
 }
 
 impl OutputBuffer {
+    /// `len` values whose contents are unspecified, for an output its caller
+    /// overwrites whole before reading it (a rollout's: every value of a successful
+    /// rollout is written). A spare mapping (see [`OutputBuffer`]) when one holds
+    /// `len` values and at most four times as many, its contents then those of the
+    /// buffer it belonged to (or zeros where the kernel took a page back); otherwise
+    /// a new buffer, as [`Batch::zeroed_output`](super::Batch::zeroed_output) makes.
+    /// Below 4 MiB always a new zero-filled one.
+    pub fn recycled(len: usize) -> Self {
+        #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
+        if len.saturating_mul(8) >= MAP_FROM_BYTES
+            && let Some(mapping) = map::spare(len)
+        {
+            return Self {
+                storage: Storage::Mapped(mapping),
+            };
+        }
+        Self::zeroed(len)
+    }
+
     /// `len` zeros.
     pub(crate) fn zeroed(len: usize) -> Self {
         #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
@@ -65,11 +120,22 @@ impl OutputBuffer {
     }
 
     /// The values as a `Vec<f64>` (a copy when the buffer is mapped).
-    pub fn into_vec(self) -> Vec<f64> {
-        match self.storage {
-            Storage::Heap(v) => v,
+    pub fn into_vec(mut self) -> Vec<f64> {
+        match &mut self.storage {
+            Storage::Heap(v) => std::mem::take(v),
             #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
             Storage::Mapped(m) => m.as_slice().to_vec(),
+        }
+    }
+}
+
+/// A mapped buffer's mapping becomes a spare (see [`OutputBuffer`]).
+impl Drop for OutputBuffer {
+    fn drop(&mut self) {
+        #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
+        if let Storage::Mapped(m) = std::mem::replace(&mut self.storage, Storage::Heap(Vec::new()))
+        {
+            map::keep(m);
         }
     }
 }
@@ -125,10 +191,78 @@ mod map {
     //! The mapping itself comes from `memmap2` (anonymous private memory, the
     //! `madvise` advice); what is left here is the 2 MiB alignment and the view of
     //! the bytes as `f64`.
-    use memmap2::{Advice, MmapMut, MmapOptions};
+    use std::sync::{Mutex, MutexGuard};
+
+    use memmap2::{Advice, MmapMut, MmapOptions, UncheckedAdvice};
 
     /// The transparent huge page size of x86-64.
     const HUGE_PAGE: usize = 2 << 20;
+    /// The base page size: a spare's pages are written once each when it is reused.
+    const PAGE: usize = 4096;
+
+    /// The spare mappings, the most recently dropped last.
+    static SPARES: Mutex<Vec<Mapping>> = Mutex::new(Vec::new());
+
+    /// The spares, whatever a thread that panicked while holding them left (a list
+    /// of whole mappings, valid at every step).
+    fn spares() -> MutexGuard<'static, Vec<Mapping>> {
+        SPARES.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Keep `m` as a spare, unmapping the oldest beyond [`super::MAX_SPARES`] and any
+    /// larger than [`super::MAX_SPARE_BYTES`].
+    pub(super) fn keep(m: Mapping) {
+        let bytes = 8 * m.capacity();
+        if bytes > super::MAX_SPARE_BYTES {
+            return;
+        }
+        // SAFETY: `MADV_FREE` lets the kernel replace the pages of the range by
+        // zero pages until each is next written. No reference into the mapping
+        // outlives the buffer that owned it, and `spare` writes every page before
+        // it hands the mapping out again, so no Rust reference ever sees a value
+        // change. An error (a kernel before 4.5) leaves the pages as they are.
+        let _ = unsafe {
+            m.map
+                .unchecked_advise_range(UncheckedAdvice::Free, m.offset, bytes)
+        };
+        let evicted = {
+            let mut spares = spares();
+            spares.push(m);
+            let extra = spares.len().saturating_sub(super::MAX_SPARES);
+            spares.drain(..extra).collect::<Vec<_>>()
+        };
+        drop(evicted); // unmapped outside the lock
+    }
+
+    /// Unmap every spare (for tests that count them).
+    #[cfg(test)]
+    pub(super) fn clear() {
+        let all = std::mem::take(&mut *spares());
+        drop(all);
+    }
+
+    /// The most recent spare that holds `len` values and at most four times as
+    /// many, its pages written once each (see `keep`), resized to `len`.
+    pub(super) fn spare(len: usize) -> Option<Mapping> {
+        let mut m = {
+            let mut spares = spares();
+            let at = spares
+                .iter()
+                .rposition(|m| m.capacity() >= len && m.capacity() / 4 <= len)?;
+            spares.remove(at)
+        };
+        m.len = len;
+        let bytes = &mut m.map[m.offset..m.offset + 8 * len];
+        for page in bytes.chunks_mut(PAGE) {
+            // A write cancels the page's `MADV_FREE`: its contents are stable from
+            // here on (the earlier values, or zeros if the kernel took it back). The
+            // byte written is the one read (volatile, so that the write is made).
+            let first = &mut page[0];
+            // SAFETY: `first` is a valid, aligned, exclusive reference.
+            unsafe { std::ptr::write_volatile(first, std::ptr::read_volatile(first)) };
+        }
+        Some(m)
+    }
 
     /// An anonymous private mapping holding `len` `f64` from a 2 MiB boundary, owned.
     pub(super) struct Mapping {
@@ -142,6 +276,11 @@ mod map {
     }
 
     impl Mapping {
+        /// How many `f64` the mapping holds from its 2 MiB boundary.
+        fn capacity(&self) -> usize {
+            (self.map.len() - self.offset) / 8
+        }
+
         /// `len` zeros, or `None` when the OS refuses the mapping.
         pub(super) fn zeroed(len: usize) -> Option<Self> {
             let bytes = len.checked_mul(8)?;
@@ -160,8 +299,10 @@ mod map {
             // SAFETY: `bytes` is a borrow of `8 * len` bytes of the mapping owned by
             // `self` (the range is in bounds: `zeroed` reserved `offset + 8 len`
             // bytes and more, and the index above checks it), starting on a 2 MiB
-            // (so 8-byte) boundary; every bit pattern is a valid `f64`, and the
-            // kernel zero-filled the pages (0.0). The slice borrows `self`.
+            // (so 8-byte) boundary; every bit pattern is a valid `f64`, the kernel
+            // zero-filled the pages (0.0) and a spare's pages were written before it
+            // was reused (`spare`), so no value changes under the slice. The slice
+            // borrows `self`.
             unsafe { std::slice::from_raw_parts(bytes.as_ptr().cast::<f64>(), self.len) }
         }
 
@@ -178,8 +319,12 @@ mod map {
 mod tests {
     use super::*;
 
+    /// The spares are one list per process: the tests that drop mappings take turns.
+    static SPARES_IN_USE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
     #[test]
     fn buffers_are_zero_and_writable_at_every_size() {
+        let _turn = SPARES_IN_USE.lock().unwrap_or_else(|e| e.into_inner());
         for len in [
             0,
             1,
@@ -204,9 +349,57 @@ mod tests {
     #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
     #[test]
     fn large_buffers_are_huge_page_aligned_mappings() {
+        let _turn = SPARES_IN_USE.lock().unwrap_or_else(|e| e.into_inner());
         let b = OutputBuffer::zeroed(MAP_FROM_BYTES / 8);
         assert!(b.is_mapped());
         assert_eq!(b.as_ptr() as usize % (2 << 20), 0);
         assert!(!OutputBuffer::zeroed(1000).is_mapped());
+    }
+
+    /// A dropped mapping is handed out again by `recycled` (its values kept, or
+    /// zeros where the kernel took a lazily freed page back), only for a length it
+    /// holds and not four times smaller, and only the two most recent are kept.
+    #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
+    #[test]
+    fn dropped_mappings_are_recycled_two_at_most() {
+        let _turn = SPARES_IN_USE.lock().unwrap_or_else(|e| e.into_inner());
+        map::clear();
+        // Large enough that a fifth of it is still mapped.
+        let len = 5 * (MAP_FROM_BYTES / 8) + 12_345;
+        let mut a = OutputBuffer::zeroed(len);
+        for (i, v) in a.iter_mut().enumerate() {
+            *v = i as f64 + 0.5;
+        }
+        let at = a.as_ptr();
+        drop(a);
+        let b = OutputBuffer::recycled(len - 7);
+        assert!(b.is_mapped());
+        assert_eq!((b.as_ptr(), b.len()), (at, len - 7));
+        for (i, &v) in b.iter().enumerate() {
+            assert!(v == i as f64 + 0.5 || v.to_bits() == 0, "value {i}: {v}");
+        }
+        drop(b);
+        // Too small for it, then four times smaller than it: new zeroed mappings.
+        // (Kept to the end, so that `a`'s stays the only fitting spare.)
+        let mut kept = Vec::new();
+        for other in [2 * len, len / 5] {
+            let c = OutputBuffer::recycled(other);
+            assert!(
+                c.is_mapped() && c.as_ptr() != at && c.len() == other,
+                "{other}"
+            );
+            assert!(c.iter().all(|&v| v.to_bits() == 0));
+            kept.push(c);
+        }
+        assert_eq!(OutputBuffer::recycled(len).as_ptr(), at);
+        // Of three dropped, the last two come back, the newest first.
+        let three: Vec<OutputBuffer> = (0..3).map(|_| OutputBuffer::zeroed(len)).collect();
+        let starts: Vec<_> = three.iter().map(|b| b.as_ptr()).collect();
+        drop(three);
+        let again: Vec<OutputBuffer> = (0..3).map(|_| OutputBuffer::recycled(len)).collect();
+        assert_eq!(again[0].as_ptr(), starts[2]);
+        assert_eq!(again[1].as_ptr(), starts[1]);
+        assert!(!starts.contains(&again[2].as_ptr()));
+        drop(kept);
     }
 }
