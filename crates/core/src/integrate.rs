@@ -469,22 +469,20 @@ where
 }
 
 /// The zero-order-hold coefficients `(a, b)` of `ẋ = −λ x + g u` over a step `dt`
-/// (s): `a = exp(−λ dt)`, `b = g (1 − a)/λ` (`g dt` at `λ = 0`), with `exp_m1`
-/// keeping full precision for `λ dt < 1`. `λ ≥ 0` (1/s). Lane-wise with the lanes'
-/// `exp` and `exp_m1` (every case computed, the right one selected per lane).
+/// (s): `a = exp(−λ dt)`, `b = g (1 − a)/λ = −g exp_m1(−λ dt)/λ` (`g dt` at
+/// `λ = 0`): `exp_m1` keeps full precision for small `λ dt`, where `1 − a` would
+/// cancel, and is accurate for every `λ dt`, so one division serves every case.
+/// `λ ≥ 0` (1/s). Lane-wise with the lanes' `exp` and `exp_m1` (which share their
+/// series for `|λ dt| ≤ 1/32`).
 #[inline(always)]
 pub fn zoh_first_order<R: Real>(decay_rate: R, input_gain: R, dt: f64) -> (R, R) {
     let z = decay_rate * -dt;
-    let a = z.exp();
-    let magnitude = z.abs();
-    let near = input_gain * dt * (z.exp_m1() / z);
-    let far = input_gain * (R::splat(1.0) - a) / decay_rate;
     let b = R::select(
-        magnitude.le(R::splat(0.0)),
+        z.abs().le(R::splat(0.0)),
         input_gain * dt,
-        R::select(magnitude.lt(R::splat(1.0)), near, far),
+        -(input_gain * z.exp_m1()) / decay_rate,
     );
-    (a, b)
+    (z.exp(), b)
 }
 
 /// Check that `dt` is a valid step (finite, > 0) and within the stability bound of
@@ -699,5 +697,26 @@ mod tests {
         let (a, b) = zoh_first_order(50.0, 4.0, 0.1);
         assert!((a - (-5.0f64).exp()).abs() < 1e-18);
         assert!((b - 4.0 * (1.0 - (-5.0f64).exp()) / 50.0).abs() < 1e-16);
+        // b to 8 ulp of g(1 − e^z)/λ over rates from 1e-9 to 3e8 (1/s).
+        for k in 0..1400 {
+            let rate = 1e-9 * 1.02f64.powi(k);
+            let (_, b) = zoh_first_order(rate, 3.0, 0.01);
+            let z = -rate * 0.01;
+            // The series where its omitted terms are below 1e-20 relative, 1 − e^z
+            // where it loses at most 4 bits; between them no independent value.
+            let one_minus_a = if z.abs() < 1e-5 {
+                -z * (1.0 + z / 2.0 + z * z / 6.0 + z * z * z / 24.0)
+            } else if z.abs() > 0.1 {
+                1.0 - z.exp()
+            } else {
+                continue;
+            };
+            let want = 3.0 * one_minus_a / rate;
+            let ulp = f64::EPSILON * want.abs();
+            assert!(
+                (b - want).abs() <= 8.0 * ulp,
+                "b at λ {rate:e}: {b:e} vs {want:e}"
+            );
+        }
     }
 }

@@ -65,12 +65,10 @@ pub(super) struct Job<'j, M, S, C> {
 }
 
 /// Run `job` over the whole batch on the SIMD path, in parallel over chunks, with the
-/// block loop compiled for `level`, in blocks of 8 lanes: one AVX-512 register per
-/// quantity on that level ([`Zmm`](crate::lanes::avx512::Zmm), whose operations are
-/// AVX-512 instructions whatever LLVM's vectoriser makes of a model's body), two AVX2
-/// or four SSE2 registers elsewhere ([`Lanes<8>`]). 16 lanes measured slower on
-/// AVX-512, spilling registers. Lane types and widths give the same bits (tested),
-/// so the choice is free.
+/// block loop compiled for `level`, in blocks of 8 lanes of [`Eight`]'s types: one
+/// AVX-512 register per quantity, two AVX registers, or four SSE2 registers. 16 lanes
+/// measured slower on AVX-512, spilling registers. Lane types and widths give the
+/// same bits (tested), so the choice is free.
 pub(super) fn run_lanes<M, S, C, const NX: usize, const NU: usize>(
     job: &Job<'_, M, S, C>,
     output: &mut [f64],
