@@ -1118,7 +1118,7 @@ where
 {
     plan: Plan<'a>,
     models: &'m [M],
-    resident: engine::Resident<'m, M, S, Lanes<8>, NX, NU>,
+    resident: engine::AnyResident<'m, M, S, NX, NU>,
 }
 
 impl<'m, 'a, M, S, const NX: usize, const NU: usize> Stepper<'m, 'a, M, S, NX, NU>
@@ -1138,7 +1138,7 @@ where
     ) -> Result<Self> {
         let plan = prepare::<M, S, NX, NU>(models, batch, initial, None, output)?;
         let resident =
-            engine::Resident::new(models, &plan, batch.robots, dispatch::Level::detect());
+            engine::AnyResident::new(models, &plan, batch.robots, dispatch::Level::detect());
         Ok(Self {
             plan,
             models,

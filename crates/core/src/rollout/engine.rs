@@ -195,7 +195,7 @@ where
 /// chunk of an ordinary rollout ([`Chunk`]) or a segment of resident blocks
 /// ([`Segment`]). `run` is `#[inline(always)]` in every implementation, so its body
 /// is compiled with the caller's target features.
-trait Kernel: Sized {
+pub(crate) trait Kernel: Sized {
     /// The work, on the baseline level.
     fn run(self) -> Result<()>;
     /// `run` on the AVX-512 level, which may use another lane type.
@@ -733,6 +733,154 @@ const TEAM_FROM_ROBOTS: usize = if cfg!(miri) { 2 * ROBOTS_PER_TASK } else { 512
 /// process, or a slower model) hands its share to the others.
 const CHUNKS_PER_THREAD: usize = 8;
 
+/// A lane type of resident blocks ([`Resident`]) and the block loop it runs in.
+pub(crate) trait BlockLanes: Real {
+    /// Run `kernel` in the block loop of `level` compiled for this lane type.
+    fn run_on<K: Kernel>(level: Level, kernel: K) -> Result<()>;
+}
+
+/// [`Lanes<L>`] run in the baseline loop, which every level can run (the resident
+/// path uses them only on the baseline level, see [`AnyResident`]).
+impl<const L: usize> BlockLanes for Lanes<L> {
+    #[inline(always)]
+    fn run_on<K: Kernel>(_: Level, kernel: K) -> Result<()> {
+        on_baseline(kernel)
+    }
+}
+
+#[cfg(zmm_lanes)]
+impl BlockLanes for crate::lanes::avx512::Zmm {
+    /// The AVX-512 loop (the baseline when the build target has AVX-512).
+    ///
+    /// # Panics
+    /// On another level (the register type needs AVX-512).
+    #[inline(always)]
+    fn run_on<K: Kernel>(level: Level, kernel: K) -> Result<()> {
+        #[cfg(avx512_kernel)]
+        {
+            assert!(level.is_avx512(), "AVX-512 lanes on {}", level.name());
+            // SAFETY: `is_avx512` holds only after detection (see `on_level`).
+            unsafe { on_avx512(kernel) }
+        }
+        #[cfg(not(avx512_kernel))]
+        {
+            let _ = level;
+            on_baseline(kernel)
+        }
+    }
+}
+
+#[cfg(ymm_lanes)]
+impl BlockLanes for crate::lanes::avx2::Ymm {
+    /// The AVX2 loop (the baseline when the build target has AVX2).
+    ///
+    /// # Panics
+    /// On another level (the register type needs AVX2).
+    #[inline(always)]
+    fn run_on<K: Kernel>(level: Level, kernel: K) -> Result<()> {
+        #[cfg(avx2_kernel)]
+        {
+            assert!(level.is_avx2(), "AVX2 lanes on {}", level.name());
+            // SAFETY: `is_avx2` holds only after detection (see `on_level`).
+            unsafe { on_avx2(kernel) }
+        }
+        #[cfg(not(avx2_kernel))]
+        {
+            let _ = level;
+            on_baseline(kernel)
+        }
+    }
+}
+
+/// Resident blocks in the lane type of their level, as [`run_lanes`] picks it
+/// ([`Eight`]): one AVX-512 register per value, two AVX registers, or
+/// [`Lanes<8>`]. Each variant's block loop is compiled for its level alone.
+pub(crate) enum AnyResident<'m, M, S, const NX: usize, const NU: usize>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+{
+    #[cfg(not(all(target_arch = "x86_64", target_has_avx2)))]
+    Lanes(Resident<'m, M, S, Lanes<8>, NX, NU>),
+    #[cfg(zmm_lanes)]
+    Zmm(Resident<'m, M, S, crate::lanes::avx512::Zmm, NX, NU>),
+    #[cfg(ymm_lanes)]
+    Ymm(Resident<'m, M, S, crate::lanes::avx2::Ymm, NX, NU>),
+}
+
+impl<'m, M, S, const NX: usize, const NU: usize> AnyResident<'m, M, S, NX, NU>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+{
+    /// [`Resident::new`] in the lane type of `level`.
+    pub(crate) fn new(models: &'m [M], plan: &Plan<'_>, robots: usize, level: Level) -> Self {
+        #[cfg(avx512_kernel)]
+        if level.is_avx512() {
+            return Self::Zmm(Resident::new(models, plan, robots, level));
+        }
+        #[cfg(avx2_kernel)]
+        if level.is_avx2() {
+            return Self::Ymm(Resident::new(models, plan, robots, level));
+        }
+        // The baseline level: its register type when the build target has it.
+        #[cfg(all(target_arch = "x86_64", target_has_avx512))]
+        return Self::Zmm(Resident::new(models, plan, robots, level));
+        #[cfg(all(target_arch = "x86_64", target_has_avx2, not(target_has_avx512)))]
+        return Self::Ymm(Resident::new(models, plan, robots, level));
+        #[cfg(not(all(target_arch = "x86_64", target_has_avx2)))]
+        Self::Lanes(Resident::new(models, plan, robots, level))
+    }
+
+    /// [`Resident::serve`], the segments lent to `body` behind [`SegmentStep`].
+    pub(crate) fn serve<T>(
+        &mut self,
+        plan: &Plan<'_>,
+        body: impl FnOnce(&mut dyn SegmentStep) -> T,
+    ) -> T {
+        match self {
+            #[cfg(not(all(target_arch = "x86_64", target_has_avx2)))]
+            Self::Lanes(r) => r.serve(plan, |s| body(s)),
+            #[cfg(zmm_lanes)]
+            Self::Zmm(r) => r.serve(plan, |s| body(s)),
+            #[cfg(ymm_lanes)]
+            Self::Ymm(r) => r.serve(plan, |s| body(s)),
+        }
+    }
+}
+
+/// One segment of a resident set ([`Segments::advance`]), whatever its lane type.
+pub(crate) trait SegmentStep {
+    /// See [`Segments::advance`].
+    fn advance(
+        &mut self,
+        inputs: &[f64],
+        k0: usize,
+        seg: usize,
+        states: &mut [f64],
+        trajectory: Option<&mut [f64]>,
+    ) -> Result<()>;
+}
+
+impl<'m, M, S, R, const NX: usize, const NU: usize> SegmentStep
+    for Segments<'_, '_, '_, 'm, M, S, R, NX, NU>
+where
+    M: Dynamics<NX, NU> + 'm,
+    S: FixedStep<M, NX, NU>,
+    R: BlockLanes,
+{
+    fn advance(
+        &mut self,
+        inputs: &[f64],
+        k0: usize,
+        seg: usize,
+        states: &mut [f64],
+        trajectory: Option<&mut [f64]>,
+    ) -> Result<()> {
+        Segments::advance(self, inputs, k0, seg, states, trajectory)
+    }
+}
+
 /// Every robot of a batch in blocks of `R::LANES` lanes, resident between calls: a
 /// closed loop through a [`Policy`](crate::policy::Policy) advances them one
 /// segment (control period) at a time without gathering parameters, reading
@@ -744,7 +892,7 @@ pub(crate) struct Resident<'m, M, S, R, const NX: usize, const NU: usize>
 where
     M: Dynamics<NX, NU> + 'm,
     S: FixedStep<M, NX, NU>,
-    R: Real,
+    R: BlockLanes,
 {
     blocks: Vec<Block<'m, M, S, R, NX, NU>>,
     robots: usize,
@@ -755,7 +903,7 @@ impl<'m, M, S, R, const NX: usize, const NU: usize> Resident<'m, M, S, R, NX, NU
 where
     M: Dynamics<NX, NU> + 'm,
     S: FixedStep<M, NX, NU>,
-    R: Real,
+    R: BlockLanes,
 {
     /// The `robots` robots of `plan` (initial states, step) with models `models`
     /// (one per robot or one shared), their block loop compiled for `level`.
@@ -832,7 +980,7 @@ pub(crate) struct Segments<'r, 'p, 's, 'm, M, S, R, const NX: usize, const NU: u
 where
     M: Dynamics<NX, NU> + 'm,
     S: FixedStep<M, NX, NU>,
-    R: Real,
+    R: BlockLanes,
 {
     resident: &'r mut Resident<'m, M, S, R, NX, NU>,
     plan: &'r Plan<'p>,
@@ -844,7 +992,7 @@ impl<'m, M, S, R, const NX: usize, const NU: usize> Segments<'_, '_, '_, 'm, M, 
 where
     M: Dynamics<NX, NU> + 'm,
     S: FixedStep<M, NX, NU>,
-    R: Real,
+    R: BlockLanes,
 {
     /// Advance every robot over steps `k0 .. k0 + seg` with `inputs` `(N, NU)` held,
     /// writing the new states into `states` `(N, NX)` and, given `trajectory` (the
@@ -877,7 +1025,7 @@ where
             trajectory,
         };
         let Some((team, scope, threads)) = self.team else {
-            return on_level(
+            return R::run_on(
                 level,
                 segment(0, &mut self.resident.blocks[..], states, trajectory),
             );
@@ -905,7 +1053,7 @@ where
                     out.as_ref().map(|o| o.slice(first * stride, live * stride)),
                 )
             };
-            if let Err(e) = on_level(level, segment(first, blocks, states, trajectory)) {
+            if let Err(e) = R::run_on(level, segment(first, blocks, states, trajectory)) {
                 let mut failed = failure
                     .lock()
                     .unwrap_or_else(std::sync::PoisonError::into_inner);
