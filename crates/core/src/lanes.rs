@@ -59,6 +59,9 @@
 // The constants below are fdlibm's, with the digits fdlibm publishes.
 #![allow(clippy::excessive_precision)]
 
+#[cfg(any(zmm_lanes, ymm_lanes))]
+#[macro_use]
+mod register;
 #[cfg(ymm_lanes)]
 pub(crate) mod avx2;
 #[cfg(zmm_lanes)]

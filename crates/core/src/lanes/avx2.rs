@@ -11,9 +11,7 @@
 
 use std::arch::x86_64::*;
 use std::fmt::Debug;
-use std::ops::{
-    Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
-};
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 use super::{Lanes, Real, SinCos};
 
@@ -60,44 +58,12 @@ impl Ymm {
         // SAFETY: as in `to_array`.
         Self(unsafe { std::mem::transmute::<[f64; 8], [__m256d; 2]>(a) })
     }
-    /// As [`Lanes<8>`], for the functions computed there.
-    #[inline(always)]
-    fn wide(self) -> Lanes<8> {
-        Lanes(self.to_array())
-    }
-    /// Back from [`Lanes<8>`].
-    #[inline(always)]
-    fn narrow(l: Lanes<8>) -> Self {
-        Self::from_array(l.0)
-    }
-    /// `(sin, cos)` back from [`Lanes<8>`].
-    #[inline(always)]
-    fn trig(t: SinCos<Lanes<8>>) -> SinCos<Self> {
-        SinCos {
-            sin: Self::narrow(t.sin),
-            cos: Self::narrow(t.cos),
-        }
-    }
-    /// `(sin, cos)` as [`Lanes<8>`].
-    #[inline(always)]
-    fn wide_trig(t: SinCos<Self>) -> SinCos<Lanes<8>> {
-        SinCos {
-            sin: t.sin.wide(),
-            cos: t.cos.wide(),
-        }
-    }
     /// Lanes that are NaN.
     #[inline(always)]
     fn is_nan(self) -> YmmMask {
         YmmMask(halves(|h| {
             avx!(_mm256_cmp_pd::<_CMP_UNORD_Q>(self.0[h], self.0[h]))
         }))
-    }
-}
-
-impl Debug for Ymm {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_list().entries(self.to_array().iter()).finish()
     }
 }
 
@@ -134,7 +100,7 @@ impl Not for YmmMask {
 }
 
 macro_rules! ymm_op {
-    ($trait:ident, $method:ident, $assign:ident, $assign_method:ident, $intrinsic:ident) => {
+    ($trait:ident, $method:ident, $intrinsic:ident) => {
         impl $trait for Ymm {
             type Output = Self;
             #[inline(always)]
@@ -142,25 +108,13 @@ macro_rules! ymm_op {
                 Self(halves(|h| avx!($intrinsic(self.0[h], other.0[h]))))
             }
         }
-        impl $trait<f64> for Ymm {
-            type Output = Self;
-            #[inline(always)]
-            fn $method(self, other: f64) -> Self {
-                self.$method(Self::splat(other))
-            }
-        }
-        impl $assign for Ymm {
-            #[inline(always)]
-            fn $assign_method(&mut self, other: Self) {
-                *self = self.$method(other);
-            }
-        }
     };
 }
-ymm_op!(Add, add, AddAssign, add_assign, _mm256_add_pd);
-ymm_op!(Sub, sub, SubAssign, sub_assign, _mm256_sub_pd);
-ymm_op!(Mul, mul, MulAssign, mul_assign, _mm256_mul_pd);
-ymm_op!(Div, div, DivAssign, div_assign, _mm256_div_pd);
+ymm_op!(Add, add, _mm256_add_pd);
+ymm_op!(Sub, sub, _mm256_sub_pd);
+ymm_op!(Mul, mul, _mm256_mul_pd);
+ymm_op!(Div, div, _mm256_div_pd);
+register_lanes_common!(Ymm);
 
 impl Neg for Ymm {
     type Output = Self;
@@ -191,69 +145,7 @@ impl Real for Ymm {
         let r = avx!(_mm256_set1_pd(v));
         Self([r, r])
     }
-    #[inline(always)]
-    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        Self::narrow(Lanes::from_fn(f))
-    }
-    #[inline(always)]
-    fn lane(self, l: usize) -> f64 {
-        self.to_array()[l]
-    }
-    #[inline(always)]
-    fn set_lane(&mut self, l: usize, v: f64) {
-        let mut a = self.to_array();
-        a[l] = v;
-        *self = Self::from_array(a);
-    }
-    #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        Self::narrow(self.wide().map(f))
-    }
-    #[inline(always)]
-    fn zip_map(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        Self::narrow(self.wide().zip_map(other.wide(), f))
-    }
-    #[inline(always)]
-    fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = self.wide().sin_cos();
-        (Self::narrow(s), Self::narrow(c))
-    }
-    #[inline(always)]
-    fn turn_to(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
-        Self::trig(Lanes::turn_to(
-            to.wide(),
-            from.wide(),
-            Self::wide_trig(from_trig),
-        ))
-    }
-    #[inline(always)]
-    fn turn_to_near(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
-        Self::trig(Lanes::turn_to_near(
-            to.wide(),
-            from.wide(),
-            Self::wide_trig(from_trig),
-        ))
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        Self::narrow(self.wide().exp())
-    }
-    #[inline(always)]
-    fn exp_m1(self) -> Self {
-        Self::narrow(self.wide().exp_m1())
-    }
-    #[inline(always)]
-    fn atan(self) -> Self {
-        Self::narrow(self.wide().atan())
-    }
-    #[inline(always)]
-    fn atan2(self, x: Self) -> Self {
-        Self::narrow(self.wide().atan2(x.wide()))
-    }
-    #[inline(always)]
-    fn hypot(self, other: Self) -> Self {
-        Self::narrow(self.wide().hypot(other.wide()))
-    }
+    register_lanes_real!();
     #[inline(always)]
     fn abs(self) -> Self {
         let sign = avx!(_mm256_set1_pd(-0.0));
@@ -279,10 +171,6 @@ impl Real for Ymm {
     ymm_cmp!(gt, _CMP_GT_OQ);
     ymm_cmp!(le, _CMP_LE_OQ);
     ymm_cmp!(ge, _CMP_GE_OQ);
-    #[inline(always)]
-    fn is_finite(self) -> YmmMask {
-        self.abs().lt(Self::splat(f64::INFINITY))
-    }
     #[inline(always)]
     fn select(mask: YmmMask, a: Self, b: Self) -> Self {
         Self(halves(|h| {

@@ -26,10 +26,7 @@
 //! tests that check the same first.
 
 use std::arch::x86_64::*;
-use std::fmt::Debug;
-use std::ops::{
-    Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
-};
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 use super::{Lanes, Real, SinCos};
 
@@ -70,32 +67,6 @@ impl Zmm {
         // SAFETY: as in `to_array`.
         Self(unsafe { std::mem::transmute::<[f64; 8], __m512d>(a) })
     }
-    /// As [`Lanes<8>`], for the functions computed there.
-    #[inline(always)]
-    fn wide(self) -> Lanes<8> {
-        Lanes(self.to_array())
-    }
-    /// Back from [`Lanes<8>`].
-    #[inline(always)]
-    fn narrow(l: Lanes<8>) -> Self {
-        Self::from_array(l.0)
-    }
-    /// `(sin, cos)` back from [`Lanes<8>`].
-    #[inline(always)]
-    fn trig(t: SinCos<Lanes<8>>) -> SinCos<Self> {
-        SinCos {
-            sin: Self::narrow(t.sin),
-            cos: Self::narrow(t.cos),
-        }
-    }
-    /// `(sin, cos)` as [`Lanes<8>`].
-    #[inline(always)]
-    fn wide_trig(t: SinCos<Self>) -> SinCos<Lanes<8>> {
-        SinCos {
-            sin: t.sin.wide(),
-            cos: t.cos.wide(),
-        }
-    }
     /// The lanes' bits with the sign bit cleared (`abs`) or flipped (`neg`).
     #[inline(always)]
     fn sign_bit(self, flip: bool) -> Self {
@@ -107,12 +78,6 @@ impl Zmm {
             avx512!(_mm512_andnot_si512(sign, bits))
         };
         Self(avx512!(_mm512_castsi512_pd(out)))
-    }
-}
-
-impl Debug for Zmm {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_list().entries(self.to_array().iter()).finish()
     }
 }
 
@@ -139,7 +104,7 @@ impl Not for ZmmMask {
 }
 
 macro_rules! zmm_op {
-    ($trait:ident, $method:ident, $assign:ident, $assign_method:ident, $intrinsic:ident) => {
+    ($trait:ident, $method:ident, $intrinsic:ident) => {
         impl $trait for Zmm {
             type Output = Self;
             #[inline(always)]
@@ -147,25 +112,13 @@ macro_rules! zmm_op {
                 Self(avx512!($intrinsic(self.0, other.0)))
             }
         }
-        impl $trait<f64> for Zmm {
-            type Output = Self;
-            #[inline(always)]
-            fn $method(self, other: f64) -> Self {
-                self.$method(Self::splat(other))
-            }
-        }
-        impl $assign for Zmm {
-            #[inline(always)]
-            fn $assign_method(&mut self, other: Self) {
-                *self = self.$method(other);
-            }
-        }
     };
 }
-zmm_op!(Add, add, AddAssign, add_assign, _mm512_add_pd);
-zmm_op!(Sub, sub, SubAssign, sub_assign, _mm512_sub_pd);
-zmm_op!(Mul, mul, MulAssign, mul_assign, _mm512_mul_pd);
-zmm_op!(Div, div, DivAssign, div_assign, _mm512_div_pd);
+zmm_op!(Add, add, _mm512_add_pd);
+zmm_op!(Sub, sub, _mm512_sub_pd);
+zmm_op!(Mul, mul, _mm512_mul_pd);
+zmm_op!(Div, div, _mm512_div_pd);
+register_lanes_common!(Zmm);
 
 impl Neg for Zmm {
     type Output = Self;
@@ -192,69 +145,7 @@ impl Real for Zmm {
     fn splat(v: f64) -> Self {
         Self(avx512!(_mm512_set1_pd(v)))
     }
-    #[inline(always)]
-    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        Self::narrow(Lanes::from_fn(f))
-    }
-    #[inline(always)]
-    fn lane(self, l: usize) -> f64 {
-        self.to_array()[l]
-    }
-    #[inline(always)]
-    fn set_lane(&mut self, l: usize, v: f64) {
-        let mut a = self.to_array();
-        a[l] = v;
-        *self = Self::from_array(a);
-    }
-    #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        Self::narrow(self.wide().map(f))
-    }
-    #[inline(always)]
-    fn zip_map(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        Self::narrow(self.wide().zip_map(other.wide(), f))
-    }
-    #[inline(always)]
-    fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = self.wide().sin_cos();
-        (Self::narrow(s), Self::narrow(c))
-    }
-    #[inline(always)]
-    fn turn_to(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
-        Self::trig(Lanes::turn_to(
-            to.wide(),
-            from.wide(),
-            Self::wide_trig(from_trig),
-        ))
-    }
-    #[inline(always)]
-    fn turn_to_near(to: Self, from: Self, from_trig: SinCos<Self>) -> SinCos<Self> {
-        Self::trig(Lanes::turn_to_near(
-            to.wide(),
-            from.wide(),
-            Self::wide_trig(from_trig),
-        ))
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        Self::narrow(self.wide().exp())
-    }
-    #[inline(always)]
-    fn exp_m1(self) -> Self {
-        Self::narrow(self.wide().exp_m1())
-    }
-    #[inline(always)]
-    fn atan(self) -> Self {
-        Self::narrow(self.wide().atan())
-    }
-    #[inline(always)]
-    fn atan2(self, x: Self) -> Self {
-        Self::narrow(self.wide().atan2(x.wide()))
-    }
-    #[inline(always)]
-    fn hypot(self, other: Self) -> Self {
-        Self::narrow(self.wide().hypot(other.wide()))
-    }
+    register_lanes_real!();
     #[inline(always)]
     fn abs(self) -> Self {
         self.sign_bit(false)
@@ -280,10 +171,6 @@ impl Real for Zmm {
     zmm_cmp!(gt, _CMP_GT_OQ);
     zmm_cmp!(le, _CMP_LE_OQ);
     zmm_cmp!(ge, _CMP_GE_OQ);
-    #[inline(always)]
-    fn is_finite(self) -> ZmmMask {
-        self.abs().lt(Self::splat(f64::INFINITY))
-    }
     #[inline(always)]
     fn select(mask: ZmmMask, a: Self, b: Self) -> Self {
         Self(avx512!(_mm512_mask_blend_pd(mask.0, b.0, a.0)))
