@@ -1625,5 +1625,16 @@ mod tests {
                 assert_eq!(s.lane(other).to_bits(), p.lane(other).to_bits());
             }
         }
+        // `exp` and `exp_m1` around the edge of their series (|x| ≤ 1/32), blocks
+        // wholly inside it and blocks mixing both sides.
+        for i in 0..400 {
+            let x: [f64; 8] = std::array::from_fn(|l| {
+                let spread = if i % 2 == 0 { 1e-3 } else { 0.02 };
+                (i as f64 - 200.0) * 1.7e-4 + (l as f64 - 3.5) * spread
+            });
+            let (a, p) = (Lanes(x), from(x));
+            same(a.exp(), p.exp(), "exp near 0");
+            same(a.exp_m1(), p.exp_m1(), "exp_m1 near 0");
+        }
     }
 }

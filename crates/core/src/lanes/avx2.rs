@@ -58,6 +58,13 @@ impl Ymm {
         // SAFETY: as in `to_array`.
         Self(unsafe { std::mem::transmute::<[f64; 8], [__m256d; 2]>(a) })
     }
+    /// Whether every lane of `mask` holds.
+    #[inline(always)]
+    fn all(mask: YmmMask) -> bool {
+        let low = avx!(_mm256_movemask_pd(mask.0[0]));
+        let high = avx!(_mm256_movemask_pd(mask.0[1]));
+        low & high == 0b1111
+    }
     /// Lanes that are NaN.
     #[inline(always)]
     fn is_nan(self) -> YmmMask {

@@ -178,6 +178,11 @@ impl Real for Zmm {
 }
 
 impl Zmm {
+    /// Whether every lane of `mask` holds.
+    #[inline(always)]
+    fn all(mask: ZmmMask) -> bool {
+        mask.0 == u8::MAX
+    }
     /// Lanes that are NaN.
     #[inline(always)]
     fn is_nan(self) -> ZmmMask {

@@ -5,7 +5,8 @@
 
 /// The conversions to and from [`Lanes<8>`](super::Lanes), `Debug`, the operators
 /// with an `f64` on the right and the assigning operators, for a register lane type
-/// `$t` that has `to_array`, `from_array`, `splat` and `+ − × ÷` between two `$t`.
+/// `$t` that has `to_array`, `from_array`, `splat`, `+ − × ÷` between two `$t` and
+/// `all(mask)`.
 macro_rules! register_lanes_common {
     ($t:ty) => {
         impl $t {
@@ -34,6 +35,30 @@ macro_rules! register_lanes_common {
                     sin: t.sin.wide(),
                     cos: t.cos.wide(),
                 }
+            }
+            /// `eˣ − 1` by the Taylor series of `super::exp_m1_series`, the same
+            /// operations in the same order, in register arithmetic.
+            #[inline(always)]
+            fn exp_m1_series(self) -> Self {
+                let (x, c) = (self, <$t as Real>::splat);
+                let t = c(1.0 / 5040.0) + x * c(1.0 / 40320.0);
+                let t = c(1.0 / 720.0) + x * t;
+                let t = c(1.0 / 120.0) + x * t;
+                let t = c(1.0 / 24.0) + x * t;
+                let t = c(1.0 / 6.0) + x * t;
+                let tail = c(1.0 / 2.0) + x * t;
+                x * (c(1.0) + x * tail)
+            }
+            /// `series`, replaced by `full` (on [`Lanes<8>`]) in the lanes beyond
+            /// `super::EXP_SERIES_LIMIT` or NaN, `full` evaluated only when there
+            /// are such lanes: `super::with_series` in register form.
+            #[inline(always)]
+            fn with_series(self, series: Self, full: impl Fn(Lanes<8>) -> Lanes<8>) -> Self {
+                let inside = self.abs().le(<$t as Real>::splat(super::EXP_SERIES_LIMIT));
+                if Self::all(inside) {
+                    return series;
+                }
+                <$t as Real>::select(inside, series, Self::narrow(full(self.wide())))
             }
         }
 
@@ -67,7 +92,9 @@ macro_rules! register_lanes_common {
 
 /// The [`Real`](super::Real) methods of a register lane type that are not single
 /// instructions: lane access and the transcendentals through
-/// [`Lanes<8>`](super::Lanes), and `is_finite` from `abs` and a compare. Expands inside the
+/// [`Lanes<8>`](super::Lanes) (`exp` and `exp_m1` of small arguments, the exact
+/// steps' case, by their series in registers), and `is_finite` from `abs` and a
+/// compare. Expands inside the
 /// type's `impl Real`.
 macro_rules! register_lanes_real {
     () => {
@@ -116,11 +143,11 @@ macro_rules! register_lanes_real {
         }
         #[inline(always)]
         fn exp(self) -> Self {
-            Self::narrow(self.wide().exp())
+            self.with_series(self.exp_m1_series() + 1.0, |w| w.exp())
         }
         #[inline(always)]
         fn exp_m1(self) -> Self {
-            Self::narrow(self.wide().exp_m1())
+            self.with_series(self.exp_m1_series(), |w| w.exp_m1())
         }
         #[inline(always)]
         fn atan(self) -> Self {
