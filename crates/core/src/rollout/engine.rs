@@ -748,49 +748,49 @@ impl<const L: usize> BlockLanes for Lanes<L> {
     }
 }
 
-#[cfg(zmm_lanes)]
-impl BlockLanes for crate::lanes::avx512::Zmm {
-    /// The AVX-512 loop (the baseline when the build target has AVX-512).
-    ///
-    /// # Panics
-    /// On another level (the register type needs AVX-512).
-    #[inline(always)]
-    fn run_on<K: Kernel>(level: Level, kernel: K) -> Result<()> {
-        #[cfg(avx512_kernel)]
-        {
-            assert!(level.is_avx512(), "AVX-512 lanes on {}", level.name());
-            // SAFETY: `is_avx512` holds only after detection (see `on_level`).
-            unsafe { on_avx512(kernel) }
+/// [`BlockLanes`] for the register type `$t` (cfg `$lanes`): the loop `$on` of its
+/// level, which `level.$is()` must be, or the baseline when the build target has the
+/// level's features (no `$kernel` compiled).
+///
+/// # Panics
+/// `run_on` on another level (the register type needs its level's instructions).
+macro_rules! register_block_lanes {
+    ($t:ty, $lanes:meta, $kernel:meta, $is:ident, $on:ident, $name:literal) => {
+        #[cfg($lanes)]
+        impl BlockLanes for $t {
+            #[inline(always)]
+            fn run_on<K: Kernel>(level: Level, kernel: K) -> Result<()> {
+                #[cfg($kernel)]
+                {
+                    assert!(level.$is(), concat!($name, " lanes on {}"), level.name());
+                    // SAFETY: the level holds only after detection (see `on_level`).
+                    unsafe { $on(kernel) }
+                }
+                #[cfg(not($kernel))]
+                {
+                    let _ = level;
+                    on_baseline(kernel)
+                }
+            }
         }
-        #[cfg(not(avx512_kernel))]
-        {
-            let _ = level;
-            on_baseline(kernel)
-        }
-    }
+    };
 }
-
-#[cfg(ymm_lanes)]
-impl BlockLanes for crate::lanes::avx2::Ymm {
-    /// The AVX2 loop (the baseline when the build target has AVX2).
-    ///
-    /// # Panics
-    /// On another level (the register type needs AVX2).
-    #[inline(always)]
-    fn run_on<K: Kernel>(level: Level, kernel: K) -> Result<()> {
-        #[cfg(avx2_kernel)]
-        {
-            assert!(level.is_avx2(), "AVX2 lanes on {}", level.name());
-            // SAFETY: `is_avx2` holds only after detection (see `on_level`).
-            unsafe { on_avx2(kernel) }
-        }
-        #[cfg(not(avx2_kernel))]
-        {
-            let _ = level;
-            on_baseline(kernel)
-        }
-    }
-}
+register_block_lanes!(
+    crate::lanes::avx512::Zmm,
+    zmm_lanes,
+    avx512_kernel,
+    is_avx512,
+    on_avx512,
+    "AVX-512"
+);
+register_block_lanes!(
+    crate::lanes::avx2::Ymm,
+    ymm_lanes,
+    avx2_kernel,
+    is_avx2,
+    on_avx2,
+    "AVX2"
+);
 
 /// Resident blocks in the lane type of their level, as [`run_lanes`] picks it
 /// ([`Eight`]): one AVX-512 register per value, two AVX registers, or
