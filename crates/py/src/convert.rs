@@ -916,15 +916,14 @@ fn numpy_array<'py>(
 /// policy and user model) and drops it on an error, so none of its former contents
 /// is ever seen. A large one is the core's [`OutputBuffer::recycled`] (the memory of
 /// an output dropped earlier when one fits, its pages still resident), owned by an
-/// [`OutputMemory`] as the array's base; a small one, or one the OS refuses to map,
-/// is `numpy.empty`'s. `numpy.zeros` would cost a pass over it: its `calloc` clears
-/// memory it reuses from the heap (sizes up to glibc's 32 MiB mmap threshold), one
-/// core writing the whole output before the rollout writes it.
+/// [`OutputMemory`] as the array's base; a small one (below 4 MiB), or one the OS
+/// refuses to map, is `numpy.empty`'s. `numpy.zeros` would cost a pass over it: its
+/// `calloc` clears memory it reuses from the heap (sizes up to glibc's 32 MiB mmap
+/// threshold), one core writing the whole output before the rollout writes it.
 pub fn empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let len = shape.iter().try_fold(1usize, |n, &d| n.checked_mul(d));
-    let buffer = len.map(OutputBuffer::recycled);
-    match buffer {
-        Some(buffer) if buffer.is_mapped() => {
+    match len.and_then(OutputBuffer::recycled) {
+        Some(buffer) => {
             let memory = Bound::new(py, OutputMemory(buffer))?;
             let values: &[f64] = &memory.get().0;
             let view = ArrayViewD::from_shape(IxDyn(shape), values)
@@ -938,7 +937,7 @@ pub fn empty<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArr
             let array = unsafe { PyArrayDyn::borrow_from_array(&view, base) };
             Ok(array)
         }
-        _ => numpy_array(py, intern!(py, "empty"), shape),
+        None => numpy_array(py, intern!(py, "empty"), shape),
     }
 }
 

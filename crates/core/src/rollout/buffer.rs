@@ -75,23 +75,24 @@ enum Storage {
 }
 
 impl OutputBuffer {
-    /// `len` values whose contents are unspecified, for an output its caller
-    /// overwrites whole before reading it (a rollout's: every value of a successful
-    /// rollout is written). A spare mapping (see [`OutputBuffer`]) when one holds
-    /// `len` values and at most four times as many, its contents then those of the
-    /// buffer it belonged to (or zeros where the kernel took a page back); otherwise
-    /// a new buffer, as [`Batch::zeroed_output`](super::Batch::zeroed_output) makes.
-    /// Below 4 MiB always a new zero-filled one.
-    pub fn recycled(len: usize) -> Self {
+    /// A mapped buffer of `len` values whose contents are unspecified, for an
+    /// output its caller overwrites whole before reading it (a rollout's: every
+    /// value of a successful rollout is written): a spare mapping (see
+    /// [`OutputBuffer`]) when one holds `len` values and at most four times as many,
+    /// its contents then those of the buffer it belonged to (or zeros where the
+    /// kernel took a page back), else a new mapping. `None` below 4 MiB, on systems
+    /// without these mappings and when the OS refuses one: the caller's own
+    /// allocator is then as good, and no memory was allocated.
+    pub fn recycled(len: usize) -> Option<Self> {
         #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
-        if len.saturating_mul(8) >= MAP_FROM_BYTES
-            && let Some(mapping) = map::spare(len)
-        {
-            return Self {
+        if len.saturating_mul(8) >= MAP_FROM_BYTES {
+            let mapping = map::spare(len).or_else(|| map::Mapping::zeroed(len))?;
+            return Some(Self {
                 storage: Storage::Mapped(mapping),
-            };
+            });
         }
-        Self::zeroed(len)
+        let _ = len;
+        None
     }
 
     /// `len` zeros.
@@ -372,7 +373,7 @@ mod tests {
         }
         let at = a.as_ptr();
         drop(a);
-        let b = OutputBuffer::recycled(len - 7);
+        let b = OutputBuffer::recycled(len - 7).unwrap();
         assert!(b.is_mapped());
         assert_eq!((b.as_ptr(), b.len()), (at, len - 7));
         for (i, &v) in b.iter().enumerate() {
@@ -383,7 +384,7 @@ mod tests {
         // (Kept to the end, so that `a`'s stays the only fitting spare.)
         let mut kept = Vec::new();
         for other in [2 * len, len / 5] {
-            let c = OutputBuffer::recycled(other);
+            let c = OutputBuffer::recycled(other).unwrap();
             assert!(
                 c.is_mapped() && c.as_ptr() != at && c.len() == other,
                 "{other}"
@@ -391,12 +392,18 @@ mod tests {
             assert!(c.iter().all(|&v| v.to_bits() == 0));
             kept.push(c);
         }
-        assert_eq!(OutputBuffer::recycled(len).as_ptr(), at);
+        assert_eq!(OutputBuffer::recycled(len).unwrap().as_ptr(), at);
+        assert!(
+            OutputBuffer::recycled(1000).is_none(),
+            "small: the caller's allocator"
+        );
         // Of three dropped, the last two come back, the newest first.
         let three: Vec<OutputBuffer> = (0..3).map(|_| OutputBuffer::zeroed(len)).collect();
         let starts: Vec<_> = three.iter().map(|b| b.as_ptr()).collect();
         drop(three);
-        let again: Vec<OutputBuffer> = (0..3).map(|_| OutputBuffer::recycled(len)).collect();
+        let again: Vec<OutputBuffer> = (0..3)
+            .map(|_| OutputBuffer::recycled(len).unwrap())
+            .collect();
         assert_eq!(again[0].as_ptr(), starts[2]);
         assert_eq!(again[1].as_ptr(), starts[1]);
         assert!(!starts.contains(&again[2].as_ptr()));
