@@ -561,26 +561,45 @@ where
             // tracker started each tile's y from zero, with the check on or off.
             // `make test`'s wheel is built with that profile to catch such things.
             let start = plan.finite_check.then_some((x, heading, held));
-            let open = matches!(job.inputs, Inputs::Open);
-            for kk in 0..tile {
-                if open {
-                    held = u_tile[kk];
+            // Open loop: the step of `step` without its controller branches, in a
+            // loop of its own. In a cheap model's loop (a multiply and an add per
+            // step) those loop-invariant branches were most of the instructions: one
+            // state's exact step, mode B, one thread, measured 1785 → 2400 M
+            // robot-steps/s. Same operations, same bits (the replay runs `step`).
+            if matches!(job.inputs, Inputs::Open) {
+                for kk in 0..tile {
+                    resync::<M, R, NX, NU>(k0 + kk, &x, &mut heading);
+                    S::advance(
+                        &params,
+                        &coefficients,
+                        &mut x,
+                        &mut heading,
+                        &u_tile[kk],
+                        plan.dt,
+                    );
+                    if plan.trajectory {
+                        x_tile[kk] = x;
+                    }
                 }
-                step::<M, S, C, R, NX, NU>(
-                    job,
-                    &params,
-                    &coefficients,
-                    control.as_ref(),
-                    k0 + kk,
-                    &mut x,
-                    &mut heading,
-                    &mut held,
-                );
-                if plan.trajectory {
-                    x_tile[kk] = x;
-                }
-                if rec.is_some() {
-                    u_tile[kk] = held;
+                held = u_tile[tile - 1];
+            } else {
+                for kk in 0..tile {
+                    step::<M, S, C, R, NX, NU>(
+                        job,
+                        &params,
+                        &coefficients,
+                        control.as_ref(),
+                        k0 + kk,
+                        &mut x,
+                        &mut heading,
+                        &mut held,
+                    );
+                    if plan.trajectory {
+                        x_tile[kk] = x;
+                    }
+                    if rec.is_some() {
+                        u_tile[kk] = held;
+                    }
                 }
             }
             if let Some((x_start, heading_start, held_start)) = start {
