@@ -658,26 +658,28 @@ fn battery_pwm_drives_shared_and_per_robot() {
 /// the best level and with `DIFFDRIVE_SIMD=avx2` and `=portable`, each printing
 /// the digests of its outputs; the lists must be equal. A level the CPU or the
 /// build cannot run is reported by the child (`diffdrive: DIFFDRIVE_SIMD asks
-/// for ...`) and skipped.
+/// for ...`) and skipped. The same at the best level with `DIFFDRIVE_STREAM=always`:
+/// trajectories written by streaming stores (only large ones are, by default).
 #[test]
 #[cfg_attr(miri, ignore = "spawns processes")]
 fn every_model_gives_the_same_bits_on_every_instruction_set() {
     if std::env::var_os(PRINT_DIGESTS).is_some() {
         return; // a child: only the other tests print
     }
-    let run = |simd: Option<&str>| -> Option<Vec<String>> {
+    let run = |env: Option<(&str, &str)>| -> Option<Vec<String>> {
         let mut cmd = std::process::Command::new(std::env::current_exe().unwrap());
         cmd.args(["--test-threads=1", "--nocapture", "every_model::"])
-            .env(PRINT_DIGESTS, "1");
-        match simd {
-            Some(level) => cmd.env("DIFFDRIVE_SIMD", level),
-            None => cmd.env_remove("DIFFDRIVE_SIMD"),
-        };
+            .env(PRINT_DIGESTS, "1")
+            .env_remove("DIFFDRIVE_SIMD")
+            .env_remove("DIFFDRIVE_STREAM");
+        if let Some((name, value)) = env {
+            cmd.env(name, value);
+        }
         let out = cmd.output().unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.success(), "{simd:?}: the child failed: {stderr}");
+        assert!(out.status.success(), "{env:?}: the child failed: {stderr}");
         if stderr.contains("diffdrive: DIFFDRIVE_SIMD") {
-            eprintln!("{simd:?} not available here: {stderr}");
+            eprintln!("{env:?} not available here: {stderr}");
             return None;
         }
         let stdout = String::from_utf8_lossy(&out.stdout);
@@ -692,15 +694,19 @@ fn every_model_gives_the_same_bits_on_every_instruction_set() {
     let best = run(None).unwrap();
     assert!(best.len() > 100, "{} digests", best.len());
     let mut compared = 0;
-    for level in ["avx2", "portable"] {
-        let Some(other) = run(Some(level)) else {
+    for env in [
+        ("DIFFDRIVE_STREAM", "always"),
+        ("DIFFDRIVE_SIMD", "avx2"),
+        ("DIFFDRIVE_SIMD", "portable"),
+    ] {
+        let Some(other) = run(Some(env)) else {
             continue;
         };
-        assert_eq!(other.len(), best.len(), "{level}");
+        assert_eq!(other.len(), best.len(), "{env:?}");
         for (a, b) in best.iter().zip(&other) {
-            assert_eq!(a, b, "the best level and {level} differ");
+            assert_eq!(a, b, "the best level and {env:?} differ");
         }
         compared += 1;
     }
-    eprintln!("compared the best level with {compared} others");
+    eprintln!("compared the best level with {compared} other runs");
 }

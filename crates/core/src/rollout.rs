@@ -71,6 +71,11 @@
 //!   [`simd_level`] names the one in use, and the environment variable
 //!   `DIFFDRIVE_SIMD=avx2` or `=portable` lowers it (read once per process; an
 //!   unknown value is reported on standard error and ignored).
+//! - A trajectory ([`Output::Trajectory`]) of at least 16 MiB is written on the
+//!   AVX-512 level by streaming (non-temporal) stores of whole cache lines, which
+//!   do not read each line before overwriting it and leave the caches to the
+//!   inputs; `DIFFDRIVE_STREAM=always` or `=never` overrides the size rule (read
+//!   once per process). The bits written are the same.
 //! - Accuracy: the lane path agrees with the scalar path ([`rollout_scalar`],
 //!   [`rollout_closed_loop_scalar`]: one robot at a time in `f64`, the textbook
 //!   evaluation) to 1e-12 on every model, tested. They round differently only where
@@ -682,6 +687,9 @@ pub(crate) struct Plan<'a> {
     pub steps: usize,
     pub dt: f64,
     pub trajectory: bool,
+    /// Mode A's rows are written by streaming stores (a large output, see
+    /// `transpose::Streamed`).
+    pub stream: bool,
     pub finite_check: bool,
     pub state_limit: f64,
     pub cancel: Option<&'a AtomicBool>,
@@ -815,6 +823,8 @@ fn validate<'a>(
         steps: t,
         dt: batch.dt,
         trajectory: batch.output == Output::Trajectory,
+        stream: batch.output == Output::Trajectory
+            && transpose::streams(expected.saturating_mul(size_of::<f64>())),
         finite_check: batch.finite_check,
         state_limit: batch.state_limit,
         cancel: batch.cancel,

@@ -524,8 +524,10 @@ where
     let mut u_tile = [[zero; NU]; TILE];
     let mut x_tile = [[zero; NX]; TILE];
     let mut held = [zero; NU];
+    let _fence = plan.stream.then_some(transpose::Fence);
     for block_start in (0..count).step_by(lanes) {
         let live = lanes.min(count - block_start);
+        let mut out_rows = transpose::Streamed::new(plan.stream);
         let robot_list = block_robots(first + block_start, live, lanes);
         let robots = &robot_list[..lanes];
         let mut x = initial_lanes::<R, NX>(plan, robots);
@@ -636,7 +638,8 @@ where
             if plan.trajectory {
                 let tile_values = &x_tile.as_flattened()[..tile * NX];
                 let rows = &mut chunk[block_start * stride + (k0 + 1) * NX..];
-                transpose::lanes_to_rows(level, tile_values, live, rows, stride);
+                let last = k0 + tile == plan.steps;
+                out_rows.write(level, tile_values, live, rows, stride, last);
             }
         }
         // Lanes hold robots in increasing order and earlier blocks had no failure, so

@@ -17,6 +17,18 @@
 //! for writing, in `Values::lanes_of_rows` for reading) are the path of every other
 //! level and width, and of the entries past the last whole block, and the reference
 //! the tests compare with. Moves copy bits, so every level gives the same output.
+//!
+//! A large trajectory (at least [`STREAM_FROM_BYTES`]) is written on the AVX-512
+//! level by streaming stores ([`Streamed`]): whole aligned 64-byte lines that bypass
+//! the caches, so that a line is not first read from memory to be overwritten (an
+//! output that large does not stay in cache anyway). Rows are not line-aligned (a
+//! row of `(T + 1)·nx` values starts anywhere in a line), so each row's values are
+//! shifted into line position by one permute with the previous 8 values of the
+//! row, which a block carries from tile to tile; a row's first and last partial
+//! lines, shared with its neighbours, are written by ordinary masked stores.
+//! Measured on AMD Zen 5 (2 cores), for a one-state model whose rollout is all
+//! memory traffic: 1.25–1.8× the ordinary stores' throughput. `DIFFDRIVE_STREAM`
+//! = `always` or `never` overrides the size rule (read once per process).
 
 use super::dispatch::Level;
 use crate::lanes::{MAX_LANES, Real};
@@ -65,6 +77,125 @@ pub(super) fn lanes_to_rows<R: Real>(
     portable_lanes_to_rows(&tile[done..], live, &mut rows[done..], stride);
 }
 
+/// Outputs of at least this many bytes are written by streaming stores on the
+/// AVX-512 level ([`Streamed`]): half the last-level cache of the machine it was
+/// measured on (32 MiB, AMD Zen 5), so that the output with its inputs would not
+/// stay in cache; below, ordinary stores leave the output in cache for the caller.
+pub(super) const STREAM_FROM_BYTES: usize = 16 << 20;
+
+/// Whether an output of `bytes` bytes is written by streaming stores: by
+/// [`STREAM_FROM_BYTES`], unless the environment variable `DIFFDRIVE_STREAM` is
+/// `always` or `never` (`auto`, empty or unset: the size rule; anything else is
+/// reported once on standard error and treated as `auto`). Read once per process.
+pub(super) fn streams(bytes: usize) -> bool {
+    static RULE: std::sync::OnceLock<Option<bool>> = std::sync::OnceLock::new();
+    let rule = *RULE.get_or_init(|| {
+        let wanted = std::env::var("DIFFDRIVE_STREAM").ok();
+        match wanted.as_deref().map(str::trim) {
+            Some("always") => Some(true),
+            Some("never") => Some(false),
+            None | Some("" | "auto") => None,
+            Some(other) => {
+                eprintln!(
+                    "diffdrive: DIFFDRIVE_STREAM={other:?} is not one of auto, always, never; \
+                     using auto"
+                );
+                None
+            }
+        }
+    });
+    rule.unwrap_or(bytes >= STREAM_FROM_BYTES)
+}
+
+/// One block's trajectory rows written tile after tile, in order, by streaming
+/// stores when that is on (see the module docs); otherwise (off, another level or
+/// width, a partial block) exactly [`lanes_to_rows`]. Holds each lane's last 8
+/// values written, which the next tile's first line needs.
+#[cfg_attr(not(any(avx512_kernel, target_has_avx512)), allow(dead_code))]
+pub(super) struct Streamed {
+    /// Lane `l`'s last 8 values so far (valid once `started`).
+    carry: [[f64; 8]; MAX_LANES],
+    /// Whether a tile has been written by streaming stores.
+    started: bool,
+    /// Whether the rows are (still) written by streaming stores.
+    on: bool,
+}
+
+impl Streamed {
+    /// A block's writer; `on`: streaming stores wanted ([`streams`]).
+    #[inline(always)]
+    pub(super) fn new(on: bool) -> Self {
+        Self {
+            carry: [[0.0; 8]; MAX_LANES],
+            started: false,
+            on,
+        }
+    }
+
+    /// [`lanes_to_rows`] for the block's next tile, whose values start at `rows`
+    /// (row `l` at `l · stride`) right after the previous tile's; `last`: the
+    /// block's last tile, after which its rows are complete.
+    ///
+    /// # Panics
+    /// As [`lanes_to_rows`].
+    #[inline(always)]
+    pub(super) fn write<R: Real>(
+        &mut self,
+        level: Option<Level>,
+        tile: &[R],
+        live: usize,
+        rows: &mut [f64],
+        stride: usize,
+        last: bool,
+    ) {
+        #[cfg(any(avx512_kernel, target_has_avx512))]
+        if self.on && R::LANES == 8 && live == 8 && level.is_some_and(Level::is_avx512) {
+            assert!(
+                !tile.is_empty() && 7 * stride + tile.len() <= rows.len(),
+                "rows of {} values at stride {stride} beyond {}",
+                tile.len(),
+                rows.len()
+            );
+            let whole = tile.len() / 8 * 8;
+            // A part block ends the streaming stores: the rows go on value by value.
+            let flush = last || whole < tile.len();
+            // SAFETY: the CPU has AVX-512F (a `Level` is only made by detection); the
+            // 8 rows of `tile.len()` values at `stride` are inside `rows` (asserted).
+            let done = unsafe {
+                avx512::stream_rows(
+                    tile,
+                    rows.as_mut_ptr(),
+                    stride,
+                    &mut self.carry,
+                    !self.started,
+                    flush,
+                )
+            };
+            self.started = true;
+            self.on = !flush;
+            portable_lanes_to_rows(&tile[done..], live, &mut rows[done..], stride);
+            return;
+        }
+        let _ = last;
+        lanes_to_rows(level, tile, live, rows, stride);
+    }
+}
+
+/// Orders a thread's streaming stores before whatever it does next (they are
+/// weakly ordered): one `sfence` when dropped, so on every way out of a block loop.
+pub(super) struct Fence;
+
+impl Drop for Fence {
+    #[inline]
+    fn drop(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of x86-64.
+        unsafe {
+            std::arch::x86_64::_mm_sfence();
+        }
+    }
+}
+
 /// Read the first entries of `tile` from the rows of its lanes, the inverse of
 /// [`lanes_to_rows`]: `tile[c].lane(l)` from `rows[l] + c`. On the AVX-512 (AVX2)
 /// level with 8 lanes this moves whole blocks of 8 (4) entries, by vector loads the
@@ -111,8 +242,10 @@ fn portable_lanes_to_rows<R: Real>(tile: &[R], live: usize, rows: &mut [f64], st
 #[cfg(any(avx512_kernel, target_has_avx512))]
 mod avx512 {
     use std::arch::x86_64::{
-        __m512d, _mm512_loadu_pd, _mm512_permutex2var_pd, _mm512_set_epi64, _mm512_shuffle_f64x2,
-        _mm512_storeu_pd, _mm512_unpackhi_pd, _mm512_unpacklo_pd,
+        __m512d, __m512i, _mm512_add_epi64, _mm512_loadu_pd, _mm512_mask_storeu_pd,
+        _mm512_permutex2var_pd, _mm512_set_epi64, _mm512_set1_epi64, _mm512_setzero_pd,
+        _mm512_shuffle_f64x2, _mm512_storeu_pd, _mm512_stream_pd, _mm512_unpackhi_pd,
+        _mm512_unpacklo_pd,
     };
 
     use crate::lanes::{MAX_LANES, Real};
@@ -173,18 +306,113 @@ mod avx512 {
         debug_assert_eq!(R::LANES, 8);
         let (blocks, _) = tile.as_chunks::<8>();
         for (b, block) in blocks.iter().enumerate() {
-            let m: [__m512d; 8] = std::array::from_fn(|i| {
-                let lanes: [f64; 8] = std::array::from_fn(|l| block[i].lane(l));
-                // SAFETY: 8 values of a local array.
-                unsafe { _mm512_loadu_pd(lanes.as_ptr()) }
-            });
-            let cols = transpose(m);
-            for (l, col) in cols.into_iter().enumerate() {
+            for (l, col) in columns(block).into_iter().enumerate() {
                 // SAFETY: values b·8 .. b·8 + 8 of row l, inside (the caller's contract).
                 unsafe { _mm512_storeu_pd(rows.add(l * stride + b * 8), col) };
             }
         }
         blocks.len() * 8
+    }
+
+    /// An 8 × 8 block of a tile transposed: entry `i` of lane `l` in lane `i` of
+    /// the result's `l`.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn columns<R: Real>(block: &[R; 8]) -> [__m512d; 8] {
+        let m: [__m512d; 8] = std::array::from_fn(|i| {
+            let lanes: [f64; 8] = std::array::from_fn(|l| block[i].lane(l));
+            // SAFETY: 8 values of a local array.
+            unsafe { _mm512_loadu_pd(lanes.as_ptr()) }
+        });
+        transpose(m)
+    }
+
+    /// [`super::Streamed::write`] for a full block of 8 lanes, whole blocks of 8
+    /// entries: each row's values, shifted into line position by one permute with
+    /// the row's previous 8 (`carry`), go out as whole aligned lines by streaming
+    /// stores, except the row's first partial line (`first`: the block's first
+    /// tile), written by a masked ordinary store. With `flush`, the values past the
+    /// last whole line are written too (a masked ordinary store), else kept in
+    /// `carry`. Returns how many entries it wrote.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512F; `R::LANES == 8`; `rows .. rows + 7 · stride +
+    /// tile.len()` is valid for writes; unless `first`, `carry` holds each row's
+    /// 8 values before `rows`, and those rows' lines up to there were written.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn stream_rows<R: Real>(
+        tile: &[R],
+        rows: *mut f64,
+        stride: usize,
+        carry: &mut [[f64; 8]; MAX_LANES],
+        first: bool,
+        flush: bool,
+    ) -> usize {
+        debug_assert_eq!(R::LANES, 8);
+        let (blocks, _) = tile.as_chunks::<8>();
+        // Row l's values start `shift[l]` values into a line (f64s are 8-byte
+        // aligned); a whole line at value c − shift holds the previous row values
+        // c − shift .. c and the new ones c .. c + 8 − shift, one permute.
+        let shift: [usize; 8] =
+            std::array::from_fn(|l| rows.wrapping_add(l * stride) as usize / 8 % 8);
+        let index: [__m512i; 8] = std::array::from_fn(|l| {
+            _mm512_add_epi64(
+                _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0),
+                _mm512_set1_epi64((8 - shift[l]) as i64),
+            )
+        });
+        let mut before: [__m512d; 8] = std::array::from_fn(|l| {
+            if first {
+                _mm512_setzero_pd()
+            } else {
+                // SAFETY: 8 values of the carry.
+                unsafe { _mm512_loadu_pd(carry[l].as_ptr()) }
+            }
+        });
+        for (b, block) in blocks.iter().enumerate() {
+            let cols = columns(block);
+            for l in 0..8 {
+                let line = rows.wrapping_add(l * stride + b * 8).wrapping_sub(shift[l]);
+                let v = _mm512_permutex2var_pd(before[l], index[l], cols[l]);
+                if first && b == 0 {
+                    // The row's first line: its values 0 .. 8 − shift only (the
+                    // line's first `shift` values belong to the row's start or the
+                    // row before, not written here).
+                    // SAFETY: the unmasked values are the row's first, inside (the
+                    // caller's contract); masked ones are not accessed.
+                    unsafe { _mm512_mask_storeu_pd(line, 0xff << shift[l], v) };
+                } else {
+                    debug_assert!((line as usize).is_multiple_of(64));
+                    // SAFETY: a whole 64-byte aligned line of values c − shift ..
+                    // c + 8 − shift of the row, all inside (the caller's contract;
+                    // unless b = 0 and first, values before c are the row's
+                    // previous ones).
+                    unsafe { _mm512_stream_pd(line, v) };
+                }
+                before[l] = cols[l];
+            }
+        }
+        let done = blocks.len() * 8;
+        if flush {
+            if !(first && blocks.is_empty()) {
+                for l in 0..8 {
+                    // The row's last `shift` values, at the start of the next line.
+                    let line = rows.wrapping_add(l * stride + done).wrapping_sub(shift[l]);
+                    let v = _mm512_permutex2var_pd(before[l], index[l], before[l]);
+                    // SAFETY: the unmasked values are row values done − shift ..
+                    // done, written by this block (the caller's contract); the rest
+                    // are not accessed.
+                    unsafe { _mm512_mask_storeu_pd(line, (1u8 << shift[l]) - 1, v) };
+                }
+            }
+        } else {
+            for l in 0..8 {
+                // SAFETY: 8 values of the carry.
+                unsafe { _mm512_storeu_pd(carry[l].as_mut_ptr(), before[l]) };
+            }
+        }
+        done
     }
 
     /// [`super::rows_to_lanes`] for 8 lanes.
@@ -422,6 +650,73 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// A block's trajectory written tile by tile with streaming stores on is the
+    /// trajectory the ordinary writes give, value for value, and nothing outside its
+    /// rows changes: every shift of the rows in their lines (rows 8 values apart in
+    /// line position or not), states of 1, 2, 3 and 5 values, rollouts of 1 to 100
+    /// steps (tiles of 32 steps, the last a whole number of 8 values or not), on
+    /// every level (those without streaming stores write as `lanes_to_rows`).
+    #[test]
+    fn streamed_rows_are_the_rows_lanes_to_rows_writes() {
+        let mut levels: Vec<Option<Level>> = Level::available().into_iter().map(Some).collect();
+        levels.push(None);
+        const TILE: usize = 32;
+        for nx in [1, 2, 3, 5] {
+            for steps in [1, 3, 7, 8, 31, 32, 33, 64, 100] {
+                let trajectory: Vec<Lanes<8>> = tile(steps * nx);
+                for extra in [0, 7, 8] {
+                    // Row stride (T + 1)·nx, or rounded up to line multiples.
+                    let stride = (steps + 1) * nx + extra;
+                    for offset in 0..8 {
+                        let len = 8 * stride + 16;
+                        let mut want = vec![-1.0; len + 16];
+                        let mut got = vec![-1.0; len + 16];
+                        // The rows begin `offset` values into a line.
+                        let aligned = |v: &Vec<f64>| (8 - v.as_ptr() as usize / 8 % 8) % 8;
+                        let (a, b) = (aligned(&want) + offset, aligned(&got) + offset);
+                        for level in levels.iter().copied() {
+                            want.fill(-1.0);
+                            got.fill(-1.0);
+                            let mut streamed = Streamed::new(true);
+                            for k0 in (0..steps).step_by(TILE) {
+                                let n = TILE.min(steps - k0);
+                                let values = &trajectory[k0 * nx..(k0 + n) * nx];
+                                let at = (k0 + 1) * nx;
+                                lanes_to_rows(level, values, 8, &mut want[a + at..], stride);
+                                let last = k0 + n == steps;
+                                streamed.write(level, values, 8, &mut got[b + at..], stride, last);
+                            }
+                            drop(Fence);
+                            assert!(
+                                want[a..a + len] == got[b..b + len],
+                                "{level:?}: nx {nx}, {steps} steps, stride {stride}, offset {offset}"
+                            );
+                            assert!(got[..b].iter().all(|&v| v == -1.0));
+                            assert!(got[b + len..].iter().all(|&v| v == -1.0));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// A partial block, or streaming off, writes as `lanes_to_rows` too.
+    #[test]
+    fn streamed_partial_blocks_and_off_write_as_lanes_to_rows() {
+        let level = Level::available().first().copied();
+        let t = tile(40);
+        for (on, live) in [(true, 5), (false, 8), (false, 3)] {
+            let mut want = vec![-1.0; 8 * 50];
+            let mut got = vec![-1.0; 8 * 50];
+            lanes_to_rows(level, &t[..32], live, &mut want[1..], 50);
+            lanes_to_rows(level, &t[32..], live, &mut want[33..], 50);
+            let mut streamed = Streamed::new(on);
+            streamed.write(level, &t[..32], live, &mut got[1..], 50, false);
+            streamed.write(level, &t[32..], live, &mut got[33..], 50, true);
+            assert_eq!(got, want, "on {on}, {live} live");
         }
     }
 
