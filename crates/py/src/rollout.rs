@@ -1088,9 +1088,10 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 /// bit-identical for every count.
 ///
 /// A result of 4 MiB or more lives in memory the library reuses: once it and every
-/// view of it are gone, its pages are kept (for the two most recent, and lazily
-/// freeable by the kernel under memory pressure) for the next result that fits, so
-/// a loop of rollouts does not wait for the kernel to zero fresh pages each call.
+/// view of it are gone, its pages are kept (for the two most recent; beyond 384 MiB
+/// of them, the older lazily freeable by the kernel under memory pressure) for the
+/// next result that fits, so a loop of rollouts does not wait for the kernel to
+/// zero fresh pages each call.
 #[pyfunction]
 #[pyo3(signature = (
     model,

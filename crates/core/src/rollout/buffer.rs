@@ -15,9 +15,15 @@
 //! spent up to half its time in those faults. So the mapping of a dropped buffer is
 //! kept as a *spare* (at most [`MAX_SPARES`], the most recent), and
 //! [`OutputBuffer::recycled`] (the Python package's outputs) hands one out again
-//! when it fits, its pages still resident. A spare is advised `MADV_FREE`: under
-//! memory pressure the kernel may take its pages back (a later reuse then faults in
-//! zeros again), otherwise they stay. General-purpose allocators return blocks this
+//! when it fits, its pages still resident. Spares of up to [`RESIDENT_SPARE_BYTES`]
+//! in all are kept as they are; beyond that budget the oldest are advised
+//! `MADV_FREE`: under memory pressure the kernel may take their pages back (a later
+//! reuse then faults in zeros again), otherwise they stay. The advice is not free:
+//! the kernel flushes the pages' TLB entries when it is given, and a reused spare's
+//! every page must then be written once before a Rust reference may see it (the
+//! write cancels the advice), which for a one-state model's 33 MB trajectory cost
+//! 15 % of the rollout (through Python, 1900 against 2200 M robot-steps/s,
+//! alternated builds). General-purpose allocators return blocks this
 //! large to the OS at once (glibc) or after a few milliseconds (jemalloc, mimalloc),
 //! which is why this one cache is written here. Through Python, 2 threads, a fresh
 //! against a recycled output per call (M robot-steps/s, two alternated rounds): W2
@@ -49,6 +55,16 @@ const MAX_SPARES: usize = 2;
 /// Mappings larger than this (bytes) are unmapped when dropped, not kept.
 const MAX_SPARE_BYTES: usize = 2 << 30;
 
+#[cfg_attr(
+    not(all(target_os = "linux", target_arch = "x86_64", not(miri))),
+    allow(dead_code)
+)]
+/// Spares of up to this many bytes in all stay resident as they are; the rest are
+/// advised `MADV_FREE` (see the module docs). Twice the largest trajectory of the
+/// benchmark workloads (W2's, 164 MB), so that a loop of rollouts of that size
+/// keeps its output's pages.
+const RESIDENT_SPARE_BYTES: usize = 384 << 20;
+
 /// A zero-filled, owned buffer of `f64` that dereferences to `[f64]`, from
 /// [`Batch::zeroed_output`](super::Batch::zeroed_output).
 ///
@@ -59,8 +75,9 @@ const MAX_SPARE_BYTES: usize = 2 << 30;
 /// whoever writes them, so a rollout's threads fault them in parallel.
 ///
 /// When a mapped buffer is dropped its mapping is kept as a *spare* (the two most
-/// recent, each up to 2 GiB), advised `MADV_FREE` so that the kernel may take its
-/// pages back under memory pressure; [`recycled`](Self::recycled) hands a spare out
+/// recent, each up to 2 GiB; beyond 384 MiB of them in all, the oldest advised
+/// `MADV_FREE` so that the kernel may take their pages back under memory pressure);
+/// [`recycled`](Self::recycled) hands a spare out
 /// again with its pages still resident, so a loop of rollouts does not wait for the
 /// kernel to zero (and, in a virtual machine, the host to back) fresh pages each
 /// call. The Python package's rollout outputs are recycled buffers.
@@ -217,20 +234,20 @@ mod map {
         if bytes > super::MAX_SPARE_BYTES {
             return;
         }
-        // SAFETY: `MADV_FREE` lets the kernel replace the pages of the range by
-        // zero pages until each is next written. No reference into the mapping
-        // outlives the buffer that owned it, and `spare` writes every page before
-        // it hands the mapping out again, so no Rust reference ever sees a value
-        // change. An error (a kernel before 4.5) leaves the pages as they are.
-        let _ = unsafe {
-            m.map
-                .unchecked_advise_range(UncheckedAdvice::Free, m.offset, bytes)
-        };
         let evicted = {
             let mut spares = spares();
             spares.push(m);
             let extra = spares.len().saturating_sub(super::MAX_SPARES);
-            spares.drain(..extra).collect::<Vec<_>>()
+            let evicted = spares.drain(..extra).collect::<Vec<_>>();
+            // The newest stay resident up to the budget, the older are advised.
+            let mut resident = 0;
+            for m in spares.iter_mut().rev() {
+                resident += 8 * m.capacity();
+                if resident > super::RESIDENT_SPARE_BYTES && !m.lazy {
+                    m.free_lazily();
+                }
+            }
+            evicted
         };
         drop(evicted); // unmapped outside the lock
     }
@@ -242,8 +259,15 @@ mod map {
         drop(all);
     }
 
+    /// Which spares, oldest first, are advised `MADV_FREE` (for the tests).
+    #[cfg(test)]
+    pub(super) fn lazy() -> Vec<bool> {
+        spares().iter().map(|m| m.lazy).collect()
+    }
+
     /// The most recent spare that holds `len` values and at most four times as
-    /// many, its pages written once each (see `keep`), resized to `len`.
+    /// many, resized to `len`; if it was advised `MADV_FREE`, its pages are written
+    /// once each first (see `keep`).
     pub(super) fn spare(len: usize) -> Option<Mapping> {
         let mut m = {
             let mut spares = spares();
@@ -253,6 +277,9 @@ mod map {
             spares.remove(at)
         };
         m.len = len;
+        if !std::mem::take(&mut m.lazy) {
+            return Some(m);
+        }
         let bytes = &mut m.map[m.offset..m.offset + 8 * len];
         for page in bytes.chunks_mut(PAGE) {
             // A write cancels the page's `MADV_FREE`: its contents are stable from
@@ -274,6 +301,9 @@ mod map {
         /// of 2 MiB.
         offset: usize,
         len: usize,
+        /// Advised `MADV_FREE` since its pages were last written: the kernel may
+        /// replace any of them by a zero page until it is written again.
+        lazy: bool,
     }
 
     impl Mapping {
@@ -292,7 +322,29 @@ mod map {
             // A refusal (huge pages disabled, an old kernel) leaves ordinary pages,
             // which is fine: the advice only changes the fault granularity.
             let _ = map.advise_range(Advice::HugePage, offset, bytes);
-            Some(Self { map, offset, len })
+            Some(Self {
+                map,
+                offset,
+                len,
+                lazy: false,
+            })
+        }
+
+        /// Advise the whole mapping `MADV_FREE` (a spare beyond the resident
+        /// budget).
+        fn free_lazily(&mut self) {
+            let bytes = 8 * self.capacity();
+            // SAFETY: `MADV_FREE` lets the kernel replace the pages of the range by
+            // zero pages until each is next written. No reference into the mapping
+            // outlives the buffer that owned it (a spare has no owner), and `spare`
+            // writes every page of a `lazy` mapping before it hands it out again,
+            // so no Rust reference ever sees a value change. An error (a kernel
+            // before 4.5) leaves the pages as they are.
+            let _ = unsafe {
+                self.map
+                    .unchecked_advise_range(UncheckedAdvice::Free, self.offset, bytes)
+            };
+            self.lazy = true;
         }
 
         pub(super) fn as_slice(&self) -> &[f64] {
@@ -301,8 +353,9 @@ mod map {
             // `self` (the range is in bounds: `zeroed` reserved `offset + 8 len`
             // bytes and more, and the index above checks it), starting on a 2 MiB
             // (so 8-byte) boundary; every bit pattern is a valid `f64`, the kernel
-            // zero-filled the pages (0.0) and a spare's pages were written before it
-            // was reused (`spare`), so no value changes under the slice. The slice
+            // zero-filled the pages (0.0), and a reused spare's pages were either
+            // never advised `MADV_FREE` or written since (`spare`), so no value
+            // changes under the slice. The slice
             // borrows `self`.
             unsafe { std::slice::from_raw_parts(bytes.as_ptr().cast::<f64>(), self.len) }
         }
@@ -357,9 +410,9 @@ mod tests {
         assert!(!OutputBuffer::zeroed(1000).is_mapped());
     }
 
-    /// A dropped mapping is handed out again by `recycled` (its values kept, or
-    /// zeros where the kernel took a lazily freed page back), only for a length it
-    /// holds and not four times smaller, and only the two most recent are kept.
+    /// A dropped mapping is handed out again by `recycled` (its values kept: it is
+    /// within the resident budget), only for a length it holds and not four times
+    /// smaller, and only the two most recent are kept.
     #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
     #[test]
     fn dropped_mappings_are_recycled_two_at_most() {
@@ -376,8 +429,9 @@ mod tests {
         let b = OutputBuffer::recycled(len - 7).unwrap();
         assert!(b.is_mapped());
         assert_eq!((b.as_ptr(), b.len()), (at, len - 7));
+        assert_eq!(map::lazy(), []);
         for (i, &v) in b.iter().enumerate() {
-            assert!(v == i as f64 + 0.5 || v.to_bits() == 0, "value {i}: {v}");
+            assert_eq!(v, i as f64 + 0.5, "value {i}");
         }
         drop(b);
         // Too small for it, then four times smaller than it: new zeroed mappings.
@@ -408,5 +462,40 @@ mod tests {
         assert_eq!(again[1].as_ptr(), starts[1]);
         assert!(!starts.contains(&again[2].as_ptr()));
         drop(kept);
+    }
+
+    /// Spares stay resident up to the budget, newest first; the older, and one
+    /// larger than the budget by itself, are advised `MADV_FREE`, and a reused
+    /// advised spare holds its values or zeros. (The mappings are not written, so
+    /// they take no memory.)
+    #[cfg(all(target_os = "linux", target_arch = "x86_64", not(miri)))]
+    #[test]
+    fn spares_beyond_the_resident_budget_are_advised_free() {
+        let _turn = SPARES_IN_USE.lock().unwrap_or_else(|e| e.into_inner());
+        map::clear();
+        let big = RESIDENT_SPARE_BYTES / 8 * 3 / 4;
+        drop(OutputBuffer::zeroed(big));
+        assert_eq!(map::lazy(), [false]);
+        drop(OutputBuffer::zeroed(big));
+        assert_eq!(map::lazy(), [true, false], "the older is beyond the budget");
+        drop(OutputBuffer::zeroed(RESIDENT_SPARE_BYTES / 8 + 1));
+        assert_eq!(map::lazy(), [true, true], "beyond the budget by itself");
+        map::clear();
+        let mut a = OutputBuffer::zeroed(big);
+        for (i, v) in a.iter_mut().enumerate().step_by(4096) {
+            *v = i as f64 + 0.5;
+        }
+        drop(a);
+        drop(OutputBuffer::zeroed(big));
+        assert_eq!(map::lazy(), [true, false]);
+        let newest = OutputBuffer::recycled(big).unwrap();
+        assert_eq!(map::lazy(), [true]);
+        let b = OutputBuffer::recycled(big).unwrap();
+        assert_eq!(map::lazy(), [], "both handed out");
+        drop(newest);
+        for (i, &v) in b.iter().enumerate().step_by(4096) {
+            assert!(v == i as f64 + 0.5 || v.to_bits() == 0, "value {i}: {v}");
+        }
+        map::clear();
     }
 }
