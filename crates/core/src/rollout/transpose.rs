@@ -26,9 +26,14 @@
 //! shifted into line position by one permute with the previous 8 values of the
 //! row, which a block carries from tile to tile; a row's first and last partial
 //! lines, shared with its neighbours, are written by ordinary masked stores.
-//! Measured on AMD Zen 5 (2 cores), for a one-state model whose rollout is all
-//! memory traffic: 1.25–1.8× the ordinary stores' throughput. `DIFFDRIVE_STREAM`
-//! = `always` or `never` overrides the size rule (read once per process).
+//! Measured on AMD Zen 5 (2 threads, through Python, against `DIFFDRIVE_STREAM=never`,
+//! four alternated rounds): W2's trajectory 1.1–1.5× as fast, the master-slave
+//! exact step's 1.2–1.4×, a one-state motor's 1.0–1.4×, W1's 0.9–1.15×. The AVX2
+//! level writes with ordinary stores: streaming stores there, tried in 32-byte
+//! halves of lines (a line's halves written apart, and then together), measured
+//! 0.7–0.85× and then 0.9–1.2× of ordinary stores on the same machine.
+//! `DIFFDRIVE_STREAM` = `always` or `never` overrides the size rule (read once per
+//! process).
 
 use super::dispatch::Level;
 use crate::lanes::{MAX_LANES, Real};
