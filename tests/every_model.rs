@@ -653,8 +653,8 @@ fn battery_pwm_drives_shared_and_per_robot() {
 }
 
 /// Every model, method and controller above gives the same bits on every instruction
-/// set the CPU has (the AVX-512 block loop has a lane type of its own, the others
-/// `Lanes<8>`): this binary's tests of this file run again in child processes, at
+/// set the CPU has (the AVX-512 and AVX2 block loops have register lane types of
+/// their own, the portable one `Lanes<8>`): this binary's tests of this file run again in child processes, at
 /// the best level and with `DIFFDRIVE_SIMD=avx2` and `=portable`, each printing
 /// the digests of its outputs; the lists must be equal. A level the CPU or the
 /// build cannot run is reported by the child (`diffdrive: DIFFDRIVE_SIMD asks

@@ -13,19 +13,20 @@
 //! Even on huge pages the kernel zeroes every page of a fresh mapping, and in a
 //! virtual machine the host may have to back it first: a rollout that writes 98 MiB
 //! spent up to half its time in those faults. So the mapping of a dropped buffer is
-//! kept as a *spare* (at most [`MAX_SPARES`], the most recent), and
+//! kept as a *spare* (at most [`MAX_SPARES`](map::MAX_SPARES), the most recent), and
 //! [`OutputBuffer::recycled`] (the Python package's outputs) hands one out again
-//! when it fits, its pages still resident. Spares of up to [`RESIDENT_SPARE_BYTES`]
+//! when it fits, its pages still resident. Spares of up to [`RESIDENT_SPARE_BYTES`](map::RESIDENT_SPARE_BYTES)
 //! in all are kept as they are; beyond that budget the oldest are advised
 //! `MADV_FREE`: under memory pressure the kernel may take their pages back (a later
 //! reuse then faults in zeros again), otherwise they stay. The advice is not free:
 //! the kernel flushes the pages' TLB entries when it is given, and a reused spare's
 //! every page must then be written once before a Rust reference may see it (the
-//! write cancels the advice), which for a one-state model's 33 MB trajectory cost
-//! 15 % of the rollout (through Python, 1900 against 2200 M robot-steps/s,
-//! alternated builds). General-purpose allocators return blocks this
-//! large to the OS at once (glibc) or after a few milliseconds (jemalloc, mimalloc),
-//! which is why this one cache is written here. Through Python, 2 threads, a fresh
+//! write cancels the advice): a one-state model's rollout into a reused 33 MB
+//! trajectory ran at 1364–1472 M robot-steps/s with every spare advised, and at
+//! 1648–1993 with the budget, level with the same rollout into `out=` (through
+//! Python, alternated builds). General-purpose allocators return blocks this large
+//! to the OS at once (glibc) or after a few milliseconds (jemalloc, mimalloc), which
+//! is why this one cache is written here. Through Python, 2 threads, a fresh
 //! against a recycled output per call (M robot-steps/s, two alternated rounds): W2
 //! mode A (164 MB) 76/127 → 114/166, the master-slave exact step's mode A (66 MB)
 //! 503/606 → 649/808.
@@ -40,31 +41,6 @@ use std::ops::{Deref, DerefMut};
 /// cost little and the allocator's zeroed memory is as good.
 const MAP_FROM_BYTES: usize = 4 << 20;
 
-#[cfg_attr(
-    not(all(target_os = "linux", target_arch = "x86_64", not(miri))),
-    allow(dead_code)
-)]
-/// The most spare mappings kept (see the module docs): two, so that a loop that
-/// keeps its last result while computing the next reuses both.
-const MAX_SPARES: usize = 2;
-
-#[cfg_attr(
-    not(all(target_os = "linux", target_arch = "x86_64", not(miri))),
-    allow(dead_code)
-)]
-/// Mappings larger than this (bytes) are unmapped when dropped, not kept.
-const MAX_SPARE_BYTES: usize = 2 << 30;
-
-#[cfg_attr(
-    not(all(target_os = "linux", target_arch = "x86_64", not(miri))),
-    allow(dead_code)
-)]
-/// Spares of up to this many bytes in all stay resident as they are; the rest are
-/// advised `MADV_FREE` (see the module docs). Twice the largest trajectory of the
-/// benchmark workloads (W2's, 164 MB), so that a loop of rollouts of that size
-/// keeps its output's pages.
-const RESIDENT_SPARE_BYTES: usize = 384 << 20;
-
 /// A zero-filled, owned buffer of `f64` that dereferences to `[f64]`, from
 /// [`Batch::zeroed_output`](super::Batch::zeroed_output).
 ///
@@ -77,10 +53,9 @@ const RESIDENT_SPARE_BYTES: usize = 384 << 20;
 /// When a mapped buffer is dropped its mapping is kept as a *spare* (the two most
 /// recent, each up to 2 GiB; beyond 384 MiB of them in all, the oldest advised
 /// `MADV_FREE` so that the kernel may take their pages back under memory pressure);
-/// [`recycled`](Self::recycled) hands a spare out
-/// again with its pages still resident, so a loop of rollouts does not wait for the
-/// kernel to zero (and, in a virtual machine, the host to back) fresh pages each
-/// call. The Python package's rollout outputs are recycled buffers.
+/// [`recycled`](Self::recycled) hands a spare out again with its pages still
+/// resident, so a loop of rollouts does not wait for the kernel to zero (and, in a
+/// virtual machine, the host to back) fresh pages each call. The Python package's rollout outputs are recycled buffers.
 pub struct OutputBuffer {
     storage: Storage,
 }
@@ -215,6 +190,19 @@ mod map {
 
     /// The transparent huge page size of x86-64.
     const HUGE_PAGE: usize = 2 << 20;
+    /// The most spare mappings kept (see the module docs): two, so that a loop that
+    /// keeps its last result while computing the next reuses both.
+    pub(super) const MAX_SPARES: usize = 2;
+
+    /// Mappings larger than this (bytes) are unmapped when dropped, not kept.
+    pub(super) const MAX_SPARE_BYTES: usize = 2 << 30;
+
+    /// Spares of up to this many bytes in all stay resident as they are; the rest
+    /// are advised `MADV_FREE` (see the module docs). Twice the largest trajectory
+    /// of the benchmark workloads (W2's, 164 MB), so that a loop of rollouts of that
+    /// size keeps its output's pages.
+    pub(super) const RESIDENT_SPARE_BYTES: usize = 384 << 20;
+
     /// The base page size: a spare's pages are written once each when it is reused.
     const PAGE: usize = 4096;
 
@@ -227,23 +215,23 @@ mod map {
         SPARES.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// Keep `m` as a spare, unmapping the oldest beyond [`super::MAX_SPARES`] and any
-    /// larger than [`super::MAX_SPARE_BYTES`].
+    /// Keep `m` as a spare, unmapping the oldest beyond [`MAX_SPARES`] and any
+    /// larger than [`MAX_SPARE_BYTES`].
     pub(super) fn keep(m: Mapping) {
         let bytes = 8 * m.capacity();
-        if bytes > super::MAX_SPARE_BYTES {
+        if bytes > MAX_SPARE_BYTES {
             return;
         }
         let evicted = {
             let mut spares = spares();
             spares.push(m);
-            let extra = spares.len().saturating_sub(super::MAX_SPARES);
+            let extra = spares.len().saturating_sub(MAX_SPARES);
             let evicted = spares.drain(..extra).collect::<Vec<_>>();
             // The newest stay resident up to the budget, the older are advised.
             let mut resident = 0;
             for m in spares.iter_mut().rev() {
                 resident += 8 * m.capacity();
-                if resident > super::RESIDENT_SPARE_BYTES && !m.lazy {
+                if resident > RESIDENT_SPARE_BYTES && !m.lazy {
                     m.free_lazily();
                 }
             }
@@ -355,8 +343,7 @@ mod map {
             // (so 8-byte) boundary; every bit pattern is a valid `f64`, the kernel
             // zero-filled the pages (0.0), and a reused spare's pages were either
             // never advised `MADV_FREE` or written since (`spare`), so no value
-            // changes under the slice. The slice
-            // borrows `self`.
+            // changes under the slice. The slice borrows `self`.
             unsafe { std::slice::from_raw_parts(bytes.as_ptr().cast::<f64>(), self.len) }
         }
 
@@ -473,12 +460,12 @@ mod tests {
     fn spares_beyond_the_resident_budget_are_advised_free() {
         let _turn = SPARES_IN_USE.lock().unwrap_or_else(|e| e.into_inner());
         map::clear();
-        let big = RESIDENT_SPARE_BYTES / 8 * 3 / 4;
+        let big = map::RESIDENT_SPARE_BYTES / 8 * 3 / 4;
         drop(OutputBuffer::zeroed(big));
         assert_eq!(map::lazy(), [false]);
         drop(OutputBuffer::zeroed(big));
         assert_eq!(map::lazy(), [true, false], "the older is beyond the budget");
-        drop(OutputBuffer::zeroed(RESIDENT_SPARE_BYTES / 8 + 1));
+        drop(OutputBuffer::zeroed(map::RESIDENT_SPARE_BYTES / 8 + 1));
         assert_eq!(map::lazy(), [true, true], "beyond the budget by itself");
         map::clear();
         let mut a = OutputBuffer::zeroed(big);

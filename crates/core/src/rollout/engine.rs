@@ -402,7 +402,6 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
     C: Controller<NX, NU> + 'p,
     R: Real,
 {
-    resync::<M, R, NX, NU>(k, x, heading);
     let dt = job.plan.dt;
     if let (Inputs::Closed(c), Some(cp)) = (&job.inputs, control)
         && k.is_multiple_of(job.plan.control_period)
@@ -417,6 +416,26 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
         };
         *held = c.eval(cp, k as f64 * dt, x, &law_heading);
     }
+    advance::<M, S, R, NX, NU>(params, coefficients, k, x, heading, held, dt);
+}
+
+/// Step `k` of every lane under the input `held`: the carried heading resynced,
+/// then the method. The whole step of an open loop; [`step`] after its controller.
+#[inline(always)]
+fn advance<'p, M, S, R, const NX: usize, const NU: usize>(
+    params: &M::Params<'p, R>,
+    coefficients: &S::Coefficients<R>,
+    k: usize,
+    x: &mut [R; NX],
+    heading: &mut SinCos<R>,
+    held: &[R; NU],
+    dt: f64,
+) where
+    M: Dynamics<NX, NU> + 'p,
+    S: FixedStep<M, NX, NU>,
+    R: Real,
+{
+    resync::<M, R, NX, NU>(k, x, heading);
     S::advance(params, coefficients, x, heading, held, dt);
 }
 
@@ -563,17 +582,17 @@ where
             // tracker started each tile's y from zero, with the check on or off.
             // `make test`'s wheel is built with that profile to catch such things.
             let start = plan.finite_check.then_some((x, heading, held));
-            // Open loop: the step of `step` without its controller branches, in a
-            // loop of its own. In a cheap model's loop (a multiply and an add per
-            // step) those loop-invariant branches were most of the instructions: one
-            // state's exact step, mode B, one thread, measured 1785 → 2400 M
+            // Open loop: `advance` without `step`'s controller branches, in a loop
+            // of its own. In a cheap model's loop (a multiply and an add per step)
+            // those loop-invariant branches were most of the instructions: one
+            // state's exact step, mode B, one thread, measured 1785 → 2265–2422 M
             // robot-steps/s. Same operations, same bits (the replay runs `step`).
             if matches!(job.inputs, Inputs::Open) {
                 for kk in 0..tile {
-                    resync::<M, R, NX, NU>(k0 + kk, &x, &mut heading);
-                    S::advance(
+                    advance::<M, S, R, NX, NU>(
                         &params,
                         &coefficients,
+                        k0 + kk,
                         &mut x,
                         &mut heading,
                         &u_tile[kk],

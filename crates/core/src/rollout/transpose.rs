@@ -83,9 +83,10 @@ pub(super) fn lanes_to_rows<R: Real>(
 }
 
 /// Outputs of at least this many bytes are written by streaming stores on the
-/// AVX-512 level ([`Streamed`]): half the last-level cache of the machine it was
-/// measured on (32 MiB, AMD Zen 5), so that the output with its inputs would not
-/// stay in cache; below, ordinary stores leave the output in cache for the caller.
+/// AVX-512 level ([`Streamed`]): half the last-level cache of the machine the stores
+/// were measured on (32 MiB, AMD Zen 5), so that the output with its inputs would
+/// not stay in cache; below, ordinary stores leave the output in cache for the
+/// caller. The threshold itself was chosen so, not tuned by measurement.
 pub(super) const STREAM_FROM_BYTES: usize = 16 << 20;
 
 /// Whether an output of `bytes` bytes is written by streaming stores: by
@@ -161,9 +162,8 @@ impl Streamed {
                 tile.len(),
                 rows.len()
             );
-            let whole = tile.len() / 8 * 8;
             // A part block ends the streaming stores: the rows go on value by value.
-            let flush = last || whole < tile.len();
+            let flush = last || !tile.len().is_multiple_of(8);
             // SAFETY: the CPU has AVX-512F (a `Level` is only made by detection); the
             // 8 rows of `tile.len()` values at `stride` are inside `rows` (asserted).
             let done = unsafe {
