@@ -808,3 +808,61 @@ fn output_beyond_available_memory_is_refused_up_front() {
         Err(Error::TooLarge { name: "output", .. })
     ));
 }
+
+/// A closed-loop law with the model's heading reads it resynced from the state at
+/// every 32nd step, not the value carried by small rotations up to it (a review
+/// once moved the resync after the law, which changed a figure-eight tracker's
+/// trajectories by 6e-13). The law turns at 0.7 rad/s, and at 1000 rad/s for one
+/// step if the heading it is given at a resync step differs from `SinCos::of` the
+/// state's, which would move the final heading by about 10 rad.
+#[test]
+fn a_closed_loop_law_reads_the_resynced_heading() {
+    use diffdrive::lanes::{Real, SinCos};
+    use diffdrive::{Euler, FixedStep};
+    struct Turn {
+        dt: f64,
+    }
+    impl Controller<3, 2> for Turn {
+        type Params<'a, R: Real> = ();
+        const HEADING: Option<usize> = Some(2);
+        fn params<R: Real>(&self, _: &[usize]) {}
+        fn eval<R: Real>(&self, _: &(), t: f64, x: &[R; 3], heading: &SinCos<R>) -> [R; 2] {
+            let k = (t / self.dt).round() as usize;
+            let mut turn = R::splat(0.7);
+            if k.is_multiple_of(32) {
+                let exact = SinCos::of(x[2]);
+                let off = (heading.sin - exact.sin).abs() + (heading.cos - exact.cos).abs();
+                turn = R::select(off.gt(R::splat(0.0)), R::splat(1e3), turn);
+            }
+            [R::splat(0.3), turn]
+        }
+    }
+    fn check<S: FixedStep<Unicycle, 3, 2> + Default>(method: S) {
+        let (n, t, dt) = (64, 640, 0.01);
+        let law = Turn { dt };
+        let x0: Vec<f64> = (0..n)
+            .flat_map(|r| [0.0, 0.0, 0.37 * r as f64 - 9.0])
+            .collect();
+        let batch = Batch::new(n, t, dt, Output::Final).unwrap();
+        for lanes in [true, false] {
+            let mut out = vec![0.0; n * 3];
+            let init = InitialStates::new(&x0, n);
+            if lanes {
+                rollout_closed_loop(method, &[Unicycle], &law, init, &batch, &mut out).unwrap();
+            } else {
+                rollout_closed_loop_scalar(method, &[Unicycle], &law, init, &batch, &mut out)
+                    .unwrap();
+            }
+            for r in 0..n {
+                let expected = x0[3 * r + 2] + 0.7 * t as f64 * dt;
+                let got = out[3 * r + 2];
+                assert!(
+                    (got - expected).abs() < 1e-9,
+                    "lanes {lanes}, robot {r}: heading {got}, expected {expected}"
+                );
+            }
+        }
+    }
+    check(Rk4);
+    check(Euler);
+}

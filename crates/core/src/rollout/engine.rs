@@ -402,6 +402,8 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
     C: Controller<NX, NU> + 'p,
     R: Real,
 {
+    // The resync comes before the controller, which reads the carried heading.
+    resync::<M, R, NX, NU>(k, x, heading);
     let dt = job.plan.dt;
     if let (Inputs::Closed(c), Some(cp)) = (&job.inputs, control)
         && k.is_multiple_of(job.plan.control_period)
@@ -416,11 +418,12 @@ fn step<'p, M, S, C, R, const NX: usize, const NU: usize>(
         };
         *held = c.eval(cp, k as f64 * dt, x, &law_heading);
     }
-    advance::<M, S, R, NX, NU>(params, coefficients, k, x, heading, held, dt);
+    S::advance(params, coefficients, x, heading, held, dt);
 }
 
 /// Step `k` of every lane under the input `held`: the carried heading resynced,
-/// then the method. The whole step of an open loop; [`step`] after its controller.
+/// then the method. The whole step of an open loop; [`step`] does the same with its
+/// controller in between (after the resync: the law reads the resynced heading).
 #[inline(always)]
 fn advance<'p, M, S, R, const NX: usize, const NU: usize>(
     params: &M::Params<'p, R>,
