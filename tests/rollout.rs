@@ -809,6 +809,111 @@ fn output_beyond_available_memory_is_refused_up_front() {
     ));
 }
 
+/// A refused control is reported for the lowest robot that has one, at its first
+/// refused step, whatever other robots' blocks refuse earlier in time: the engine
+/// steps blocks of lanes side by side, and a later block's refusal at step 1 must
+/// not hide an earlier block's at step 90.
+#[test]
+fn a_refused_control_names_the_lowest_robot_whatever_the_steps_of_others() {
+    use diffdrive::motor::{DcMotor, DcMotorParams};
+    use diffdrive::pwm::PwmMotor;
+    let motor = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
+    let model = PwmMotor::new(motor, 12.0).unwrap();
+    let (n, t) = (64, 100);
+    let x0 = vec![0.0; n];
+    for output in [Output::Final, Output::Trajectory] {
+        let batch = Batch::new(n, t, 1e-3, output).unwrap();
+        let mut out = vec![0.0; batch.output_len(1).unwrap()];
+        let run = |refusals: &[(usize, usize)], out: &mut [f64]| {
+            let mut controls = vec![50.0; n * t];
+            for &(robot, step) in refusals {
+                controls[robot * t + step] = 150.0;
+            }
+            rollout(
+                Exact,
+                &[model],
+                InitialStates::new(&x0, n),
+                Controls::new(&controls, n, t),
+                &batch,
+                out,
+            )
+            .unwrap_err()
+            .to_string()
+        };
+        // Blocks 0, 1, 2 and 5 of 8 lanes, in a chunk of 32 robots and the next.
+        let text = run(&[(3, 90), (12, 1), (20, 0), (41, 0)], &mut out);
+        assert!(text.contains("[3, 90]"), "{output:?}: {text}");
+        let text = run(&[(12, 60), (20, 2), (27, 0)], &mut out);
+        assert!(text.contains("[12, 60]"), "{output:?}: {text}");
+        let text = run(&[(23, 7), (41, 0)], &mut out);
+        assert!(text.contains("[23, 7]"), "{output:?}: {text}");
+    }
+}
+
+/// A divergence is reported for the lowest diverging robot at its first bad step,
+/// whatever other robots' blocks, stepped side by side with it, do earlier: a
+/// one-state and a two-state model (the engine groups four and two blocks).
+#[test]
+fn a_divergence_names_the_lowest_robot_whatever_the_blocks_beside_it_do() {
+    use diffdrive::motor::{DcMotor, DcMotorParams};
+    let motor = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
+    let (n, t) = (64, 100);
+    let run = |spikes: &[(usize, usize)], nu: usize, go: &dyn Fn(&[f64], &mut [f64]) -> Error| {
+        let mut controls = vec![1.0; n * t * nu];
+        for &(robot, step) in spikes {
+            controls[(robot * t + step) * nu] = 1e300;
+        }
+        let mut out = vec![0.0; n * 2 * (t + 1)];
+        match go(&controls, &mut out) {
+            Error::NonFiniteState { robot, step, .. } => (robot, step),
+            e => panic!("{e:?}"),
+        }
+    };
+    let motor_run = |controls: &[f64], out: &mut [f64]| {
+        let batch = Batch::new(n, t, 1e-3, Output::Final).unwrap();
+        rollout(
+            Exact,
+            &[motor],
+            InitialStates::new(&vec![0.0; n], n),
+            Controls::new(controls, n, t),
+            &batch,
+            &mut out[..n],
+        )
+        .unwrap_err()
+    };
+    let alone = run(&[(3, 90)], 1, &motor_run);
+    assert_eq!(alone.0, 3);
+    assert_eq!(
+        run(&[(3, 90), (12, 1), (20, 0), (41, 0)], 1, &motor_run),
+        alone
+    );
+    let pair = diffdrive::master_slave::MasterSlaveDrive::new(
+        diffdrive::master_slave::MasterSlave::new(
+            0.5,
+            diffdrive::kinematics::WheelGeometry::new(0.03, 0.06).unwrap(),
+        )
+        .unwrap(),
+        20.0,
+        5.0,
+    )
+    .unwrap();
+    let pair_run = |controls: &[f64], out: &mut [f64]| {
+        let batch = Batch::new(n, t, 1e-3, Output::Trajectory).unwrap();
+        rollout(
+            Exact,
+            &[pair],
+            InitialStates::new(&vec![0.0; 2 * n], n),
+            Controls::new(controls, n, t),
+            &batch,
+            out,
+        )
+        .unwrap_err()
+    };
+    let alone = run(&[(11, 70)], 1, &pair_run);
+    assert_eq!(alone.0, 11);
+    assert_eq!(run(&[(11, 70), (16, 3), (30, 0)], 1, &pair_run), alone);
+}
+
 /// A closed-loop law with the model's heading reads it resynced from the state at
 /// every 32nd step, not the value carried by small rotations up to it (a review
 /// once moved the resync after the law, which changed a figure-eight tracker's

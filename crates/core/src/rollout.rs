@@ -76,6 +76,13 @@
 //!   do not read each line before overwriting it and leave the caches to the
 //!   inputs; `DIFFDRIVE_STREAM=always` or `=never` overrides the size rule (read
 //!   once per process). The bits written are the same.
+//! - On the AVX-512 level an open loop of a model with one state steps four blocks
+//!   of robots side by side, of two states two, and prefetches their controls ahead
+//!   of the tile that reads them: such a step is a short chain of dependent
+//!   operations, and one block at a time waited on that chain and on memory (the
+//!   one-state motor's RK4 rollout ran 2.2× faster, its exact step 1.3×). Any
+//!   model with one or two states gets this, a user's too; the bits are those of
+//!   one block at a time.
 //! - Accuracy: the lane path agrees with the scalar path ([`rollout_scalar`],
 //!   [`rollout_closed_loop_scalar`]: one robot at a time in `f64`, the textbook
 //!   evaluation) to 1e-12 on every model, tested. They round differently only where
@@ -84,8 +91,8 @@
 //!   stored heading every 32 steps to bound drift).
 //! - The lanes use no fused multiply-add, so every instruction set, and every thread
 //!   count and chunking, gives the same bits.
-//! - Memory: each thread keeps one tile of 32 steps of controls and states on its
-//!   stack (under 24 KiB); the measured peak of a W1 trajectory rollout
+//! - Memory: each thread keeps one tile of 32 steps of controls and states (of each
+//!   block it steps side by side) on its stack (under 24 KiB); the measured peak of a W1 trajectory rollout
 //!   (4096 × 1001 × 3, through Python) is the 96 096 KiB output plus a few KiB.
 //!
 //! # Inputs read while the rollout runs
@@ -509,6 +516,36 @@ impl<'a> Values<'a> {
                 self.ptr.add(i).read_volatile()
             });
         }
+    }
+
+    /// Ask the CPU to fetch, for each of the first `lanes` lanes, the cache lines of
+    /// values `at[l] + ahead .. at[l] + ahead + count` into its caches, without
+    /// waiting for them: software prefetches, a hint that never faults, so lines past
+    /// the end of the values are harmless (and the pointers are never dereferenced).
+    /// On targets other than x86-64 it does nothing.
+    #[inline(always)]
+    fn prefetch(
+        &self,
+        at: &[usize; crate::lanes::MAX_LANES],
+        lanes: usize,
+        ahead: usize,
+        count: usize,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        for &start in &at[..lanes] {
+            let first = self.ptr.wrapping_add(start + ahead);
+            for line in (0..count).step_by(8) {
+                // SAFETY: a prefetch reads nothing the program can observe and never
+                // faults, whatever the address (SSE, part of x86-64's baseline).
+                unsafe {
+                    std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                        first.wrapping_add(line).cast(),
+                    );
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = (at, lanes, ahead, count);
     }
 
     /// Copy `out.len()` values starting at value `at`.

@@ -33,6 +33,12 @@ use crate::lanes::{Gather, Lanes, MAX_LANES, Real, SinCos};
 /// Steps per tile of the block driver; also the granularity of the finite check.
 pub(super) const TILE: usize = 32;
 
+/// How far ahead of a tile's first control value each lane's controls are
+/// prefetched when blocks are stepped side by side ([`drive_side_by_side`]), in
+/// values: 512 bytes, two tiles of one input, one of two. Chosen by measurement
+/// among 32, 64, 96, 128 and 256 (a one-state exact step, one thread: 64 fastest).
+pub(super) const PREFETCH_AHEAD: usize = 64;
+
 /// Steps between exact recomputations of a carried heading's sine and cosine:
 /// rounding drift is bounded by this many small rotations.
 pub(super) const RESYNC_STEPS: usize = 32;
@@ -140,7 +146,7 @@ where
     C: Controller<NX, NU>,
 {
     for_each_chunk(job.plan, NX, NU, output, controls, |first, chunk, rec| {
-        drive::<M, S, C, f64, NX, NU>(job, first, chunk, rec, None)
+        drive::<M, S, C, f64, NX, NU, false>(job, first, chunk, rec, None)
     })
 }
 
@@ -275,10 +281,16 @@ where
     S: FixedStep<M, NX, NU>,
     C: Controller<NX, NU>,
 {
-    /// [`drive`] in lanes of `R`.
+    /// [`drive`] in lanes of `R`; `SIDE`: blocks may be stepped side by side.
     #[inline(always)]
-    fn drive<R: Real>(self) -> Result<()> {
-        drive::<M, S, C, R, NX, NU>(self.job, self.first, self.chunk, self.rec, Some(self.level))
+    fn drive<R: Real, const SIDE: bool>(self) -> Result<()> {
+        drive::<M, S, C, R, NX, NU, SIDE>(
+            self.job,
+            self.first,
+            self.chunk,
+            self.rec,
+            Some(self.level),
+        )
     }
 }
 
@@ -291,15 +303,15 @@ where
 {
     #[inline(always)]
     fn run(self) -> Result<()> {
-        self.drive::<T::Baseline>()
+        self.drive::<T::Baseline, false>()
     }
     #[inline(always)]
     fn run_avx512(self) -> Result<()> {
-        self.drive::<T::Avx512>()
+        self.drive::<T::Avx512, true>()
     }
     #[inline(always)]
     fn run_avx2(self) -> Result<()> {
-        self.drive::<T::Avx2>()
+        self.drive::<T::Avx2, false>()
     }
 }
 
@@ -443,7 +455,8 @@ fn advance<'p, M, S, R, const NX: usize, const NU: usize>(
 }
 
 /// Read the controls of steps `k0 .. k0 + tile` of every lane into `u_tile`, each row
-/// checked admissible for its lane's model.
+/// checked admissible for its lane's model; with `ahead`, first prefetch each lane's
+/// controls that many values further on ([`PREFETCH_AHEAD`]).
 ///
 /// The rows of all lanes are read into the tile by
 /// [`Values::lanes_of_rows`](super::Values) (register transposes of whole blocks on
@@ -456,8 +469,7 @@ fn advance<'p, M, S, R, const NX: usize, const NU: usize>(
 fn load_controls<M, R, const NX: usize, const NU: usize>(
     plan: &Plan<'_>,
     gather: &Gather<'_, M>,
-    k0: usize,
-    tile: usize,
+    (k0, tile, ahead): (usize, usize, Option<usize>),
     u_tile: &mut [[R; NU]; TILE],
     level: Option<Level>,
 ) -> Result<()>
@@ -469,6 +481,11 @@ where
     let mut at = [0usize; MAX_LANES];
     for l in 0..R::LANES {
         at[l] = plan.control_offset(gather.robot(l), k0, NU);
+    }
+    if let Some(ahead) = ahead
+        && !plan.controls_shared_steps
+    {
+        plan.controls.prefetch(&at, R::LANES, ahead, rows * NU);
     }
     plan.controls.lanes_of_rows(level, &at, rows, u_tile);
     for l in 0..R::LANES {
@@ -519,8 +536,69 @@ fn initial_lanes<R: Real, const NX: usize>(plan: &Plan<'_>, robots: &[usize]) ->
 
 /// The block driver over robots `first ..` whose output rows are `chunk`, compiled
 /// for `level` (`None` on the scalar path).
+///
+/// With `SIDE` (the AVX-512 level), an open loop of a model with one state steps
+/// four blocks side by side, of two states two ([`drive_side_by_side`]): four
+/// blocks' states in flight, every other rollout one block at a time. Such a
+/// model's step is a short chain of dependent operations (one state's exact step is
+/// a multiply and an add), and one block at a time waits on that chain and on its
+/// controls: the CPU's reorder window holds little more than one tile, so a tile's
+/// loads start only as the last tile's chain ends. Independent blocks in one loop,
+/// and controls prefetched [`PREFETCH_AHEAD`] values ahead, fill both waits.
+///
+/// Measured through Python (4096 robots, 1000 steps, 2 threads, the same process
+/// alternating; M robot-steps/s, final states / trajectories):
+///
+/// | model, method | one block | two blocks | four blocks |
+/// |---|---|---|---|
+/// | DC motor, RK4 | 711 / 608 | 1148 / 961 | 1559 / 1221 |
+/// | DC motor, exact | 2013 / 1592 | 2437 / 1743 | 2607 / 1668 |
+/// | first-order motor, RK4 | 729 / 661 | 1068 / 1081 | 1355 / 1295 |
+/// | master-slave, RK4 | 659 / 537 | 1121 / 849 | 1291 / 854 |
+/// | master-slave, exact | 1519 / 1172 | 1814 / 1221 | 1711 / 1009 |
+///
+/// With three states or more the step has independent work of its own, and two
+/// blocks only spilled registers: the RK4 unicycle 0.93×, its Euler step 0.75×,
+/// the coupled drive 0.9×. Closed loops stay at one block (two: the hand tracker
+/// 0.88×). The AVX2 (16 registers, two per value) and portable levels stay at one
+/// block too: two made the one-state exact step 0.97× and 0.86×, four 0.76× and
+/// 0.66×, though RK4 gained (AVX2 1.26×). The rule asks nothing of the model, so a
+/// user's one- or two-state model gets it as the library's do; the bits are the
+/// same as one block at a time (each block's operations are unchanged), which
+/// every_model's digests check across levels.
 #[inline(always)]
-fn drive<M, S, C, R, const NX: usize, const NU: usize>(
+fn drive<M, S, C, R, const NX: usize, const NU: usize, const SIDE: bool>(
+    job: &Job<'_, M, S, C>,
+    first: usize,
+    chunk: &mut [f64],
+    rec: Option<&mut [f64]>,
+    level: Option<Level>,
+) -> Result<()>
+where
+    M: Dynamics<NX, NU>,
+    S: FixedStep<M, NX, NU>,
+    C: Controller<NX, NU>,
+    R: Real,
+{
+    if SIDE && matches!(job.inputs, Inputs::Open) {
+        if NX == 1 {
+            return drive_side_by_side::<M, S, C, R, NX, NU, 4>(job, first, chunk, rec, level);
+        }
+        if NX == 2 {
+            return drive_side_by_side::<M, S, C, R, NX, NU, 2>(job, first, chunk, rec, level);
+        }
+    }
+    drive_side_by_side::<M, S, C, R, NX, NU, 1>(job, first, chunk, rec, level)
+}
+
+/// [`drive`] with `G` blocks of lanes stepped side by side: the blocks of robots
+/// `first + g · R::LANES ..` of each group, each with its own state, parameters and
+/// tiles, in the same step loop. A group past the chunk's last block repeats that
+/// block (computed, never written). Errors are those of one block at a time: a
+/// refused control of the group's first block returns at once; a later block's is
+/// kept, and returned at the group's end only if no earlier block failed.
+#[inline(always)]
+fn drive_side_by_side<M, S, C, R, const NX: usize, const NU: usize, const G: usize>(
     job: &Job<'_, M, S, C>,
     first: usize,
     chunk: &mut [f64],
@@ -543,40 +621,70 @@ where
     let count = chunk.len() / stride;
     let zero = R::splat(0.0);
     let ustride = plan.control_stride(NU);
-    let mut u_tile = [[zero; NU]; TILE];
-    let mut x_tile = [[zero; NX]; TILE];
-    let mut held = [zero; NU];
+    let mut u_tile = [[[zero; NU]; TILE]; G];
+    let mut x_tile = [[[zero; NX]; TILE]; G];
+    let mut held = [[zero; NU]; G];
     let _fence = plan.stream.then_some(transpose::Fence);
-    for block_start in (0..count).step_by(lanes) {
-        let live = lanes.min(count - block_start);
-        let mut out_rows = transpose::Streamed::new(plan.stream);
-        let robot_list = block_robots(first + block_start, live, lanes);
-        let robots = &robot_list[..lanes];
-        let mut x = initial_lanes::<R, NX>(plan, robots);
+    for group_start in (0..count).step_by(lanes * G) {
+        // Blocks `0 .. blocks` of the group are real; the rest repeat the last real
+        // one (computed, never written).
+        let blocks = (count - group_start).div_ceil(lanes).min(G);
+        let block_start: [usize; G] =
+            std::array::from_fn(|g| group_start + g.min(blocks - 1) * lanes);
+        let live: [usize; G] = std::array::from_fn(|g| lanes.min(count - block_start[g]));
+        let mut out_rows: [transpose::Streamed; G] =
+            std::array::from_fn(|_| transpose::Streamed::new(plan.stream));
+        let robot_list: [[usize; MAX_LANES]; G] =
+            std::array::from_fn(|g| block_robots(first + block_start[g], live[g], lanes));
+        let mut x: [[R; NX]; G] =
+            std::array::from_fn(|g| initial_lanes::<R, NX>(plan, &robot_list[g][..lanes]));
         if plan.trajectory {
-            for l in 0..live {
-                let row = &mut chunk[(block_start + l) * stride..][..NX];
-                for j in 0..NX {
-                    row[j] = x[j].lane(l);
+            for g in 0..blocks {
+                for l in 0..live[g] {
+                    let row = &mut chunk[(block_start[g] + l) * stride..][..NX];
+                    for j in 0..NX {
+                        row[j] = x[g][j].lane(l);
+                    }
                 }
             }
         }
-        let gather = Gather::new(job.models, robots);
-        let params = M::params::<R>(&gather);
-        let coefficients = S::coefficients(&params, plan.dt);
-        let control = match &job.inputs {
-            Inputs::Closed(c) => Some(c.params::<R>(robots)),
+        let gather: [Gather<'_, M>; G] =
+            std::array::from_fn(|g| Gather::new(job.models, &robot_list[g][..lanes]));
+        let params: [M::Params<'_, R>; G] = std::array::from_fn(|g| M::params::<R>(&gather[g]));
+        let coefficients: [S::Coefficients<R>; G] =
+            std::array::from_fn(|g| S::coefficients(&params[g], plan.dt));
+        let control: [Option<C::Params<'_, R>>; G] = std::array::from_fn(|g| match &job.inputs {
+            Inputs::Closed(c) => Some(c.params::<R>(&robot_list[g][..lanes])),
             Inputs::Open => None,
-        };
-        let mut heading = heading_of::<M, R, NX, NU>(&x);
-        let mut failed: [Option<Failure>; MAX_LANES] = [None; MAX_LANES];
+        });
+        let mut heading: [SinCos<R>; G] =
+            std::array::from_fn(|g| heading_of::<M, R, NX, NU>(&x[g]));
+        let mut failed: [[Option<Failure>; MAX_LANES]; G] = [[None; MAX_LANES]; G];
+        let mut refused: [Option<Error>; G] = std::array::from_fn(|_| None);
         for k0 in (0..plan.steps).step_by(TILE) {
             if k0.is_multiple_of(CANCEL_CHECK_STEPS) && k0 > 0 && plan.cancelled() {
                 return Err(Error::Interrupted);
             }
             let tile = TILE.min(plan.steps - k0);
             if matches!(job.inputs, Inputs::Open) {
-                load_controls::<M, R, NX, NU>(plan, &gather, k0, tile, &mut u_tile, level)?;
+                for g in 0..G {
+                    if refused[g].is_some() {
+                        continue;
+                    }
+                    let ahead = (G > 1).then_some(PREFETCH_AHEAD);
+                    if let Err(e) = load_controls::<M, R, NX, NU>(
+                        plan,
+                        &gather[g],
+                        (k0, tile, ahead),
+                        &mut u_tile[g],
+                        level,
+                    ) {
+                        if g == 0 {
+                            return Err(e);
+                        }
+                        refused[g] = Some(e);
+                    }
+                }
             }
             // The tile's starting point, for the replay of a failed check. Written
             // as an unconditional copy, it met an LLVM miscompilation (the SLP
@@ -584,100 +692,132 @@ where
             // Cargo's default release profile): an RK4 closed-loop step of the hand
             // tracker started each tile's y from zero, with the check on or off.
             // `make test`'s wheel is built with that profile to catch such things.
-            let start = plan.finite_check.then_some((x, heading, held));
+            let start: [_; G] =
+                std::array::from_fn(|g| plan.finite_check.then_some((x[g], heading[g], held[g])));
             // Open loop: `advance` without `step`'s controller branches, in a loop
             // of its own. In a cheap model's loop (a multiply and an add per step)
             // those loop-invariant branches were most of the instructions: one
             // state's exact step, mode B, one thread, measured 1785 → 2265–2422 M
             // robot-steps/s. Same operations, same bits (the replay runs `step`).
+            // The blocks of a group take turns within each step.
             if matches!(job.inputs, Inputs::Open) {
                 for kk in 0..tile {
-                    advance::<M, S, R, NX, NU>(
-                        &params,
-                        &coefficients,
-                        k0 + kk,
-                        &mut x,
-                        &mut heading,
-                        &u_tile[kk],
-                        plan.dt,
-                    );
-                    if plan.trajectory {
-                        x_tile[kk] = x;
+                    for g in 0..G {
+                        advance::<M, S, R, NX, NU>(
+                            &params[g],
+                            &coefficients[g],
+                            k0 + kk,
+                            &mut x[g],
+                            &mut heading[g],
+                            &u_tile[g][kk],
+                            plan.dt,
+                        );
+                        if plan.trajectory {
+                            x_tile[g][kk] = x[g];
+                        }
                     }
                 }
-                held = u_tile[tile - 1];
+                for g in 0..G {
+                    held[g] = u_tile[g][tile - 1];
+                }
             } else {
                 for kk in 0..tile {
-                    step::<M, S, C, R, NX, NU>(
-                        job,
-                        &params,
-                        &coefficients,
-                        control.as_ref(),
-                        k0 + kk,
-                        &mut x,
-                        &mut heading,
-                        &mut held,
-                    );
+                    for g in 0..G {
+                        step::<M, S, C, R, NX, NU>(
+                            job,
+                            &params[g],
+                            &coefficients[g],
+                            control[g].as_ref(),
+                            k0 + kk,
+                            &mut x[g],
+                            &mut heading[g],
+                            &mut held[g],
+                        );
+                        if plan.trajectory {
+                            x_tile[g][kk] = x[g];
+                        }
+                        if rec.is_some() {
+                            u_tile[g][kk] = held[g];
+                        }
+                    }
+                }
+            }
+            for g in 0..G {
+                if let Some((x_start, heading_start, held_start)) = start[g] {
+                    // One branch-free pass over the block first: a tile with every
+                    // lane in range, the rule, skips the scan lane by lane (perf: a
+                    // sixth of the block loop's samples in a two-state exact step).
+                    let fresh = !all_in_range(&x[g], plan.state_limit)
+                        && (0..live[g]).any(|l| {
+                            failed[g][l].is_none()
+                                && bad_component(&x[g], l, plan.state_limit).is_some()
+                        });
+                    if fresh {
+                        replay_tile::<M, S, C, R, NX, NU>(
+                            job,
+                            &params[g],
+                            &coefficients[g],
+                            control[g].as_ref(),
+                            (k0, tile, live[g]),
+                            (x_start, heading_start, held_start),
+                            &u_tile[g],
+                            &mut failed[g],
+                        );
+                    }
+                }
+            }
+            for g in 0..blocks {
+                if let Some(rec) = rec.as_deref_mut() {
+                    let rows = &mut rec[block_start[g] * ustride..];
                     if plan.trajectory {
-                        x_tile[kk] = x;
-                    }
-                    if rec.is_some() {
-                        u_tile[kk] = held;
+                        let tile_values = &u_tile[g].as_flattened()[..tile * NU];
+                        let rows = &mut rows[k0 * NU..];
+                        transpose::lanes_to_rows(level, tile_values, live[g], rows, ustride);
+                    } else if k0 + tile == plan.steps {
+                        transpose::lanes_to_rows(
+                            level,
+                            &u_tile[g][tile - 1],
+                            live[g],
+                            rows,
+                            ustride,
+                        );
                     }
                 }
-            }
-            if let Some((x_start, heading_start, held_start)) = start {
-                // One branch-free pass over the block first: a tile with every lane
-                // in range, the rule, skips the scan lane by lane (perf: a sixth of
-                // the block loop's samples in a two-state exact step).
-                let fresh = !all_in_range(&x, plan.state_limit)
-                    && (0..live).any(|l| {
-                        failed[l].is_none() && bad_component(&x, l, plan.state_limit).is_some()
-                    });
-                if fresh {
-                    replay_tile::<M, S, C, R, NX, NU>(
-                        job,
-                        &params,
-                        &coefficients,
-                        control.as_ref(),
-                        (k0, tile, live),
-                        (x_start, heading_start, held_start),
-                        &u_tile,
-                        &mut failed,
-                    );
-                }
-            }
-            if let Some(rec) = rec.as_deref_mut() {
-                let rows = &mut rec[block_start * ustride..];
                 if plan.trajectory {
-                    let tile_values = &u_tile.as_flattened()[..tile * NU];
-                    let rows = &mut rows[k0 * NU..];
-                    transpose::lanes_to_rows(level, tile_values, live, rows, ustride);
-                } else if k0 + tile == plan.steps {
-                    transpose::lanes_to_rows(level, &u_tile[tile - 1], live, rows, ustride);
+                    let tile_values = &x_tile[g].as_flattened()[..tile * NX];
+                    let rows = &mut chunk[block_start[g] * stride + (k0 + 1) * NX..];
+                    let last = k0 + tile == plan.steps;
+                    out_rows[g].write(level, tile_values, live[g], rows, stride, last);
                 }
-            }
-            if plan.trajectory {
-                let tile_values = &x_tile.as_flattened()[..tile * NX];
-                let rows = &mut chunk[block_start * stride + (k0 + 1) * NX..];
-                let last = k0 + tile == plan.steps;
-                out_rows.write(level, tile_values, live, rows, stride, last);
             }
         }
-        // Lanes hold robots in increasing order and earlier blocks had no failure, so
-        // the lowest failed lane is the chunk's lowest failed robot.
-        if let Some((l, f)) = (0..live).find_map(|l| failed[l].map(|f| (l, f))) {
-            return Err(Error::NonFiniteState {
-                robot: robots[l],
-                step: f.step,
-                component: f.component,
-                value: f.value,
-                cause: String::new(),
-            });
+        // Lanes hold robots in increasing order, blocks too, and earlier groups had
+        // no failure, so the lowest block's error is the chunk's lowest robot's.
+        for g in 0..blocks {
+            if let Some(e) = refused[g].take() {
+                return Err(e);
+            }
+            if let Some((l, f)) = (0..live[g]).find_map(|l| failed[g][l].map(|f| (l, f))) {
+                return Err(Error::NonFiniteState {
+                    robot: robot_list[g][l],
+                    step: f.step,
+                    component: f.component,
+                    value: f.value,
+                    cause: String::new(),
+                });
+            }
         }
         if !plan.trajectory {
             // Mode B: one row of NX per robot (`stride` is NX).
-            transpose::lanes_to_rows(level, &x, live, &mut chunk[block_start * stride..], NX);
+            for g in 0..blocks {
+                transpose::lanes_to_rows(
+                    level,
+                    &x[g],
+                    live[g],
+                    &mut chunk[block_start[g] * stride..],
+                    NX,
+                );
+            }
         }
     }
     Ok(())
