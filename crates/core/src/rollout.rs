@@ -80,9 +80,9 @@
 //!   of robots side by side, of two states two, and prefetches their controls ahead
 //!   of the tile that reads them: such a step is a short chain of dependent
 //!   operations, and one block at a time waited on that chain and on memory (the
-//!   one-state motor's RK4 rollout ran 2.2× faster, its exact step 1.3×). Any
-//!   model with one or two states gets this, a user's too; the bits are those of
-//!   one block at a time.
+//!   one-state motor's RK4 rollout ran 2.2× faster to its final states, 2.0× with
+//!   its trajectory; its exact step 1.3× and 1.05×). Any model with one or two
+//!   states gets this, a user's too; the bits are those of one block at a time.
 //! - Accuracy: the lane path agrees with the scalar path ([`rollout_scalar`],
 //!   [`rollout_closed_loop_scalar`]: one robot at a time in `f64`, the textbook
 //!   evaluation) to 1e-12 on every model, tested. They round differently only where
@@ -92,8 +92,9 @@
 //! - The lanes use no fused multiply-add, so every instruction set, and every thread
 //!   count and chunking, gives the same bits.
 //! - Memory: each thread keeps one tile of 32 steps of controls and states (of each
-//!   block it steps side by side) on its stack (under 24 KiB); the measured peak of a W1 trajectory rollout
-//!   (4096 × 1001 × 3, through Python) is the 96 096 KiB output plus a few KiB.
+//!   block it steps side by side) on its stack (under 24 KiB); the measured peak of
+//!   a W1 trajectory rollout (4096 × 1001 × 3, through Python) is the 96 096 KiB
+//!   output plus a few KiB.
 //!
 //! # Inputs read while the rollout runs
 //! The engine reads each tile of controls when it reaches it and checks every row
