@@ -593,8 +593,8 @@ where
 
 /// [`drive`] with `G` blocks of lanes stepped side by side: the blocks of robots
 /// `first + g · R::LANES ..` of each group, each with its own state, parameters and
-/// tiles, in the same step loop. A group past the chunk's last block repeats that
-/// block (computed, never written). Errors are those of one block at a time: a
+/// tiles, in the same step loop. A group's blocks past the chunk's last block
+/// repeat it (computed, never written). Errors are those of one block at a time: a
 /// refused control of the group's first block returns at once; a later block's is
 /// kept, and returned at the group's end only if no earlier block failed.
 #[inline(always)]
