@@ -264,6 +264,11 @@ fn on_avx2<K: Kernel>(kernel: K) -> Result<()> {
     kernel.run_avx2()
 }
 
+/// Whether the baseline kernel steps blocks side by side ([`drive`]): when the
+/// build target has AVX-512 (`-C target-cpu=native` on such a CPU), that kernel
+/// is the AVX-512 level's code and no other is compiled.
+const BASELINE_SIDE_BY_SIDE: bool = cfg!(all(target_arch = "x86_64", target_has_avx512));
+
 /// The robots `first ..` of a rollout whose output rows are `chunk` ([`drive`]), in
 /// lanes of `T`'s type for the level.
 struct Chunk<'a, 'j, M, S, C, T, const NX: usize, const NU: usize> {
@@ -303,7 +308,7 @@ where
 {
     #[inline(always)]
     fn run(self) -> Result<()> {
-        self.drive::<T::Baseline, false>()
+        self.drive::<T::Baseline, BASELINE_SIDE_BY_SIDE>()
     }
     #[inline(always)]
     fn run_avx512(self) -> Result<()> {
@@ -537,7 +542,8 @@ fn initial_lanes<R: Real, const NX: usize>(plan: &Plan<'_>, robots: &[usize]) ->
 /// The block driver over robots `first ..` whose output rows are `chunk`, compiled
 /// for `level` (`None` on the scalar path).
 ///
-/// With `SIDE` (the AVX-512 level), an open loop of a model with one state steps
+/// With `SIDE` (the AVX-512 level, compiled as its own kernel or as the baseline
+/// of a build whose target has AVX-512), an open loop of a model with one state steps
 /// four blocks side by side, of two states two ([`drive_side_by_side`]): four
 /// blocks' states in flight, every other rollout one block at a time. Such a
 /// model's step is a short chain of dependent operations (one state's exact step is
