@@ -654,12 +654,13 @@ fn battery_pwm_drives_shared_and_per_robot() {
 
 /// Every model, method and controller above gives the same bits on every instruction
 /// set the CPU has (the AVX-512 and AVX2 block loops have register lane types of
-/// their own, the portable one `Lanes<8>`): this binary's tests of this file run again in child processes, at
-/// the best level and with `DIFFDRIVE_SIMD=avx2` and `=portable`, each printing
-/// the digests of its outputs; the lists must be equal. A level the CPU or the
-/// build cannot run is reported by the child (`diffdrive: DIFFDRIVE_SIMD asks
-/// for ...`) and skipped. The same at the best level with `DIFFDRIVE_STREAM=always`:
-/// trajectories written by streaming stores (only large ones are, by default).
+/// their own, the portable one `Lanes<8>`): this binary's tests of this file run
+/// again in child processes, at the best level and with `DIFFDRIVE_SIMD=avx2` and
+/// `=portable`, each printing the digests of its outputs; the lists must be equal.
+/// A level the CPU or the build cannot run is reported by the child (`diffdrive:
+/// DIFFDRIVE_SIMD asks for ...`) and skipped. The same at the best level with
+/// `DIFFDRIVE_STREAM=always`: trajectories written by streaming stores (only large
+/// ones are, by default).
 #[test]
 #[cfg_attr(miri, ignore = "spawns processes")]
 fn every_model_gives_the_same_bits_on_every_instruction_set() {

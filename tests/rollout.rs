@@ -909,15 +909,16 @@ fn a_divergence_names_the_lowest_robot_whatever_the_blocks_beside_it_do() {
         )
         .unwrap_err()
     };
-    let alone = run(&[(11, 70)], 1, &pair_run);
-    assert_eq!(alone.0, 11);
-    assert_eq!(run(&[(11, 70), (16, 3), (30, 0)], 1, &pair_run), alone);
+    // Blocks 0 and 1 share a group of two, 2 and 3 the next.
+    let alone = run(&[(5, 70)], 1, &pair_run);
+    assert_eq!(alone.0, 5);
+    assert_eq!(run(&[(5, 70), (11, 3), (16, 0)], 1, &pair_run), alone);
 }
 
 /// A closed-loop law with the model's heading reads it resynced from the state at
 /// every 32nd step, not the value carried by small rotations up to it (a review
-/// once moved the resync after the law, which changed a figure-eight tracker's
-/// trajectories by 6e-13). The law turns at 0.7 rad/s, and at 1000 rad/s for one
+/// once moved the resync after the law, which took a figure-eight tracker's
+/// trajectories from 5.7e-13 to 1.2e-12 of NumPy's). The law turns at 0.7 rad/s, and at 1000 rad/s for one
 /// step if the heading it is given at a resync step differs from `SinCos::of` the
 /// state's, which would move the final heading by about 10 rad.
 #[test]

@@ -631,6 +631,9 @@ where
     let mut x_tile = [[[zero; NX]; TILE]; G];
     let mut held = [[zero; NU]; G];
     let _fence = plan.stream.then_some(transpose::Fence);
+    // Prefetching pays beside other blocks; alone it cost compute-bound models
+    // 5–10 % (W1's Euler step, the constrained unicycle).
+    let ahead = (G > 1).then_some(PREFETCH_AHEAD);
     for group_start in (0..count).step_by(lanes * G) {
         // Blocks `0 .. blocks` of the group are real; the rest repeat the last real
         // one (computed, never written).
@@ -677,7 +680,6 @@ where
                     if refused[g].is_some() {
                         continue;
                     }
-                    let ahead = (G > 1).then_some(PREFETCH_AHEAD);
                     if let Err(e) = load_controls::<M, R, NX, NU>(
                         plan,
                         &gather[g],
