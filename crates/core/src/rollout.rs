@@ -71,7 +71,7 @@
 //!   [`simd_level`] names the one in use, and the environment variable
 //!   `DIFFDRIVE_SIMD=avx2` or `=portable` lowers it (read once per process; an
 //!   unknown value is reported on standard error and ignored).
-//! - A trajectory ([`Output::Trajectory`]) of at least 16 MiB is written on the
+//! - A trajectory ([`Output::Trajectory`]) of at least 1 MiB is written on the
 //!   AVX-512 level by streaming (non-temporal) stores of whole cache lines, which
 //!   do not read each line before overwriting it and leave the caches to the
 //!   inputs; `DIFFDRIVE_STREAM=always` or `=never` overrides the size rule (read

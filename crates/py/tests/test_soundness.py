@@ -496,20 +496,20 @@ def test_a_dropped_output_is_reused_and_rewritten_whole() -> None:
 
 @pytest.mark.parametrize("method", ["rk4", "exact"])
 def test_a_trajectory_written_by_streaming_stores_is_the_one_of_its_parts(method: str) -> None:
-    # 17.2 MB: above the 16 MiB from which trajectories are written by streaming
-    # stores (on AVX-512); its two parts, 8.6 MB each at most, are written by
-    # ordinary stores. Each robot's rows are the same bits either way.
-    n, t = 1024, 700
+    # 1.85 MB: above the 1 MiB from which trajectories are written by streaming
+    # stores (on AVX-512); its two parts, 0.97 MB at most, are written by ordinary
+    # stores. Each robot's rows are the same bits either way.
+    n, t = 128, 600
     rng = np.random.default_rng(11)
     x0 = rng.normal(size=(n, 3))
     u = np.empty((n, t, 2))
     u[..., 0] = 0.5 + 0.1 * rng.normal(size=(n, 1))
     u[..., 1] = np.sin(0.01 * np.arange(t))[None, :] + rng.normal(size=(n, 1))
     whole = diffdrive.rollout(U, x0, u, 0.01, method=method)
-    assert whole.nbytes > 16 << 20
-    cut = 517  # not a multiple of 8: the parts' last blocks are partial
+    assert whole.nbytes > 1 << 20
+    cut = 61  # not a multiple of 8: the parts' last blocks are partial
     parts = [diffdrive.rollout(U, x0[a:b], u[a:b], 0.01, method=method) for a, b in ((0, cut), (cut, n))]
-    assert all(p.nbytes < 16 << 20 for p in parts)
+    assert all(p.nbytes < 1 << 20 for p in parts)
     assert np.concatenate(parts).tobytes() == whole.tobytes()
 
 

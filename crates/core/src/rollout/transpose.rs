@@ -83,11 +83,16 @@ pub(super) fn lanes_to_rows<R: Real>(
 }
 
 /// Outputs of at least this many bytes are written by streaming stores on the
-/// AVX-512 level ([`Streamed`]): half the last-level cache of the machine the stores
-/// were measured on (32 MiB, AMD Zen 5), so that the output with its inputs would
-/// not stay in cache; below, ordinary stores leave the output in cache for the
-/// caller. The threshold itself was chosen so, not tuned by measurement.
-pub(super) const STREAM_FROM_BYTES: usize = 16 << 20;
+/// AVX-512 level ([`Streamed`]); below, ordinary stores leave the output in cache
+/// for the caller. Measured on AMD Zen 5 (2 threads, 2 MiB of L2 per core, 32 MiB
+/// of L3; through Python, `DIFFDRIVE_STREAM=always` against ordinary stores, two
+/// alternated rounds, M robot-steps/s): a one-state exact step's trajectory of
+/// 1 MiB (128 robots × 1000 steps) 953–1327 against 638–952, of 8 MiB 1288–1336
+/// against 788–1016, of 16 MiB 1149–1217 against 677–699; the coupled drive's of
+/// 5 MiB 132–140 against 117–119. Streaming stores were as fast or faster at every
+/// size from 1 MiB (an earlier threshold of 16 MiB, half the L3, left outputs of
+/// 1–16 MiB at the ordinary stores' speed).
+pub(super) const STREAM_FROM_BYTES: usize = 1 << 20;
 
 /// Whether an output of `bytes` bytes is written by streaming stores: by
 /// [`STREAM_FROM_BYTES`], unless the environment variable `DIFFDRIVE_STREAM` is
