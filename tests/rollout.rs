@@ -326,7 +326,15 @@ fn per_robot_models_equal_single_robot_rollouts() {
 
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    let (n, t) = (101, 600);
+    // Tasks (`task_robots`) of 64, 56 and 40 robots for 1, 2 and 3 threads at 101
+    // robots, of 24, 16 and 8 at 21: the chunking differs between the pools.
+    for n in [101, 21] {
+        results_do_not_depend_on_the_thread_count_for(n);
+    }
+}
+
+fn results_do_not_depend_on_the_thread_count_for(n: usize) {
+    let t = 600;
     let (x1, u1) = w1(n, t);
     let (x2, u2) = w2(n, t);
     let tracker = w3_tracker(n);

@@ -36,9 +36,11 @@
 //!   [`closed_loop_rate`](Controller::closed_loop_rate)
 //!   ([`check_stable_closed_loop`]); an output too large to address gives
 //!   [`Error::TooLarge`]. No input can make a rollout panic.
-//! - Work is split over robots with rayon in fixed chunks of [`ROBOTS_PER_TASK`]
-//!   robots. Each robot's arithmetic depends only on its own inputs, never on the
-//!   chunking or the thread count, so results are bit-identical whatever the pool.
+//! - Work is split over robots with rayon in chunks of [`ROBOTS_PER_TASK`] robots
+//!   (more for short rollouts, fewer for a small batch so that every thread has
+//!   work: [`task_robots`]).
+//!   Each robot's arithmetic depends only on its own inputs, never on the chunking
+//!   or the thread count, so results are bit-identical whatever the pool.
 //! - Nothing is allocated inside the time loop; peak memory is the output plus a
 //!   small constant per thread. The output is written by the threads that compute
 //!   it, so fresh memory (e.g. from [`Batch::zeroed_output`], on huge pages where
@@ -174,9 +176,49 @@ use engine::{Inputs, Job, NoController};
 /// magnitude (in its SI unit) is taken as divergence, as MuJoCo does.
 pub const DEFAULT_STATE_LIMIT: f64 = 1e10;
 
-/// Robots per rayon task. Fixed (not derived from the thread count) and a multiple of
-/// every SIMD lane count, so no robot's arithmetic depends on the pool.
+/// Robots per rayon task of a large batch of long rollouts; short rollouts get
+/// larger tasks, and a batch too small to give every thread such a task smaller
+/// ones ([`task_robots`]). Either way a multiple
+/// of 8, the lane count of the rollouts' blocks on every instruction set (no block
+/// but a task's last is partial); a robot's arithmetic depends only on its own
+/// inputs, never on the task it is in, so the results do not depend on the pool.
 pub const ROBOTS_PER_TASK: usize = 32;
+
+/// Robots per rayon task for a batch of `robots` advanced `steps` steps on
+/// `threads` threads, a multiple of 8:
+///
+/// - [`ROBOTS_PER_TASK`] for a large batch;
+/// - for a short rollout, enough robots that a task holds about
+///   [`TASK_ROBOT_STEPS`] robot-steps (a multiple of 32): each task gathers its
+///   models and method constants and sets up its blocks once, which at 32 robots of
+///   40 steps of a one-state exact step was much of its time (Rust, 2 threads,
+///   10⁵ robots, M robot-steps/s: final states 1077–1277 → 1447–1677, trajectory
+///   571–734 → 729–863);
+/// - at most `⌈robots / threads⌉` rounded up (at least 8), so that a small batch
+///   still gives every thread work: with fixed 32-robot tasks, 20 robots were one
+///   task on one core, and a one-state exact step's trajectory over 10⁵ steps ran at
+///   0.6× two-thread Numba. Not finer: a one- or two-state model steps a task's
+///   blocks side by side, and 8-robot tasks made 20 robots' final states 0.55× as
+///   fast.
+///
+/// ```
+/// use diffdrive_core::rollout::task_robots;
+/// assert_eq!(task_robots(4096, 1000, 2), 32);
+/// assert_eq!(task_robots(100_000, 40, 2), 832);
+/// assert_eq!(task_robots(40, 1000, 2), 24);
+/// assert_eq!(task_robots(20, 1000, 2), 16);
+/// assert_eq!(task_robots(1, 0, 0), 8);
+/// ```
+pub fn task_robots(robots: usize, steps: usize, threads: usize) -> usize {
+    let fill = (TASK_ROBOT_STEPS / steps.max(1)).next_multiple_of(ROBOTS_PER_TASK);
+    robots
+        .div_ceil(threads.max(1))
+        .next_multiple_of(8)
+        .clamp(8, fill.max(ROBOTS_PER_TASK))
+}
+
+/// Robot-steps a task of a short rollout is given at least ([`task_robots`]).
+pub const TASK_ROBOT_STEPS: usize = 32 * 1024;
 
 /// Steps between two reads of the cancellation flag ([`Batch::with_cancel`]).
 pub const CANCEL_CHECK_STEPS: usize = 256;
@@ -903,9 +945,9 @@ pub fn check_output_fits(values: usize) -> Result<()> {
     }
 }
 
-/// Run `task(first_robot, output_chunk)` over fixed chunks of [`ROBOTS_PER_TASK`]
-/// robots in parallel and return the error of the lowest-numbered chunk, if any
-/// (an interruption wins over other errors, so Ctrl-C always reads as such).
+/// Run `task(first_robot, output_chunk)` over chunks of [`task_robots`] robots in
+/// parallel and return the error of the lowest-numbered chunk, if any (an
+/// interruption wins over other errors, so Ctrl-C always reads as such).
 pub(crate) fn for_each_chunk<F>(
     plan: &Plan<'_>,
     nx: usize,
@@ -921,10 +963,15 @@ where
     if stride == 0 {
         return Ok(());
     }
-    let chunks: Vec<&mut [f64]> = output.chunks_mut(ROBOTS_PER_TASK * stride).collect();
+    let per_task = task_robots(
+        output.len() / stride,
+        plan.steps,
+        rayon::current_num_threads(),
+    );
+    let chunks: Vec<&mut [f64]> = output.chunks_mut(per_task * stride).collect();
     let recorded: Vec<Option<&mut [f64]>> = match controls {
         Some(c) if plan.control_stride(nu) > 0 => c
-            .chunks_mut(ROBOTS_PER_TASK * plan.control_stride(nu))
+            .chunks_mut(per_task * plan.control_stride(nu))
             .map(Some)
             .collect(),
         _ => (0..chunks.len()).map(|_| None).collect(),
@@ -933,12 +980,10 @@ where
         .into_par_iter()
         .zip(recorded)
         .enumerate()
-        .map(
-            |(i, (chunk, rec))| match task(i * ROBOTS_PER_TASK, chunk, rec) {
-                Ok(()) => None,
-                Err(e) => Some((i, e)),
-            },
-        )
+        .map(|(i, (chunk, rec))| match task(i * per_task, chunk, rec) {
+            Ok(()) => None,
+            Err(e) => Some((i, e)),
+        })
         .reduce(|| None, earliest);
     first.map_or(Ok(()), |(_, e)| Err(e))
 }

@@ -299,6 +299,10 @@ def test_rollouts_are_bit_identical_for_every_thread_count() -> None:
     x0 = rng.normal(size=(n, 3))
     u = rng.normal(size=(n, t, 2))
     drive = w2_model()
+    motor = diffdrive.DcMotor(
+        resistance=2.0, torque_constant=0.01, speed_constant=0.01, gear_ratio=19.0,
+        rotor_inertia=1e-6, load_inertia=4.605e-4, viscous_friction=1e-5,
+    )
     tracker = diffdrive.HandTracker(
         hand=diffdrive.HandPoint(offset=0.1), gain=2.0,
         reference=diffdrive.CircleReference(center=(0, 0), radius=1.0, angular_rate=0.5, robots=n),
@@ -308,6 +312,11 @@ def test_rollouts_are_bit_identical_for_every_thread_count() -> None:
         "euler": lambda k: diffdrive.rollout(U, x0, u, 0.01, method="euler", threads=k),
         "coupled": lambda k: diffdrive.rollout(drive, np.zeros(5), 3 * u, 0.001, threads=k),
         "tracker": lambda k: diffdrive.rollout_closed_loop(U, tracker, x0, t, 0.01, threads=k),
+        # Tasks of 24, 16 and 8 robots for 1, 2 and 3 threads (264, 136 and 88
+        # above), of a one-state model whose blocks step side by side in a task.
+        "motor, 21 robots": lambda k: diffdrive.rollout(
+            motor, x0[:21, :1], u[:21, :, :1], 0.001, method="exact", threads=k
+        ),
     }
     for name, run in runs.items():
         reference = run(None)
