@@ -39,6 +39,14 @@ pub(super) const TILE: usize = 32;
 /// among 32, 64, 96, 128 and 256 (a one-state exact step, one thread: 64 fastest).
 pub(super) const PREFETCH_AHEAD: usize = 64;
 
+/// Rollouts of at most this many steps prefetch the controls of the next group of
+/// blocks instead of those further along the rows ([`drive_side_by_side`]): a row
+/// that short has nothing [`PREFETCH_AHEAD`] values on, so every group began with
+/// its controls out of cache. A one-state exact step's final states (Rust, 2
+/// threads, M robot-steps/s, two alternated rounds): 10⁵ robots × 40 steps
+/// 825–1031 → 1077–1277, 4·10⁴ × 100 steps 1165–1380 → 1673–1938.
+pub(super) const SHORT_ROWS_STEPS: usize = 4 * TILE;
+
 /// Steps between exact recomputations of a carried heading's sine and cosine:
 /// rounding drift is bounded by this many small rotations.
 pub(super) const RESYNC_STEPS: usize = 32;
@@ -633,7 +641,12 @@ where
     let _fence = plan.stream.then_some(transpose::Fence);
     // Prefetching pays beside other blocks; alone it cost compute-bound models
     // 5–10 % (W1's Euler step, the constrained unicycle).
-    let ahead = (G > 1).then_some(PREFETCH_AHEAD);
+    // (Blocks side by side are open loops only, see `drive`.)
+    let prefetching = G > 1 && !plan.controls_shared_steps;
+    // Rows of at most `SHORT_ROWS_STEPS` steps have too little ahead of a tile to
+    // prefetch: the next group's rows are fetched instead, a share per tile.
+    let short = prefetching && plan.steps <= SHORT_ROWS_STEPS && !plan.controls_shared_robots;
+    let ahead = (prefetching && !short).then_some(PREFETCH_AHEAD);
     for group_start in (0..count).step_by(lanes * G) {
         // Blocks `0 .. blocks` of the group are real; the rest repeat the last real
         // one (computed, never written).
@@ -675,6 +688,22 @@ where
                 return Err(Error::Interrupted);
             }
             let tile = TILE.min(plan.steps - k0);
+            if short {
+                // Tile j of `tiles` fetches values [j·share, (j + 1)·share) of each
+                // row of the next group (past the last group: a hint, harmless).
+                let row = plan.steps * NU;
+                let share = row.div_ceil(plan.steps.div_ceil(TILE)).next_multiple_of(8);
+                let from = k0 / TILE * share;
+                if from < row {
+                    let next = lanes * G * plan.control_row + from;
+                    for g in 0..G {
+                        let at: [usize; MAX_LANES] = std::array::from_fn(|l| {
+                            plan.control_offset(gather[g].robot(l.min(lanes - 1)), 0, NU) + next
+                        });
+                        plan.controls.prefetch(&at, lanes, 0, share.min(row - from));
+                    }
+                }
+            }
             if matches!(job.inputs, Inputs::Open) {
                 for g in 0..G {
                     if refused[g].is_some() {
