@@ -84,12 +84,15 @@ makes (output allocation included, input generation excluded): the median (or be
 under ``--min-time`` seconds, fewer (marked ``*``; the slow NumPy entries) once they
 took over ``--max-time`` seconds. Figures are million robot-steps per second (N*T / time).
 ``--quick`` (N = 256, T = 100) checks agreement only; it is the smoke test of
-``make test``. ``--only diffdrive,numba,floor`` adds a column ``floor``: the open-loop
+``make test``. ``--robots N`` and ``--steps T`` run the same workloads at another
+size (few robots over long horizons, many over short ones: the lanes, tasks and
+prefetching meet other limits there than at 4096 x 1000). ``--only diffdrive,numba,floor`` adds a column ``floor``: the open-loop
 workloads' memory traffic alone (reading the controls; in mode A also writing the
 output), no arithmetic, in Numba: what the cheapest steps cannot beat by much.
 
 Usage: python benches/python/bench_rollout.py [--quick] [--repeat K] [--only NAMES]
                                               [--workloads NAMES] [--stat median|best]
+                                              [--robots N] [--steps T]
        python benches/python/bench_rollout.py --memory   (peak memory beyond the output)
 """
 
@@ -1645,7 +1648,21 @@ def main() -> int:
         action="store_true",
         help="only measure the peak memory of each diffdrive rollout beyond its output",
     )
+    parser.add_argument(
+        "--robots",
+        type=int,
+        help="N, instead of the workloads' 4096 (256 with --quick): the same models, "
+        "inputs and checks at another batch size",
+    )
+    parser.add_argument(
+        "--steps",
+        type=int,
+        help="T, instead of the workloads' 1000 (100 with --quick)",
+    )
     args = parser.parse_args()
+    for flag, value in (("--robots", args.robots), ("--steps", args.steps)):
+        if value is not None and value < 1:
+            parser.error(f"{flag}: {value} is not a positive integer")
     names = [s.strip() for s in args.workloads.split(",") if s.strip()]
     unknown = [n for n in names if n not in WORKLOADS]
     if unknown or not names:
@@ -1654,6 +1671,8 @@ def main() -> int:
             f"choose from {', '.join(WORKLOADS)}"
         )
     robots, steps = (256, 100) if args.quick else (4096, 1000)
+    robots = args.robots or robots
+    steps = args.steps or steps
     if args.memory:
         print(f"# Peak memory of diffdrive rollouts, N = {robots}, T = {steps}")
         for line in machine():
