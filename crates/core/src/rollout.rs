@@ -178,10 +178,10 @@ pub const DEFAULT_STATE_LIMIT: f64 = 1e10;
 
 /// Robots per rayon task of a large batch of long rollouts; short rollouts get
 /// larger tasks, and a batch too small to give every thread such a task smaller
-/// ones ([`task_robots`]). Either way a multiple
-/// of 8, the lane count of the rollouts' blocks on every instruction set (no block
-/// but a task's last is partial); a robot's arithmetic depends only on its own
-/// inputs, never on the task it is in, so the results do not depend on the pool.
+/// ones ([`task_robots`]). Either way a multiple of 8, the lane count of the
+/// rollouts' blocks on every instruction set (no block but a task's last is
+/// partial); a robot's arithmetic depends only on its own inputs, never on the task
+/// it is in, so the results do not depend on the pool.
 pub const ROBOTS_PER_TASK: usize = 32;
 
 /// Robots per rayon task for a batch of `robots` advanced `steps` steps on
@@ -198,8 +198,9 @@ pub const ROBOTS_PER_TASK: usize = 32;
 ///   still gives every thread work: with fixed 32-robot tasks, 20 robots were one
 ///   task on one core, and a one-state exact step's trajectory over 10⁵ steps ran at
 ///   0.6× two-thread Numba. Not finer: a one- or two-state model steps a task's
-///   blocks side by side, and 8-robot tasks made 20 robots' final states 0.55× as
-///   fast.
+///   blocks side by side, which one-block tasks would give up (whether they cost
+///   20 robots' final states could not be told: identical builds measured
+///   1280–1500 or 2170–2300 M robot-steps/s from run to run).
 ///
 /// ```
 /// use diffdrive_core::rollout::task_robots;

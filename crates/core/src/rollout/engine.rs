@@ -647,6 +647,11 @@ where
     // prefetch: the next group's rows are fetched instead, a share per tile.
     let short = prefetching && plan.steps <= SHORT_ROWS_STEPS && !plan.controls_shared_robots;
     let ahead = (prefetching && !short).then_some(PREFETCH_AHEAD);
+    // A short row's values, and the share of them each tile fetches.
+    let row = plan.steps * NU;
+    let share = row
+        .div_ceil(plan.steps.div_ceil(TILE).max(1))
+        .next_multiple_of(8);
     for group_start in (0..count).step_by(lanes * G) {
         // Blocks `0 .. blocks` of the group are real; the rest repeat the last real
         // one (computed, never written).
@@ -681,6 +686,14 @@ where
         });
         let mut heading: [SinCos<R>; G] =
             std::array::from_fn(|g| heading_of::<M, R, NX, NU>(&x[g]));
+        // Where each lane's row in the next group starts (`short` only).
+        let next_rows: [[usize; MAX_LANES]; G] = std::array::from_fn(|g| {
+            std::array::from_fn(|l| {
+                let robot = gather[g].robot(l.min(lanes - 1));
+                let next = plan.control_offset(robot, 0, NU) + lanes * G * plan.control_row;
+                if short { next } else { 0 }
+            })
+        });
         let mut failed: [[Option<Failure>; MAX_LANES]; G] = [[None; MAX_LANES]; G];
         let mut refused: [Option<Error>; G] = std::array::from_fn(|_| None);
         for k0 in (0..plan.steps).step_by(TILE) {
@@ -689,18 +702,13 @@ where
             }
             let tile = TILE.min(plan.steps - k0);
             if short {
-                // Tile j of `tiles` fetches values [j·share, (j + 1)·share) of each
-                // row of the next group (past the last group: a hint, harmless).
-                let row = plan.steps * NU;
-                let share = row.div_ceil(plan.steps.div_ceil(TILE)).next_multiple_of(8);
+                // Tile j fetches values [j·share, (j + 1)·share) of each row of the
+                // next group (past the last group: a hint, harmless).
                 let from = k0 / TILE * share;
                 if from < row {
-                    let next = lanes * G * plan.control_row + from;
-                    for g in 0..G {
-                        let at: [usize; MAX_LANES] = std::array::from_fn(|l| {
-                            plan.control_offset(gather[g].robot(l.min(lanes - 1)), 0, NU) + next
-                        });
-                        plan.controls.prefetch(&at, lanes, 0, share.min(row - from));
+                    for rows in &next_rows {
+                        plan.controls
+                            .prefetch(rows, lanes, from, share.min(row - from));
                     }
                 }
             }
