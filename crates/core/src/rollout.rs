@@ -562,6 +562,25 @@ impl<'a> Values<'a> {
         }
     }
 
+    /// Where value `at[l] + ahead` is, for each of the first `lanes` lanes (the
+    /// others null): addresses for [`transpose::Fetch`], never dereferenced, so
+    /// they may lie past the end of the values.
+    #[inline(always)]
+    fn addresses(
+        &self,
+        at: &[usize; crate::lanes::MAX_LANES],
+        lanes: usize,
+        ahead: usize,
+    ) -> [*const f64; crate::lanes::MAX_LANES] {
+        std::array::from_fn(|l| {
+            if l < lanes {
+                self.ptr.wrapping_add(at[l] + ahead)
+            } else {
+                std::ptr::null()
+            }
+        })
+    }
+
     /// Ask the CPU to fetch, for each of the first `lanes` lanes, the cache lines of
     /// values `at[l] + ahead .. at[l] + ahead + count` into its caches, without
     /// waiting for them: software prefetches, a hint that never faults, so lines past

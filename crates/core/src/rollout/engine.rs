@@ -37,6 +37,8 @@ pub(super) const TILE: usize = 32;
 /// prefetched when blocks are stepped side by side ([`drive_side_by_side`]), in
 /// values: 512 bytes, two tiles of one input, one of two. Chosen by measurement
 /// among 32, 64, 96, 128 and 256 (a one-state exact step, one thread: 64 fastest).
+/// A streamed open-loop trajectory issues them while it writes the tile's rows
+/// ([`transpose::Fetch`]), not where it reads the tile's controls.
 pub(super) const PREFETCH_AHEAD: usize = 64;
 
 /// Rollouts of at most this many steps prefetch the controls of the next group of
@@ -469,7 +471,8 @@ fn advance<'p, M, S, R, const NX: usize, const NU: usize>(
 
 /// Read the controls of steps `k0 .. k0 + tile` of every lane into `u_tile`, each row
 /// checked admissible for its lane's model; with `ahead`, first prefetch each lane's
-/// controls that many values further on ([`PREFETCH_AHEAD`]).
+/// controls that many values further on ([`PREFETCH_AHEAD`]). `starts[l]`: where
+/// lane `l`'s controls begin (its step 0).
 ///
 /// The rows of all lanes are read into the tile by
 /// [`Values::lanes_of_rows`](super::Values) (register transposes of whole blocks on
@@ -482,6 +485,7 @@ fn advance<'p, M, S, R, const NX: usize, const NU: usize>(
 fn load_controls<M, R, const NX: usize, const NU: usize>(
     plan: &Plan<'_>,
     gather: &Gather<'_, M>,
+    starts: &[usize; MAX_LANES],
     (k0, tile, ahead): (usize, usize, Option<usize>),
     u_tile: &mut [[R; NU]; TILE],
     level: Option<Level>,
@@ -491,10 +495,10 @@ where
     R: Real,
 {
     let rows = if plan.controls_shared_steps { 1 } else { tile };
-    let mut at = [0usize; MAX_LANES];
-    for l in 0..R::LANES {
-        at[l] = plan.control_offset(gather.robot(l), k0, NU);
-    }
+    // `plan.control_offset(robot, k0, NU)` of each lane: its start plus the step's
+    // offset, not recomputed from the robot in every tile.
+    let step = plan.control_offset(0, k0, NU) - plan.control_offset(0, 0, NU);
+    let at: [usize; MAX_LANES] = std::array::from_fn(|l| starts[l] + step);
     if let Some(ahead) = ahead
         && !plan.controls_shared_steps
     {
@@ -647,6 +651,14 @@ where
     // prefetch: the next group's rows are fetched instead, a share per tile.
     let short = prefetching && plan.steps <= SHORT_ROWS_STEPS && !plan.controls_shared_robots;
     let ahead = (prefetching && !short).then_some(PREFETCH_AHEAD);
+    // A streamed open-loop trajectory fetches those controls while it writes the
+    // rows, a row's lines before its stores ([`transpose::Fetch`]), not in a burst
+    // where the tile's controls are read.
+    let spread =
+        ahead.is_some() && plan.trajectory && plan.stream && matches!(job.inputs, Inputs::Open);
+    let load_ahead = if spread { None } else { ahead };
+    // Control values per 8 trajectory values written (G > 1: `NX` is 1 or 2).
+    let per_block = (8 * NU).div_ceil(NX);
     // A short row's values, and the share of them each tile fetches.
     let row = plan.steps * NU;
     let share = row
@@ -694,6 +706,10 @@ where
                 if short { next } else { 0 }
             })
         });
+        // Where each lane's controls start (its step 0).
+        let row_starts: [[usize; MAX_LANES]; G] = std::array::from_fn(|g| {
+            std::array::from_fn(|l| plan.control_offset(gather[g].robot(l.min(lanes - 1)), 0, NU))
+        });
         let mut failed: [[Option<Failure>; MAX_LANES]; G] = [[None; MAX_LANES]; G];
         let mut refused: [Option<Error>; G] = std::array::from_fn(|_| None);
         for k0 in (0..plan.steps).step_by(TILE) {
@@ -720,7 +736,8 @@ where
                     if let Err(e) = load_controls::<M, R, NX, NU>(
                         plan,
                         &gather[g],
-                        (k0, tile, ahead),
+                        &row_starts[g],
+                        (k0, tile, load_ahead),
                         &mut u_tile[g],
                         level,
                     ) {
@@ -746,22 +763,26 @@ where
             // robot-steps/s. Same operations, same bits (the replay runs `step`).
             // The blocks of a group take turns within each step.
             if matches!(job.inputs, Inputs::Open) {
+                let mut xs = x;
+                let mut hs = heading;
                 for kk in 0..tile {
                     for g in 0..G {
                         advance::<M, S, R, NX, NU>(
                             &params[g],
                             &coefficients[g],
                             k0 + kk,
-                            &mut x[g],
-                            &mut heading[g],
+                            &mut xs[g],
+                            &mut hs[g],
                             &u_tile[g][kk],
                             plan.dt,
                         );
                         if plan.trajectory {
-                            x_tile[g][kk] = x[g];
+                            x_tile[g][kk] = xs[g];
                         }
                     }
                 }
+                x = xs;
+                heading = hs;
                 for g in 0..G {
                     held[g] = u_tile[g][tile - 1];
                 }
@@ -832,7 +853,23 @@ where
                     let tile_values = &x_tile[g].as_flattened()[..tile * NX];
                     let rows = &mut chunk[block_start[g] * stride + (k0 + 1) * NX..];
                     let last = k0 + tile == plan.steps;
-                    out_rows[g].write(level, tile_values, live[g], rows, stride, last);
+                    let fetch = spread.then(|| transpose::Fetch {
+                        from: plan.controls.addresses(
+                            &row_starts[g],
+                            lanes,
+                            k0 * NU + PREFETCH_AHEAD,
+                        ),
+                        per_block,
+                    });
+                    out_rows[g].write(
+                        level,
+                        tile_values,
+                        live[g],
+                        rows,
+                        stride,
+                        last,
+                        fetch.as_ref(),
+                    );
                 }
             }
         }

@@ -118,6 +118,54 @@ pub(super) fn streams(bytes: usize) -> bool {
     rule.unwrap_or(bytes >= STREAM_FROM_BYTES)
 }
 
+/// Cache lines to prefetch while a tile's rows are written ([`Streamed::write`]):
+/// for every 8 entries of the tile, `per_block` values of each lane, lane `l`'s
+/// from `from[l]` on. On the streaming path each row's prefetches go right before
+/// that row's streaming stores of the same entries, spread over the writes rather
+/// than in a burst where the tile's controls are read. A one-state exact step's
+/// trajectory, 4096 robots × 1000 steps, 2 threads, the two ways alternated in one
+/// process (8 rounds): 2377–2594 → 2652–2661 M robot-steps/s (medians). Prefetches
+/// never fault and read nothing observable: the addresses may lie past the values'
+/// end.
+#[derive(Clone, Copy)]
+pub(super) struct Fetch {
+    /// Lane `l`'s first value to fetch (never dereferenced).
+    pub(super) from: [*const f64; MAX_LANES],
+    /// Values of each lane fetched per 8 entries of the tile written (≥ 1).
+    pub(super) per_block: usize,
+}
+
+impl Fetch {
+    /// Prefetch the line of lane `l`'s value `b · per_block + q` (value `q` of the
+    /// tile's block `b`).
+    #[inline(always)]
+    fn line(&self, l: usize, b: usize, q: usize) {
+        // SAFETY: a prefetch reads nothing the program can observe and never
+        // faults, whatever the address (SSE, part of x86-64's baseline).
+        #[cfg(target_arch = "x86_64")]
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                self.from[l].wrapping_add(b * self.per_block + q).cast(),
+            );
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = (l, b, q);
+    }
+
+    /// Every block's lines of the first `lanes` lanes for a tile of `entries`
+    /// entries, at once (the writes that do not stream).
+    #[inline(always)]
+    fn all(&self, lanes: usize, entries: usize) {
+        for l in 0..lanes {
+            for b in 0..entries.div_ceil(8) {
+                for q in (0..self.per_block).step_by(8) {
+                    self.line(l, b, q);
+                }
+            }
+        }
+    }
+}
+
 /// One block's trajectory rows written tile after tile, in order, by streaming
 /// stores when that is on (see the module docs); otherwise (off, another level or
 /// width, a partial block) exactly [`lanes_to_rows`]. Holds each lane's last 8
@@ -145,10 +193,12 @@ impl Streamed {
 
     /// [`lanes_to_rows`] for the block's next tile, whose values start at `rows`
     /// (row `l` at `l · stride`) right after the previous tile's; `last`: the
-    /// block's last tile, after which its rows are complete.
+    /// block's last tile, after which its rows are complete. With `fetch`, its
+    /// lines are prefetched along the way ([`Fetch`]).
     ///
     /// # Panics
     /// As [`lanes_to_rows`].
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(super) fn write<R: Real>(
         &mut self,
@@ -158,6 +208,7 @@ impl Streamed {
         rows: &mut [f64],
         stride: usize,
         last: bool,
+        fetch: Option<&Fetch>,
     ) {
         #[cfg(any(avx512_kernel, target_has_avx512))]
         if self.on && R::LANES == 8 && live == 8 && level.is_some_and(Level::is_avx512) {
@@ -179,6 +230,7 @@ impl Streamed {
                     &mut self.carry,
                     !self.started,
                     flush,
+                    fetch,
                 )
             };
             self.started = true;
@@ -187,6 +239,9 @@ impl Streamed {
             return;
         }
         let _ = last;
+        if let Some(fetch) = fetch {
+            fetch.all(live, tile.len());
+        }
         lanes_to_rows(level, tile, live, rows, stride);
     }
 }
@@ -343,7 +398,8 @@ mod avx512 {
     /// stores, except the row's first partial line (`first`: the block's first
     /// tile), written by a masked ordinary store. With `flush`, the values past the
     /// last whole line are written too (a masked ordinary store), else kept in
-    /// `carry`. Returns how many entries it wrote.
+    /// `carry`. With `fetch`, row `l`'s lines of block `b` are prefetched right
+    /// before its store of block `b`. Returns how many entries it wrote.
     ///
     /// # Safety
     /// The CPU has AVX-512F; `R::LANES == 8`; `rows .. rows + 7 · stride +
@@ -358,6 +414,47 @@ mod avx512 {
         carry: &mut [[f64; 8]; MAX_LANES],
         first: bool,
         flush: bool,
+        fetch: Option<&super::Fetch>,
+    ) -> usize {
+        // Two loops, not a branch in one: with the branch, LLVM kept the row loop
+        // rolled and its vectors on the stack (the store path 17 % → 45 % of a
+        // one-state model's samples).
+        // SAFETY: the caller's contract.
+        unsafe {
+            match fetch {
+                Some(f) => {
+                    stream_rows_fetching::<R, true>(tile, rows, stride, carry, first, flush, f)
+                }
+                None => stream_rows_fetching::<R, false>(
+                    tile,
+                    rows,
+                    stride,
+                    carry,
+                    first,
+                    flush,
+                    &super::Fetch {
+                        from: [std::ptr::null(); MAX_LANES],
+                        per_block: 0,
+                    },
+                ),
+            }
+        }
+    }
+
+    /// [`stream_rows`], with `fetch` used if `FETCH`.
+    ///
+    /// # Safety
+    /// As [`stream_rows`].
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn stream_rows_fetching<R: Real, const FETCH: bool>(
+        tile: &[R],
+        rows: *mut f64,
+        stride: usize,
+        carry: &mut [[f64; 8]; MAX_LANES],
+        first: bool,
+        flush: bool,
+        fetch: &super::Fetch,
     ) -> usize {
         debug_assert_eq!(R::LANES, 8);
         let (blocks, _) = tile.as_chunks::<8>();
@@ -383,6 +480,9 @@ mod avx512 {
         for (b, block) in blocks.iter().enumerate() {
             let cols = columns(block);
             for l in 0..8 {
+                if FETCH {
+                    fetch.line(l, b, 0);
+                }
                 let line = rows.wrapping_add(l * stride + b * 8).wrapping_sub(shift[l]);
                 let v = _mm512_permutex2var_pd(before[l], index[l], cols[l]);
                 if first && b == 0 {
@@ -401,6 +501,15 @@ mod avx512 {
                     unsafe { _mm512_stream_pd(line, v) };
                 }
                 before[l] = cols[l];
+            }
+            if FETCH && fetch.per_block > 8 {
+                // The block's further lines of each row (more than 8 inputs per
+                // 8 state values).
+                for l in 0..8 {
+                    for q in (8..fetch.per_block).step_by(8) {
+                        fetch.line(l, b, q);
+                    }
+                }
             }
         }
         let done = blocks.len() * 8;
@@ -668,7 +777,9 @@ mod tests {
     /// rows changes: every shift of the rows in their lines (rows 8 values apart in
     /// line position or not), states of 1, 2, 3 and 5 values, rollouts of 1 to 100
     /// steps (tiles of 32 steps, the last a whole number of 8 values or not), on
-    /// every level (those without streaming stores write as `lanes_to_rows`).
+    /// every level (those without streaming stores write as `lanes_to_rows`), with
+    /// and without prefetches along the way ([`Fetch`], of 4, 8 and 24 values per
+    /// block, reaching past the end of the values they point into).
     #[test]
     fn streamed_rows_are_the_rows_lanes_to_rows_writes() {
         let mut levels: Vec<Option<Level>> = Level::available().into_iter().map(Some).collect();
@@ -687,7 +798,17 @@ mod tests {
                         // The rows begin `offset` values into a line.
                         let aligned = |v: &Vec<f64>| (8 - v.as_ptr() as usize / 8 % 8) % 8;
                         let (a, b) = (aligned(&want) + offset, aligned(&got) + offset);
-                        for level in levels.iter().copied() {
+                        let controls = [0.5; 64];
+                        let fetches = [None, Some(4), Some(8), Some(24)].map(|per_block| {
+                            per_block.map(|per_block| Fetch {
+                                from: std::array::from_fn(|l| controls[8 * (l % 8)..].as_ptr()),
+                                per_block,
+                            })
+                        });
+                        for (level, fetch) in levels
+                            .iter()
+                            .flat_map(|&level| fetches.iter().map(move |f| (level, f)))
+                        {
                             want.fill(-1.0);
                             got.fill(-1.0);
                             let mut streamed = Streamed::new(true);
@@ -697,12 +818,23 @@ mod tests {
                                 let at = (k0 + 1) * nx;
                                 lanes_to_rows(level, values, 8, &mut want[a + at..], stride);
                                 let last = k0 + n == steps;
-                                streamed.write(level, values, 8, &mut got[b + at..], stride, last);
+                                let rows = &mut got[b + at..];
+                                streamed.write(
+                                    level,
+                                    values,
+                                    8,
+                                    rows,
+                                    stride,
+                                    last,
+                                    fetch.as_ref(),
+                                );
                             }
                             drop(Fence);
                             assert!(
                                 want[a..a + len] == got[b..b + len],
-                                "{level:?}: nx {nx}, {steps} steps, stride {stride}, offset {offset}"
+                                "{level:?}: nx {nx}, {steps} steps, stride {stride}, offset {offset}, \
+                                 fetch {:?}",
+                                fetch.map(|f| f.per_block)
                             );
                             assert!(got[..b].iter().all(|&v| v == -1.0));
                             assert!(got[b + len..].iter().all(|&v| v == -1.0));
@@ -724,8 +856,8 @@ mod tests {
             lanes_to_rows(level, &t[..32], live, &mut want[1..], 50);
             lanes_to_rows(level, &t[32..], live, &mut want[33..], 50);
             let mut streamed = Streamed::new(on);
-            streamed.write(level, &t[..32], live, &mut got[1..], 50, false);
-            streamed.write(level, &t[32..], live, &mut got[33..], 50, true);
+            streamed.write(level, &t[..32], live, &mut got[1..], 50, false, None);
+            streamed.write(level, &t[32..], live, &mut got[33..], 50, true, None);
             assert_eq!(got, want, "on {on}, {live} live");
         }
     }
