@@ -599,10 +599,17 @@ where
     R: Real,
 {
     if SIDE && matches!(job.inputs, Inputs::Open) {
-        if NX == 1 {
+        // A chunk of fewer blocks than a group steps fewer side by side rather than
+        // repeats of its last block, whose reads and steps bought nothing (a
+        // one-state exact step's trajectory, 2 threads, in one process: 8 robots
+        // × 10⁵ steps 710 → 942 M robot-steps/s, 16 robots 961 → 1432, 20 robots
+        // 986 → 1236). Three blocks stay in a group of four: two groups, of two
+        // and one, took longer.
+        let blocks = (chunk.len() / job.plan.out_stride(NX)).div_ceil(R::LANES);
+        if NX == 1 && blocks >= 3 {
             return drive_side_by_side::<M, S, C, R, NX, NU, 4>(job, first, chunk, rec, level);
         }
-        if NX == 2 {
+        if NX <= 2 && blocks >= 2 {
             return drive_side_by_side::<M, S, C, R, NX, NU, 2>(job, first, chunk, rec, level);
         }
     }
