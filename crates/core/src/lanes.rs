@@ -112,6 +112,19 @@ pub trait Real:
     fn lane(self, l: usize) -> f64;
     /// Set lane `l` (`l < LANES`) to `v`.
     fn set_lane(&mut self, l: usize, v: f64);
+    /// The lanes in order into `out[..LANES]`: `out[l] = self.lane(l)`, for moving
+    /// whole blocks of values (the rollout engine's transposes). The register
+    /// types store all lanes at once; lane by lane, LLVM rebuilt an AVX-512
+    /// register from eight pieces before each transpose.
+    ///
+    /// # Panics
+    /// If `out` holds fewer than [`LANES`](Real::LANES) values.
+    #[inline(always)]
+    fn store_lanes(self, out: &mut [f64]) {
+        for (l, o) in out[..Self::LANES].iter_mut().enumerate() {
+            *o = self.lane(l);
+        }
+    }
     /// `f` applied to each lane (scalar speed; for functions with no lane form).
     fn map(self, f: impl Fn(f64) -> f64) -> Self;
     /// `f` applied to each pair of lanes.
@@ -492,6 +505,10 @@ impl<const L: usize> Real for Lanes<L> {
     #[inline(always)]
     fn set_lane(&mut self, l: usize, v: f64) {
         self.0[l] = v;
+    }
+    #[inline(always)]
+    fn store_lanes(self, out: &mut [f64]) {
+        out[..L].copy_from_slice(&self.0);
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
@@ -1621,6 +1638,11 @@ mod tests {
                 let mut s = p;
                 s.set_lane(shift % 8, 7.0);
                 assert_eq!(s.lane(shift % 8), 7.0);
+                // Whole-block stores: every lane in order, nothing past LANES.
+                let mut out = [-9.0; 9];
+                p.store_lanes(&mut out);
+                same(Lanes(std::array::from_fn(|l| out[l])), p, "store_lanes");
+                assert_eq!(out[8], -9.0, "store_lanes wrote past its lanes");
                 let other = (shift + 1) % 8;
                 assert_eq!(s.lane(other).to_bits(), p.lane(other).to_bits());
             }

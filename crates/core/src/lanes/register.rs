@@ -113,6 +113,10 @@ macro_rules! register_lanes_real {
             *self = Self::from_array(a);
         }
         #[inline(always)]
+        fn store_lanes(self, out: &mut [f64]) {
+            out[..8].copy_from_slice(&self.to_array());
+        }
+        #[inline(always)]
         fn map(self, f: impl Fn(f64) -> f64) -> Self {
             Self::narrow(self.wide().map(f))
         }

@@ -385,7 +385,8 @@ mod avx512 {
     #[target_feature(enable = "avx512f")]
     fn columns<R: Real>(block: &[R; 8]) -> [__m512d; 8] {
         let m: [__m512d; 8] = std::array::from_fn(|i| {
-            let lanes: [f64; 8] = std::array::from_fn(|l| block[i].lane(l));
+            let mut lanes = [0.0; 8];
+            block[i].store_lanes(&mut lanes);
             // SAFETY: 8 values of a local array.
             unsafe { _mm512_loadu_pd(lanes.as_ptr()) }
         });
@@ -477,39 +478,23 @@ mod avx512 {
                 unsafe { _mm512_loadu_pd(carry[l].as_ptr()) }
             }
         });
-        for (b, block) in blocks.iter().enumerate() {
-            let cols = columns(block);
-            for l in 0..8 {
-                if FETCH {
-                    fetch.line(l, b, 0);
-                }
-                let line = rows.wrapping_add(l * stride + b * 8).wrapping_sub(shift[l]);
-                let v = _mm512_permutex2var_pd(before[l], index[l], cols[l]);
-                if first && b == 0 {
-                    // The row's first line: its values 0 .. 8 − shift only (the
-                    // line's first `shift` values belong to the row's start or the
-                    // row before, not written here).
-                    // SAFETY: the unmasked values are the row's first, inside (the
-                    // caller's contract); masked ones are not accessed.
-                    unsafe { _mm512_mask_storeu_pd(line, 0xff << shift[l], v) };
-                } else {
-                    debug_assert!((line as usize).is_multiple_of(64));
-                    // SAFETY: a whole 64-byte aligned line of values c − shift ..
-                    // c + 8 − shift of the row, all inside (the caller's contract;
-                    // unless b = 0 and first, values before c are the row's
-                    // previous ones).
-                    unsafe { _mm512_stream_pd(line, v) };
-                }
-                before[l] = cols[l];
+        // Row l's line of block b starts at `line[l] + 8 b`.
+        let line: [*mut f64; 8] =
+            std::array::from_fn(|l| rows.wrapping_add(l * stride).wrapping_sub(shift[l]));
+        // A row's first line is written masked (the block's first tile), the
+        // others whole. Two loops, not a branch on `first && b == 0` in one: with
+        // the branch, LLVM kept both stores' addresses of every row on the stack.
+        let masked = usize::from(first && !blocks.is_empty());
+        for (b, block) in blocks.iter().enumerate().take(masked) {
+            // SAFETY: the caller's contract (the block's first tile).
+            unsafe {
+                block_lines::<R, FETCH, true>(block, b, &line, &shift, &index, &mut before, fetch);
             }
-            if FETCH && fetch.per_block > 8 {
-                // The block's further lines of each row (more than 8 inputs per
-                // 8 state values).
-                for l in 0..8 {
-                    for q in (8..fetch.per_block).step_by(8) {
-                        fetch.line(l, b, q);
-                    }
-                }
+        }
+        for (b, block) in blocks.iter().enumerate().skip(masked) {
+            // SAFETY: the caller's contract (lines past each row's first).
+            unsafe {
+                block_lines::<R, FETCH, false>(block, b, &line, &shift, &index, &mut before, fetch);
             }
         }
         let done = blocks.len() * 8;
@@ -532,6 +517,61 @@ mod avx512 {
             }
         }
         done
+    }
+
+    /// Block `b` of a tile ([`stream_rows_fetching`]): each row's values shifted into
+    /// line position (one permute with `before`, which then holds the block) and
+    /// written as the line at `line[l] + 8 b`, masked to the row's values if
+    /// `MASKED` (the row's first line), else whole by a streaming store; with
+    /// `FETCH`, the row's lines of `fetch` for the block first.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512F; as [`stream_rows`] for the lines written: unless
+    /// `MASKED`, `line[l] + 8 b` is a whole line of row `l`'s values, aligned.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn block_lines<R: Real, const FETCH: bool, const MASKED: bool>(
+        block: &[R; 8],
+        b: usize,
+        line: &[*mut f64; 8],
+        shift: &[usize; 8],
+        index: &[__m512i; 8],
+        before: &mut [__m512d; 8],
+        fetch: &super::Fetch,
+    ) {
+        let cols = columns(block);
+        for l in 0..8 {
+            if FETCH {
+                fetch.line(l, b, 0);
+            }
+            let at = line[l].wrapping_add(b * 8);
+            let v = _mm512_permutex2var_pd(before[l], index[l], cols[l]);
+            if MASKED {
+                // The row's first line: its values 0 .. 8 − shift only (the line's
+                // first `shift` values belong to the row's start or the row
+                // before, not written here).
+                // SAFETY: the unmasked values are the row's first, inside (the
+                // caller's contract); masked ones are not accessed.
+                unsafe { _mm512_mask_storeu_pd(at, 0xff << shift[l], v) };
+            } else {
+                debug_assert!((at as usize).is_multiple_of(64));
+                // SAFETY: a whole 64-byte aligned line of the row's values, all
+                // inside (the caller's contract; values before this block are the
+                // row's previous ones, from `before`).
+                unsafe { _mm512_stream_pd(at, v) };
+            }
+            before[l] = cols[l];
+        }
+        if FETCH && fetch.per_block > 8 {
+            // The block's further lines of each row (more than 8 inputs per 8
+            // state values).
+            for l in 0..8 {
+                for q in (8..fetch.per_block).step_by(8) {
+                    fetch.line(l, b, q);
+                }
+            }
+        }
     }
 
     /// [`super::rows_to_lanes`] for 8 lanes.
@@ -631,7 +671,9 @@ mod avx2 {
         for (b, block) in blocks.iter().enumerate() {
             for half in 0..2 {
                 let m: [__m256d; 4] = std::array::from_fn(|i| {
-                    let lanes: [f64; 4] = std::array::from_fn(|l| block[i].lane(4 * half + l));
+                    let mut all = [0.0; 8];
+                    block[i].store_lanes(&mut all);
+                    let lanes = &all[4 * half..];
                     // SAFETY: 4 values of a local array.
                     unsafe { _mm256_loadu_pd(lanes.as_ptr()) }
                 });
