@@ -671,6 +671,9 @@ where
     let share = row
         .div_ceil(plan.steps.div_ceil(TILE).max(1))
         .next_multiple_of(8);
+    // Per block of a group: a refused control, each lane's first failure.
+    let mut failed: [[Option<Failure>; MAX_LANES]; G] = [[None; MAX_LANES]; G];
+    let mut refused: [Option<Error>; G] = std::array::from_fn(|_| None);
     for group_start in (0..count).step_by(lanes * G) {
         // Blocks `0 .. blocks` of the group are real; the rest repeat the last real
         // one (computed, never written).
@@ -717,8 +720,9 @@ where
         let row_starts: [[usize; MAX_LANES]; G] = std::array::from_fn(|g| {
             std::array::from_fn(|l| plan.control_offset(gather[g].robot(l.min(lanes - 1)), 0, NU))
         });
-        let mut failed: [[Option<Failure>; MAX_LANES]; G] = [[None; MAX_LANES]; G];
-        let mut refused: [Option<Error>; G] = std::array::from_fn(|_| None);
+        // Whether a block of the group had a control refused or a lane out of
+        // range (then `refused` or `failed` holds it, and the group returns it).
+        let mut troubled = false;
         for k0 in (0..plan.steps).step_by(TILE) {
             if k0.is_multiple_of(CANCEL_CHECK_STEPS) && k0 > 0 && plan.cancelled() {
                 return Err(Error::Interrupted);
@@ -752,6 +756,7 @@ where
                             return Err(e);
                         }
                         refused[g] = Some(e);
+                        troubled = true;
                     }
                 }
             }
@@ -826,6 +831,7 @@ where
                                 && bad_component(&x[g], l, plan.state_limit).is_some()
                         });
                     if fresh {
+                        troubled = true;
                         replay_tile::<M, S, C, R, NX, NU>(
                             job,
                             &params[g],
@@ -882,7 +888,10 @@ where
         }
         // Lanes hold robots in increasing order, blocks too, and earlier groups had
         // no failure, so the lowest block's error is the chunk's lowest robot's.
-        for g in 0..blocks {
+        // (A group without trouble skips the scan: a few per cent of a 40-step
+        // rollout's time went to it and to clearing both arrays, now cleared
+        // once per chunk, since a troubled group always returns.)
+        for g in (0..blocks).filter(|_| troubled) {
             if let Some(e) = refused[g].take() {
                 return Err(e);
             }
