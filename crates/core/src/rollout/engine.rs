@@ -484,7 +484,7 @@ fn advance<'p, M, S, R, const NX: usize, const NU: usize>(
 #[inline(always)]
 fn load_controls<M, R, const NX: usize, const NU: usize>(
     plan: &Plan<'_>,
-    gather: &Gather<'_, M>,
+    (models, robots): (&[M], &[usize; MAX_LANES]),
     starts: &[usize; MAX_LANES],
     (k0, tile, ahead): (usize, usize, Option<usize>),
     u_tile: &mut [[R; NU]; TILE],
@@ -505,12 +505,13 @@ where
         plan.controls.prefetch(&at, R::LANES, ahead, rows * NU);
     }
     plan.controls.lanes_of_rows(level, &at, rows, u_tile);
+    let shared = models.len() == 1;
     for l in 0..R::LANES {
-        let model = gather.model(l);
+        let model = &models[if shared { 0 } else { robots[l] }];
         for kk in 0..rows {
             let row: [f64; NU] = std::array::from_fn(|j| u_tile[kk][j].lane(l));
             if let Err(e) = model.check_input(&Input::<NU>::from(row)) {
-                return Err(super::inadmissible(plan, gather.robot(l), k0 + kk, e));
+                return Err(super::inadmissible(plan, robots[l], k0 + kk, e));
             }
         }
     }
@@ -697,9 +698,12 @@ where
                 }
             }
         }
-        let gather: [Gather<'_, M>; G] =
-            std::array::from_fn(|g| Gather::new(job.models, &robot_list[g][..lanes]));
-        let params: [M::Params<'_, R>; G] = std::array::from_fn(|g| M::params::<R>(&gather[g]));
+        // Each block's parameters, from lanes gathered for the purpose: kept in an
+        // array, the gathers (144 bytes each) were copied around for a sixth of
+        // a 40-step rollout's time; the rest of the loop needs only the robots.
+        let params: [M::Params<'_, R>; G] = std::array::from_fn(|g| {
+            M::params::<R>(&Gather::new(job.models, &robot_list[g][..lanes]))
+        });
         let coefficients: [S::Coefficients<R>; G] =
             std::array::from_fn(|g| S::coefficients(&params[g], plan.dt));
         let control: [Option<C::Params<'_, R>>; G] = std::array::from_fn(|g| match &job.inputs {
@@ -711,14 +715,14 @@ where
         // Where each lane's row in the next group starts (`short` only).
         let next_rows: [[usize; MAX_LANES]; G] = std::array::from_fn(|g| {
             std::array::from_fn(|l| {
-                let robot = gather[g].robot(l.min(lanes - 1));
+                let robot = robot_list[g][l.min(lanes - 1)];
                 let next = plan.control_offset(robot, 0, NU) + lanes * G * plan.control_row;
                 if short { next } else { 0 }
             })
         });
         // Where each lane's controls start (its step 0).
         let row_starts: [[usize; MAX_LANES]; G] = std::array::from_fn(|g| {
-            std::array::from_fn(|l| plan.control_offset(gather[g].robot(l.min(lanes - 1)), 0, NU))
+            std::array::from_fn(|l| plan.control_offset(robot_list[g][l.min(lanes - 1)], 0, NU))
         });
         // Whether a block of the group had a control refused or a lane out of
         // range (then `refused` or `failed` holds it, and the group returns it).
@@ -746,7 +750,7 @@ where
                     }
                     if let Err(e) = load_controls::<M, R, NX, NU>(
                         plan,
-                        &gather[g],
+                        (job.models, &robot_list[g]),
                         &row_starts[g],
                         (k0, tile, load_ahead),
                         &mut u_tile[g],
