@@ -136,6 +136,13 @@ pub(super) struct Fetch {
 }
 
 impl Fetch {
+    /// No lines (the writes that fetch nothing).
+    #[cfg_attr(not(any(avx512_kernel, target_has_avx512)), allow(dead_code))]
+    const NONE: Self = Self {
+        from: [std::ptr::null(); MAX_LANES],
+        per_block: 0,
+    };
+
     /// Prefetch the line of lane `l`'s value `b · per_block + q` (value `q` of the
     /// tile's block `b`).
     #[inline(always)]
@@ -222,16 +229,22 @@ impl Streamed {
             let flush = last || !tile.len().is_multiple_of(8);
             // SAFETY: the CPU has AVX-512F (a `Level` is only made by detection); the
             // 8 rows of `tile.len()` values at `stride` are inside `rows` (asserted).
+            let (at, carry, first) = (rows.as_mut_ptr(), &mut self.carry, !self.started);
             let done = unsafe {
-                avx512::stream_rows(
-                    tile,
-                    rows.as_mut_ptr(),
-                    stride,
-                    &mut self.carry,
-                    !self.started,
-                    flush,
-                    fetch,
-                )
+                match fetch {
+                    Some(f) => {
+                        avx512::stream_rows::<R, true>(tile, at, stride, carry, first, flush, f)
+                    }
+                    None => avx512::stream_rows::<R, false>(
+                        tile,
+                        at,
+                        stride,
+                        carry,
+                        first,
+                        flush,
+                        &Fetch::NONE,
+                    ),
+                }
             };
             self.started = true;
             self.on = !flush;
@@ -399,56 +412,20 @@ mod avx512 {
     /// stores, except the row's first partial line (`first`: the block's first
     /// tile), written by a masked ordinary store. With `flush`, the values past the
     /// last whole line are written too (a masked ordinary store), else kept in
-    /// `carry`. With `fetch`, row `l`'s lines of block `b` are prefetched right
-    /// before its store of block `b`. Returns how many entries it wrote.
+    /// `carry`. With `FETCH`, row `l`'s lines of `fetch` for block `b` are
+    /// prefetched right before its store of block `b`. Returns how many entries
+    /// it wrote.
     ///
     /// # Safety
     /// The CPU has AVX-512F; `R::LANES == 8`; `rows .. rows + 7 · stride +
     /// tile.len()` is valid for writes; unless `first`, `carry` holds each row's
     /// 8 values before `rows`, and those rows' lines up to there were written.
+    // Compiled twice, with the fetch and without, rather than a branch in one
+    // body: with the branch, LLVM kept the row loop rolled and its vectors on
+    // the stack (the store path 17 % → 45 % of a one-state model's samples).
     #[inline]
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn stream_rows<R: Real>(
-        tile: &[R],
-        rows: *mut f64,
-        stride: usize,
-        carry: &mut [[f64; 8]; MAX_LANES],
-        first: bool,
-        flush: bool,
-        fetch: Option<&super::Fetch>,
-    ) -> usize {
-        // Two loops, not a branch in one: with the branch, LLVM kept the row loop
-        // rolled and its vectors on the stack (the store path 17 % → 45 % of a
-        // one-state model's samples).
-        // SAFETY: the caller's contract.
-        unsafe {
-            match fetch {
-                Some(f) => {
-                    stream_rows_fetching::<R, true>(tile, rows, stride, carry, first, flush, f)
-                }
-                None => stream_rows_fetching::<R, false>(
-                    tile,
-                    rows,
-                    stride,
-                    carry,
-                    first,
-                    flush,
-                    &super::Fetch {
-                        from: [std::ptr::null(); MAX_LANES],
-                        per_block: 0,
-                    },
-                ),
-            }
-        }
-    }
-
-    /// [`stream_rows`], with `fetch` used if `FETCH`.
-    ///
-    /// # Safety
-    /// As [`stream_rows`].
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn stream_rows_fetching<R: Real, const FETCH: bool>(
+    pub(super) unsafe fn stream_rows<R: Real, const FETCH: bool>(
         tile: &[R],
         rows: *mut f64,
         stride: usize,
@@ -519,7 +496,7 @@ mod avx512 {
         done
     }
 
-    /// Block `b` of a tile ([`stream_rows_fetching`]): each row's values shifted into
+    /// Block `b` of a tile ([`stream_rows`]): each row's values shifted into
     /// line position (one permute with `before`, which then holds the block) and
     /// written as the line at `line[l] + 8 b`, masked to the row's values if
     /// `MASKED` (the row's first line), else whole by a streaming store; with
