@@ -594,21 +594,12 @@ impl<'a> Values<'a> {
         ahead: usize,
         count: usize,
     ) {
-        #[cfg(target_arch = "x86_64")]
         for &start in &at[..lanes] {
             let first = self.ptr.wrapping_add(start + ahead);
             for line in (0..count).step_by(8) {
-                // SAFETY: a prefetch reads nothing the program can observe and never
-                // faults, whatever the address (SSE, part of x86-64's baseline).
-                unsafe {
-                    std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-                        first.wrapping_add(line).cast(),
-                    );
-                }
+                transpose::prefetch(first.wrapping_add(line));
             }
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = (at, lanes, ahead, count);
     }
 
     /// Copy `out.len()` values starting at value `at`.

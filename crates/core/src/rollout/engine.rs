@@ -496,8 +496,8 @@ where
 {
     let rows = if plan.controls_shared_steps { 1 } else { tile };
     // `plan.control_offset(robot, k0, NU)` of each lane: its start plus the step's
-    // offset, not recomputed from the robot in every tile.
-    let step = plan.control_offset(0, k0, NU) - plan.control_offset(0, 0, NU);
+    // offset (robot 0's, whose row starts at 0), not recomputed in every tile.
+    let step = plan.control_offset(0, k0, NU);
     let at: [usize; MAX_LANES] = std::array::from_fn(|l| starts[l] + step);
     if let Some(ahead) = ahead
         && !plan.controls_shared_steps

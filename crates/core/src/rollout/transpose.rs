@@ -118,6 +118,22 @@ pub(super) fn streams(bytes: usize) -> bool {
     rule.unwrap_or(bytes >= STREAM_FROM_BYTES)
 }
 
+/// Ask the CPU to fetch the cache line holding `p` into its caches, without
+/// waiting: a software prefetch, a hint that never faults, so `p` may point
+/// anywhere (it is never dereferenced). On targets other than x86-64 it does
+/// nothing.
+#[inline(always)]
+pub(super) fn prefetch(p: *const f64) {
+    // SAFETY: a prefetch reads nothing the program can observe and never faults,
+    // whatever the address (SSE, part of x86-64's baseline).
+    #[cfg(target_arch = "x86_64")]
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
 /// Cache lines to prefetch while a tile's rows are written ([`Streamed::write`]):
 /// for every 8 entries of the tile, `per_block` values of each lane, lane `l`'s
 /// from `from[l]` on. On the streaming path each row's prefetches go right before
@@ -147,16 +163,7 @@ impl Fetch {
     /// tile's block `b`).
     #[inline(always)]
     fn line(&self, l: usize, b: usize, q: usize) {
-        // SAFETY: a prefetch reads nothing the program can observe and never
-        // faults, whatever the address (SSE, part of x86-64's baseline).
-        #[cfg(target_arch = "x86_64")]
-        unsafe {
-            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-                self.from[l].wrapping_add(b * self.per_block + q).cast(),
-            );
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = (l, b, q);
+        prefetch(self.from[l].wrapping_add(b * self.per_block + q));
     }
 
     /// Every block's lines of the first `lanes` lanes for a tile of `entries`
