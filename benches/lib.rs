@@ -19,6 +19,10 @@
 //! only copies the open loop's inputs, so its difference from `open-loop` is what a
 //! call costs the library; `homing` is a small law of its own (a bearing and a
 //! distance per robot).
+//!
+//! The `small` groups time rollouts of 64 to 4096 robots over 10 or 20 steps, where
+//! handing the work to the pool costs more than its arithmetic, with the default
+//! (small rollouts on the calling thread) and with every batch on the pool.
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -509,5 +513,63 @@ fn policies(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, rollouts, policies);
+/// Small rollouts, as a planner's samples every control period: the default (timed
+/// on the first robots, kept on the calling thread when the rest would take under
+/// 50 µs, `Batch::with_serial_below`) side by side with the pool for every batch
+/// (`Duration::ZERO`). Mode A into a reused buffer; back-to-back calls, so the pool's
+/// workers are still awake (a planner's own work between calls lets them sleep and
+/// costs the pool more).
+fn small(c: &mut Criterion) {
+    let m = motor();
+    for (robots, steps) in [(64, 10), (1024, 10), (4096, 20)] {
+        let x0: Vec<f64> = (0..robots).map(|n| 0.001 * n as f64).collect();
+        let volts: Vec<f64> = (0..robots * steps)
+            .map(|i| 6.0 + 3.0 * (0.005 * (i % steps) as f64 + 0.001 * (i / steps) as f64).sin())
+            .collect();
+        let x1: Vec<f64> = (0..robots * 3).map(|i| 1e-3 * i as f64).collect();
+        let u1: Vec<f64> = (0..robots * steps * 2)
+            .map(|i| 0.5 + 0.1 * (0.01 * i as f64).sin())
+            .collect();
+        for (name, nx) in [("motor-exact", 1), ("W1", 3)] {
+            let mut group = c.benchmark_group(format!("small/{name}/{robots}x{steps}/A"));
+            group
+                .sample_size(20)
+                .warm_up_time(Duration::from_millis(200))
+                .measurement_time(Duration::from_secs(1))
+                .throughput(Throughput::Elements((robots * steps) as u64));
+            for (path, serial) in [
+                ("default", diffdrive::rollout::DEFAULT_SERIAL_BELOW),
+                ("pool", Duration::ZERO),
+            ] {
+                let batch = Batch::new(robots, steps, 1e-3, Output::Trajectory)
+                    .expect("batch")
+                    .with_serial_below(serial);
+                let mut out = batch.zeroed_output(nx).expect("size");
+                group.bench_function(BenchmarkId::new(path, robots), |b| {
+                    b.iter(|| {
+                        let r = if nx == 1 {
+                            let c = Controls::new(&volts, robots, steps);
+                            rollout(
+                                Exact,
+                                &[m],
+                                InitialStates::new(&x0, robots),
+                                c,
+                                &batch,
+                                &mut out,
+                            )
+                        } else {
+                            let c = Controls::new(&u1, robots, steps);
+                            let i = InitialStates::new(&x1, robots);
+                            rollout(Rk4, &[Unicycle], i, c, &batch, &mut out)
+                        };
+                        r.expect("rollout")
+                    })
+                });
+            }
+            group.finish();
+        }
+    }
+}
+
+criterion_group!(benches, rollouts, policies, small);
 criterion_main!(benches);

@@ -4,6 +4,7 @@
 
 use std::f64::consts::TAU;
 use std::sync::atomic::AtomicBool;
+use std::time::Duration;
 
 use diffdrive::dynamics::{Chassis, CoupledDrive, WheelDrive};
 use diffdrive::hand_point::{CircleReference, HandPoint, HandTracker};
@@ -380,6 +381,51 @@ fn results_do_not_depend_on_the_thread_count_for(n: usize) {
         .collect();
     assert_eq!(results[0], results[1], "1 vs 2 threads");
     assert_eq!(results[0], results[2], "1 vs 3 threads");
+}
+
+/// A rollout timed on its first robots and finished on the calling thread
+/// (`with_serial_below`) computes the bits of one handed whole to the pool, for
+/// batches whose timed robots are one block, several, or part of a group.
+#[test]
+fn the_calling_thread_and_the_pool_compute_the_same_bits() {
+    use diffdrive::motor::{DcMotor, DcMotorParams};
+    let motor = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
+    for (n, t) in [(9, 10), (64, 10), (300, 7), (1024, 10), (200, 50)] {
+        let (x1, u1) = w1(n, t);
+        let u_motor: Vec<f64> = (0..n * t).map(|i| (0.37 * i as f64).sin() * 6.0).collect();
+        let x_motor: Vec<f64> = (0..n).map(|i| 0.01 * i as f64).collect();
+        let tracker = w3_tracker(n);
+        let run = |serial: Duration| {
+            let mut outs = Vec::new();
+            for mode in MODES {
+                let b = Batch::new(n, t, 0.01, mode)
+                    .unwrap()
+                    .with_serial_below(serial);
+                outs.push(open(
+                    true,
+                    &[Unicycle],
+                    InitialStates::new(&x1, n),
+                    Controls::new(&u1, n, t),
+                    &b,
+                ));
+                outs.push(open(
+                    true,
+                    &[motor],
+                    InitialStates::new(&x_motor, n),
+                    Controls::new(&u_motor, n, t),
+                    &b,
+                ));
+                let mut c = b.zeroed_output(3).unwrap();
+                let init = InitialStates::new(&[0.0; 3], 1);
+                rollout_closed_loop(Rk4, &[Unicycle], &tracker, init, &b, &mut c).unwrap();
+                outs.push(c.into_vec());
+            }
+            outs
+        };
+        let pool = run(Duration::ZERO);
+        assert_eq!(pool, run(Duration::MAX), "{n} x {t}: calling thread");
+        assert_eq!(pool, run(Duration::from_micros(50)), "{n} x {t}: default");
+    }
 }
 
 #[test]
@@ -829,8 +875,14 @@ fn a_refused_control_names_the_lowest_robot_whatever_the_steps_of_others() {
     let model = PwmMotor::new(motor, 12.0).unwrap();
     let (n, t) = (64, 100);
     let x0 = vec![0.0; n];
-    for output in [Output::Final, Output::Trajectory] {
-        let batch = Batch::new(n, t, 1e-3, output).unwrap();
+    // On the pool, and on the calling thread after the timed first robots.
+    for (output, serial) in [Output::Final, Output::Trajectory]
+        .into_iter()
+        .flat_map(|o| [(o, Duration::ZERO), (o, Duration::MAX)])
+    {
+        let batch = Batch::new(n, t, 1e-3, output)
+            .unwrap()
+            .with_serial_below(serial);
         let mut out = vec![0.0; batch.output_len(1).unwrap()];
         let run = |refusals: &[(usize, usize)], out: &mut [f64]| {
             let mut controls = vec![50.0; n * t];

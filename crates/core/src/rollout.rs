@@ -154,6 +154,7 @@
 
 use std::marker::PhantomData;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
@@ -221,6 +222,28 @@ pub fn task_robots(robots: usize, steps: usize, threads: usize) -> usize {
 /// Robot-steps a task of a short rollout is given at least ([`task_robots`]).
 pub const TASK_ROBOT_STEPS: usize = 32 * 1024;
 
+/// The default [`Batch::with_serial_below`]: a rollout whose work would take less
+/// than 50 µs on one thread runs on the calling thread.
+///
+/// Handing work to the thread pool and waiting for it costs a wake-up of its
+/// workers and of the caller: 10–25 µs on a 2-core VM when calls follow each other,
+/// 25–60 µs when the workers had gone to sleep between calls (as between the
+/// control periods of a planner), and more in its slow minutes. A rollout of
+/// one-state exact steps, Rust, 2 threads, median µs per call with 300 µs between
+/// calls, on the pool / on the calling thread: 64 robots × 10 steps 32 / 2.2,
+/// 1024 × 10 51–55 / 24, 1024 × 50 75–78 / 52–67, 4096 × 20 138–252 / 118;
+/// 10⁴ × 50 stays on the pool (384–480 there, 525–538 on one thread).
+pub const DEFAULT_SERIAL_BELOW: Duration = Duration::from_micros(50);
+
+/// Robot-steps from which a rollout goes to the pool without being timed first
+/// ([`Batch::with_serial_below`]): at the fastest pace seen of any model (a
+/// one-state exact step, about 4·10⁹ robot-steps/s on one thread), over 250 µs.
+pub const PROBE_UP_TO_ROBOT_STEPS: usize = 1 << 20;
+
+/// At most about this many robot-steps are advanced on the calling thread to time
+/// a rollout ([`Batch::with_serial_below`]).
+pub const PROBE_ROBOT_STEPS: usize = 8192;
+
 /// Steps between two reads of the cancellation flag ([`Batch::with_cancel`]).
 pub const CANCEL_CHECK_STEPS: usize = 256;
 
@@ -249,6 +272,7 @@ pub struct Batch<'a> {
     state_limit: f64,
     cancel: Option<&'a AtomicBool>,
     control_period: usize,
+    serial_below: Duration,
 }
 
 impl<'a> Batch<'a> {
@@ -276,7 +300,34 @@ impl<'a> Batch<'a> {
             state_limit: DEFAULT_STATE_LIMIT,
             cancel: None,
             control_period: 1,
+            serial_below: DEFAULT_SERIAL_BELOW,
         })
+    }
+
+    /// Run on the calling thread a rollout whose work would take less than `time`
+    /// on one thread; default [`DEFAULT_SERIAL_BELOW`]. `Duration::ZERO` always
+    /// hands the robots to rayon's pool, except a batch of one block of lanes (at
+    /// most 8 robots) or a pool of one thread, which could not run on more than one
+    /// thread anyway and always run on the calling thread.
+    ///
+    /// The time is estimated, whatever the model, method and controller, by
+    /// advancing the first robots (a sixteenth of the batch, a multiple of 8, about
+    /// [`PROBE_ROBOT_STEPS`] robot-steps at most) on the calling thread and timing
+    /// them; the rest then stays on this thread or goes to the pool. Batches of
+    /// [`PROBE_UP_TO_ROBOT_STEPS`] robot-steps or more go to the pool untimed.
+    /// Results are the same bits either way: a robot's arithmetic never depends on
+    /// where it runs. Small rollouts called often (a planner's samples every
+    /// control period) are bounded by the pool's wake-ups, not their arithmetic;
+    /// see [`DEFAULT_SERIAL_BELOW`] for the measurements.
+    pub fn with_serial_below(mut self, time: Duration) -> Self {
+        self.serial_below = time;
+        self
+    }
+
+    /// The work below which a rollout runs on the calling thread
+    /// ([`with_serial_below`](Self::with_serial_below)).
+    pub fn serial_below(&self) -> Duration {
+        self.serial_below
     }
 
     /// Whether to check that every state stays finite and within the
@@ -793,6 +844,8 @@ pub(crate) struct Plan<'a> {
     pub control_row: usize,
     /// Steps between two evaluations of a closed loop's controller.
     pub control_period: usize,
+    /// [`Batch::with_serial_below`].
+    pub serial_below: Duration,
 }
 
 impl Plan<'_> {
@@ -926,8 +979,15 @@ fn validate<'a>(
         controls_shared_steps: shared_steps,
         control_row,
         control_period: batch.control_period,
+        serial_below: batch.serial_below,
     })
 }
+
+/// Outputs from this size on (64 MiB) are checked against the memory available
+/// ([`check_output_fits`]). Reading it (`/proc/meminfo`) took 10–20 µs, half of
+/// a small rollout's call from Python; an output smaller than this is no risk
+/// worth that on a machine that runs the rollout at all.
+pub const CHECK_FITS_FROM_BYTES: usize = 64 << 20;
 
 /// Memory the OS reports as available for new allocations, in bytes (Linux:
 /// `MemAvailable` of `/proc/meminfo`); `None` where it cannot be read.
@@ -940,12 +1000,16 @@ pub fn available_memory_bytes() -> Option<u64> {
 
 /// Refuse up front an output of `values` `f64`s that would not fit in the memory the OS
 /// reports available ([`available_memory_bytes`]): better a clear error giving the
-/// size than a process killed half-way through the rollout.
+/// size than a process killed half-way through the rollout. Outputs under
+/// [`CHECK_FITS_FROM_BYTES`] pass unchecked.
 ///
 /// # Errors
 /// [`Error::TooLarge`] naming `output`, with the bytes needed and the bytes available.
 pub fn check_output_fits(values: usize) -> Result<()> {
     let bytes = values as u128 * 8;
+    if bytes < CHECK_FITS_FROM_BYTES as u128 {
+        return Ok(());
+    }
     match available_memory_bytes() {
         Some(available) if bytes > u128::from(available) => Err(Error::TooLarge {
             name: "output",
@@ -956,9 +1020,15 @@ pub fn check_output_fits(values: usize) -> Result<()> {
     }
 }
 
-/// Run `task(first_robot, output_chunk)` over chunks of [`task_robots`] robots in
-/// parallel and return the error of the lowest-numbered chunk, if any (an
-/// interruption wins over other errors, so Ctrl-C always reads as such).
+/// Run `task(first_robot, output_chunk, recorded_controls)` over chunks of
+/// [`task_robots`] robots and return the error of the lowest-numbered robot's chunk,
+/// if any (an interruption wins over other errors, so Ctrl-C always reads as such).
+///
+/// Unless the batch is large, its first robots run first, on the calling thread
+/// and timed ([`probe_robots`]); if the rest would take less than
+/// [`Plan::serial_below`] at that pace it stays on this thread, otherwise its
+/// chunks go to rayon's pool in parallel (see [`Batch::with_serial_below`]). Every
+/// robot runs either way.
 pub(crate) fn for_each_chunk<F>(
     plan: &Plan<'_>,
     nx: usize,
@@ -974,34 +1044,86 @@ where
     if stride == 0 {
         return Ok(());
     }
-    let per_task = task_robots(
-        output.len() / stride,
-        plan.steps,
-        rayon::current_num_threads(),
-    );
+    let robots = output.len() / stride;
+    let threads = rayon::current_num_threads();
+    let ustride = plan.control_stride(nu);
+    let controls = controls.filter(|_| ustride > 0);
+    let run = |first: usize, chunk: &mut [f64], rec: Option<&mut [f64]>| {
+        task(first, chunk, rec).err().map(|e| (first, e))
+    };
+    if threads <= 1 || robots <= 8 {
+        // One thread or one block of lanes: nothing to share out.
+        return run(0, output, controls).map_or(Ok(()), |(_, e)| Err(e));
+    }
+    let large = robots.saturating_mul(plan.steps.max(1)) >= PROBE_UP_TO_ROBOT_STEPS;
+    if large || plan.serial_below.is_zero() {
+        return in_parallel(plan, stride, ustride, 0, output, controls, &run, threads)
+            .map_or(Ok(()), |(_, e)| Err(e));
+    }
+    let probe = probe_robots(robots, plan.steps);
+    let (head, rest) = output.split_at_mut(probe * stride);
+    let (rec_head, rec_rest) = match controls {
+        Some(c) => {
+            let (a, b) = c.split_at_mut(probe * ustride);
+            (Some(a), Some(b))
+        }
+        None => (None, None),
+    };
+    let start = Instant::now();
+    let first = run(0, head, rec_head);
+    let left = start.elapsed().as_secs_f64() * (robots - probe) as f64 / probe as f64;
+    let later = if left < plan.serial_below.as_secs_f64() {
+        run(probe, rest, rec_rest)
+    } else {
+        in_parallel(plan, stride, ustride, probe, rest, rec_rest, &run, threads)
+    };
+    earliest(first, later).map_or(Ok(()), |(_, e)| Err(e))
+}
+
+/// Robots of a batch of `robots` (more than 8) advanced `steps` steps that time it
+/// ([`Batch::with_serial_below`]): a sixteenth of the batch, at most about
+/// [`PROBE_ROBOT_STEPS`] robot-steps, a multiple of 8 and at least 8, fewer than
+/// `robots`. A probe of one block alone overestimated short rollouts' pace by 5×:
+/// a block's set-up (its parameters, a method's constants) is a share of 80
+/// robot-steps that 640 do not see.
+fn probe_robots(robots: usize, steps: usize) -> usize {
+    let by_work = PROBE_ROBOT_STEPS / steps.max(1) / 8 * 8;
+    (robots / 16 / 8 * 8)
+        .min(by_work)
+        .max(8)
+        .min((robots - 1) / 8 * 8)
+}
+
+/// [`for_each_chunk`]'s robots from `first` on, in chunks of [`task_robots`]
+/// robots on rayon's pool; the earliest error as [`earliest`] picks it.
+#[allow(clippy::too_many_arguments)]
+fn in_parallel<F>(
+    plan: &Plan<'_>,
+    stride: usize,
+    ustride: usize,
+    first: usize,
+    output: &mut [f64],
+    controls: Option<&mut [f64]>,
+    run: &F,
+    threads: usize,
+) -> Option<(usize, Error)>
+where
+    F: Fn(usize, &mut [f64], Option<&mut [f64]>) -> Option<(usize, Error)> + Sync,
+{
+    let per_task = task_robots(output.len() / stride, plan.steps, threads);
     let chunks: Vec<&mut [f64]> = output.chunks_mut(per_task * stride).collect();
     let recorded: Vec<Option<&mut [f64]>> = match controls {
-        Some(c) if plan.control_stride(nu) > 0 => c
-            .chunks_mut(per_task * plan.control_stride(nu))
-            .map(Some)
-            .collect(),
-        _ => (0..chunks.len()).map(|_| None).collect(),
+        Some(c) => c.chunks_mut(per_task * ustride).map(Some).collect(),
+        None => (0..chunks.len()).map(|_| None).collect(),
     };
-    let first = chunks
+    chunks
         .into_par_iter()
         .zip(recorded)
         .enumerate()
-        .map(|(i, (chunk, rec))| match task(i * per_task, chunk, rec) {
-            Ok(()) => None,
-            Err(e) => Some((i, e)),
-        })
-        .reduce(|| None, earliest);
-    first.map_or(Ok(()), |(_, e)| Err(e))
+        .map(|(i, (chunk, rec))| run(first + i * per_task, chunk, rec))
+        .reduce(|| None, earliest)
 }
 
-/// The error to report of two chunks' (chunk index, error): an interruption first,
-/// else the lower chunk's (the lower robots'), so the result does not depend on
-/// which thread finished first.
 pub(crate) fn earliest(
     a: Option<(usize, Error)>,
     b: Option<(usize, Error)>,
@@ -1431,6 +1553,26 @@ pub fn simd_level() -> &'static str {
 mod tests {
     use super::*;
     use crate::Rk4;
+
+    #[test]
+    fn probes_are_a_sixteenth_of_the_batch_within_their_bounds() {
+        assert_eq!(probe_robots(9, 10), 8);
+        assert_eq!(probe_robots(16, 10), 8);
+        assert_eq!(probe_robots(1024, 10), 64);
+        assert_eq!(probe_robots(1030, 10), 64);
+        assert_eq!(probe_robots(10_000, 50), 160);
+        assert_eq!(probe_robots(4096, 1000), 8);
+        assert_eq!(probe_robots(100, 0), 8);
+        for robots in 9..300 {
+            for steps in [0, 1, 10, 100, 5000] {
+                let p = probe_robots(robots, steps);
+                assert!(
+                    p >= 8 && p < robots && p.is_multiple_of(8),
+                    "{robots} x {steps}: {p}"
+                );
+            }
+        }
+    }
     use crate::integrate::Controller;
     use crate::lanes::{Gather, SinCos};
 

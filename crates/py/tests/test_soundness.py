@@ -325,6 +325,30 @@ def test_rollouts_are_bit_identical_for_every_thread_count() -> None:
             assert got.tobytes() == reference.tobytes(), (name, k)
 
 
+def test_small_rollouts_on_the_calling_thread_equal_the_pool_bit_for_bit() -> None:
+    """A rollout small enough to stay on the calling thread (timed on its first
+    robots, the rest kept there) computes the bits the pool computes for the same
+    robots in a batch of over 2**20 robot-steps, which goes to the pool untimed."""
+    rng = np.random.default_rng(11)
+    big, t = 70_000, 16
+    x0 = rng.normal(size=(big, 3))
+    u = rng.normal(size=(big, t, 2))
+    motor = diffdrive.DcMotor(
+        resistance=2.0, torque_constant=0.01, speed_constant=0.01, gear_ratio=19.0,
+        rotor_inertia=1e-6, load_inertia=4.605e-4, viscous_friction=1e-5,
+    )
+    runs = {
+        "unicycle": lambda n: diffdrive.rollout(U, x0[:n], u[:n], 0.01),
+        "motor": lambda n: diffdrive.rollout(
+            motor, x0[:n, :1], u[:n, :, :1], 0.001, method="exact", final_only=True
+        ),
+    }
+    for name, run in runs.items():
+        whole = run(big)
+        for n in (9, 64, 300):
+            assert run(n).tobytes() == whole[:n].tobytes(), (name, n)
+
+
 def _os_threads() -> int:
     """Threads of this process, from /proc (Linux)."""
     status = __import__("pathlib").Path("/proc/self/status").read_text()

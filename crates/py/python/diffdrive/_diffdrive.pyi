@@ -2044,7 +2044,9 @@ def rollout(
     rayon's global pool (sized by the environment variable ``RAYON_NUM_THREADS``,
     else one thread per core), an int 1..=1024 a pool of that many threads (kept for
     later calls with the same count, for the four most recent counts); results are
-    bit-identical for every count.
+    bit-identical for every count. A small rollout runs on the calling thread: its
+    first robots are advanced and timed there, and if the rest would take under
+    50 µs it stays there, since waking the pool's workers costs 10–60 µs.
 
     A result of 4 MiB or more lives in memory the library reuses: once it and every
     view of it are gone, its pages are kept (for the two most recent; beyond 384 MiB
