@@ -675,6 +675,8 @@ where
     // Per block of a group: a refused control, each lane's first failure.
     let mut failed: [[Option<Failure>; MAX_LANES]; G] = [[None; MAX_LANES]; G];
     let mut refused: [Option<Error>; G] = std::array::from_fn(|_| None);
+    let mut out_rows: [transpose::Streamed; G] =
+        std::array::from_fn(|_| transpose::Streamed::new(plan.stream));
     for group_start in (0..count).step_by(lanes * G) {
         // Blocks `0 .. blocks` of the group are real; the rest repeat the last real
         // one (computed, never written).
@@ -682,8 +684,9 @@ where
         let block_start: [usize; G] =
             std::array::from_fn(|g| group_start + g.min(blocks - 1) * lanes);
         let live: [usize; G] = std::array::from_fn(|g| lanes.min(count - block_start[g]));
-        let mut out_rows: [transpose::Streamed; G] =
-            std::array::from_fn(|_| transpose::Streamed::new(plan.stream));
+        for writer in &mut out_rows {
+            writer.restart(plan.stream);
+        }
         let robot_list: [[usize; MAX_LANES]; G] =
             std::array::from_fn(|g| block_robots(first + block_start[g], live[g], lanes));
         let mut x: [[R; NX]; G] =

@@ -205,6 +205,17 @@ impl Streamed {
         }
     }
 
+    /// The writer of another block's rows, as [`new`](Self::new) makes it but
+    /// without clearing the carry (read only once a tile has been written). A
+    /// block loop keeps its writers and restarts them for each group: made anew,
+    /// their 1 KiB carries were zeroed and moved for every group of 32 robots,
+    /// a tenth of a 10-step rollout's time.
+    #[inline(always)]
+    pub(super) fn restart(&mut self, on: bool) {
+        self.started = false;
+        self.on = on;
+    }
+
     /// [`lanes_to_rows`] for the block's next tile, whose values start at `rows`
     /// (row `l` at `l · stride`) right after the previous tile's; `last`: the
     /// block's last tile, after which its rows are complete. With `fetch`, its
