@@ -41,6 +41,19 @@ pub(super) const TILE: usize = 32;
 /// ([`transpose::Fetch`]), not where it reads the tile's controls.
 pub(super) const PREFETCH_AHEAD: usize = 64;
 
+/// Controls of fewer bytes than this (8 MiB) are not prefetched: a quarter of
+/// this host's L3, they are in cache or soon there, and the prefetches only
+/// took issue slots and load ports. A one-state exact step (Rust, 2 threads, one
+/// process, prefetching on / off, M robot-steps/s, trajectories and final
+/// states): 1024 robots × 10 steps 401 / 478 and 661 / 853, 4096 × 20 904 / 985
+/// and 1774 / 2162, 1024 × 50 1253 / 1454 and 1537 / 2325, 8192 × 100 1882 /
+/// 2276 and 3879 / 5192, 64 × 1000 1242 / 1680 and 1645 / 1975; 1024 × 1000 (8 MB)
+/// 2229 / 2225 and 3687 / 4357. From 13 MB on prefetching won: 2048 × 1000
+/// 2015 / 1375 and 3857 / 3668, 4096 × 1000 2277 / 1451 and 3866 / 2385,
+/// 10⁵ × 40 1208 / 953 and 2586 / 1667 (16384 × 100, 13 MB: 1730 / 1523 and
+/// 3320 / 4083).
+pub(super) const PREFETCH_FROM_BYTES: usize = 8 << 20;
+
 /// Rollouts of at most this many steps prefetch the controls of the next group of
 /// blocks instead of those further along the rows ([`drive_side_by_side`]): a row
 /// that short has nothing [`PREFETCH_AHEAD`] values on, so every group began with
@@ -652,9 +665,12 @@ where
     let mut held = [[zero; NU]; G];
     let _fence = plan.stream.then_some(transpose::Fence);
     // Prefetching pays beside other blocks; alone it cost compute-bound models
-    // 5–10 % (W1's Euler step, the constrained unicycle).
+    // 5–10 % (W1's Euler step, the constrained unicycle). Under
+    // `PREFETCH_FROM_BYTES` of controls it costs more than it saves.
     // (Blocks side by side are open loops only, see `drive`.)
-    let prefetching = G > 1 && !plan.controls_shared_steps;
+    let prefetching = G > 1
+        && !plan.controls_shared_steps
+        && plan.controls.len() * size_of::<f64>() >= PREFETCH_FROM_BYTES;
     // Rows of at most `SHORT_ROWS_STEPS` steps have too little ahead of a tile to
     // prefetch: the next group's rows are fetched instead, a share per tile.
     let short = prefetching && plan.steps <= SHORT_ROWS_STEPS && !plan.controls_shared_robots;
