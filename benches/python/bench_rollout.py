@@ -208,14 +208,26 @@ def renamed(make: Callable[[int, int], Workload], name: str, **changes: Any):
     return lambda robots, steps: dataclasses.replace(make(robots, steps), name=name, **changes)
 
 
+def note_unless_saturated(name: str, duty: np.ndarray) -> None:
+    """A PWM workload is meant to reach the drivers' limit (100 %) and the negative
+    branch: both hold at N = 4096, T = 1000; at a small --robots/--steps say so on
+    stderr when they do not, and run it anyway."""
+    if not (np.any(duty == 100.0) and np.any(duty < 0.0)):
+        robots, steps = duty.shape[:2]
+        print(
+            f"# note: {name} at N = {robots}, T = {steps} has no saturated or no "
+            "negative duty cycle",
+            file=sys.stderr,
+        )
+
+
 def w2_pwm_inputs(robots: int, steps: int) -> Workload:
     w = w2_inputs(robots, steps)
     n, t = grid(robots, steps)
     u = np.empty((robots, steps, 2))
     u[:, :, 0] = np.clip(70.0 + 50.0 * np.sin(0.004 * t + 0.01 * n), -100.0, 100.0)
     u[:, :, 1] = np.clip(40.0 + 80.0 * np.cos(0.005 * t + 0.01 * n), -100.0, 100.0)
-    # The workload is meant to reach the drivers' limit (and the negative branch).
-    assert np.any(u == 100.0) and np.any(u < 0.0)
+    note_unless_saturated("W2-pwm", u)
     return dataclasses.replace(w, name="W2-pwm", controls=u)
 
 
@@ -252,7 +264,7 @@ def pwm_motor_inputs(name: str, method: str = "rk4") -> Callable[[int, int], Wor
     def make(robots: int, steps: int) -> Workload:
         n, t = grid(robots, steps)
         u = np.clip(120.0 * np.sin(0.003 * t + 0.02 * n), -100.0, 100.0)[:, :, None]
-        assert np.any(u == 100.0) and np.any(u < 0.0)
+        note_unless_saturated(name, u)
         return Workload(name, 1, 0.001, 0.001 * n, u, robots, steps, method)
 
     return make
