@@ -236,9 +236,14 @@ pub const TASK_ROBOT_STEPS: usize = 32 * 1024;
 pub const DEFAULT_SERIAL_BELOW: Duration = Duration::from_micros(50);
 
 /// Robot-steps from which a rollout goes to the pool without being timed first
-/// ([`Batch::with_serial_below`]): at the fastest pace seen of any model (a
-/// one-state exact step, about 4·10⁹ robot-steps/s on one thread), over 250 µs.
-pub const PROBE_UP_TO_ROBOT_STEPS: usize = 1 << 20;
+/// ([`Batch::with_serial_below`]). Timing the first robots delays the hand-over
+/// by their time, long enough for the pool's workers to fall asleep: 4096 robots
+/// × 20 steps (82 Ki robot-steps), criterion, back-to-back calls, timed first
+/// then pooled / pooled at once, µs: one-state exact step 98 / 82, RK4 unicycle
+/// 469 / 434. The cheapest step seen (one state, exact) is about 1.2·10⁹
+/// robot-steps/s on one thread at such short horizons, so a batch this size
+/// takes it over 50 µs.
+pub const PROBE_UP_TO_ROBOT_STEPS: usize = 1 << 16;
 
 /// At most about this many robot-steps are advanced on the calling thread to time
 /// a rollout ([`Batch::with_serial_below`]).
