@@ -242,7 +242,8 @@ pub const DEFAULT_SERIAL_BELOW: Duration = Duration::from_micros(50);
 /// then pooled / pooled at once, µs: one-state exact step 98 / 82, RK4 unicycle
 /// 469 / 434. The cheapest step seen (one state, exact) is about 1.2·10⁹
 /// robot-steps/s on one thread at such short horizons, so a batch this size
-/// takes it over 50 µs.
+/// takes it over 50 µs. (With 300 µs between calls the calling thread won at
+/// 4096 × 20, see [`DEFAULT_SERIAL_BELOW`]: the line trades the two cases.)
 pub const PROBE_UP_TO_ROBOT_STEPS: usize = 1 << 16;
 
 /// At most about this many robot-steps are advanced on the calling thread to time
@@ -1129,6 +1130,9 @@ where
         .reduce(|| None, earliest)
 }
 
+/// The error to report of two chunks' (first robot, error): an interruption first,
+/// else the lower robots' chunk's, so the result does not depend on which thread
+/// finished first.
 pub(crate) fn earliest(
     a: Option<(usize, Error)>,
     b: Option<(usize, Error)>,
@@ -1558,6 +1562,8 @@ pub fn simd_level() -> &'static str {
 mod tests {
     use super::*;
     use crate::Rk4;
+    use crate::integrate::Controller;
+    use crate::lanes::{Gather, SinCos};
 
     #[test]
     fn probes_are_a_sixteenth_of_the_batch_within_their_bounds() {
@@ -1578,8 +1584,6 @@ mod tests {
             }
         }
     }
-    use crate::integrate::Controller;
-    use crate::lanes::{Gather, SinCos};
 
     /// A test model of the engine's own (the engine imports no library model): a
     /// unicycle whose speed follows its command with a per-robot lag, so it has a

@@ -914,18 +914,20 @@ where
         // (A group without trouble skips the scan: a few per cent of a 40-step
         // rollout's time went to it and to clearing both arrays, now cleared
         // once per chunk, since a troubled group always returns.)
-        for g in (0..blocks).filter(|_| troubled) {
-            if let Some(e) = refused[g].take() {
-                return Err(e);
-            }
-            if let Some((l, f)) = (0..live[g]).find_map(|l| failed[g][l].map(|f| (l, f))) {
-                return Err(Error::NonFiniteState {
-                    robot: robot_list[g][l],
-                    step: f.step,
-                    component: f.component,
-                    value: f.value,
-                    cause: String::new(),
-                });
+        if troubled {
+            for g in 0..blocks {
+                if let Some(e) = refused[g].take() {
+                    return Err(e);
+                }
+                if let Some((l, f)) = (0..live[g]).find_map(|l| failed[g][l].map(|f| (l, f))) {
+                    return Err(Error::NonFiniteState {
+                        robot: robot_list[g][l],
+                        step: f.step,
+                        component: f.component,
+                        value: f.value,
+                        cause: String::new(),
+                    });
+                }
             }
         }
         if !plan.trajectory {

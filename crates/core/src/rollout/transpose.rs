@@ -664,13 +664,15 @@ mod avx2 {
         debug_assert_eq!(R::LANES, 8);
         let (blocks, _) = tile.as_chunks::<4>();
         for (b, block) in blocks.iter().enumerate() {
+            // Each entry's 8 lanes, stored once for both halves.
+            let mut all = [[0.0; 8]; 4];
+            for (lanes, entry) in all.iter_mut().zip(block) {
+                entry.store_lanes(lanes);
+            }
             for half in 0..2 {
                 let m: [__m256d; 4] = std::array::from_fn(|i| {
-                    let mut all = [0.0; 8];
-                    block[i].store_lanes(&mut all);
-                    let lanes = &all[4 * half..];
                     // SAFETY: 4 values of a local array.
-                    unsafe { _mm256_loadu_pd(lanes.as_ptr()) }
+                    unsafe { _mm256_loadu_pd(all[i][4 * half..].as_ptr()) }
                 });
                 for (j, col) in transpose(m).into_iter().enumerate() {
                     let row = 4 * half + j;
