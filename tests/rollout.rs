@@ -325,6 +325,47 @@ fn per_robot_models_equal_single_robot_rollouts() {
     assert!(d <= 1e-12, "per-robot models: max |lanes - scalar| = {d:e}");
 }
 
+/// A shared model's parameters are gathered once per chunk of robots, per-robot
+/// models' once per block: the two give the same bits when every robot's model is
+/// the same, exact step (whose constants hold an `exp`) and RK4, on the calling
+/// thread and on the pool, with remainder blocks.
+#[test]
+fn a_shared_model_and_its_copies_per_robot_give_the_same_bits() {
+    use diffdrive::motor::{DcMotor, DcMotorParams};
+    let motor = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
+    let drive = w2_model();
+    for (n, t) in [(9, 10), (37, 75), (1024, 10), (3000, 40)] {
+        let u_motor: Vec<f64> = (0..n * t).map(|i| (0.37 * i as f64).sin() * 6.0).collect();
+        let x_motor: Vec<f64> = (0..n).map(|i| 0.01 * i as f64).collect();
+        let (x2, u2) = w2(n, t);
+        for serial in [Duration::ZERO, Duration::MAX] {
+            for mode in MODES {
+                let b = Batch::new(n, t, 0.001, mode)
+                    .unwrap()
+                    .with_serial_below(serial);
+                let run = |models: &[DcMotor]| {
+                    let mut out = b.zeroed_output(1).unwrap();
+                    let (i, c) = (
+                        InitialStates::new(&x_motor, n),
+                        Controls::new(&u_motor, n, t),
+                    );
+                    rollout(Exact, models, i, c, &b, &mut out).unwrap();
+                    out.into_vec()
+                };
+                let shared = run(&[motor]);
+                assert!(shared.iter().any(|&v| v != 0.0));
+                assert_eq!(shared, run(&vec![motor; n]), "motor {n} x {t} {mode:?}");
+                let (i, c) = (InitialStates::new(&x2, n), Controls::new(&u2, n, t));
+                assert_eq!(
+                    open(true, &[drive], i, c, &b),
+                    open(true, &vec![drive; n], i, c, &b),
+                    "coupled drive {n} x {t} {mode:?}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     // Tasks (`task_robots`) of 64, 56 and 40 robots for 1, 2 and 3 threads at 101

@@ -104,7 +104,10 @@ pub trait Dynamics<const NX: usize, const NU: usize>: Send + Sync + Sized {
     /// for a duty cycle); empty (the default) when not given.
     const INPUT_UNITS: &'static [&'static str] = &[];
 
-    /// The parameters of each lane's model (`models.model(l)`), gathered into lanes.
+    /// The parameters of each lane's model (`models.model(l)`), gathered into lanes:
+    /// a pure function of those models (a [`Gather`] does not tell which robots the
+    /// lanes hold). With one model shared by a batch, rollouts call it once per
+    /// chunk of robots and give every block the result.
     fn params<'a, R: Real>(models: &Gather<'a, Self>) -> Self::Params<'a, R>;
 
     /// The time derivative `ẋ = f(x, u)` (state units per second) of every lane.

@@ -629,17 +629,21 @@ impl<const L: usize> Real for Lanes<L> {
 /// The most lanes a [`Gather`] (and so a rollout block) holds.
 pub const MAX_LANES: usize = 16;
 
-/// Which robot (and which model) each lane of a block holds: what a model's
+/// Which model each lane of a block holds: what a model's
 /// [`Dynamics::params`](crate::Dynamics::params) reads its per-lane parameters from.
 ///
-/// Lane `l` holds robot [`robot(l)`](Self::robot) with model
-/// [`model(l)`](Self::model). A model built from other models gathers their
+/// Lane `l` holds model [`model(l)`](Self::model), and nothing else: a `Gather`
+/// does not say which robots the lanes are, so a model's parameters are a function
+/// of its models alone. With one model [`shared`](Self::shared) by a batch, every
+/// block's parameters are the same, and rollouts gather them once per chunk of
+/// robots. Quantities that differ from robot to robot belong in per-robot models
+/// (one per robot), or in a [`Controller`](crate::Controller)'s parameters, which
+/// are given the robots' indices. A model built from other models gathers their
 /// parameters through [`map`](Self::map) (e.g. a PWM drive reads its inner coupled
 /// drive's parameters with `CoupledDrive::params(&g.map(|m| m.drive()))`).
 #[derive(Debug)]
 pub struct Gather<'a, M> {
     models: [Option<&'a M>; MAX_LANES],
-    robots: [usize; MAX_LANES],
     lanes: usize,
     shared: bool,
 }
@@ -665,13 +669,11 @@ impl<'a, M> Gather<'a, M> {
         let shared = models.len() == 1;
         let mut g = Self {
             models: [None; MAX_LANES],
-            robots: [0; MAX_LANES],
             lanes: robots.len(),
             shared,
         };
         for (l, &n) in robots.iter().enumerate() {
             g.models[l] = Some(if shared { &models[0] } else { &models[n] });
-            g.robots[l] = n;
         }
         g
     }
@@ -683,7 +685,6 @@ impl<'a, M> Gather<'a, M> {
     pub fn map<N>(&self, part: impl Fn(&'a M) -> &'a N) -> Gather<'a, N> {
         Gather {
             models: self.models.map(|m| m.map(&part)),
-            robots: self.robots,
             lanes: self.lanes,
             shared: self.shared,
         }
@@ -692,11 +693,6 @@ impl<'a, M> Gather<'a, M> {
     #[inline(always)]
     pub fn lanes(&self) -> usize {
         self.lanes
-    }
-    /// The robot in lane `l`.
-    #[inline(always)]
-    pub fn robot(&self, l: usize) -> usize {
-        self.robots[..self.lanes][l]
     }
     /// The model of lane `l`.
     ///
@@ -724,18 +720,6 @@ impl<'a, M> Gather<'a, M> {
             return R::splat(f(self.model(0)));
         }
         R::from_fn(|l| f(self.model(l)))
-    }
-    /// A per-robot quantity `f(robot index)` of each lane (e.g. a reference phase).
-    ///
-    /// # Panics
-    /// If `R::LANES` differs from [`lanes`](Self::lanes).
-    #[inline(always)]
-    pub fn by_robot<R: Real>(&self, f: impl Fn(usize) -> f64) -> R {
-        assert_eq!(R::LANES, self.lanes, "lane count mismatch");
-        if R::LANES == 1 {
-            return R::splat(f(self.robot(0)));
-        }
-        R::from_fn(|l| f(self.robot(l)))
     }
 }
 
@@ -1546,13 +1530,11 @@ mod tests {
         let robots = [3, 1, 0, 2];
         let s: Lanes<4> = Gather::new(&shared, &robots).get(|m| *m);
         let p: Lanes<4> = Gather::new(&per_robot, &robots).get(|m| *m);
-        let n: Lanes<4> = Gather::new(&per_robot, &robots).by_robot(|n| n as f64);
         let pairs = [(1.0, 10.0), (2.0, 20.0)];
         let second: Lanes<2> = Gather::new(&pairs, &[1, 0]).map(|p| &p.1).get(|v| *v);
         assert_eq!(second.0, [20.0, 10.0]);
         assert_eq!(s.0, [2.5; 4]);
         assert_eq!(p.0, [4.0, 2.0, 1.0, 3.0]);
-        assert_eq!(n.0, [3.0, 1.0, 0.0, 2.0]);
     }
 
     /// Every operation of a register lane type (`avx512::Zmm`, `avx2::Ymm`), made from

@@ -693,6 +693,15 @@ where
     let mut refused: [Option<Error>; G] = std::array::from_fn(|_| None);
     let mut out_rows: [transpose::Streamed; G] =
         std::array::from_fn(|_| transpose::Streamed::new(plan.stream));
+    // One model shared by every robot: its parameters, a function of the model
+    // alone (see `Gather`), and the method's constants are the same for every
+    // block, so they are gathered once here rather than per group (for a cheap
+    // step over 10–20 steps, e.g. the exact motor's `exp` per block, that set-up
+    // was a tenth to a quarter of the call).
+    let once: Option<(M::Params<'_, R>, S::Coefficients<R>)> = (job.models.len() == 1).then(|| {
+        let p = M::params::<R>(&Gather::new(job.models, &[first; MAX_LANES][..lanes]));
+        (p, S::coefficients(&p, plan.dt))
+    });
     for group_start in (0..count).step_by(lanes * G) {
         // Blocks `0 .. blocks` of the group are real; the rest repeat the last real
         // one (computed, never written).
@@ -717,14 +726,19 @@ where
                 }
             }
         }
-        // Each block's parameters, from lanes gathered for the purpose: kept in an
-        // array, the gathers (144 bytes each) were copied around for a sixth of
+        // Each block's parameters (per-robot models), from lanes gathered for the
+        // purpose: kept in an array, the gathers were copied around for a sixth of
         // a 40-step rollout's time; the rest of the loop needs only the robots.
-        let params: [M::Params<'_, R>; G] = std::array::from_fn(|g| {
-            M::params::<R>(&Gather::new(job.models, &robot_list[g][..lanes]))
-        });
-        let coefficients: [S::Coefficients<R>; G] =
-            std::array::from_fn(|g| S::coefficients(&params[g], plan.dt));
+        let params: [M::Params<'_, R>; G] = match once {
+            Some((p, _)) => [p; G],
+            None => std::array::from_fn(|g| {
+                M::params::<R>(&Gather::new(job.models, &robot_list[g][..lanes]))
+            }),
+        };
+        let coefficients: [S::Coefficients<R>; G] = match once {
+            Some((_, c)) => [c; G],
+            None => std::array::from_fn(|g| S::coefficients(&params[g], plan.dt)),
+        };
         let control: [Option<C::Params<'_, R>>; G] = std::array::from_fn(|g| match &job.inputs {
             Inputs::Closed(c) => Some(c.params::<R>(&robot_list[g][..lanes])),
             Inputs::Open => None,
