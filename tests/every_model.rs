@@ -102,6 +102,31 @@ where
         rollout(method, models, i, c, &batch, &mut lanes).unwrap_or_else(|e| panic!("{name}: {e}"));
         rollout_scalar(method, models, i, c, &batch, &mut scalar).unwrap();
         digest(name, mode, &lanes);
+        // A robot alone (a block of one lane) gives the bits of its lane in the batch.
+        for r in [0, N - 1] {
+            let one = Batch::new(1, T, dt, mode).unwrap();
+            let model = if models.len() == 1 {
+                models
+            } else {
+                &models[r..=r]
+            };
+            let x0_row = if x0.len() == NX {
+                x0
+            } else {
+                &x0[r * NX..(r + 1) * NX]
+            };
+            let (i1, c1) = (
+                InitialStates::new(x0_row, 1),
+                Controls::new(&u[r * T * NU..(r + 1) * T * NU], 1, T),
+            );
+            let mut alone = one.zeroed_output(NX).unwrap();
+            rollout(method, model, i1, c1, &one, &mut alone).unwrap();
+            let row = alone.len();
+            assert!(
+                alone[..] == lanes[r * row..(r + 1) * row],
+                "{name} ({mode:?}): robot {r} alone differs from its lane in the batch"
+            );
+        }
         assert!(scalar.iter().all(|v| v.is_finite()), "{name}: not finite");
         let d = max_rel_diff(&lanes, &scalar);
         assert!(
@@ -136,6 +161,15 @@ where
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         rollout_closed_loop_scalar(method, models, controller, i, &batch, &mut scalar).unwrap();
         digest(name, mode, &lanes);
+        // Robot 0 alone (a block of one lane) gives the bits of its lane in the batch.
+        let one = Batch::new(1, T, dt, mode).unwrap();
+        let mut alone = one.zeroed_output(NX).unwrap();
+        let i1 = InitialStates::new(&x0[..NX], 1);
+        rollout_closed_loop(method, &models[..1], controller, i1, &one, &mut alone).unwrap();
+        assert!(
+            alone[..] == lanes[..alone.len()],
+            "{name} ({mode:?}): robot 0 alone differs from its lane in the batch"
+        );
         let d = max_rel_diff(&lanes, &scalar);
         assert!(
             d <= 1e-12,

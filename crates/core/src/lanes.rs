@@ -14,8 +14,8 @@
 //!
 //! - **Bit-identical across instruction sets.** Lane arithmetic uses only `+ − × ÷`,
 //!   `sqrt`, comparisons and bit operations, never a fused multiply-add, so AVX-512,
-//!   AVX2 and SSE2 builds of a rollout give the same bits, and so do lane widths 8
-//!   and 16.
+//!   AVX2 and SSE2 builds of a rollout give the same bits, and so do lane widths 1,
+//!   8 and 16 (a rollout runs a robot alone in its chunk in a block of one lane).
 //! - **Transcendentals with a stated accuracy.** [`Real::sin_cos`],
 //!   [`Real::exp`] and [`Real::exp_m1`] on lanes are fdlibm's algorithms in vector
 //!   form (≤ 2 ulp against glibc over the whole range, tested); functions without a

@@ -40,7 +40,10 @@
 //!   (more for short rollouts, fewer for a small batch so that every thread has
 //!   work: [`task_robots`]).
 //!   Each robot's arithmetic depends only on its own inputs, never on the chunking
-//!   or the thread count, so results are bit-identical whatever the pool.
+//!   or the thread count, so results are bit-identical whatever the pool. A chunk
+//!   steps its robots in blocks of 8 lanes; a chunk of one robot (a batch of one,
+//!   or a batch's last robot alone in its chunk) in a block of one lane, whose
+//!   operations on that robot are the same, so its bits are too.
 //! - Nothing is allocated inside the time loop; peak memory is the output plus a
 //!   small constant per thread. The output is written by the threads that compute
 //!   it, so fresh memory (e.g. from [`Batch::zeroed_output`], on huge pages where
@@ -1686,8 +1689,12 @@ mod tests {
             let o16 = go::<Lanes<16>, NoController>(&models, Inputs::Open, &open, level, len);
             let c8 = go::<Lanes<8>, _>(&models, Inputs::Closed(&Steer), &closed, level, len);
             let c16 = go::<Lanes<16>, _>(&models, Inputs::Closed(&Steer), &closed, level, len);
+            let o1 = go::<Lanes<1>, NoController>(&models, Inputs::Open, &open, level, len);
+            let c1 = go::<Lanes<1>, _>(&models, Inputs::Closed(&Steer), &closed, level, len);
             assert!(o8 == o16, "{level:?}: 16 lanes differ from 8 (open loop)");
             assert!(c8 == c16, "{level:?}: 16 lanes differ from 8 (closed loop)");
+            assert!(o8 == o1, "{level:?}: 1 lane differs from 8 (open loop)");
+            assert!(c8 == c1, "{level:?}: 1 lane differs from 8 (closed loop)");
             assert!(o8.iter().all(|v| v.is_finite()) && o8 != c8);
             results.push((level, o8, c8));
         }

@@ -612,6 +612,18 @@ where
     C: Controller<NX, NU>,
     R: Real,
 {
+    if R::LANES > 1 && chunk.len() == job.plan.out_stride(NX) {
+        // One robot (a batch of one, or a batch's last alone in its chunk): a block
+        // of one lane does the same operations on the same values as a lane of
+        // eight, so it gives the same bits, without computing and moving seven
+        // copies of the robot. One robot, Rust, one process, one lane against
+        // eight (M robot-steps/s, trajectory): 10⁵ steps of the exact motor 135 →
+        // 360, of the master-slave exact step 117 → 224, of W1 (RK4 unicycle) 31 →
+        // 69, of the coupled drive 20 → 27; 10 steps of W1 17 → 37. Compiled at
+        // the baseline level only (once, not per instruction set), the
+        // master-slave step's loop came out at half the speed.
+        return drive_side_by_side::<M, S, C, Lanes<1>, NX, NU, 1>(job, first, chunk, rec, level);
+    }
     if SIDE && matches!(job.inputs, Inputs::Open) {
         // A chunk of fewer blocks than a group steps fewer side by side rather than
         // repeats of its last block, whose reads and steps bought nothing (a
