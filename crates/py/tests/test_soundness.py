@@ -328,7 +328,8 @@ def test_rollouts_are_bit_identical_for_every_thread_count() -> None:
 def test_small_rollouts_on_the_calling_thread_equal_the_pool_bit_for_bit() -> None:
     """A rollout small enough to stay on the calling thread (timed on its first
     robots, the rest kept there) computes the bits the pool computes for the same
-    robots in a batch of over 2**16 robot-steps, which goes to the pool untimed."""
+    robots in a batch of over 2**16 robot-steps, which goes to the pool untimed;
+    one robot alone (a block of one lane) computes its lane's bits too."""
     rng = np.random.default_rng(11)
     big, t = 70_000, 16
     x0 = rng.normal(size=(big, 3))
@@ -345,7 +346,7 @@ def test_small_rollouts_on_the_calling_thread_equal_the_pool_bit_for_bit() -> No
     }
     for name, run in runs.items():
         whole = run(big)
-        for n in (9, 64, 300):
+        for n in (1, 9, 64, 300):
             assert run(n).tobytes() == whole[:n].tobytes(), (name, n)
 
 
