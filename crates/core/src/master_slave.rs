@@ -320,30 +320,37 @@ impl Dynamics<2, 1> for MasterSlaveDrive {
 }
 
 impl ExactStep<2, 1> for MasterSlaveDrive {
-    /// `1 − a = −expm1(−k2 dt)` of each lane.
-    type Coefficients<R: Real> = R;
+    /// `(k1/k2, (1 − a)/k2, a)` of each lane ((rad/s)/V, s, 1), with
+    /// `1 − a = −expm1(−k2 dt)`: the step's divisions, done once per block rather
+    /// than in every step.
+    type Coefficients<R: Real> = (R, R, R);
 
     #[inline(always)]
-    fn exact_coefficients<R: Real>(p: &MasterSlaveParams<R>, dt: f64) -> R {
-        -(p.decay_rate * -dt).exp_m1()
+    fn exact_coefficients<R: Real>(p: &MasterSlaveParams<R>, dt: f64) -> (R, R, R) {
+        let k2 = p.decay_rate;
+        let one_minus_a = -(k2 * -dt).exp_m1();
+        (
+            p.input_gain / k2,
+            one_minus_a / k2,
+            R::splat(1.0) - one_minus_a,
+        )
     }
     /// Zero-order-hold solution: with `a = exp(−k2 dt)`, `ω∞ = (k1/k2) e_r`,
     /// `ω_r ← ω∞ + (ω_r − ω∞) a` and `s ← s + (r(1+α)/2)(ω∞ dt + (ω_r − ω∞)(1 − a)/k2)`.
     #[inline(always)]
     fn exact<R: Real>(
         p: &MasterSlaveParams<R>,
-        one_minus_a: &R,
+        &(steady_gain, transient_gain, a): &(R, R, R),
         x: &[R; 2],
         u: &[R; 1],
         _: &SinCos<R>,
         dt: f64,
     ) -> [R; 2] {
-        let k2 = p.decay_rate;
-        let steady = p.input_gain / k2 * u[0];
+        let steady = steady_gain * u[0];
         let transient = x[1] - steady;
         [
-            x[0] + p.arc_gain * (steady * dt + transient * *one_minus_a / k2),
-            steady + transient * (R::splat(1.0) - *one_minus_a),
+            x[0] + p.arc_gain * (steady * dt + transient * transient_gain),
+            steady + transient * a,
         ]
     }
 }
