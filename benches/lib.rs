@@ -22,7 +22,8 @@
 //!
 //! The `small` groups time rollouts of 64 to 4096 robots over 10 or 20 steps, where
 //! handing the work to the pool costs more than its arithmetic, with the default
-//! (small rollouts on the calling thread) and with every batch on the pool.
+//! (small rollouts on the calling thread) and with every batch on the pool; the
+//! `one-robot` groups a single robot (a block of one lane) beside the scalar path.
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -571,5 +572,58 @@ fn small(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, rollouts, policies, small);
+/// One robot over 1000 steps (a block of one lane), side by side with the scalar
+/// path (`f64`, the standard library's functions): the exact motor and W1.
+fn one_robot(c: &mut Criterion) {
+    let m = motor();
+    let steps = 1000;
+    let volts: Vec<f64> = (0..steps)
+        .map(|k| 6.0 + 3.0 * (0.005 * k as f64).sin())
+        .collect();
+    let u1: Vec<f64> = (0..steps * 2)
+        .map(|i| 0.5 + 0.1 * (0.01 * i as f64).sin())
+        .collect();
+    let batch = Batch::new(1, steps, 1e-3, Output::Trajectory).expect("batch");
+    for (name, nx) in [("motor-exact", 1), ("W1", 3)] {
+        let mut group = c.benchmark_group(format!("one-robot/{name}/1x{steps}/A"));
+        group
+            .sample_size(20)
+            .warm_up_time(Duration::from_millis(200))
+            .measurement_time(Duration::from_secs(1))
+            .throughput(Throughput::Elements(steps as u64));
+        let mut out = batch.zeroed_output(nx).expect("size");
+        for path in ["lanes", "scalar"] {
+            group.bench_function(path, |b| {
+                b.iter(|| {
+                    let lanes = path == "lanes";
+                    let r = if nx == 1 {
+                        let (i, c) = (
+                            InitialStates::new(&[0.0], 1),
+                            Controls::new(&volts, 1, steps),
+                        );
+                        if lanes {
+                            rollout(Exact, &[m], i, c, &batch, &mut out)
+                        } else {
+                            rollout_scalar(Exact, &[m], i, c, &batch, &mut out)
+                        }
+                    } else {
+                        let (i, c) = (
+                            InitialStates::new(&[0.0; 3], 1),
+                            Controls::new(&u1, 1, steps),
+                        );
+                        if lanes {
+                            rollout(Rk4, &[Unicycle], i, c, &batch, &mut out)
+                        } else {
+                            rollout_scalar(Rk4, &[Unicycle], i, c, &batch, &mut out)
+                        }
+                    };
+                    r.expect("rollout")
+                })
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, rollouts, policies, small, one_robot);
 criterion_main!(benches);
