@@ -520,6 +520,22 @@ fn policies(c: &mut Criterion) {
 /// (`Duration::ZERO`). Mode A into a reused buffer; back-to-back calls, so the pool's
 /// workers are still awake (a planner's own work between calls lets them sleep and
 /// costs the pool more).
+/// A group of calls of microseconds: 20 samples of about a second, throughput in
+/// `robot_steps` per call.
+fn quick_group(
+    c: &mut Criterion,
+    name: String,
+    robot_steps: usize,
+) -> criterion::BenchmarkGroup<'_, criterion::measurement::WallTime> {
+    let mut group = c.benchmark_group(name);
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(200))
+        .measurement_time(Duration::from_secs(1))
+        .throughput(Throughput::Elements(robot_steps as u64));
+    group
+}
+
 fn small(c: &mut Criterion) {
     let m = motor();
     for (robots, steps) in [(64, 10), (1024, 10), (4096, 20)] {
@@ -532,12 +548,11 @@ fn small(c: &mut Criterion) {
             .map(|i| 0.5 + 0.1 * (0.01 * i as f64).sin())
             .collect();
         for (name, nx) in [("motor-exact", 1), ("W1", 3)] {
-            let mut group = c.benchmark_group(format!("small/{name}/{robots}x{steps}/A"));
-            group
-                .sample_size(20)
-                .warm_up_time(Duration::from_millis(200))
-                .measurement_time(Duration::from_secs(1))
-                .throughput(Throughput::Elements((robots * steps) as u64));
+            let mut group = quick_group(
+                c,
+                format!("small/{name}/{robots}x{steps}/A"),
+                robots * steps,
+            );
             for (path, serial) in [
                 ("default", diffdrive::rollout::DEFAULT_SERIAL_BELOW),
                 ("pool", Duration::ZERO),
@@ -585,12 +600,7 @@ fn one_robot(c: &mut Criterion) {
         .collect();
     let batch = Batch::new(1, steps, 1e-3, Output::Trajectory).expect("batch");
     for (name, nx) in [("motor-exact", 1), ("W1", 3)] {
-        let mut group = c.benchmark_group(format!("one-robot/{name}/1x{steps}/A"));
-        group
-            .sample_size(20)
-            .warm_up_time(Duration::from_millis(200))
-            .measurement_time(Duration::from_secs(1))
-            .throughput(Throughput::Elements(steps as u64));
+        let mut group = quick_group(c, format!("one-robot/{name}/1x{steps}/A"), steps);
         let mut out = batch.zeroed_output(nx).expect("size");
         for path in ["lanes", "scalar"] {
             group.bench_function(path, |b| {
