@@ -514,12 +514,6 @@ fn policies(c: &mut Criterion) {
     group.finish();
 }
 
-/// Small rollouts, as a planner's samples every control period: the default (timed
-/// on the first robots, kept on the calling thread when the rest would take under
-/// 50 µs, `Batch::with_serial_below`) side by side with the pool for every batch
-/// (`Duration::ZERO`). Mode A into a reused buffer; back-to-back calls, so the pool's
-/// workers are still awake (a planner's own work between calls lets them sleep and
-/// costs the pool more).
 /// A group of calls of microseconds: 20 samples of about a second, throughput in
 /// `robot_steps` per call.
 fn quick_group(
@@ -536,6 +530,12 @@ fn quick_group(
     group
 }
 
+/// Small rollouts, as a planner's samples every control period: the default (timed
+/// on the first robots, kept on the calling thread when the rest would take under
+/// 50 µs, `Batch::with_serial_below`) side by side with the pool for every batch
+/// (`Duration::ZERO`). Mode A into a reused buffer; back-to-back calls, so the pool's
+/// workers are still awake (a planner's own work between calls lets them sleep and
+/// costs the pool more).
 fn small(c: &mut Criterion) {
     let m = motor();
     for (robots, steps) in [(64, 10), (1024, 10), (4096, 20)] {
