@@ -1073,3 +1073,144 @@ fn a_closed_loop_law_reads_the_resynced_heading() {
     check(Rk4);
     check(Euler);
 }
+
+/// Trajectories large enough to be written by streaming stores (1 MiB and more;
+/// on AVX-512, whole lines from registers, with the controls prefetched between
+/// the stores from 8 MiB of them): the scalar path's results, and each robot the
+/// bits of a batch too small to stream, for one- and two-state models (stepped
+/// four and two blocks side by side), shared and per-robot parameters, a batch
+/// that is not whole groups of blocks and a horizon that is not whole tiles, with
+/// controls below and above 8 MiB; and the scalar path's errors: a divergence and
+/// a refused control past a lower robot's in time, and an interruption.
+#[test]
+fn streamed_trajectories_give_the_scalar_paths_bits_and_errors() {
+    use diffdrive::master_slave::{MasterSlave, MasterSlaveDrive};
+    use diffdrive::motor::{DcMotor, DcMotorParams};
+    use diffdrive::pwm::PwmMotor;
+    let motor = DcMotor::new(DcMotorParams::illustrative_soccer()).unwrap();
+    let motors: Vec<DcMotor> = (0..300)
+        .map(|r| {
+            let mut p = DcMotorParams::illustrative_soccer();
+            p.resistance *= 1.0 + 0.001 * r as f64;
+            DcMotor::new(p).unwrap()
+        })
+        .collect();
+    let ms = MasterSlaveDrive::new(
+        MasterSlave::new(
+            0.4,
+            diffdrive::kinematics::WheelGeometry::new(0.03, 0.06).unwrap(),
+        )
+        .unwrap(),
+        430.0,
+        30.0,
+    )
+    .unwrap();
+    let volts = |n: usize, t: usize| -> Vec<f64> {
+        (0..n * t)
+            .map(|i| 6.0 * (0.01 * (i % t) as f64 + 0.001 * (i / t) as f64).sin())
+            .collect()
+    };
+    /// The scalar path's result to 1e-12 (or its error), and each robot's row the
+    /// bits of its row in a batch of 8 robots too small to stream (the general
+    /// loop; a lane's bits do not depend on its neighbours).
+    fn same<M: diffdrive::Dynamics<NX, 1>, const NX: usize>(
+        models: &[M],
+        (n, t): (usize, usize),
+        u: &[f64],
+    ) -> Result<(), Error>
+    where
+        Exact: diffdrive::FixedStep<M, NX, 1>,
+    {
+        let b = Batch::new(n, t, 1e-3, Output::Trajectory).unwrap();
+        let x0: Vec<f64> = (0..n * NX).map(|i| 0.1 + 1e-3 * i as f64).collect();
+        let (i, c) = (InitialStates::new(&x0, n), Controls::new(u, n, t));
+        let mut lanes = b.zeroed_output(NX).unwrap();
+        let mut scalar = b.zeroed_output(NX).unwrap();
+        let r = rollout(Exact, models, i, c, &b, &mut lanes);
+        assert_eq!(r, rollout_scalar(Exact, models, i, c, &b, &mut scalar));
+        r?;
+        for (a, s) in lanes.iter().zip(scalar.iter()) {
+            assert!((a - s).abs() <= 1e-12 * s.abs().max(1.0), "{a} against {s}");
+        }
+        let row = (t + 1) * NX;
+        for w in [0, 40, 288, n - 8] {
+            let b8 = Batch::new(8, t, 1e-3, Output::Trajectory).unwrap();
+            let m8 = if models.len() == 1 {
+                models
+            } else {
+                &models[w..w + 8]
+            };
+            let mut out8 = b8.zeroed_output(NX).unwrap();
+            rollout(
+                Exact,
+                m8,
+                InitialStates::new(&x0[w * NX..(w + 8) * NX], 8),
+                Controls::new(&u[w * t..(w + 8) * t], 8, t),
+                &b8,
+                &mut out8,
+            )
+            .unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert!(
+                bits(&out8) == bits(&lanes[w * row..(w + 8) * row]),
+                "{n} × {t}, nx = {NX}, robots {w}.."
+            );
+        }
+        Ok(())
+    }
+    // 300 robots (9 groups of 32 and 12 more; 18 of 16 and 12), 500 steps (15
+    // tiles of 32 and 20): 1.2 MB of states per state component, streamed.
+    let (n, t) = (300, 500);
+    let u = volts(n, t);
+    same::<_, 1>(&[motor], (n, t), &u).unwrap();
+    same::<_, 1>(&motors, (n, t), &u).unwrap();
+    same::<_, 2>(&[ms], (n, t), &u).unwrap();
+    // Prefetched controls (8.8 MB).
+    let (n2, t2) = (1100, 1000);
+    same::<_, 1>(&[motor], (n2, t2), &volts(n2, t2)).unwrap();
+    // A divergence at a step after another one's, of a robot later in the batch:
+    // the lowest robot's first bad step, as on the scalar path.
+    let mut spiked = u.clone();
+    spiked[45 * t + 300] = 1e300;
+    spiked[200 * t + 10] = 1e300;
+    for nx2 in [false, true] {
+        let r = if nx2 {
+            same::<_, 2>(&[ms], (n, t), &spiked)
+        } else {
+            same::<_, 1>(&[motor], (n, t), &spiked)
+        };
+        match r {
+            Err(Error::NonFiniteState { robot, step, .. }) => {
+                assert_eq!((robot, step), (45, 300), "two states: {nx2}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    // A refused duty cycle, likewise.
+    let pwm = PwmMotor::new(motor, 12.0).unwrap();
+    let mut duty: Vec<f64> = u.iter().map(|v| 10.0 * v).collect();
+    duty[70 * t + 400] = 150.0;
+    duty[290 * t + 3] = -150.0;
+    match same::<_, 1>(&[pwm], (n, t), &duty) {
+        Err(e @ Error::Invalid { .. }) => {
+            let text = e.to_string();
+            assert!(text.contains("[70, 400]"), "{text}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // A raised cancel flag.
+    let flag = AtomicBool::new(true);
+    let b = Batch::new(n, t, 1e-3, Output::Trajectory)
+        .unwrap()
+        .with_cancel(&flag);
+    let mut out = b.zeroed_output(1).unwrap();
+    let r = rollout(
+        Exact,
+        &[motor],
+        InitialStates::new(&[0.0], 1),
+        Controls::new(&u, n, t),
+        &b,
+        &mut out,
+    );
+    assert_eq!(r, Err(Error::Interrupted));
+}
