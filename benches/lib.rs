@@ -602,10 +602,9 @@ fn one_robot(c: &mut Criterion) {
     for (name, nx) in [("motor-exact", 1), ("W1", 3)] {
         let mut group = quick_group(c, format!("one-robot/{name}/1x{steps}/A"), steps);
         let mut out = batch.zeroed_output(nx).expect("size");
-        for path in ["lanes", "scalar"] {
+        for (path, lanes) in [("lanes", true), ("scalar", false)] {
             group.bench_function(path, |b| {
                 b.iter(|| {
-                    let lanes = path == "lanes";
                     let r = if nx == 1 {
                         let (i, c) = (
                             InitialStates::new(&[0.0], 1),
