@@ -1214,3 +1214,71 @@ fn streamed_trajectories_give_the_scalar_paths_bits_and_errors() {
     );
     assert_eq!(r, Err(Error::Interrupted));
 }
+
+/// `on_this_thread` keeps a rollout large enough for the pool (10⁶ robot-steps,
+/// which goes to the pool untimed) on the calling thread: no block of it is set up
+/// on a pool worker, where the same call outside it sets blocks up on the pool's
+/// threads (when the pool has more than one). The bits are the pool's.
+#[test]
+fn on_this_thread_keeps_a_large_rollout_off_the_pool() {
+    use diffdrive::lanes::{Gather, Real, SinCos};
+    use diffdrive::rollout::on_this_thread;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// Blocks set up on a pool worker (`Probe::params` there).
+    static ON_POOL: AtomicUsize = AtomicUsize::new(0);
+    /// ẋ = u − x, whose parameters note where they are gathered.
+    struct Probe;
+    impl diffdrive::Dynamics<1, 1> for Probe {
+        type Params<'a, R: Real> = ();
+        fn params<'a, R: Real>(_: &Gather<'a, Self>) {
+            if rayon::current_thread_index().is_some() {
+                ON_POOL.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        fn eval<R: Real>(_: &(), x: &[R; 1], u: &[R; 1], _: &SinCos<R>) -> [R; 1] {
+            [u[0] - x[0]]
+        }
+    }
+
+    let (n, t) = (8192, 128);
+    let x0: Vec<f64> = (0..n).map(|i| 0.001 * i as f64).collect();
+    let u: Vec<f64> = (0..n * t).map(|i| (0.01 * i as f64).sin()).collect();
+    let batch = Batch::new(n, t, 0.01, Output::Final).expect("batch");
+    let run = |out: &mut [f64]| {
+        rollout(
+            Rk4,
+            &[Probe],
+            InitialStates::new(&x0, n),
+            Controls::new(&u, n, t),
+            &batch,
+            out,
+        )
+        .expect("rollout");
+    };
+    let mut pooled = batch.zeroed_output(1).expect("output");
+    let mut here = batch.zeroed_output(1).expect("output");
+    run(&mut pooled);
+    let on_pool = ON_POOL.swap(0, Ordering::Relaxed);
+    on_this_thread(|| run(&mut here));
+    assert_eq!(
+        ON_POOL.load(Ordering::Relaxed),
+        0,
+        "blocks set up on the pool"
+    );
+    if rayon::current_num_threads() > 1 {
+        assert!(on_pool > 0, "the control run never reached the pool");
+    }
+    assert_eq!(
+        pooled.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        here.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+    // The setting ends with the closure: the next call may use the pool again.
+    run(&mut here);
+    if rayon::current_num_threads() > 1 {
+        assert!(
+            ON_POOL.load(Ordering::Relaxed) > 0,
+            "on_this_thread outlived its closure"
+        );
+    }
+}

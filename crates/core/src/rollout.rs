@@ -238,6 +238,63 @@ pub const TASK_ROBOT_STEPS: usize = 32 * 1024;
 /// 10⁴ × 50 stays on the pool (384–480 there, 525–538 on one thread).
 pub const DEFAULT_SERIAL_BELOW: Duration = Duration::from_micros(50);
 
+thread_local! {
+    /// Whether rollouts started on this thread stay on it ([`on_this_thread`]).
+    static ON_THIS_THREAD: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Run `work` with every rollout it starts on this thread advanced on this thread
+/// alone: no chunk goes to rayon's pool and no worker is woken, as if the pool
+/// had one thread. For callers that parallelise above the library (one rollout per
+/// process or per task of their own scheduler) and for short rollouts whose
+/// hand-over would cost more than they take.
+///
+/// `rayon::ThreadPool::install` on a pool of one thread does the same work on that
+/// thread while the caller waits: the hand-over and the two wake-ups cost 15–60 µs
+/// per call on a 2-core VM, more than a short rollout takes. Through Python
+/// (`threads=1`, which calls this), a one-state exact step's trajectory, medians of
+/// 300 calls: 64 robots × 20 steps 69 µs on a pool of one thread, 7 µs here;
+/// 512 × 20 78 µs against 20–22 µs.
+///
+/// Results are the same bits as on any pool (they never depend on the thread
+/// count). Nested calls are fine; the setting ends with `work`, also when it
+/// panics.
+///
+/// ```
+/// use diffdrive_core::Exact;
+/// use diffdrive_core::motor::{DcMotor, DcMotorParams};
+/// use diffdrive_core::rollout::{Batch, Controls, InitialStates, Output, on_this_thread, rollout};
+/// let motor = DcMotor::new(DcMotorParams::illustrative_soccer())?;
+/// let batch = Batch::new(64, 20, 0.001, Output::Final)?;
+/// let mut out = batch.zeroed_output(1)?;
+/// on_this_thread(|| {
+///     rollout(Exact, &[motor], InitialStates::new(&[0.0], 1), Controls::new(&[6.0], 1, 1), &batch, &mut out)
+/// })?;
+/// assert!(out[0] > 0.0);
+/// # Ok::<(), diffdrive_core::Error>(())
+/// ```
+pub fn on_this_thread<T>(work: impl FnOnce() -> T) -> T {
+    /// Puts the caller's setting back, on return and on unwinding.
+    struct Restore(bool);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            ON_THIS_THREAD.with(|f| f.set(self.0));
+        }
+    }
+    let _restore = Restore(ON_THIS_THREAD.with(|f| f.replace(true)));
+    work()
+}
+
+/// The threads a rollout started here may use: 1 inside [`on_this_thread`], else
+/// the current rayon pool's.
+pub(crate) fn available_threads() -> usize {
+    if ON_THIS_THREAD.with(std::cell::Cell::get) {
+        1
+    } else {
+        rayon::current_num_threads()
+    }
+}
+
 /// Robot-steps from which a rollout goes to the pool without being timed first
 /// ([`Batch::with_serial_below`]). Timing the first robots delays the hand-over
 /// by their time, long enough for the pool's workers to fall asleep: 4096 robots
@@ -1054,7 +1111,7 @@ where
         return Ok(());
     }
     let robots = output.len() / stride;
-    let threads = rayon::current_num_threads();
+    let threads = available_threads();
     let ustride = plan.control_stride(nu);
     let controls = controls.filter(|_| ustride > 0);
     let run = |first: usize, chunk: &mut [f64], rec: Option<&mut [f64]>| {

@@ -845,12 +845,25 @@ pub fn optional_threads(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
     Ok(Some(n))
 }
 
-/// How many pools of distinct sizes [`thread_pool`] keeps; the least recently used
+/// How many pools of distinct sizes [`threads`] keeps; the least recently used
 /// one beyond that is dropped (its threads end once no call uses it).
 const KEPT_POOLS: usize = 4;
 
-/// A thread pool of `threads` workers, or `None` for rayon's global pool; pass it
-/// to [`install`].
+/// Where a rollout's work runs ([`threads`]); pass it to [`install`].
+pub enum Threads {
+    /// Rayon's global pool (`threads=None`).
+    Global,
+    /// The calling thread alone (`threads=1`), through the core's
+    /// [`on_this_thread`](diffdrive_core::rollout::on_this_thread): a pool of one
+    /// worker did the same work on its thread while the caller waited, and the
+    /// hand-over cost more than a short rollout takes.
+    Caller,
+    /// A pool of that many workers (`threads=k`, k > 1).
+    Pool(Arc<rayon::ThreadPool>),
+}
+
+/// Where a rollout with `threads=` runs: `None` on rayon's global pool, 1 on the
+/// calling thread, k > 1 on a pool of k workers.
 ///
 /// A pool is kept for later calls with the same count (up to [`KEPT_POOLS`]
 /// counts): starting the threads anew on every call cost 0.8 ms per call here
@@ -859,10 +872,12 @@ const KEPT_POOLS: usize = 4;
 ///
 /// # Errors
 /// `RuntimeError` when the OS refuses the threads.
-pub fn thread_pool(threads: Option<usize>) -> PyResult<Option<Arc<rayon::ThreadPool>>> {
+pub fn threads(threads: Option<usize>) -> PyResult<Threads> {
     static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
-    let Some(n) = threads else {
-        return Ok(None);
+    let n = match threads {
+        None => return Ok(Threads::Global),
+        Some(1) => return Ok(Threads::Caller),
+        Some(n) => n,
     };
     // A panic elsewhere while the lock was held leaves a list that is still valid.
     let mut pools = POOLS
@@ -872,7 +887,7 @@ pub fn thread_pool(threads: Option<usize>) -> PyResult<Option<Arc<rayon::ThreadP
         let entry = pools.remove(at);
         let pool = Arc::clone(&entry.1);
         pools.push(entry);
-        return Ok(Some(pool));
+        return Ok(Threads::Pool(pool));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
@@ -885,15 +900,16 @@ pub fn thread_pool(threads: Option<usize>) -> PyResult<Option<Arc<rayon::ThreadP
         pools.remove(0);
     }
     pools.push((n, Arc::clone(&pool)));
-    Ok(Some(pool))
+    Ok(Threads::Pool(pool))
 }
 
-/// Run `work` inside `pool` (its parallel loops then use that pool's threads), or
-/// on the caller's pool when `pool` is `None`.
-pub fn install<T: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() -> T + Send) -> T {
-    match pool {
-        Some(pool) => pool.install(work),
-        None => work(),
+/// Run `work` where `threads` says: on the caller's pool, on the calling thread
+/// alone, or inside a pool (its parallel loops then use that pool's threads).
+pub fn install<T: Send>(threads: &Threads, work: impl FnOnce() -> T + Send) -> T {
+    match threads {
+        Threads::Global => work(),
+        Threads::Caller => diffdrive_core::rollout::on_this_thread(work),
+        Threads::Pool(pool) => pool.install(work),
     }
 }
 

@@ -485,7 +485,8 @@ pub struct Options<'py> {
     pub check_finite: bool,
     /// The number of robots, when no array or model list gives it (closed loop).
     pub robots: Option<usize>,
-    /// Worker threads for this call (`None`: rayon's global pool).
+    /// Worker threads for this call (`None`: rayon's global pool; 1: the calling
+    /// thread alone, see [`crate::convert::threads`]).
     pub threads: Option<usize>,
     /// Closed loop: steps between controller evaluations.
     pub control_period: usize,
@@ -727,9 +728,9 @@ where
     let initial = unsafe { InitialStates::shared(x0.data(), x0.len(), x0_rows) };
     // SAFETY: as above.
     let shared = unsafe { Controls::shared(controls.data(), controls.len(), arg.rows, arg.steps) };
-    let pool = crate::convert::thread_pool(options.threads)?;
+    let threads = crate::convert::threads(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
-        crate::convert::install(pool.as_deref(), || match method {
+        crate::convert::install(&threads, || match method {
             Method::Rk4 => core_rollout::rollout(Rk4, &models, initial, shared, &batch, buffer),
             Method::Euler => core_rollout::rollout(Euler, &models, initial, shared, &batch, buffer),
             Method::Exact => M::rollout_exact(&models, initial, shared, &batch, buffer),
@@ -778,9 +779,9 @@ where
     };
     // SAFETY: as in `open_loop`.
     let initial = unsafe { InitialStates::shared(x0.data(), x0.len(), x0_rows) };
-    let pool = crate::convert::thread_pool(options.threads)?;
+    let threads = crate::convert::threads(options.threads)?;
     run_detached(py, &out, &batch, &cancel, |buffer| {
-        crate::convert::install(pool.as_deref(), || match method {
+        crate::convert::install(&threads, || match method {
             Method::Rk4 => closed_any(Rk4, &models, controller, initial, &batch, buffer, recorded),
             Method::Euler => closed_any(
                 Euler, &models, controller, initial, &batch, buffer, recorded,
@@ -824,11 +825,11 @@ where
         None => None,
     };
     let mut policy = CallPolicy::new(controller.clone().unbind(), NX, NU, options.control_period);
-    let pool = crate::convert::thread_pool(options.threads)?;
+    let threads = crate::convert::threads(options.threads)?;
     let outcome = run_detached(py, &out, &batch, &cancel, |buffer| {
         let initial = InitialStates::new(&initial_values, x0_rows);
         let policy: &mut (dyn Policy + Send) = &mut policy;
-        crate::convert::install(pool.as_deref(), || {
+        crate::convert::install(&threads, || {
             crate::user::keep_thread_state(|| match method {
                 Method::Rk4 => {
                     rollout_policy(Rk4, &models, policy, initial, &batch, buffer, recorded)
@@ -1083,9 +1084,10 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 /// ``out=`` overlapping an input (through any view, memoryview or buffer) acts as
 /// if the input had been copied (NumPy's rule for ufuncs). ``threads``: None uses
 /// rayon's global pool (sized by the environment variable ``RAYON_NUM_THREADS``,
-/// else one thread per core), an int 1..=1024 a pool of that many threads (kept for
-/// later calls with the same count, for the four most recent counts); results are
-/// bit-identical for every count. A small rollout runs on the calling thread: its
+/// else one thread per core), 1 the calling thread alone (no pool, no hand-over:
+/// for callers that parallelise above the library), an int 2..=1024 a pool of that
+/// many threads (kept for later calls with the same count, for the four most recent
+/// counts); results are bit-identical for every count. A small rollout runs on the calling thread: its
 /// first robots are advanced and timed there, and if the rest would take under
 /// 50 µs it stays there, since waking the pool's workers costs 10–60 µs.
 ///

@@ -10,6 +10,7 @@ import inspect
 import pickle
 import re
 import sys
+import threading
 import time
 from typing import Any
 
@@ -323,6 +324,32 @@ def test_rollouts_are_bit_identical_for_every_thread_count() -> None:
         for k in (1, 2, 3, 8):
             got = run(k)
             assert got.tobytes() == reference.tobytes(), (name, k)
+
+
+def test_threads_1_runs_on_the_calling_thread() -> None:
+    """`threads=1` is the calling thread alone, not a pool of one worker the caller
+    waits for: a Python law is called on the caller's thread, for a batch large
+    enough that the default goes to the pool (8192 robots x 16 steps, over 2**16
+    robot-steps), and the result is the pool's, bit for bit."""
+    n, t = 8192, 16
+    x0 = np.random.default_rng(12).normal(size=(n, 3))
+    seen: set[int] = set()
+
+    def law(time: float, x: np.ndarray) -> np.ndarray:
+        seen.add(threading.get_ident())
+        return np.stack([0.5 - 0.1 * x[:, 0], -x[:, 2] + 0.1 * time], axis=1)
+
+    here = diffdrive.rollout_closed_loop(U, law, x0, t, 0.01, threads=1)
+    assert seen == {threading.get_ident()}, "the law ran on another thread"
+    seen.clear()
+    pooled = diffdrive.rollout_closed_loop(U, law, x0, t, 0.01, threads=2)
+    assert threading.get_ident() not in seen, "threads=2 ran on the calling thread"
+    assert here.tobytes() == pooled.tobytes()
+    u = np.random.default_rng(13).normal(size=(n, t, 2))
+    assert (
+        diffdrive.rollout(U, x0, u, 0.01, threads=1).tobytes()
+        == diffdrive.rollout(U, x0, u, 0.01).tobytes()
+    )
 
 
 def test_small_rollouts_on_the_calling_thread_equal_the_pool_bit_for_bit() -> None:

@@ -1278,7 +1278,7 @@ where
         plan: &Plan<'_>,
         body: impl FnOnce(&mut Segments<'_, '_, '_, 'm, M, S, R, NX, NU>) -> T,
     ) -> T {
-        let threads = rayon::current_num_threads();
+        let threads = super::available_threads();
         if threads < 2 || self.robots < TEAM_FROM_ROBOTS {
             return body(&mut Segments {
                 resident: self,

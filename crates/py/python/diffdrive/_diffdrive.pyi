@@ -2042,9 +2042,10 @@ def rollout(
     ``out=`` overlapping an input (through any view, memoryview or buffer) acts as
     if the input had been copied (NumPy's rule for ufuncs). ``threads``: None uses
     rayon's global pool (sized by the environment variable ``RAYON_NUM_THREADS``,
-    else one thread per core), an int 1..=1024 a pool of that many threads (kept for
-    later calls with the same count, for the four most recent counts); results are
-    bit-identical for every count. A small rollout runs on the calling thread: its
+    else one thread per core), 1 the calling thread alone (no pool, no hand-over:
+    for callers that parallelise above the library), an int 2..=1024 a pool of that
+    many threads (kept for later calls with the same count, for the four most recent
+    counts); results are bit-identical for every count. A small rollout runs on the calling thread: its
     first robots are advanced and timed there, and if the rest would take under
     50 µs it stays there, since waking the pool's workers costs 10–60 µs.
 
