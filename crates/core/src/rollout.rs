@@ -204,22 +204,33 @@ pub const ROBOTS_PER_TASK: usize = 32;
 ///   0.6× two-thread Numba. Not finer: a one- or two-state model steps a task's
 ///   blocks side by side, which one-block tasks would give up (whether they cost
 ///   20 robots' final states could not be told: identical builds measured
-///   1280–1500 or 2170–2300 M robot-steps/s from run to run).
+///   1280–1500 or 2170–2300 M robot-steps/s from run to run);
+/// - then evened out over a number of tasks that is a multiple of `threads`:
+///   4096 robots × 20 steps had been tasks of 1664, 1664 and 768 robots, two of
+///   them on one thread. Rust, 2 threads, medians of 40 calls in 8 alternated
+///   rounds, M robot-steps/s: 4096 × 20, final states, the two-state exact step
+///   2124 → 2565 and the coupled drive 182 → 208; 4096 × 40, the one-state exact
+///   step's trajectory 1699 → 1864.
 ///
 /// ```
 /// use diffdrive_core::rollout::task_robots;
 /// assert_eq!(task_robots(4096, 1000, 2), 32);
-/// assert_eq!(task_robots(100_000, 40, 2), 832);
+/// assert_eq!(task_robots(4096, 20, 2), 1024);
+/// assert_eq!(task_robots(100_000, 40, 2), 824);
 /// assert_eq!(task_robots(40, 1000, 2), 24);
 /// assert_eq!(task_robots(20, 1000, 2), 16);
 /// assert_eq!(task_robots(1, 0, 0), 8);
 /// ```
 pub fn task_robots(robots: usize, steps: usize, threads: usize) -> usize {
+    let threads = threads.max(1);
     let fill = (TASK_ROBOT_STEPS / steps.max(1)).next_multiple_of(ROBOTS_PER_TASK);
-    robots
-        .div_ceil(threads.max(1))
+    let size = robots
+        .div_ceil(threads)
         .next_multiple_of(8)
-        .clamp(8, fill.max(ROBOTS_PER_TASK))
+        .clamp(8, fill.max(ROBOTS_PER_TASK));
+    // As many tasks as a multiple of the threads, the same size.
+    let tasks = robots.div_ceil(size).next_multiple_of(threads);
+    robots.div_ceil(tasks).next_multiple_of(8).max(8)
 }
 
 /// Robot-steps a task of a short rollout is given at least ([`task_robots`]).
