@@ -1282,3 +1282,64 @@ fn on_this_thread_keeps_a_large_rollout_off_the_pool() {
         );
     }
 }
+
+/// Rollouts started from several threads at once, each large enough for the pool
+/// (2¹⁷ robot-steps): one at a time runs on the global pool's shared team, the
+/// others meanwhile on their own threads. Every result is the scalar path's (to
+/// 1e-12), and a divergence planted in one batch names its robot and step
+/// whichever way that batch ran.
+#[test]
+fn concurrent_rollouts_agree_and_report_their_own_errors() {
+    let (n, t, dt) = (4096, 32, 0.01);
+    let (x0, u) = w1(n, t);
+    let batch = Batch::new(n, t, dt, Output::Final).unwrap();
+    let mut reference = batch.zeroed_output(3).unwrap();
+    rollout_scalar(
+        Rk4,
+        &[Unicycle],
+        InitialStates::new(&x0, n),
+        Controls::new(&u, n, t),
+        &batch,
+        &mut reference,
+    )
+    .unwrap();
+    // Robot 3001's speed is infinite from step 17 on.
+    let mut bad = u.clone();
+    for k in 17..t {
+        bad[(3001 * t + k) * 2] = f64::INFINITY;
+    }
+    std::thread::scope(|scope| {
+        for worker in 0..4 {
+            let (x0, u, bad, reference, batch) = (&x0, &u, &bad, &reference, &batch);
+            scope.spawn(move || {
+                for round in 0..20 {
+                    let mut out = batch.zeroed_output(3).unwrap();
+                    let controls = if (worker + round) % 3 == 0 { bad } else { u };
+                    let r = rollout(
+                        Rk4,
+                        &[Unicycle],
+                        InitialStates::new(x0, n),
+                        Controls::new(controls, n, t),
+                        batch,
+                        &mut out,
+                    );
+                    if std::ptr::eq(controls, bad) {
+                        assert_eq!(
+                            diverged(r),
+                            Some((3001, 17)),
+                            "worker {worker}, round {round}"
+                        );
+                    } else {
+                        r.unwrap();
+                        for (i, (a, b)) in out.iter().zip(reference.iter()).enumerate() {
+                            assert!(
+                                (a - b).abs() <= 1e-12,
+                                "worker {worker}, round {round}, value {i}"
+                            );
+                        }
+                    }
+                }
+            });
+        }
+    });
+}

@@ -38,7 +38,11 @@
 //!   [`Error::TooLarge`]. No input can make a rollout panic.
 //! - Work is split over robots with rayon in chunks of [`ROBOTS_PER_TASK`] robots
 //!   (more for short rollouts, fewer for a small batch so that every thread has
-//!   work: [`task_robots`]).
+//!   work: [`task_robots`]). Called from outside any pool, a rollout on rayon's
+//!   global pool does not wait for the pool's workers to wake: the calling thread
+//!   claims chunks from the start and the workers join it, then stay awake 0.5 ms
+//!   for the next rollout ([`on_this_thread`] keeps a rollout on the calling thread
+//!   alone).
 //!   Each robot's arithmetic depends only on its own inputs, never on the chunking
 //!   or the thread count, so results are bit-identical whatever the pool. A chunk
 //!   steps its robots in blocks of 8 lanes; a chunk of one robot (a batch of one,
@@ -1187,7 +1191,22 @@ fn in_parallel<F>(
 where
     F: Fn(usize, &mut [f64], Option<&mut [f64]>) -> Option<(usize, Error)> + Sync,
 {
-    let per_task = task_robots(output.len() / stride, plan.steps, threads);
+    let robots = output.len() / stride;
+    let per_task = task_robots(robots, plan.steps, threads);
+    if rayon::current_thread_index().is_none()
+        && robots.div_ceil(per_task) <= team::MAX_CHUNKS
+        && let Some(team) = team::shared()
+    {
+        return on_shared_team(
+            team,
+            per_task,
+            (stride, ustride),
+            first,
+            output,
+            controls,
+            run,
+        );
+    }
     let chunks: Vec<&mut [f64]> = output.chunks_mut(per_task * stride).collect();
     let recorded: Vec<Option<&mut [f64]>> = match controls {
         Some(c) => c.chunks_mut(per_task * ustride).map(Some).collect(),
@@ -1199,6 +1218,58 @@ where
         .enumerate()
         .map(|(i, (chunk, rec))| run(first + i * per_task, chunk, rec))
         .reduce(|| None, earliest)
+}
+
+/// [`in_parallel`] on the global pool's [`team::shared`] team, from a caller
+/// outside every pool: chunks of `per_task` robots claimed by the caller and the
+/// helpers awake, the caller starting at once (see [`team::shared`] for why). While
+/// another thread's rollout runs on the team, this one runs on the calling thread
+/// alone (its share of the cores; waiting for the team would be longer).
+fn on_shared_team<F>(
+    team: &'static team::Team,
+    per_task: usize,
+    (stride, ustride): (usize, usize),
+    first: usize,
+    output: &mut [f64],
+    mut controls: Option<&mut [f64]>,
+    run: &F,
+) -> Option<(usize, Error)>
+where
+    F: Fn(usize, &mut [f64], Option<&mut [f64]>) -> Option<(usize, Error)> + Sync,
+{
+    let robots = output.len() / stride;
+    let ran = {
+        let out = team::SharedMut::new(&mut *output);
+        let rec = controls.as_deref_mut().map(team::SharedMut::new);
+        let failed = std::sync::Mutex::new(None);
+        let job = |i: usize| {
+            let start = i * per_task;
+            let count = per_task.min(robots - start);
+            // SAFETY: the team runs each chunk index once, and chunks cover
+            // disjoint robots, so no two pieces overlap.
+            let chunk = unsafe { out.slice(start * stride, count * stride) };
+            // SAFETY: as above, for the recorded controls.
+            let rec = rec
+                .as_ref()
+                .map(|r| unsafe { r.slice(start * ustride, count * ustride) });
+            if let Some(e) = run(first + start, chunk, rec) {
+                let mut earliest_yet = failed
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner);
+                *earliest_yet = earliest(earliest_yet.take(), Some(e));
+            }
+        };
+        team.try_run_shared(robots.div_ceil(per_task), &job)
+            .then(|| {
+                failed
+                    .into_inner()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+            })
+    };
+    match ran {
+        Some(failure) => failure,
+        None => run(first, output, controls),
+    }
 }
 
 /// The error to report of two chunks' (first robot, error): an interruption first,

@@ -22,7 +22,7 @@
 use std::marker::PhantomData;
 
 use super::dispatch::Level;
-use super::team::{MAX_CHUNKS, Team};
+use super::team::{MAX_CHUNKS, SharedMut, Team};
 use super::transpose;
 
 use super::{CANCEL_CHECK_STEPS, Plan, ROBOTS_PER_TASK, earliest, for_each_chunk};
@@ -1397,44 +1397,6 @@ where
             .into_inner()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         failed.map_or(Ok(()), |(_, e)| Err(e))
-    }
-}
-
-/// A mutable slice handed out in disjoint pieces to a [`Team`]'s threads; it
-/// borrows the slice for as long as it lives.
-struct SharedMut<'a, T> {
-    ptr: *mut T,
-    len: usize,
-    slice: PhantomData<&'a mut [T]>,
-}
-
-// SAFETY: the pieces handed out are disjoint (see `slice`), so sharing the pointer
-// lets each thread own its piece, which needs `T: Send`.
-unsafe impl<T: Send> Sync for SharedMut<'_, T> {}
-
-impl<'a, T> SharedMut<'a, T> {
-    fn new(slice: &'a mut [T]) -> Self {
-        Self {
-            ptr: slice.as_mut_ptr(),
-            len: slice.len(),
-            slice: PhantomData,
-        }
-    }
-
-    /// Elements `start .. start + len`.
-    ///
-    /// # Safety
-    /// No two live results may overlap. (None outlives the borrow given to
-    /// [`SharedMut::new`]: [`Team::run`] returns only after every chunk, so every
-    /// piece, is done.)
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
-        assert!(
-            start <= self.len && len <= self.len - start,
-            "piece in bounds"
-        );
-        // SAFETY: in bounds (checked), not overlapping (the caller's contract).
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
     }
 }
 

@@ -46,6 +46,11 @@ use std::time::{Duration, Instant};
 /// (0.1–1 ms); a policy slower than this pays one wake-up per call instead.
 pub(crate) const SPIN: Duration = Duration::from_millis(2);
 
+/// [`SPIN`] for the helpers of the [`shared`] team: long enough to catch the
+/// next rollout of a loop that does some NumPy in between, short enough that
+/// other rayon work on the global pool is not kept waiting long for its workers.
+pub(crate) const SHARED_SPIN: Duration = Duration::from_micros(500);
+
 /// Spin-loop hints between two yields of a waiting thread.
 const SPINS_PER_YIELD: u32 = 64;
 
@@ -92,6 +97,8 @@ pub(crate) struct Team {
     /// How many helpers to keep.
     wanted: usize,
     stop: AtomicBool,
+    /// How long a helper waits, awake, for the next segment.
+    spin: Duration,
     /// The first panic of a chunk run by a helper, resumed by the caller.
     panic: Mutex<Option<Box<dyn Any + Send>>>,
 }
@@ -121,9 +128,16 @@ impl Drop for Finish<'_> {
 }
 
 impl Team {
-    /// A team of the caller and `helpers` helper jobs.
+    /// A team of the caller and `helpers` helper jobs, which wait [`SPIN`].
     pub(crate) fn new(helpers: usize) -> Self {
+        Self::with_spin(helpers, SPIN)
+    }
+
+    /// A team of the caller and `helpers` helper jobs, which wait `spin` for the
+    /// next segment before they leave.
+    pub(crate) fn with_spin(helpers: usize, spin: Duration) -> Self {
         Self {
+            spin,
             claim: AtomicU64::new(pack(0, 0)),
             homes: (0..=helpers).map(|_| AtomicU64::new(pack(0, 0))).collect(),
             finished: AtomicUsize::new(0),
@@ -150,13 +164,37 @@ impl Team {
     /// the same team is running (from inside a chunk, or from another thread).
     pub(crate) fn run<'s>(&'s self, scope: &rayon::Scope<'s>, chunks: usize, job: &Job<'_>) {
         assert!(
-            chunks <= MAX_CHUNKS,
-            "at most {MAX_CHUNKS} chunks per segment"
-        );
-        assert!(
             !self.running.swap(true, Ordering::Acquire),
             "Team::run is not reentrant"
         );
+        self.segment(chunks, job, &|home, seen| {
+            scope.spawn(move |_| self.help(home, seen));
+        });
+    }
+
+    /// [`run`](Self::run) on the pool-wide team ([`shared`]) if no other thread
+    /// is running a segment on it, helpers spawned into rayon's global pool;
+    /// `false` (nothing run) if one is.
+    ///
+    /// # Panics
+    /// For more than [`MAX_CHUNKS`] chunks.
+    pub(crate) fn try_run_shared(&'static self, chunks: usize, job: &Job<'_>) -> bool {
+        if self.running.swap(true, Ordering::Acquire) {
+            return false;
+        }
+        self.segment(chunks, job, &|home, seen| {
+            rayon::spawn(move || self.help(home, seen));
+        });
+        true
+    }
+
+    /// The body of [`run`](Self::run), `running` already set: publish the segment,
+    /// spawn the missing helpers by `spawn(home, last segment seen)`, work, wait.
+    fn segment(&self, chunks: usize, job: &Job<'_>, spawn: &dyn Fn(usize, u64)) {
+        if chunks > MAX_CHUNKS {
+            self.running.store(false, Ordering::Release);
+            panic!("at most {MAX_CHUNKS} chunks per segment");
+        }
         // SAFETY: only the lifetime is erased. The pointer is dereferenced only by a
         // thread that claimed a chunk of this segment, before that chunk counts as
         // finished; this function waits for every chunk and clears the pointer
@@ -185,7 +223,7 @@ impl Team {
         while self.active.load(Ordering::Relaxed) < self.wanted {
             // Helpers that left and came back may share a home: only affinity.
             let home = 1 + self.active.fetch_add(1, Ordering::Relaxed) % self.wanted;
-            scope.spawn(move |_| self.help(home, segment.wrapping_sub(1) & SEGMENT_MASK));
+            spawn(home, segment.wrapping_sub(1) & SEGMENT_MASK);
         }
         self.work(0, segment, chunks, job_ptr);
         let mut spins = 0;
@@ -249,7 +287,8 @@ impl Team {
     }
 
     /// A helper's life: serve each new segment after `seen` from home range `home`
-    /// on, leave when the team stops or no segment came for [`SPIN`].
+    /// on, leave when the team stops or no segment came for its spin time ([`SPIN`]
+    /// or [`SHARED_SPIN`]).
     fn help(&self, home: usize, mut seen: u64) {
         let mut idle_since = Instant::now();
         let mut spins = 0;
@@ -273,7 +312,7 @@ impl Team {
                 spins = 0;
                 continue;
             }
-            if idle_since.elapsed() > SPIN {
+            if idle_since.elapsed() > self.spin {
                 self.active.fetch_sub(1, Ordering::Relaxed);
                 // Pairs with the fence in `run`: a segment published meanwhile
                 // either is seen here or sees this helper gone.
@@ -294,6 +333,69 @@ impl Team {
     /// Tell the helpers to leave (the rollout is over).
     pub(crate) fn stop(&self) {
         self.stop.store(true, Ordering::Release);
+    }
+}
+
+/// The team of rayon's global pool for ordinary rollouts started outside any
+/// pool ([`for_each_chunk`](super::for_each_chunk)): the caller and one helper per
+/// other worker of the global pool, kept for the life of the process; `None`
+/// when that pool has one thread.
+///
+/// A rollout handed to the pool waited for a worker to wake up before any of its
+/// robots moved, and then for the caller to be woken: 15–60 µs on a 2-core VM,
+/// against 20–100 µs of work in a rollout of a few thousand robots over 20 steps.
+/// With the team the caller starts on the chunks at once and a helper joins when
+/// it is up, or at once when it is still awake from the last rollout (it waits
+/// [`SHARED_SPIN`] for the next one, as between a policy's segments).
+pub(crate) fn shared() -> Option<&'static Team> {
+    static TEAM: std::sync::OnceLock<Option<Team>> = std::sync::OnceLock::new();
+    debug_assert!(
+        rayon::current_thread_index().is_none(),
+        "the shared team is for callers outside every pool"
+    );
+    TEAM.get_or_init(|| {
+        // Outside every pool, rayon's count is the global pool's.
+        let threads = rayon::current_num_threads();
+        (threads > 1).then(|| Team::with_spin(threads - 1, SHARED_SPIN))
+    })
+    .as_ref()
+}
+
+/// A mutable slice handed out in disjoint pieces to a [`Team`]'s threads; it
+/// borrows the slice for as long as it lives.
+pub(crate) struct SharedMut<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    slice: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: the pieces handed out are disjoint (see `slice`), so sharing the pointer
+// lets each thread own its piece, which needs `T: Send`.
+unsafe impl<T: Send> Sync for SharedMut<'_, T> {}
+
+impl<'a, T> SharedMut<'a, T> {
+    pub(crate) fn new(slice: &'a mut [T]) -> Self {
+        Self {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+            slice: std::marker::PhantomData,
+        }
+    }
+
+    /// Elements `start .. start + len`.
+    ///
+    /// # Safety
+    /// No two live results may overlap. (None outlives the borrow given to
+    /// [`SharedMut::new`]: [`Team::run`] returns only after every chunk, so every
+    /// piece, is done.)
+    #[allow(clippy::mut_from_ref)]
+    pub(crate) unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
+        assert!(
+            start <= self.len && len <= self.len - start,
+            "piece in bounds"
+        );
+        // SAFETY: in bounds (checked), not overlapping (the caller's contract).
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
     }
 }
 
