@@ -1216,30 +1216,42 @@ fn streamed_trajectories_give_the_scalar_paths_bits_and_errors() {
 }
 
 /// `on_this_thread` keeps a rollout large enough for the pool (10⁶ robot-steps,
-/// which goes to the pool untimed) on the calling thread: no block of it is set up
-/// on a pool worker, where the same call outside it sets blocks up on the pool's
-/// threads (when the pool has more than one). The bits are the pool's.
+/// which goes to the pool untimed) on the calling thread: every block of it is set
+/// up there, also when the call is made from inside a pool of 4 (where the pool's
+/// other workers would take chunks). The bits are the pool's. (No control run
+/// asserts that a pooled call leaves the calling thread: with the caller working
+/// through the chunks from the start, whether a woken worker takes some is timing.)
 #[test]
-fn on_this_thread_keeps_a_large_rollout_off_the_pool() {
+fn on_this_thread_keeps_a_large_rollout_on_the_calling_thread() {
     use diffdrive::lanes::{Gather, Real, SinCos};
     use diffdrive::rollout::on_this_thread;
-    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::collections::HashSet;
+    use std::sync::Mutex;
+    use std::thread::ThreadId;
 
-    /// Blocks set up on a pool worker (`Probe::params` there).
-    static ON_POOL: AtomicUsize = AtomicUsize::new(0);
+    /// The threads that set up blocks of `Probe` (`Probe::params` there).
+    static SEEN: Mutex<Option<HashSet<ThreadId>>> = Mutex::new(None);
     /// ẋ = u − x, whose parameters note where they are gathered.
     struct Probe;
     impl diffdrive::Dynamics<1, 1> for Probe {
         type Params<'a, R: Real> = ();
         fn params<'a, R: Real>(_: &Gather<'a, Self>) {
-            if rayon::current_thread_index().is_some() {
-                ON_POOL.fetch_add(1, Ordering::Relaxed);
-            }
+            let mut seen = SEEN
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            seen.get_or_insert_with(HashSet::new)
+                .insert(std::thread::current().id());
         }
         fn eval<R: Real>(_: &(), x: &[R; 1], u: &[R; 1], _: &SinCos<R>) -> [R; 1] {
             [u[0] - x[0]]
         }
     }
+    let seen = || {
+        SEEN.lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .take()
+            .unwrap_or_default()
+    };
 
     let (n, t) = (8192, 128);
     let x0: Vec<f64> = (0..n).map(|i| 0.001 * i as f64).collect();
@@ -1257,28 +1269,28 @@ fn on_this_thread_keeps_a_large_rollout_off_the_pool() {
         .expect("rollout");
     };
     let mut pooled = batch.zeroed_output(1).expect("output");
-    let mut here = batch.zeroed_output(1).expect("output");
     run(&mut pooled);
-    let on_pool = ON_POOL.swap(0, Ordering::Relaxed);
-    on_this_thread(|| run(&mut here));
-    assert_eq!(
-        ON_POOL.load(Ordering::Relaxed),
-        0,
-        "blocks set up on the pool"
-    );
-    if rayon::current_num_threads() > 1 {
-        assert!(on_pool > 0, "the control run never reached the pool");
-    }
-    assert_eq!(
-        pooled.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-        here.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-    );
-    // The setting ends with the closure: the next call may use the pool again.
-    run(&mut here);
-    if rayon::current_num_threads() > 1 {
-        assert!(
-            ON_POOL.load(Ordering::Relaxed) > 0,
-            "on_this_thread outlived its closure"
+    seen();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(4)
+        .build()
+        .expect("pool");
+    for inside_a_pool in [false, true] {
+        let mut here = batch.zeroed_output(1).expect("output");
+        let caller = if inside_a_pool {
+            pool.install(|| on_this_thread(|| (run(&mut here), std::thread::current().id()).1))
+        } else {
+            on_this_thread(|| run(&mut here));
+            std::thread::current().id()
+        };
+        assert_eq!(
+            seen(),
+            HashSet::from([caller]),
+            "inside a pool: {inside_a_pool}"
+        );
+        assert_eq!(
+            pooled.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            here.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
         );
     }
 }
