@@ -363,9 +363,14 @@ fn output_array<'py>(
     }
 }
 
-/// Rollouts of at least this many robot-steps watch for Ctrl-C; below it the
-/// watcher thread would cost more than the rollout.
-const WATCH_SIGNALS_FROM: u128 = 1 << 18;
+/// Rollouts of at least this many robot-steps (2 Mi) watch for Ctrl-C: they run on
+/// a thread of their own while this one polls for signals. Starting and joining
+/// that thread cost 65 µs a call (through Python, a one-state exact step's final
+/// states, 4096 robots: 90 µs for 63 steps unwatched, 156 µs for 64 steps watched,
+/// when the line was 2¹⁸). Below the line a Ctrl-C waits for the rollout's end: at
+/// most about 0.1 s for the slowest built-in model (the guided UAV, 25 M
+/// robot-steps/s on one thread), 1–2 ms for the cheapest.
+const WATCH_SIGNALS_FROM: u128 = 1 << 21;
 
 /// How often a long rollout looks for pending Python signals.
 const SIGNAL_POLL: Duration = Duration::from_millis(25);
