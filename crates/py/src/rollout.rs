@@ -1076,7 +1076,8 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 ///     NonFiniteStateError: with ``check_finite``, a state diverged.
 ///     ParameterError: a control row the model refuses (e.g. a duty beyond
 ///         ±100 %), found when the rollout reads it, naming ``controls[n, k]``.
-///     KeyboardInterrupt: Ctrl-C during a long rollout.
+///     KeyboardInterrupt: Ctrl-C during a long rollout (2**21 robot-steps or
+///         more; a shorter one finishes first, within about 0.1 s).
 ///
 /// Exceptions a user ``Model`` raises propagate with their traceback.
 ///
@@ -1226,7 +1227,9 @@ const OPEN_LOOP_MODELS: &str = "Unicycle, CoupledDrive, PwmCoupledDrive, DcMotor
 ///     NonFiniteStateError: with ``check_finite``, a state diverged.
 ///     ParameterError: also a step the closed loop cannot follow: the controller's
 ///         rate (e.g. a tracker's gain K) times ``dt`` beyond the method's bound.
-///     KeyboardInterrupt: Ctrl-C during a long rollout or inside the controller.
+///     KeyboardInterrupt: Ctrl-C during a long rollout (2**21 robot-steps or
+///         more; a shorter one finishes first, within about 0.1 s) or inside the
+///         controller.
 ///
 /// Exceptions the controller (or a user ``Model``) raises propagate with their
 /// traceback.

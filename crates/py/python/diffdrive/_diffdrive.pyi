@@ -2029,7 +2029,8 @@ def rollout(
         NonFiniteStateError: with ``check_finite``, a state diverged.
         ParameterError: a control row the model refuses (e.g. a duty beyond
             ±100 %), found when the rollout reads it, naming ``controls[n, k]``.
-        KeyboardInterrupt: Ctrl-C during a long rollout.
+        KeyboardInterrupt: Ctrl-C during a long rollout (2**21 robot-steps or
+            more; a shorter one finishes first, within about 0.1 s).
 
     Exceptions a user ``Model`` raises propagate with their traceback.
 
@@ -2143,7 +2144,9 @@ def rollout_closed_loop(
         NonFiniteStateError: with ``check_finite``, a state diverged.
         ParameterError: also a step the closed loop cannot follow: the controller's
             rate (e.g. a tracker's gain K) times ``dt`` beyond the method's bound.
-        KeyboardInterrupt: Ctrl-C during a long rollout or inside the controller.
+        KeyboardInterrupt: Ctrl-C during a long rollout (2**21 robot-steps or
+            more; a shorter one finishes first, within about 0.1 s) or inside the
+            controller.
 
     Exceptions the controller (or a user ``Model``) raises propagate with their
     traceback.
