@@ -1278,7 +1278,12 @@ fn on_this_thread_keeps_a_large_rollout_on_the_calling_thread() {
     for inside_a_pool in [false, true] {
         let mut here = batch.zeroed_output(1).expect("output");
         let caller = if inside_a_pool {
-            pool.install(|| on_this_thread(|| (run(&mut here), std::thread::current().id()).1))
+            pool.install(|| {
+                on_this_thread(|| {
+                    run(&mut here);
+                    std::thread::current().id()
+                })
+            })
         } else {
             on_this_thread(|| run(&mut here));
             std::thread::current().id()

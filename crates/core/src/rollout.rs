@@ -224,6 +224,7 @@ pub const ROBOTS_PER_TASK: usize = 32;
 /// assert_eq!(task_robots(40, 1000, 2), 24);
 /// assert_eq!(task_robots(20, 1000, 2), 16);
 /// assert_eq!(task_robots(1, 0, 0), 8);
+/// assert_eq!(task_robots(0, 10, 2), 8);
 /// ```
 pub fn task_robots(robots: usize, steps: usize, threads: usize) -> usize {
     let threads = threads.max(1);
@@ -232,8 +233,8 @@ pub fn task_robots(robots: usize, steps: usize, threads: usize) -> usize {
         .div_ceil(threads)
         .next_multiple_of(8)
         .clamp(8, fill.max(ROBOTS_PER_TASK));
-    // As many tasks as a multiple of the threads, the same size.
-    let tasks = robots.div_ceil(size).next_multiple_of(threads);
+    // As many tasks as a multiple of the threads (at least one), the same size.
+    let tasks = robots.div_ceil(size).next_multiple_of(threads).max(1);
     robots.div_ceil(tasks).next_multiple_of(8).max(8)
 }
 

@@ -1093,9 +1093,11 @@ fn empty_models(model: &Bound<'_, PyAny>) -> PyResult<()> {
 /// else one thread per core), 1 the calling thread alone (no pool, no hand-over:
 /// for callers that parallelise above the library), an int 2..=1024 a pool of that
 /// many threads (kept for later calls with the same count, for the four most recent
-/// counts); results are bit-identical for every count. A small rollout runs on the calling thread: its
-/// first robots are advanced and timed there, and if the rest would take under
-/// 50 µs it stays there, since waking the pool's workers costs 10–60 µs.
+/// counts); results are bit-identical for every count. A small rollout runs on the
+/// calling thread: its first robots are advanced and timed there, and if the rest
+/// would take under 50 µs it stays there, since waking the pool's workers costs
+/// 10–60 µs; a larger one on the global pool starts there too, the pool's workers
+/// joining as they wake.
 ///
 /// A result of 4 MiB or more lives in memory the library reuses: once it and every
 /// view of it are gone, its pages are kept (for the two most recent; beyond 384 MiB

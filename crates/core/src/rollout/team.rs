@@ -386,8 +386,8 @@ impl<'a, T> SharedMut<'a, T> {
     ///
     /// # Safety
     /// No two live results may overlap. (None outlives the borrow given to
-    /// [`SharedMut::new`]: [`Team::run`] returns only after every chunk, so every
-    /// piece, is done.)
+    /// [`SharedMut::new`]: [`Team::run`] and [`Team::try_run_shared`] return only
+    /// after every chunk, so every piece, is done.)
     #[allow(clippy::mut_from_ref)]
     pub(crate) unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
         assert!(
